@@ -1,0 +1,151 @@
+//! The `.npy` files of masks (NumPy format 1.0, `[4, H, W]`, C order):
+//! written as `uint8`, read as `uint8` or `bool`. Writing goes to a temporary
+//! file renamed into place, so a failed write leaves nothing behind.
+
+use std::io::Write;
+use std::path::Path;
+
+use thiserror::Error;
+
+use crate::mask::Mask;
+
+#[derive(Debug, Error)]
+pub enum NpyError {
+    #[error("{path}: {source}")]
+    Io {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{path}: not a mask .npy: {message}")]
+    Format { path: String, message: String },
+}
+
+pub fn mask_to_npy_bytes(mask: &Mask) -> Vec<u8> {
+    let mut header = format!(
+        "{{'descr': '|u1', 'fortran_order': False, 'shape': (4, {}, {}), }}",
+        mask.height(),
+        mask.width()
+    );
+    // Magic (6) + version (2) + length (2) + header + '\n' is a multiple of 64.
+    while (10 + header.len() + 1) % 64 != 0 {
+        header.push(' ');
+    }
+    header.push('\n');
+    let mut out = Vec::with_capacity(10 + header.len() + 4 * mask.width() * mask.height());
+    out.extend_from_slice(b"\x93NUMPY\x01\x00");
+    out.extend_from_slice(&(header.len() as u16).to_le_bytes());
+    out.extend_from_slice(header.as_bytes());
+    out.extend_from_slice(&mask.to_bytes());
+    out
+}
+
+/// Writes `bytes` to `path` atomically (temporary file in the same folder, then rename).
+pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
+    let result = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+pub fn write_mask_npy(path: &Path, mask: &Mask) -> Result<(), NpyError> {
+    write_atomically(path, &mask_to_npy_bytes(mask)).map_err(|source| NpyError::Io {
+        path: path.display().to_string(),
+        source,
+    })
+}
+
+pub fn read_mask_npy(path: &Path) -> Result<Mask, NpyError> {
+    let bytes = std::fs::read(path).map_err(|source| NpyError::Io {
+        path: path.display().to_string(),
+        source,
+    })?;
+    let fail = |message: &str| NpyError::Format {
+        path: path.display().to_string(),
+        message: message.to_string(),
+    };
+    if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
+        return Err(fail("missing NumPy magic"));
+    }
+    let (len, start) = match bytes[6] {
+        1 => (u16::from_le_bytes([bytes[8], bytes[9]]) as usize, 10),
+        2 | 3 if bytes.len() >= 12 => (
+            u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize,
+            12,
+        ),
+        _ => return Err(fail("unsupported .npy version")),
+    };
+    let header = bytes
+        .get(start..start + len)
+        .and_then(|h| std::str::from_utf8(h).ok())
+        .ok_or_else(|| fail("truncated header"))?;
+    let squashed: String = header.chars().filter(|c| !c.is_whitespace()).collect();
+    if !(squashed.contains("'descr':'|u1'")
+        || squashed.contains("'descr':'|b1'")
+        || squashed.contains("'descr':'u1'"))
+    {
+        return Err(fail("dtype must be uint8 or bool"));
+    }
+    if squashed.contains("'fortran_order':True") {
+        return Err(fail("Fortran order is not supported"));
+    }
+    let shape_at = squashed.find("'shape':(").ok_or_else(|| fail("no shape"))? + 9;
+    let shape_end = squashed[shape_at..]
+        .find(')')
+        .ok_or_else(|| fail("bad shape"))?
+        + shape_at;
+    let dims: Vec<usize> = squashed[shape_at..shape_end]
+        .split(',')
+        .filter(|s| !s.is_empty())
+        .map(|s| s.parse().map_err(|_| fail("bad shape")))
+        .collect::<Result<_, _>>()?;
+    let [four, h, w] = dims[..] else {
+        return Err(fail("shape must be [4, H, W]"));
+    };
+    if four != 4 {
+        return Err(fail("first dimension must be 4 orientations"));
+    }
+    let data = &bytes[start + len..];
+    if data.len() != 4 * h * w {
+        return Err(fail("data length does not match the shape"));
+    }
+    Ok(Mask::from_bytes(w, h, data))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn npy_round_trip() {
+        let mut m = Mask::empty(70, 3);
+        m.fill_rect(1, 0, 2, 5, 66);
+        m.set(3, 2, 69, true);
+        let dir = std::env::temp_dir().join(format!("placer-npy-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("m.npy");
+        write_mask_npy(&path, &m).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        assert_eq!((bytes.len() - 4 * 70 * 3) % 64, 0);
+        assert_eq!(read_mask_npy(&path).unwrap(), m);
+        std::fs::write(&path, &bytes[..bytes.len() - 1]).unwrap();
+        assert!(read_mask_npy(&path).is_err());
+        assert!(write_mask_npy(Path::new("/nonexistent-dir/m.npy"), &m).is_err());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

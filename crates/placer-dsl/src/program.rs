@@ -1,0 +1,309 @@
+//! Program trees: binary `and` / `or` nodes over constraint leaves, and the
+//! tree edits self-training needs (leaf removal, orientation splits).
+
+use std::fmt;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum ConstraintKind {
+    Attach,
+    ReachableByArm,
+    Align,
+    Face,
+}
+
+impl ConstraintKind {
+    pub const ALL: [ConstraintKind; 4] = [
+        ConstraintKind::Attach,
+        ConstraintKind::ReachableByArm,
+        ConstraintKind::Align,
+        ConstraintKind::Face,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            ConstraintKind::Attach => "attach",
+            ConstraintKind::ReachableByArm => "reachable_by_arm",
+            ConstraintKind::Align => "align",
+            ConstraintKind::Face => "face",
+        }
+    }
+
+    /// Location constraints take a side; orientation constraints take `null`.
+    pub fn takes_side(self) -> bool {
+        matches!(
+            self,
+            ConstraintKind::Attach | ConstraintKind::ReachableByArm
+        )
+    }
+
+    pub fn allows(self, direction: Direction) -> bool {
+        self.takes_side() == (direction != Direction::Null)
+    }
+
+    pub fn index(self) -> usize {
+        self as usize
+    }
+}
+
+/// A direction in the reference's own frame (`up` = its front).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Direction {
+    Up,
+    Down,
+    Left,
+    Right,
+    Null,
+}
+
+impl Direction {
+    pub const SIDES: [Direction; 4] = [
+        Direction::Up,
+        Direction::Down,
+        Direction::Left,
+        Direction::Right,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Direction::Up => "up",
+            Direction::Down => "down",
+            Direction::Left => "left",
+            Direction::Right => "right",
+            Direction::Null => "null",
+        }
+    }
+
+    /// Quarter turns clockwise from the reference's front.
+    pub fn quarter_turns(self) -> Option<usize> {
+        match self {
+            Direction::Up => Some(0),
+            Direction::Right => Some(1),
+            Direction::Down => Some(2),
+            Direction::Left => Some(3),
+            Direction::Null => None,
+        }
+    }
+
+    /// The side of a reference with orientation `k_ref` facing world direction `d`.
+    pub fn from_world(k_ref: usize, d: usize) -> Direction {
+        match (d + 4 - k_ref % 4) % 4 {
+            0 => Direction::Up,
+            1 => Direction::Right,
+            2 => Direction::Down,
+            _ => Direction::Left,
+        }
+    }
+
+    pub fn index(self) -> usize {
+        self as usize
+    }
+}
+
+/// What a constraint is measured against.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Reference {
+    Wall(usize),
+    Object(usize),
+}
+
+impl fmt::Display for Reference {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Reference::Wall(i) => write!(f, "wall{i}"),
+            Reference::Object(i) => write!(f, "obj{i}"),
+        }
+    }
+}
+
+/// One leaf: `kind(reference, direction)`; the query is implicit.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct Constraint {
+    pub kind: ConstraintKind,
+    pub reference: Reference,
+    pub direction: Direction,
+}
+
+impl Constraint {
+    pub fn new(kind: ConstraintKind, reference: Reference, direction: Direction) -> Constraint {
+        Constraint {
+            kind,
+            reference,
+            direction,
+        }
+    }
+}
+
+impl fmt::Display for Constraint {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.kind.takes_side() {
+            write!(
+                f,
+                "{}({},{})",
+                self.kind.name(),
+                self.reference,
+                self.direction.name()
+            )
+        } else {
+            write!(f, "{}({})", self.kind.name(), self.reference)
+        }
+    }
+}
+
+/// A CSG tree over constraint masks.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub enum Program {
+    Leaf(Constraint),
+    And(Box<Program>, Box<Program>),
+    Or(Box<Program>, Box<Program>),
+}
+
+impl fmt::Display for Program {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Program::Leaf(c) => write!(f, "{c}"),
+            Program::And(a, b) => write!(f, "and({a},{b})"),
+            Program::Or(a, b) => write!(f, "or({a},{b})"),
+        }
+    }
+}
+
+impl Program {
+    pub fn leaf(kind: ConstraintKind, reference: Reference, direction: Direction) -> Program {
+        Program::Leaf(Constraint::new(kind, reference, direction))
+    }
+
+    pub fn and(a: Program, b: Program) -> Program {
+        Program::And(Box::new(a), Box::new(b))
+    }
+
+    pub fn or(a: Program, b: Program) -> Program {
+        Program::Or(Box::new(a), Box::new(b))
+    }
+
+    /// `and` of all, left-folded; `None` for no programs.
+    pub fn all_of(programs: impl IntoIterator<Item = Program>) -> Option<Program> {
+        programs.into_iter().reduce(Program::and)
+    }
+
+    /// `or` of all, left-folded; `None` for no programs.
+    pub fn any_of(programs: impl IntoIterator<Item = Program>) -> Option<Program> {
+        programs.into_iter().reduce(Program::or)
+    }
+
+    /// Leaves in order of appearance (in-order = prefix order for leaves).
+    pub fn leaves(&self) -> Vec<Constraint> {
+        let mut out = Vec::new();
+        self.visit_leaves(&mut |c| out.push(*c));
+        out
+    }
+
+    pub fn visit_leaves(&self, f: &mut impl FnMut(&Constraint)) {
+        match self {
+            Program::Leaf(c) => f(c),
+            Program::And(a, b) | Program::Or(a, b) => {
+                a.visit_leaves(f);
+                b.visit_leaves(f);
+            }
+        }
+    }
+
+    pub fn num_leaves(&self) -> usize {
+        match self {
+            Program::Leaf(_) => 1,
+            Program::And(a, b) | Program::Or(a, b) => a.num_leaves() + b.num_leaves(),
+        }
+    }
+
+    /// A leaf has depth 1.
+    pub fn depth(&self) -> usize {
+        match self {
+            Program::Leaf(_) => 1,
+            Program::And(a, b) | Program::Or(a, b) => 1 + a.depth().max(b.depth()),
+        }
+    }
+
+    /// Number of nodes: the length of the prefix structure sequence.
+    pub fn num_nodes(&self) -> usize {
+        2 * self.num_leaves() - 1
+    }
+
+    /// The program with leaf `index` (in-order) removed: its parent is
+    /// replaced by the sibling. `None` when the program is that single leaf.
+    pub fn without_leaf(&self, index: usize) -> Option<Program> {
+        fn go(p: &Program, index: &mut usize) -> Option<Program> {
+            match p {
+                Program::Leaf(_) => {
+                    if *index == 0 {
+                        *index = usize::MAX;
+                        None
+                    } else {
+                        *index -= 1;
+                        Some(p.clone())
+                    }
+                }
+                Program::And(a, b) | Program::Or(a, b) => {
+                    let left = go(a, index);
+                    let right = go(b, index);
+                    match (left, right) {
+                        (Some(l), Some(r)) => Some(match p {
+                            Program::And(..) => Program::and(l, r),
+                            _ => Program::or(l, r),
+                        }),
+                        (Some(x), None) | (None, Some(x)) => Some(x),
+                        (None, None) => None,
+                    }
+                }
+            }
+        }
+        let mut i = index;
+        go(self, &mut i)
+    }
+
+    /// Every subtree, root first (prefix order).
+    pub fn subtrees(&self) -> Vec<&Program> {
+        let mut out = vec![self];
+        let mut i = 0;
+        while i < out.len() {
+            if let Program::And(a, b) | Program::Or(a, b) = out[i] {
+                out.push(a);
+                out.push(b);
+            }
+            i += 1;
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn attach(i: usize) -> Program {
+        Program::leaf(ConstraintKind::Attach, Reference::Wall(i), Direction::Up)
+    }
+
+    #[test]
+    fn leaf_removal_replaces_parent_with_sibling() {
+        let p = Program::and(attach(0), Program::or(attach(1), attach(2)));
+        assert_eq!(p.num_leaves(), 3);
+        assert_eq!(p.depth(), 3);
+        assert_eq!(p.without_leaf(0), Some(Program::or(attach(1), attach(2))));
+        assert_eq!(p.without_leaf(2), Some(Program::and(attach(0), attach(1))));
+        assert_eq!(attach(0).without_leaf(0), None);
+        assert_eq!(p.subtrees().len(), p.num_nodes());
+    }
+
+    #[test]
+    fn directions_map_between_frames() {
+        for k in 0..4 {
+            for d in Direction::SIDES {
+                let world = (k + d.quarter_turns().unwrap()) % 4;
+                assert_eq!(Direction::from_world(k, world), d);
+            }
+        }
+        assert!(ConstraintKind::Attach.allows(Direction::Left));
+        assert!(!ConstraintKind::Attach.allows(Direction::Null));
+        assert!(ConstraintKind::Face.allows(Direction::Null));
+        assert!(!ConstraintKind::Align.allows(Direction::Up));
+    }
+}

@@ -1,0 +1,220 @@
+//! The text form of programs (grammar in `docs/dsl.md`): a small recursive
+//! descent parser whose errors give the byte offset, and the printer
+//! (`Display` on `Program`) whose output parses back to the same tree.
+
+use thiserror::Error;
+
+use crate::program::{Constraint, ConstraintKind, Direction, Program, Reference};
+
+#[derive(Debug, Error, PartialEq)]
+#[error("program does not parse at byte {offset}: {message}")]
+pub struct ParseError {
+    pub offset: usize,
+    pub message: String,
+}
+
+/// Deepest nesting accepted, so hostile input cannot overflow the stack.
+const MAX_DEPTH: usize = 64;
+
+pub fn parse_program(text: &str) -> Result<Program, ParseError> {
+    let mut p = Parser { text, pos: 0 };
+    let program = p.node(0)?;
+    p.skip_ws();
+    if p.pos != text.len() {
+        return Err(p.error("unexpected text after the program"));
+    }
+    Ok(program)
+}
+
+struct Parser<'a> {
+    text: &'a str,
+    pos: usize,
+}
+
+impl Parser<'_> {
+    fn error(&self, message: impl Into<String>) -> ParseError {
+        ParseError {
+            offset: self.pos,
+            message: message.into(),
+        }
+    }
+
+    fn skip_ws(&mut self) {
+        let rest = &self.text[self.pos..];
+        self.pos += rest.len() - rest.trim_start().len();
+    }
+
+    fn word(&mut self) -> &str {
+        self.skip_ws();
+        let rest = &self.text[self.pos..];
+        let n = rest
+            .find(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
+            .unwrap_or(rest.len());
+        self.pos += n;
+        &rest[..n]
+    }
+
+    fn expect(&mut self, c: char) -> Result<(), ParseError> {
+        self.skip_ws();
+        if self.text[self.pos..].starts_with(c) {
+            self.pos += 1;
+            Ok(())
+        } else {
+            Err(self.error(format!("expected '{c}'")))
+        }
+    }
+
+    fn peek(&mut self, c: char) -> bool {
+        self.skip_ws();
+        self.text[self.pos..].starts_with(c)
+    }
+
+    fn node(&mut self, depth: usize) -> Result<Program, ParseError> {
+        if depth > MAX_DEPTH {
+            return Err(self.error(format!("nested deeper than {MAX_DEPTH}")));
+        }
+        self.skip_ws();
+        let start = self.pos;
+        let word = self.word().to_string();
+        let kind = match word.as_str() {
+            "and" | "or" => {
+                self.expect('(')?;
+                let a = self.node(depth + 1)?;
+                self.expect(',')?;
+                let b = self.node(depth + 1)?;
+                self.expect(')')?;
+                return Ok(if word == "and" {
+                    Program::and(a, b)
+                } else {
+                    Program::or(a, b)
+                });
+            }
+            "attach" => ConstraintKind::Attach,
+            "reachable_by_arm" => ConstraintKind::ReachableByArm,
+            "align" => ConstraintKind::Align,
+            "face" => ConstraintKind::Face,
+            "" => {
+                return Err(
+                    self.error("expected a node (and, or, attach, reachable_by_arm, align, face)")
+                );
+            }
+            other => {
+                self.pos = start;
+                return Err(self.error(format!("unknown node '{other}'")));
+            }
+        };
+        self.expect('(')?;
+        let reference = self.reference()?;
+        let direction = if kind.takes_side() {
+            self.expect(',')?;
+            let at = self.pos;
+            let d = self.direction()?;
+            if d == Direction::Null {
+                self.pos = at;
+                self.skip_ws();
+                return Err(self.error(format!(
+                    "{} needs a side (up, down, left, right)",
+                    kind.name()
+                )));
+            }
+            d
+        } else {
+            if self.peek(',') {
+                self.expect(',')?;
+                let at = self.pos;
+                if self.direction()? != Direction::Null {
+                    self.pos = at;
+                    self.skip_ws();
+                    return Err(self.error(format!("{} takes no side, only null", kind.name())));
+                }
+            }
+            Direction::Null
+        };
+        self.expect(')')?;
+        Ok(Program::Leaf(Constraint::new(kind, reference, direction)))
+    }
+
+    fn reference(&mut self) -> Result<Reference, ParseError> {
+        self.skip_ws();
+        let start = self.pos;
+        let word = self.word().to_string();
+        let (make, digits): (fn(usize) -> Reference, &str) =
+            if let Some(d) = word.strip_prefix("wall") {
+                (Reference::Wall, d)
+            } else if let Some(d) = word.strip_prefix("obj") {
+                (Reference::Object, d)
+            } else {
+                self.pos = start;
+                return Err(self.error("expected a reference (wallN or objN)"));
+            };
+        if digits.is_empty() || !digits.bytes().all(|b| b.is_ascii_digit()) {
+            self.pos = start;
+            return Err(self.error(format!("bad reference '{word}'")));
+        }
+        let index = digits.parse::<usize>().map_err(|_| {
+            let mut e = self.error(format!("reference index too large '{word}'"));
+            e.offset = start;
+            e
+        })?;
+        Ok(make(index))
+    }
+
+    fn direction(&mut self) -> Result<Direction, ParseError> {
+        self.skip_ws();
+        let start = self.pos;
+        let d = match self.word() {
+            "up" => Direction::Up,
+            "down" => Direction::Down,
+            "left" => Direction::Left,
+            "right" => Direction::Right,
+            "null" => Direction::Null,
+            _ => {
+                self.pos = start;
+                return Err(self.error("expected a direction (up, down, left, right, null)"));
+            }
+        };
+        Ok(d)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn print_parse_round_trip() {
+        let texts = [
+            "attach(wall0,up)",
+            "and(attach(wall0,up),face(obj2))",
+            "or(and(reachable_by_arm(obj1,left),align(wall3)),or(face(wall1),attach(obj0,down)))",
+        ];
+        for t in texts {
+            let p = parse_program(t).unwrap();
+            assert_eq!(p.to_string(), t);
+            assert_eq!(parse_program(&p.to_string()).unwrap(), p);
+        }
+        let spaced = parse_program(" and( attach( wall0 , up ) , face( obj2 , null ) ) ").unwrap();
+        assert_eq!(spaced.to_string(), "and(attach(wall0,up),face(obj2))");
+    }
+
+    #[test]
+    fn errors_give_the_offset() {
+        let e = parse_program("and(attach(wall0,up),").unwrap_err();
+        assert_eq!(e.offset, 21);
+        let e = parse_program("attach(wall0,sideways)").unwrap_err();
+        assert_eq!(e.offset, 13);
+        let e = parse_program("attach(wall0)").unwrap_err();
+        assert_eq!(e.offset, 12);
+        let e = parse_program("align(wall0,up)").unwrap_err();
+        assert_eq!(e.offset, 12);
+        let e = parse_program("hover(obj1)").unwrap_err();
+        assert_eq!(e.offset, 0);
+        let e = parse_program("face(chair1)").unwrap_err();
+        assert_eq!(e.offset, 5);
+        let e = parse_program("face(obj1) extra").unwrap_err();
+        assert_eq!(e.offset, 11);
+        assert!(parse_program("").is_err());
+        let deep = "and(".repeat(100);
+        assert!(parse_program(&deep).is_err());
+    }
+}

@@ -1,0 +1,307 @@
+//! JSON reading and writing of the spec formats. Parsing goes through
+//! `serde_path_to_error` so a wrong type names its field
+//! (`objects[2].size[0]`), then a validation pass checks what types cannot:
+//! finite numbers, positive sizes, a simple floor.
+
+use std::path::Path;
+
+use serde::Deserialize;
+use serde::de::DeserializeOwned;
+
+use crate::categories::{Category, CategoryTable};
+use crate::error::SceneError;
+use crate::geometry::Polygon;
+use crate::scene::{Pair, Placement, Query, Scene, SceneObject};
+
+#[derive(Deserialize)]
+struct RawScene {
+    format: Option<String>,
+    #[serde(default)]
+    id: Option<String>,
+    #[serde(default)]
+    room_type: Option<String>,
+    floor: Vec<[f64; 2]>,
+    objects: Vec<RawObject>,
+}
+
+#[derive(Deserialize)]
+struct RawObject {
+    category: String,
+    size: [f64; 2],
+    position: [f64; 2],
+    heading: f64,
+    #[serde(default)]
+    holds_humans: Option<bool>,
+}
+
+#[derive(Deserialize)]
+struct RawQuery {
+    category: String,
+    size: [f64; 2],
+    #[serde(default)]
+    holds_humans: Option<bool>,
+}
+
+#[derive(Deserialize)]
+struct RawPlacement {
+    position: [f64; 2],
+    heading: f64,
+}
+
+#[derive(Deserialize)]
+struct RawPair {
+    format: Option<String>,
+    id: String,
+    scene: RawScene,
+    query: RawQuery,
+    original: RawPlacement,
+    resolution: f64,
+    mask: String,
+}
+
+#[derive(Deserialize)]
+struct RawCategories {
+    format: Option<String>,
+    categories: Vec<Category>,
+}
+
+fn from_json<T: DeserializeOwned>(text: &str, origin: &str) -> Result<T, SceneError> {
+    let de = &mut serde_json::Deserializer::from_str(text);
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        let path = e.path().to_string();
+        let inner = e.into_inner();
+        let message = if path == "." || path.is_empty() {
+            inner.to_string()
+        } else {
+            format!("{path}: {inner}")
+        };
+        SceneError::Json {
+            origin: origin.to_string(),
+            message,
+        }
+    })
+}
+
+fn check_format(found: &Option<String>, expected: &str, origin: &str) -> Result<(), SceneError> {
+    match found {
+        Some(f) if f != expected => Err(SceneError::invalid(
+            origin,
+            "format",
+            format!("expected '{expected}', got '{f}'"),
+        )),
+        _ => Ok(()),
+    }
+}
+
+fn finite(origin: &str, field: &str, values: &[f64]) -> Result<(), SceneError> {
+    match values.iter().find(|v| !v.is_finite()) {
+        Some(v) => Err(SceneError::invalid(
+            origin,
+            field,
+            format!("not a finite number: {v}"),
+        )),
+        None => Ok(()),
+    }
+}
+
+pub(crate) fn positive_size(origin: &str, field: &str, size: [f64; 2]) -> Result<(), SceneError> {
+    finite(origin, field, &size)?;
+    if size[0] <= 0.0 || size[1] <= 0.0 {
+        return Err(SceneError::invalid(
+            origin,
+            field,
+            format!("sizes must be positive, got [{}, {}]", size[0], size[1]),
+        ));
+    }
+    Ok(())
+}
+
+fn scene_from_raw(raw: RawScene, origin: &str, prefix: &str) -> Result<Scene, SceneError> {
+    check_format(&raw.format, "placer-scene/1", origin)?;
+    for (i, v) in raw.floor.iter().enumerate() {
+        finite(origin, &format!("{prefix}floor[{i}]"), v)?;
+    }
+    let floor = Polygon::new(raw.floor)
+        .map_err(|p| SceneError::invalid(origin, format!("{prefix}floor"), p.to_string()))?;
+    let mut objects = Vec::with_capacity(raw.objects.len());
+    for (i, o) in raw.objects.into_iter().enumerate() {
+        let field = |f: &str| format!("{prefix}objects[{i}].{f}");
+        positive_size(origin, &field("size"), o.size)?;
+        finite(origin, &field("position"), &o.position)?;
+        finite(origin, &field("heading"), &[o.heading])?;
+        if o.category.is_empty() {
+            return Err(SceneError::invalid(
+                origin,
+                field("category"),
+                "empty category",
+            ));
+        }
+        objects.push(SceneObject {
+            category: o.category,
+            size: o.size,
+            position: o.position,
+            heading: o.heading,
+            holds_humans: o.holds_humans,
+        });
+    }
+    Ok(Scene::new(
+        raw.id.unwrap_or_else(|| "scene".to_string()),
+        raw.room_type.unwrap_or_else(|| "unknown".to_string()),
+        floor,
+        objects,
+    ))
+}
+
+/// Parses and validates a scene; `origin` names the source in errors.
+pub fn parse_scene(text: &str, origin: &str) -> Result<Scene, SceneError> {
+    scene_from_raw(from_json(text, origin)?, origin, "")
+}
+
+/// Parses a scene from an already-parsed JSON value (e.g. a pair's `scene`).
+pub fn scene_from_value(value: serde_json::Value, origin: &str) -> Result<Scene, SceneError> {
+    let raw: RawScene = serde_path_to_error::deserialize(value).map_err(|e| SceneError::Json {
+        origin: origin.to_string(),
+        message: format!("{}: {}", e.path(), e.inner()),
+    })?;
+    scene_from_raw(raw, origin, "")
+}
+
+fn read_text(path: &Path) -> Result<String, SceneError> {
+    std::fs::read_to_string(path).map_err(|source| SceneError::Io {
+        path: path.display().to_string(),
+        source,
+    })
+}
+
+pub fn read_scene(path: &Path) -> Result<Scene, SceneError> {
+    parse_scene(&read_text(path)?, &path.display().to_string())
+}
+
+/// Parses a pair; `dir` is where its mask file is looked for.
+pub fn parse_pair(text: &str, origin: &str, dir: &Path) -> Result<Pair, SceneError> {
+    let raw: RawPair = from_json(text, origin)?;
+    check_format(&raw.format, "placer-pair/1", origin)?;
+    let scene = scene_from_raw(raw.scene, origin, "scene.")?;
+    positive_size(origin, "query.size", raw.query.size)?;
+    finite(origin, "original.position", &raw.original.position)?;
+    finite(origin, "original.heading", &[raw.original.heading])?;
+    if !(raw.resolution.is_finite() && raw.resolution > 0.0) {
+        return Err(SceneError::invalid(
+            origin,
+            "resolution",
+            format!("must be positive, got {}", raw.resolution),
+        ));
+    }
+    Ok(Pair {
+        id: raw.id,
+        scene,
+        query: Query {
+            category: raw.query.category,
+            size: raw.query.size,
+            holds_humans: raw.query.holds_humans,
+        },
+        original: Placement {
+            position: raw.original.position,
+            heading: raw.original.heading,
+        },
+        resolution: raw.resolution,
+        mask: dir.join(raw.mask),
+    })
+}
+
+pub fn read_pair(path: &Path) -> Result<Pair, SceneError> {
+    let dir = path.parent().unwrap_or(Path::new("."));
+    parse_pair(&read_text(path)?, &path.display().to_string(), dir)
+}
+
+pub fn parse_categories(text: &str, origin: &str) -> Result<CategoryTable, SceneError> {
+    let raw: RawCategories = from_json(text, origin)?;
+    check_format(&raw.format, "placer-categories/1", origin)?;
+    for (i, c) in raw.categories.iter().enumerate() {
+        positive_size(origin, &format!("categories[{i}].mean_size"), c.mean_size)?;
+    }
+    Ok(CategoryTable::new(raw.categories))
+}
+
+pub fn read_categories(path: &Path) -> Result<CategoryTable, SceneError> {
+    parse_categories(&read_text(path)?, &path.display().to_string())
+}
+
+/// Writes a scene back in `placer-scene/1` (walls are derived, not stored).
+pub fn scene_to_json(scene: &Scene) -> serde_json::Value {
+    let objects: Vec<serde_json::Value> = scene
+        .objects
+        .iter()
+        .map(|o| {
+            let mut v = serde_json::json!({
+                "category": o.category, "size": o.size, "position": o.position, "heading": o.heading,
+            });
+            if let Some(h) = o.holds_humans {
+                v["holds_humans"] = serde_json::Value::Bool(h);
+            }
+            v
+        })
+        .collect();
+    serde_json::json!({
+        "format": "placer-scene/1",
+        "id": scene.id,
+        "room_type": scene.room_type,
+        "floor": scene.floor().vertices(),
+        "objects": objects,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const ROOM: &str = r#"{"format": "placer-scene/1", "id": "t", "room_type": "bedroom",
+        "floor": [[0,0],[4,0],[4,3],[0,3]], "extra": {"ignored": true},
+        "objects": [{"category": "door", "size": [0.9, 0.9], "position": [0.6, 0.45], "heading": 0, "orig": "x"}]}"#;
+
+    #[test]
+    fn parses_with_unknown_fields_and_derives_walls() {
+        let s = parse_scene(ROOM, "room.json").unwrap();
+        assert_eq!(s.walls().len(), 4);
+        // Wall 0 is the south edge; its inward normal points north.
+        assert_eq!(s.walls()[0].orientation(), 0);
+        assert_eq!(s.walls()[1].orientation(), 3);
+        assert_eq!(s.walls()[2].orientation(), 2);
+        assert_eq!(s.walls()[3].orientation(), 1);
+        let round = parse_scene(&scene_to_json(&s).to_string(), "again").unwrap();
+        assert_eq!(round, s);
+    }
+
+    #[test]
+    fn errors_name_the_field() {
+        let bad_type = ROOM.replace("[0.9, 0.9]", "[0.9, \"wide\"]");
+        let e = parse_scene(&bad_type, "room.json").unwrap_err().to_string();
+        assert!(
+            e.contains("room.json") && e.contains("objects[0].size"),
+            "{e}"
+        );
+        let negative = ROOM.replace("[0.9, 0.9]", "[0.9, -1]");
+        let e = parse_scene(&negative, "room.json").unwrap_err().to_string();
+        assert!(
+            e.contains("objects[0].size") && e.contains("positive"),
+            "{e}"
+        );
+        let missing = ROOM.replace("\"heading\": 0,", "");
+        let e = parse_scene(&missing, "room.json").unwrap_err().to_string();
+        assert!(e.contains("heading"), "{e}");
+        let nan = ROOM.replace("0.45]", "NaN]");
+        assert!(parse_scene(&nan, "room.json").is_err());
+        let inf = ROOM.replace("0.45]", "1e999]");
+        assert!(parse_scene(&inf, "room.json").is_err());
+        let bowtie = ROOM.replace("[[0,0],[4,0],[4,3],[0,3]]", "[[0,0],[4,3],[4,0],[0,3]]");
+        let e = parse_scene(&bowtie, "room.json").unwrap_err().to_string();
+        assert!(e.contains("floor") && e.contains("not simple"), "{e}");
+        let wrong = ROOM.replace("placer-scene/1", "placer-scene/9");
+        assert!(
+            parse_scene(&wrong, "room.json")
+                .unwrap_err()
+                .to_string()
+                .contains("format")
+        );
+    }
+}

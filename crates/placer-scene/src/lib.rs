@@ -1,0 +1,26 @@
+//! Scenes, categories and evaluation pairs: the `placer-scene/1`,
+//! `placer-categories/1` and `placer-pair/1` formats of `shared/spec`, their
+//! validation, and the geometry every later stage shares (snapped boxes,
+//! walls, the mask grid, point-in-polygon).
+//!
+//! Everything here is plain Rust with no model dependency, so the executor and
+//! the tests build fast.
+
+mod categories;
+mod error;
+mod geometry;
+mod grid;
+mod io;
+mod scene;
+
+pub use categories::{Category, CategoryTable};
+pub use error::SceneError;
+pub use geometry::{
+    AxisBox, Polygon, half_extents, orientation_index, point_in_polygon, world_direction_vector,
+};
+pub use grid::{Grid, MAX_GRID_CELLS, MAX_GRID_SIDE};
+pub use io::{
+    parse_categories, parse_pair, parse_scene, read_categories, read_pair, read_scene,
+    scene_from_value, scene_to_json,
+};
+pub use scene::{Pair, Placement, Query, Scene, SceneObject, Wall};

@@ -1,0 +1,631 @@
+"""Independent NumPy reference for the placement DSL (docs/dsl.md).
+
+Every float expression below follows docs/dsl.md literally (same operands, same
+order, IEEE-754 binary64; NumPy never fuses multiply-adds), so the masks must
+be bit-identical to the Rust executor's.
+
+Public API:
+
+    load_categories(path)                  -> {name: holds_humans}
+    load_scene(scene_dict, categories)     -> Scene (floor made CCW, walls, snapped boxes)
+    make_grid(scene, resolution=0.05)      -> Grid
+    validity(scene, size, grid, t=0.02)    -> bool [4, H, W]
+    parse_program(text)                    -> tree   (raises ProgramParseError)
+    print_program(tree)                    -> canonical text, e.g. and(attach(wall0,up),face(obj2))
+    check_program(tree, scene)             -> None   (raises ProgramCheckError)
+    eval_program(tree, scene, size, grid)  -> bool [4, H, W]   (program only, no validity)
+    execute(scene, program, size, ...)     -> bool [4, H, W]   (program AND validity)
+    random_program(scene, rng, max_depth=4)-> tree
+
+Trees are tuples:
+    ("and", a, b) | ("or", a, b)
+    ("attach", ref, dir) | ("reachable_by_arm", ref, dir)    dir in DIRS
+    ("align", ref) | ("face", ref)
+    ref = ("wall", n) | ("obj", n)
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import random
+import re
+from dataclasses import dataclass, field
+
+import numpy as np
+
+DEFAULT_RESOLUTION = 0.05
+DEFAULT_TOLERANCE = 0.02
+ATTACH_A = 0.15
+REACH_R0 = 0.15
+REACH_R1 = 0.60
+MAX_SIDE = 4096
+MAX_CELLS = 1 << 26
+
+DIRS = ("up", "right", "down", "left")  # offset o = index: up 0, right 1, down 2, left 3
+DIR_OFFSET = {d: i for i, d in enumerate(DIRS)}
+LEAVES = ("attach", "reachable_by_arm", "align", "face")
+
+
+class PlacerError(ValueError):
+    """Any input the executor refuses (the CLI's exit 2)."""
+
+
+class SceneError(PlacerError):
+    pass
+
+
+class ProgramParseError(PlacerError):
+    def __init__(self, msg: str, offset: int):
+        super().__init__(f"{msg} at byte {offset}")
+        self.offset = offset
+
+
+class ProgramCheckError(PlacerError):
+    pass
+
+
+# --------------------------------------------------------------------------
+# categories
+
+
+def load_categories(path) -> dict:
+    """placer-categories/1 file -> {name: holds_humans}."""
+    with open(path, "r", encoding="utf-8") as f:
+        data = json.load(f)
+    return {c["name"]: bool(c.get("holds_humans", False)) for c in data["categories"]}
+
+
+# --------------------------------------------------------------------------
+# scene
+
+
+@dataclass
+class RefBox:
+    kind: str  # "wall", "door" or "object"
+    k: int  # snapped orientation 0..3
+    x0: float
+    x1: float
+    y0: float
+    y1: float
+    holds_humans: bool
+    category: str = ""
+
+
+@dataclass
+class Scene:
+    id: str
+    floor: list  # [(x, y)] CCW, as stored after loading
+    objects: list  # RefBox per object of the partial scene (doors included)
+    walls: list  # RefBox per wall (edge i: vertex i -> vertex i+1)
+    raw: dict = field(default_factory=dict)
+
+
+def _finite(v, what):
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise SceneError(f"{what}: expected a number, got {v!r}")
+    v = float(v)
+    if not math.isfinite(v):
+        raise SceneError(f"{what}: non-finite value {v!r}")
+    return v
+
+
+def snap_k(heading: float) -> int:
+    """k = floor(heading / 90 + 0.5) mod 4 (Euclidean)."""
+    return int(math.floor(heading / 90.0 + 0.5)) % 4
+
+
+def half_extents(w: float, d: float, k: int):
+    """(ax, ay) = (w/2, d/2) for k even, else (d/2, w/2); w/2 is w * 0.5."""
+    if k % 2 == 0:
+        return (w * 0.5, d * 0.5)
+    return (d * 0.5, w * 0.5)
+
+
+def snapped_box(cx, cy, w, d, heading):
+    k = snap_k(heading)
+    ax, ay = half_extents(w, d, k)
+    return k, cx - ax, cx + ax, cy - ay, cy + ay
+
+
+def _orient(a, b, c):
+    return (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+
+
+def _on_segment(a, b, p):
+    return min(a[0], b[0]) <= p[0] <= max(a[0], b[0]) and min(a[1], b[1]) <= p[1] <= max(a[1], b[1])
+
+
+def _segments_intersect(p1, p2, p3, p4):
+    d1 = _orient(p3, p4, p1)
+    d2 = _orient(p3, p4, p2)
+    d3 = _orient(p1, p2, p3)
+    d4 = _orient(p1, p2, p4)
+    if ((d1 > 0 and d2 < 0) or (d1 < 0 and d2 > 0)) and ((d3 > 0 and d4 < 0) or (d3 < 0 and d4 > 0)):
+        return True
+    if d1 == 0 and _on_segment(p3, p4, p1):
+        return True
+    if d2 == 0 and _on_segment(p3, p4, p2):
+        return True
+    if d3 == 0 and _on_segment(p1, p2, p3):
+        return True
+    if d4 == 0 and _on_segment(p1, p2, p4):
+        return True
+    return False
+
+
+def _check_simple(pts):
+    n = len(pts)
+    for i in range(n):
+        a, b = pts[i], pts[(i + 1) % n]
+        for j in range(i + 1, n):
+            c, d = pts[j], pts[(j + 1) % n]
+            if j == i + 1 or (i == 0 and j == n - 1):
+                # adjacent edges share one vertex; they may not fold back on each other
+                shared, other_a, other_b = (b, a, d) if j == i + 1 else (a, b, c)
+                if _orient(other_a, shared, other_b) == 0:
+                    v1 = (other_a[0] - shared[0], other_a[1] - shared[1])
+                    v2 = (other_b[0] - shared[0], other_b[1] - shared[1])
+                    if v1[0] * v2[0] + v1[1] * v2[1] > 0:
+                        return False
+                continue
+            if _segments_intersect(a, b, c, d):
+                return False
+    return True
+
+
+def holds_humans_of(obj: dict, categories: dict) -> bool:
+    cat = obj.get("category", "")
+    if cat == "door":
+        return False  # docs/dsl.md: doors never hold humans
+    if "holds_humans" in obj:
+        return bool(obj["holds_humans"])
+    return bool(categories.get(cat, False))  # unknown categories hold no humans
+
+
+def load_scene(d: dict, categories: dict | None = None) -> Scene:
+    """placer-scene/1 dict -> Scene. Clockwise floors are reversed to
+    [v0, v(n-1), ..., v1]; walls follow the stored CCW order."""
+    categories = categories or {}
+    if not isinstance(d, dict):
+        raise SceneError("scene: expected a JSON object")
+    floor = d.get("floor")
+    if not isinstance(floor, list) or len(floor) < 3:
+        raise SceneError("floor: need at least 3 vertices")
+    pts = []
+    for i, v in enumerate(floor):
+        if not isinstance(v, list) or len(v) != 2:
+            raise SceneError(f"floor[{i}]: expected [x, y]")
+        pts.append((_finite(v[0], f"floor[{i}][0]"), _finite(v[1], f"floor[{i}][1]")))
+    n = len(pts)
+    for i in range(n):
+        a, b = pts[i], pts[(i + 1) % n]
+        if a[0] == b[0] and a[1] == b[1]:
+            raise SceneError(f"floor: zero-length edge {i}")
+    area2 = 0.0
+    for i in range(n):
+        a, b = pts[i], pts[(i + 1) % n]
+        area2 += a[0] * b[1] - b[0] * a[1]
+    if area2 == 0.0:
+        raise SceneError("floor: zero area")
+    if not _check_simple(pts):
+        raise SceneError("floor: not a simple polygon")
+    if area2 < 0.0:
+        pts = [pts[0]] + pts[:0:-1]
+
+    walls = []
+    for i in range(n):
+        (xi, yi), (xj, yj) = pts[i], pts[(i + 1) % n]
+        dx = xj - xi
+        dy = yj - yi
+        nx, ny = -dy, dx
+        heading = math.degrees(math.atan2(nx, ny))
+        k = snap_k(heading)
+        if dx == 0.0 or dy == 0.0:
+            # axis-aligned wall: its edge's bounding box
+            box = (min(xi, xj), max(xi, xj), min(yi, yj), max(yi, yj))
+        else:
+            # oblique wall: snapped box of (midpoint, [length, 0], heading)
+            cx = (xi + xj) * 0.5
+            cy = (yi + yj) * 0.5
+            length = float(np.hypot(dx, dy))  # C hypot, as Rust f64::hypot
+            _, x0, x1, y0, y1 = snapped_box(cx, cy, length, 0.0, heading)
+            box = (x0, x1, y0, y1)
+        walls.append(RefBox("wall", k, *box, holds_humans=False, category="wall"))
+
+    objs_raw = d.get("objects", [])
+    if not isinstance(objs_raw, list):
+        raise SceneError("objects: expected a list")
+    objects = []
+    for i, o in enumerate(objs_raw):
+        if not isinstance(o, dict):
+            raise SceneError(f"objects[{i}]: expected an object")
+        cat = o.get("category")
+        if not isinstance(cat, str):
+            raise SceneError(f"objects[{i}].category: expected a string")
+        try:
+            w, dd = o["size"]
+            cx, cy = o["position"]
+            h = o["heading"]
+        except (KeyError, TypeError, ValueError):
+            raise SceneError(f"objects[{i}]: needs size [w, d], position [x, y], heading")
+        w = _finite(w, f"objects[{i}].size[0]")
+        dd = _finite(dd, f"objects[{i}].size[1]")
+        cx = _finite(cx, f"objects[{i}].position[0]")
+        cy = _finite(cy, f"objects[{i}].position[1]")
+        h = _finite(h, f"objects[{i}].heading")
+        k, x0, x1, y0, y1 = snapped_box(cx, cy, w, dd, h)
+        kind = "door" if cat == "door" else "object"
+        objects.append(RefBox(kind, k, x0, x1, y0, y1, holds_humans_of(o, categories), cat))
+    return Scene(str(d.get("id", "")), pts, objects, walls, d)
+
+
+# --------------------------------------------------------------------------
+# grid
+
+
+@dataclass
+class Grid:
+    xmin: float
+    ymin: float
+    r: float
+    W: int
+    H: int
+    xc: np.ndarray  # [W]
+    yc: np.ndarray  # [H]
+
+
+def make_grid(scene: Scene, resolution: float = DEFAULT_RESOLUTION) -> Grid:
+    r = float(resolution)
+    if not (math.isfinite(r) and r > 0):
+        raise PlacerError(f"resolution: must be positive, got {resolution!r}")
+    xs = [p[0] for p in scene.floor]
+    ys = [p[1] for p in scene.floor]
+    xmin, xmax, ymin, ymax = min(xs), max(xs), min(ys), max(ys)
+    W = math.ceil((xmax - xmin) / r - 1e-9)
+    H = math.ceil((ymax - ymin) / r - 1e-9)
+    if W > MAX_SIDE or H > MAX_SIDE or 4 * H * W > MAX_CELLS:
+        raise PlacerError(f"grid {H}x{W} too large")
+    xc = xmin + (np.arange(W, dtype=np.float64) + 0.5) * r
+    yc = ymin + (np.arange(H, dtype=np.float64) + 0.5) * r
+    return Grid(xmin, ymin, r, W, H, xc, yc)
+
+
+def _box_mask(grid: Grid, xlo, xhi, ylo, yhi) -> np.ndarray:
+    """Closed box in cell-centre coordinates -> [H, W] bool."""
+    mx = (xlo <= grid.xc) & (grid.xc <= xhi)
+    my = (ylo <= grid.yc) & (grid.yc <= yhi)
+    return my[:, None] & mx[None, :]
+
+
+# --------------------------------------------------------------------------
+# validity
+
+
+def _floor_inside(floor, px: np.ndarray, py: np.ndarray) -> np.ndarray:
+    """Crossing test for the points (px[j], py[i]) -> [H, W] bool.
+    Edges are those of the stored CCW floor: vertex i -> vertex i+1."""
+    n = len(floor)
+    inside = np.zeros((py.shape[0], px.shape[0]), dtype=bool)
+    for e in range(n):
+        xi, yi = floor[e]
+        xj, yj = floor[(e + 1) % n]
+        cond = (yi > py) != (yj > py)  # [H]
+        if not cond.any():
+            continue
+        with np.errstate(divide="ignore", invalid="ignore"):
+            xint = (xj - xi) * (py - yi) / (yj - yi) + xi  # [H]
+        hit = cond[:, None] & (px[None, :] < xint[:, None])
+        inside ^= hit
+    return inside
+
+
+def validity(scene: Scene, size, grid: Grid, t: float = DEFAULT_TOLERANCE) -> np.ndarray:
+    w, d = float(size[0]), float(size[1])
+    out = np.zeros((4, grid.H, grid.W), dtype=bool)
+    xc, yc = grid.xc, grid.yc
+    for k in (0, 1):
+        qx, qy = half_extents(w, d, k)
+        hx = qx - t
+        hy = qy - t
+        xl = xc - hx
+        xr = xc + hx
+        yb = yc - hy
+        yt = yc + hy
+        ok = _floor_inside(scene.floor, xl, yb)
+        ok &= _floor_inside(scene.floor, xr, yb)
+        ok &= _floor_inside(scene.floor, xl, yt)
+        ok &= _floor_inside(scene.floor, xr, yt)
+        for vx, vy in scene.floor:
+            inx = (xl < vx) & (vx < xr)
+            iny = (yb < vy) & (vy < yt)
+            ok &= ~(iny[:, None] & inx[None, :])
+        for o in scene.objects:
+            cx_ = (np.minimum(xc + qx, o.x1) - np.maximum(xc - qx, o.x0)) > t
+            cy_ = (np.minimum(yc + qy, o.y1) - np.maximum(yc - qy, o.y0)) > t
+            ok &= ~(cy_[:, None] & cx_[None, :])
+        out[k] = ok
+        out[k + 2] = ok
+    return out
+
+
+# --------------------------------------------------------------------------
+# program text
+
+_TOKEN = re.compile(r"\s*(?:([a-z_]+)|([0-9]+)|([(),]))")
+
+
+def _tokenize(text: str):
+    toks = []
+    b = text.encode("utf-8")
+    pos = 0
+    s = b.decode("latin-1")  # byte offsets == char offsets
+    while True:
+        m = re.compile(r"\s*").match(s, pos)
+        pos = m.end()
+        if pos >= len(s):
+            break
+        m = _TOKEN.match(s, pos)
+        if not m or m.end() == pos:
+            raise ProgramParseError(f"unexpected character {s[pos]!r}", pos)
+        start = m.start(1) if m.group(1) else (m.start(2) if m.group(2) else m.start(3))
+        if m.group(1):
+            toks.append(("id", m.group(1), start))
+        elif m.group(2):
+            toks.append(("int", m.group(2), start))
+        else:
+            toks.append((m.group(3), m.group(3), start))
+        pos = m.end()
+    toks.append(("eof", "", len(s)))
+    return toks
+
+
+class _Parser:
+    def __init__(self, text):
+        self.toks = _tokenize(text)
+        self.i = 0
+
+    def peek(self):
+        return self.toks[self.i]
+
+    def next(self):
+        t = self.toks[self.i]
+        self.i += 1
+        return t
+
+    def expect(self, kind, what=None):
+        t = self.next()
+        if t[0] != kind:
+            raise ProgramParseError(f"expected {what or kind!r}, found {t[1] or 'end of input'!r}", t[2])
+        return t
+
+    def node(self):
+        t = self.next()
+        if t[0] != "id":
+            raise ProgramParseError(f"expected a node, found {t[1] or 'end of input'!r}", t[2])
+        name = t[1]
+        if name in ("and", "or"):
+            self.expect("(", "(")
+            a = self.node()
+            self.expect(",", ",")
+            b = self.node()
+            self.expect(")", ")")
+            return (name, a, b)
+        if name in ("attach", "reachable_by_arm"):
+            self.expect("(", "(")
+            r = self.ref()
+            self.expect(",", ",")
+            d = self.expect("id", "direction")
+            if d[1] not in DIR_OFFSET:
+                raise ProgramParseError(f"unknown direction {d[1]!r}", d[2])
+            self.expect(")", ")")
+            return (name, r, d[1])
+        if name in ("align", "face"):
+            self.expect("(", "(")
+            r = self.ref()
+            if self.peek()[0] == ",":
+                self.next()
+                n = self.expect("id", "null")
+                if n[1] != "null":
+                    raise ProgramParseError(f"expected 'null', found {n[1]!r}", n[2])
+            self.expect(")", ")")
+            return (name, r)
+        raise ProgramParseError(f"unknown node {name!r}", t[2])
+
+    def ref(self):
+        t = self.expect("id", "reference")
+        if t[1] not in ("wall", "obj"):
+            raise ProgramParseError(f"expected wallN or objN, found {t[1]!r}", t[2])
+        n = self.expect("int", "index")
+        return (t[1], int(n[1]))
+
+
+def parse_program(text: str):
+    p = _Parser(text)
+    tree = p.node()
+    t = p.peek()
+    if t[0] != "eof":
+        raise ProgramParseError(f"trailing input {t[1]!r}", t[2])
+    return tree
+
+
+def print_program(tree) -> str:
+    op = tree[0]
+    if op in ("and", "or"):
+        return f"{op}({print_program(tree[1])},{print_program(tree[2])})"
+    ref = f"{tree[1][0]}{tree[1][1]}"
+    if op in ("attach", "reachable_by_arm"):
+        return f"{op}({ref},{tree[2]})"
+    return f"{op}({ref})"
+
+
+def program_depth(tree) -> int:
+    if tree[0] in ("and", "or"):
+        return 1 + max(program_depth(tree[1]), program_depth(tree[2]))
+    return 1
+
+
+def iter_leaves(tree):
+    if tree[0] in ("and", "or"):
+        yield from iter_leaves(tree[1])
+        yield from iter_leaves(tree[2])
+    else:
+        yield tree
+
+
+def resolve_ref(scene: Scene, ref) -> RefBox:
+    kind, n = ref
+    pool = scene.walls if kind == "wall" else scene.objects
+    if n < 0 or n >= len(pool):
+        raise ProgramCheckError(f"{kind}{n}: no such {'wall' if kind == 'wall' else 'object'} (scene has {len(pool)})")
+    return pool[n]
+
+
+def check_program(tree, scene: Scene):
+    for leaf in iter_leaves(tree):
+        b = resolve_ref(scene, leaf[1])
+        if leaf[0] == "reachable_by_arm" and not b.holds_humans:
+            raise ProgramCheckError(f"reachable_by_arm({leaf[1][0]}{leaf[1][1]}): reference does not hold humans")
+
+
+# --------------------------------------------------------------------------
+# leaves
+
+
+def _side(b: RefBox, D: int):
+    """(s, l0, l1) of the named side D."""
+    if D == 0:
+        return b.y1, b.x0, b.x1
+    if D == 1:
+        return b.x1, b.y0, b.y1
+    if D == 2:
+        return b.y0, b.x0, b.x1
+    return b.x0, b.y0, b.y1
+
+
+def _band_leaf(grid: Grid, b: RefBox, D: int, size, gaps) -> np.ndarray:
+    w, d = float(size[0]), float(size[1])
+    s, l0, l1 = _side(b, D)
+    out = np.zeros((4, grid.H, grid.W), dtype=bool)
+    for k in range(4):
+        qx, qy = half_extents(w, d, k)
+        e = qy if D in (0, 2) else qx
+        g0, g1 = gaps(e)
+        if D in (0, 1):
+            base = s + e
+            lo = base + g0
+            hi = base + g1
+        else:
+            base = s - e
+            lo = base - g1
+            hi = base - g0
+        if D in (0, 2):
+            out[k] = _box_mask(grid, l0, l1, lo, hi)
+        else:
+            out[k] = _box_mask(grid, lo, hi, l0, l1)
+    return out
+
+
+def _face_leaf(grid: Grid, b: RefBox) -> np.ndarray:
+    inf = math.inf
+    out = np.zeros((4, grid.H, grid.W), dtype=bool)
+    for k in range(4):
+        D = (k + 2) % 4
+        s, l0, l1 = _side(b, D)
+        lo, hi = (s, inf) if D in (0, 1) else (-inf, s)
+        if D in (0, 2):
+            out[k] = _box_mask(grid, l0, l1, lo, hi)
+        else:
+            out[k] = _box_mask(grid, lo, hi, l0, l1)
+    return out
+
+
+def eval_program(tree, scene: Scene, size, grid: Grid) -> np.ndarray:
+    op = tree[0]
+    if op == "and":
+        return eval_program(tree[1], scene, size, grid) & eval_program(tree[2], scene, size, grid)
+    if op == "or":
+        return eval_program(tree[1], scene, size, grid) | eval_program(tree[2], scene, size, grid)
+    b = resolve_ref(scene, tree[1])
+    if op == "attach":
+        D = (b.k + DIR_OFFSET[tree[2]]) % 4
+        return _band_leaf(grid, b, D, size, lambda e: (-(0.15 * e), ATTACH_A))
+    if op == "reachable_by_arm":
+        if not b.holds_humans:
+            raise ProgramCheckError("reachable_by_arm: reference does not hold humans")
+        D = (b.k + DIR_OFFSET[tree[2]]) % 4
+        return _band_leaf(grid, b, D, size, lambda e: (REACH_R0, REACH_R1))
+    if op == "align":
+        out = np.zeros((4, grid.H, grid.W), dtype=bool)
+        out[b.k] = True
+        return out
+    if op == "face":
+        return _face_leaf(grid, b)
+    raise ValueError(f"bad node {op!r}")
+
+
+# --------------------------------------------------------------------------
+# whole execution
+
+
+def check_size(size):
+    if len(size) != 2:
+        raise PlacerError("size: expected [w, d]")
+    w, d = float(size[0]), float(size[1])
+    if not (math.isfinite(w) and math.isfinite(d) and w > 0 and d > 0):
+        raise PlacerError(f"size: must be positive and finite, got {list(size)!r}")
+    return (w, d)
+
+
+def execute(scene, program, size, categories: dict | None = None, resolution: float = DEFAULT_RESOLUTION,
+            t: float = DEFAULT_TOLERANCE, category: str | None = None, valid: np.ndarray | None = None):
+    """Program AND validity -> bool [4, H, W]. `scene` is a dict or Scene,
+    `program` text or tree. `valid` may pass a cached validity mask."""
+    categories = categories or {}
+    if category is not None and categories and category not in categories:
+        raise PlacerError(f"--object: unknown category {category!r}")
+    if category == "door":
+        raise PlacerError("--object: a door is never the object to place")
+    size = check_size(size)
+    sc = scene if isinstance(scene, Scene) else load_scene(scene, categories)
+    tree = parse_program(program) if isinstance(program, str) else program
+    check_program(tree, sc)
+    grid = make_grid(sc, resolution)
+    if valid is None:
+        valid = validity(sc, size, grid, t)
+    return eval_program(tree, sc, size, grid) & valid
+
+
+# --------------------------------------------------------------------------
+# random programs
+
+
+def random_leaf(scene: Scene, rng: random.Random):
+    walls = [("wall", i) for i in range(len(scene.walls))]
+    doors = [("obj", i) for i, o in enumerate(scene.objects) if o.kind == "door"]
+    furn = [("obj", i) for i, o in enumerate(scene.objects) if o.kind != "door"]
+    human = [("obj", i) for i, o in enumerate(scene.objects) if o.holds_humans]
+    op = rng.choice(LEAVES)
+    if op == "reachable_by_arm" and not human:
+        op = rng.choice(("attach", "align", "face"))
+    if op == "reachable_by_arm":
+        return (op, rng.choice(human), rng.choice(DIRS))
+    pools = [p for p in (walls, doors, furn) if p]
+    ref = rng.choice(rng.choice(pools))
+    if op == "attach":
+        return (op, ref, rng.choice(DIRS))
+    return (op, ref)
+
+
+def random_program(scene: Scene, rng, max_depth: int = 4, leaf_p: float = 0.35):
+    """Seeded random well-formed program tree for `scene` (a loaded Scene).
+    `rng` is a random.Random (or an int seed). A leaf has depth 1."""
+    if not isinstance(rng, random.Random):
+        rng = random.Random(rng)
+
+    def gen(depth_left):
+        if depth_left <= 1 or rng.random() < leaf_p:
+            return random_leaf(scene, rng)
+        return (rng.choice(("and", "or")), gen(depth_left - 1), gen(depth_left - 1))
+
+    return gen(max_depth)
