@@ -1,1 +1,52 @@
-fn main() {}
+//! `placer`: the command line. Argument parsing and dispatch only; the work
+//! lives in the crates under `crates/`. Every failure is printed once, on one
+//! line, and exits with status 2.
+
+mod args;
+mod bench;
+mod exec;
+mod output;
+
+use std::process::ExitCode;
+
+use clap::Parser;
+
+fn main() -> ExitCode {
+    let cli = match args::Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            use clap::error::ErrorKind;
+            if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
+                print!("{e}");
+                return ExitCode::SUCCESS;
+            }
+            // clap's message spans lines (what is wrong, then usage); keep the
+            // part before the usage, on one line.
+            let text = e.to_string();
+            let what: Vec<&str> = text
+                .lines()
+                .map(str::trim)
+                .take_while(|l| !l.starts_with("Usage:") && !l.starts_with("For more information"))
+                .filter(|l| !l.is_empty())
+                .collect();
+            eprintln!("placer: error: {}", what.join(" ").trim_start_matches("error: "));
+            return ExitCode::from(2);
+        }
+    };
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            let message = format!("{e:#}").replace('\n', " ");
+            eprintln!("placer: error: {message}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn run(cli: args::Cli) -> anyhow::Result<()> {
+    match cli.command {
+        args::Command::Exec(a) => exec::exec(a),
+        args::Command::ExecBatch(a) => exec::exec_batch(a),
+        args::Command::Bench(a) => bench::bench(a),
+    }
+}

@@ -11,12 +11,8 @@ use crate::mask::Mask;
 
 #[derive(Debug, Error)]
 pub enum NpyError {
-    #[error("{path}: {source}")]
-    Io {
-        path: String,
-        #[source]
-        source: std::io::Error,
-    },
+    #[error("{path}: {error}")]
+    Io { path: String, error: std::io::Error },
     #[error("{path}: not a mask .npy: {message}")]
     Format { path: String, message: String },
 }
@@ -64,16 +60,16 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
 }
 
 pub fn write_mask_npy(path: &Path, mask: &Mask) -> Result<(), NpyError> {
-    write_atomically(path, &mask_to_npy_bytes(mask)).map_err(|source| NpyError::Io {
+    write_atomically(path, &mask_to_npy_bytes(mask)).map_err(|error| NpyError::Io {
         path: path.display().to_string(),
-        source,
+        error,
     })
 }
 
 pub fn read_mask_npy(path: &Path) -> Result<Mask, NpyError> {
-    let bytes = std::fs::read(path).map_err(|source| NpyError::Io {
+    let bytes = std::fs::read(path).map_err(|error| NpyError::Io {
         path: path.display().to_string(),
-        source,
+        error,
     })?;
     let fail = |message: &str| NpyError::Format {
         path: path.display().to_string(),

@@ -5,12 +5,8 @@ use thiserror::Error;
 
 #[derive(Debug, Error)]
 pub enum SceneError {
-    #[error("{path}: {source}")]
-    Io {
-        path: String,
-        #[source]
-        source: std::io::Error,
-    },
+    #[error("{path}: {error}")]
+    Io { path: String, error: std::io::Error },
     #[error("{origin}: malformed JSON: {message}")]
     Json { origin: String, message: String },
     #[error("{origin}: {field}: {message}")]

@@ -167,9 +167,9 @@ pub fn scene_from_value(value: serde_json::Value, origin: &str) -> Result<Scene,
 }
 
 fn read_text(path: &Path) -> Result<String, SceneError> {
-    std::fs::read_to_string(path).map_err(|source| SceneError::Io {
+    std::fs::read_to_string(path).map_err(|error| SceneError::Io {
         path: path.display().to_string(),
-        source,
+        error,
     })
 }
 
