@@ -254,6 +254,8 @@ def load_scene(d: dict, categories: dict | None = None) -> Scene:
         cx = _finite(cx, f"objects[{i}].position[0]")
         cy = _finite(cy, f"objects[{i}].position[1]")
         h = _finite(h, f"objects[{i}].heading")
+        if not (w > 0 and dd > 0):
+            raise SceneError(f"objects[{i}].size: sizes must be positive, got {[w, dd]}")
         k, x0, x1, y0, y1 = snapped_box(cx, cy, w, dd, h)
         kind = "door" if cat == "door" else "object"
         objects.append(RefBox(kind, k, x0, x1, y0, y1, holds_humans_of(o, categories), cat))
@@ -352,7 +354,7 @@ def validity(scene: Scene, size, grid: Grid, t: float = DEFAULT_TOLERANCE) -> np
 # --------------------------------------------------------------------------
 # program text
 
-_TOKEN = re.compile(r"\s*(?:([a-z_]+)|([0-9]+)|([(),]))")
+_TOKEN = re.compile(r"\s*(?:([a-z_]+[0-9]*)|([0-9]+)|([(),]))")  # wallN / objN are one token
 
 
 def _tokenize(text: str):
@@ -434,10 +436,10 @@ class _Parser:
 
     def ref(self):
         t = self.expect("id", "reference")
-        if t[1] not in ("wall", "obj"):
+        m = re.fullmatch(r"(wall|obj)([0-9]+)", t[1])
+        if not m:
             raise ProgramParseError(f"expected wallN or objN, found {t[1]!r}", t[2])
-        n = self.expect("int", "index")
-        return (t[1], int(n[1]))
+        return (m.group(1), int(m.group(2)))
 
 
 def parse_program(text: str):
@@ -584,8 +586,6 @@ def execute(scene, program, size, categories: dict | None = None, resolution: fl
     categories = categories or {}
     if category is not None and categories and category not in categories:
         raise PlacerError(f"--object: unknown category {category!r}")
-    if category == "door":
-        raise PlacerError("--object: a door is never the object to place")
     size = check_size(size)
     sc = scene if isinstance(scene, Scene) else load_scene(scene, categories)
     tree = parse_program(program) if isinstance(program, str) else program

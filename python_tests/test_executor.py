@@ -40,7 +40,7 @@ def describe(where, program, diff, grid=None, k_i_j=None):
     s = f"scene {where}: program {program}: {diff}"
     if grid is not None and k_i_j is not None:
         k, i, j = k_i_j
-        s += f" (cell centre x={grid.xc[j]!r}, y={grid.yc[i]!r})"
+        s += f" (cell centre x={float(grid.xc[j])!r}, y={float(grid.yc[i])!r})"
     return s
 
 

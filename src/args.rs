@@ -5,7 +5,11 @@ use std::path::PathBuf;
 use clap::{Args, Parser, Subcommand};
 
 #[derive(Parser)]
-#[command(name = "placer", version, about = "Learns where an object can go in a room.")]
+#[command(
+    name = "placer",
+    version,
+    about = "Learns where an object can go in a room."
+)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
@@ -17,8 +21,72 @@ pub enum Command {
     Exec(ExecArgs),
     /// Execute many (scene, query, program) jobs from a JSON-lines file.
     ExecBatch(ExecBatchArgs),
+    /// Extract naive single-placement programs for every training pair.
+    Extract(ExtractArgs),
+    /// Score a predictor on evaluation pairs (or leave-one-out on real rooms).
+    Eval(EvalArgs),
     /// Print speed figures.
     Bench(BenchArgs),
+}
+
+/// Where training data comes from.
+#[derive(Args, Clone)]
+pub struct DataArgs {
+    /// Dataset folder (or a folder of scene files); default: the embedded sample.
+    #[arg(long)]
+    pub data: Option<PathBuf>,
+    /// Fraction of training scenes to use (seeded).
+    #[arg(long, default_value_t = 1.0)]
+    pub train_fraction: f64,
+    /// What to do with a JSON line that does not parse.
+    #[arg(long, value_enum, default_value_t = BadLinesArg::Stop)]
+    pub bad_lines: BadLinesArg,
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, PartialEq, Eq)]
+pub enum BadLinesArg {
+    Stop,
+    Skip,
+}
+
+#[derive(Args)]
+pub struct ExtractArgs {
+    #[command(flatten)]
+    pub data: DataArgs,
+    /// Program cache (JSON lines: pair id and program text).
+    #[arg(long, default_value = "runs/naive-programs.jsonl")]
+    pub out: PathBuf,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, PartialEq, Eq, Debug)]
+pub enum PredictorArg {
+    /// Every cell where the query fits.
+    Free,
+    /// The naive program of the pair's own original placement.
+    Naive,
+}
+
+#[derive(Args)]
+pub struct EvalArgs {
+    /// Folder of placer-pair/1 files; default: the embedded val pairs.
+    #[arg(long)]
+    pub pairs: Option<PathBuf>,
+    /// Leave-one-out on a JSON-lines file of real rooms instead of pairs.
+    #[arg(long)]
+    pub leave_one_out: Option<PathBuf>,
+    #[arg(long, value_enum, default_value_t = PredictorArg::Naive)]
+    pub predictor: PredictorArg,
+    /// Metric tolerance t, metres.
+    #[arg(long, default_value_t = 0.10)]
+    pub tolerance: f64,
+    #[command(flatten)]
+    pub grid: GridArgs,
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// What every command that builds masks shares.

@@ -32,12 +32,16 @@ struct BenchProgram {
 }
 
 fn read_lines<T: serde::de::DeserializeOwned>(path: &Path) -> Result<Vec<T>> {
-    let file = std::fs::File::open(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let file =
+        std::fs::File::open(path).with_context(|| format!("cannot read {}", path.display()))?;
     let mut out = Vec::new();
     for (n, line) in std::io::BufReader::new(file).lines().enumerate() {
         let line = line?;
         if !line.trim().is_empty() {
-            out.push(serde_json::from_str(&line).with_context(|| format!("{}:{}", path.display(), n + 1))?);
+            out.push(
+                serde_json::from_str(&line)
+                    .with_context(|| format!("{}:{}", path.display(), n + 1))?,
+            );
         }
     }
     Ok(out)
@@ -63,7 +67,9 @@ fn bench_exec(set: &Path, repeats: usize, json: bool) -> Result<()> {
     }
     let mut jobs: Vec<(&ExecContext, Program)> = Vec::new();
     for p in &programs {
-        let ctx = contexts.get(&p.scene).with_context(|| format!("program names unknown scene {}", p.scene))?;
+        let ctx = contexts
+            .get(&p.scene)
+            .with_context(|| format!("program names unknown scene {}", p.scene))?;
         let program = parse_program(&p.program)?;
         ctx.check(&program).with_context(|| p.program.clone())?;
         jobs.push((ctx, program));

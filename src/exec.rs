@@ -43,7 +43,8 @@ pub fn query_size(table: &CategoryTable, category: &str, size: Option<&[f64]>) -
 pub fn program_arg(arg: &str) -> Result<Program> {
     let (text, origin) = match arg.strip_prefix('@') {
         Some(path) => (
-            std::fs::read_to_string(path).with_context(|| format!("cannot read program file {path}"))?,
+            std::fs::read_to_string(path)
+                .with_context(|| format!("cannot read program file {path}"))?,
             path.to_string(),
         ),
         None => (arg.to_string(), "--program".to_string()),
@@ -70,8 +71,14 @@ pub fn exec(args: ExecArgs) -> Result<()> {
     let scene = read_scene(&args.scene)?;
     let size = query_size(&table, &args.object, args.size.as_deref())?;
     let program = program_arg(&args.program)?;
-    let ctx = ExecContext::new(&scene, &table, size, args.grid.resolution, validity_config(&args.grid)?)
-        .with_context(|| args.scene.display().to_string())?;
+    let ctx = ExecContext::new(
+        &scene,
+        &table,
+        size,
+        args.grid.resolution,
+        validity_config(&args.grid)?,
+    )
+    .with_context(|| args.scene.display().to_string())?;
     let mask = ctx.execute(&program).with_context(|| program.to_string())?;
     let mut files: Vec<(&Path, Vec<u8>)> = Vec::new();
     if let Some(out) = &args.out {
@@ -117,8 +124,10 @@ fn job_scene(value: serde_json::Value, base: &Path, origin: &str) -> Result<Scen
 pub fn exec_batch(args: ExecBatchArgs) -> Result<()> {
     let table = categories(&args.grid)?;
     let config = validity_config(&args.grid)?;
-    let file = std::fs::File::open(&args.jobs).with_context(|| format!("cannot read {}", args.jobs.display()))?;
-    std::fs::create_dir_all(&args.out_dir).with_context(|| format!("cannot create {}", args.out_dir.display()))?;
+    let file = std::fs::File::open(&args.jobs)
+        .with_context(|| format!("cannot read {}", args.jobs.display()))?;
+    std::fs::create_dir_all(&args.out_dir)
+        .with_context(|| format!("cannot create {}", args.out_dir.display()))?;
     let base = args.jobs.parent().unwrap_or(Path::new(".")).to_path_buf();
     let mut done = 0usize;
     for (n, line) in std::io::BufReader::new(file).lines().enumerate() {
@@ -127,15 +136,20 @@ pub fn exec_batch(args: ExecBatchArgs) -> Result<()> {
         if line.trim().is_empty() {
             continue;
         }
-        let job: Job = serde_json::from_str(&line).with_context(|| format!("{origin}: malformed job"))?;
+        let job: Job =
+            serde_json::from_str(&line).with_context(|| format!("{origin}: malformed job"))?;
         if job.id.is_empty() || job.id.contains(['/', '\\']) || job.id.starts_with('.') {
             bail!("{origin}: id '{}' is not a plain file name", job.id);
         }
         let scene = job_scene(job.scene, &base, &origin)?;
-        let size = query_size(&table, &job.object, job.size.as_deref()).with_context(|| origin.clone())?;
+        let size =
+            query_size(&table, &job.object, job.size.as_deref()).with_context(|| origin.clone())?;
         let program = parse_program(job.program.trim()).with_context(|| origin.clone())?;
-        let ctx = ExecContext::new(&scene, &table, size, args.grid.resolution, config).with_context(|| origin.clone())?;
-        let mask = ctx.execute(&program).with_context(|| format!("{origin}: {program}"))?;
+        let ctx = ExecContext::new(&scene, &table, size, args.grid.resolution, config)
+            .with_context(|| origin.clone())?;
+        let mask = ctx
+            .execute(&program)
+            .with_context(|| format!("{origin}: {program}"))?;
         let path: PathBuf = args.out_dir.join(format!("{}.npy", job.id));
         write_all_or_nothing(&[(&path, mask_to_npy_bytes(&mask))])?;
         done += 1;

@@ -4,6 +4,7 @@
 
 mod args;
 mod bench;
+mod data;
 mod exec;
 mod output;
 
@@ -29,7 +30,10 @@ fn main() -> ExitCode {
                 .take_while(|l| !l.starts_with("Usage:") && !l.starts_with("For more information"))
                 .filter(|l| !l.is_empty())
                 .collect();
-            eprintln!("placer: error: {}", what.join(" ").trim_start_matches("error: "));
+            eprintln!(
+                "placer: error: {}",
+                what.join(" ").trim_start_matches("error: ")
+            );
             return ExitCode::from(2);
         }
     };
@@ -47,6 +51,8 @@ fn run(cli: args::Cli) -> anyhow::Result<()> {
     match cli.command {
         args::Command::Exec(a) => exec::exec(a),
         args::Command::ExecBatch(a) => exec::exec_batch(a),
+        args::Command::Extract(a) => data::extract(a),
+        args::Command::Eval(a) => data::eval(a),
         args::Command::Bench(a) => bench::bench(a),
     }
 }

@@ -229,19 +229,14 @@ impl ExecContext {
         }
     }
 
-    /// Fills the band of gaps `[g0, g1]` off side d of `b`, for orientation k.
-    fn fill_gap_band(
-        &self,
-        out: &mut Mask,
-        k: usize,
-        b: &AxisBox,
-        d: usize,
-        gaps: impl Fn(f64) -> (f64, f64),
-    ) {
+    /// The band of gaps `[g0, g1]` off side d of `b` for orientation k, as
+    /// (x band, y band) of centres. A NaN `g0` stands for the attach sink,
+    /// `-(0.15 * e)`, which depends on the query's extent `e`.
+    fn gap_band(&self, k: usize, b: &AxisBox, d: usize, g0: f64, g1: f64) -> (Band, Band) {
         let (s, lateral) = Self::side(b, d);
         let (qx, qy) = self.half[k];
         let e = if d % 2 == 0 { qy } else { qx };
-        let (g0, g1) = gaps(e);
+        let g0 = if g0.is_nan() { -(ATTACH_SINK * e) } else { g0 };
         let normal = if d <= 1 {
             Band {
                 lo: (s + e) + g0,
@@ -254,15 +249,15 @@ impl ExecContext {
             }
         };
         if d % 2 == 0 {
-            self.fill(out, k, lateral, normal);
+            (lateral, normal)
         } else {
-            self.fill(out, k, normal, lateral);
+            (normal, lateral)
         }
     }
 
-    /// The leaf's mask before validity. The constraint must have been checked.
-    pub fn constraint_mask_into(&self, c: &Constraint, out: &mut Mask) {
-        out.clear();
+    /// Calls `emit(k, x band, y band)` for each box of the leaf's region.
+    /// The constraint must have been checked.
+    fn leaf_region(&self, c: &Constraint, mut emit: impl FnMut(usize, Band, Band)) {
         let r = self
             .reference(c.reference)
             .expect("constraint checked before execution");
@@ -274,17 +269,23 @@ impl ExecContext {
                     .quarter_turns()
                     .expect("side constraint checked");
                 let d = (r.orientation + turns) % 4;
+                let (g0, g1) = if c.kind == ConstraintKind::Attach {
+                    (f64::NAN, ATTACH_DISTANCE)
+                } else {
+                    (REACH_MIN, REACH_MAX)
+                };
                 for k in 0..4 {
-                    if c.kind == ConstraintKind::Attach {
-                        self.fill_gap_band(out, k, &b, d, |e| {
-                            (-(ATTACH_SINK * e), ATTACH_DISTANCE)
-                        });
-                    } else {
-                        self.fill_gap_band(out, k, &b, d, |_| (REACH_MIN, REACH_MAX));
-                    }
+                    let (x, y) = self.gap_band(k, &b, d, g0, g1);
+                    emit(k, x, y);
                 }
             }
-            ConstraintKind::Align => out.fill_orientation(r.orientation),
+            ConstraintKind::Align => {
+                let all = Band {
+                    lo: f64::NEG_INFINITY,
+                    hi: f64::INFINITY,
+                };
+                emit(r.orientation, all, all);
+            }
             ConstraintKind::Face => {
                 for k in 0..4 {
                     let d = (k + 2) % 4;
@@ -301,13 +302,41 @@ impl ExecContext {
                         }
                     };
                     if d % 2 == 0 {
-                        self.fill(out, k, lateral, normal);
+                        emit(k, lateral, normal);
                     } else {
-                        self.fill(out, k, normal, lateral);
+                        emit(k, normal, lateral);
                     }
                 }
             }
         }
+    }
+
+    /// The leaf's mask before validity. The constraint must have been checked.
+    pub fn constraint_mask_into(&self, c: &Constraint, out: &mut Mask) {
+        out.clear();
+        self.leaf_region(c, |k, x, y| self.fill(out, k, x, y));
+    }
+
+    /// Whether a continuous placement (centre, orientation k) lies in the
+    /// leaf's region: the same bands, tested on the point itself.
+    pub fn constraint_holds_at(&self, c: &Constraint, k: usize, x: f64, y: f64) -> bool {
+        let mut hit = false;
+        self.leaf_region(c, |kk, bx, by| {
+            hit |= kk == k && bx.lo <= x && x <= bx.hi && by.lo <= y && y <= by.hi;
+        });
+        hit
+    }
+
+    /// Snapped box and orientation of a reference (for extraction heuristics).
+    pub fn reference_box(&self, reference: Reference) -> Option<(AxisBox, usize)> {
+        self.reference(reference)
+            .ok()
+            .map(|r| (r.bbox, r.orientation))
+    }
+
+    /// Query half-extents `(qx, qy)` in orientation k.
+    pub fn query_half_extents(&self, k: usize) -> (f64, f64) {
+        self.half[k]
     }
 
     fn compute_validity(&self, scene: &Scene, config: ValidityConfig) -> Mask {

@@ -17,7 +17,10 @@ pub use exec::{
     DEFAULT_TOLERANCE, ExecContext, ExecError, Executor, ValidityConfig, allowed_directions,
 };
 pub use mask::Mask;
-pub use npy::{NpyError, mask_to_npy_bytes, read_mask_npy, write_atomically, write_mask_npy};
+pub use npy::{
+    NpyError, mask_to_npy_bytes, read_mask_npy, read_mask_npy_bytes, write_atomically,
+    write_mask_npy,
+};
 pub use program::{Constraint, ConstraintKind, Direction, Program, Reference};
 pub use text::{ParseError, parse_program};
 

@@ -71,8 +71,13 @@ pub fn read_mask_npy(path: &Path) -> Result<Mask, NpyError> {
         path: path.display().to_string(),
         error,
     })?;
+    read_mask_npy_bytes(&bytes, &path.display().to_string())
+}
+
+/// Parses `.npy` bytes; `origin` names them in errors.
+pub fn read_mask_npy_bytes(bytes: &[u8], origin: &str) -> Result<Mask, NpyError> {
     let fail = |message: &str| NpyError::Format {
-        path: path.display().to_string(),
+        path: origin.to_string(),
         message: message.to_string(),
     };
     if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {

@@ -1,28 +1,27 @@
 //! smoke
-use burn::nn::{Linear, LinearConfig};
-use burn::optim::{AdamConfig, GradientsParams};
 use burn::prelude::*;
-
-#[derive(Module, Debug)]
-pub struct Tiny {
-    l: Linear,
-}
-
 #[test]
 fn smoke() {
-    let device = Device::flex().autodiff();
-    device.seed(1);
-    let mut m = Tiny {
-        l: LinearConfig::new(4, 2).init(&device),
-    };
-    let mut opt = AdamConfig::new().init();
-    for _ in 0..3 {
-        let x = Tensor::<2>::ones([3, 4], &device);
-        let y = m.l.forward(x);
-        let loss = y.powi_scalar(2).mean();
-        println!("{}", loss.clone().into_scalar::<f32>());
-        let g = loss.backward();
-        let gp = GradientsParams::from_grads(g, &m);
-        m = opt.step(1e-2, m, gp);
-    }
+    let device = Device::flex();
+    let a = Tensor::<4>::ones([2, 3, 4, 5], &device);
+    let b = Tensor::<4>::ones([2, 1, 1, 5], &device);
+    let c = a.clone() + b;
+    println!("add {:?}", c.dims());
+    let m = Tensor::<4>::ones([2, 1, 5, 6], &device);
+    let r = a.clone().matmul(m);
+    println!("mm {:?}", r.dims());
+    let mask = Tensor::<4, Bool>::from_data(
+        TensorData::new(
+            vec![
+                true, false, true, false, true, false, true, false, true, true,
+            ],
+            [2, 1, 1, 5],
+        ),
+        &device,
+    );
+    let f = a.mask_fill(mask, -1e9);
+    println!("mf {:?}", f.dims());
+    let i = Tensor::<1, Int>::from_data(TensorData::new(vec![1i64, 2], [2]), &device);
+    let v: Vec<i64> = i.into_data().to_vec().unwrap();
+    println!("{v:?}");
 }

@@ -67,7 +67,11 @@ pub fn render_png(scene: &Scene, grid: &Grid, mask: Option<&Mask>) -> Vec<u8> {
         for px in 0..width {
             let x = grid.xmin + (px as f64 + 0.5 - MARGIN_PX as f64) / px_per_m;
             let y = grid.ymin + ((height - MARGIN_PX) as f64 - py as f64 - 0.5) / px_per_m;
-            let c = if scene.floor().contains(x, y) { FLOOR } else { OUTSIDE };
+            let c = if scene.floor().contains(x, y) {
+                FLOOR
+            } else {
+                OUTSIDE
+            };
             canvas.put(px as i64, py as i64, c);
         }
     }
@@ -105,7 +109,12 @@ pub fn render_png(scene: &Scene, grid: &Grid, mask: Option<&Mask>) -> Vec<u8> {
                 o.position[1] + sr * hw * right.1 + sf * hd * front.1,
             )
         };
-        let corners = [corner(-1.0, -1.0), corner(1.0, -1.0), corner(1.0, 1.0), corner(-1.0, 1.0)];
+        let corners = [
+            corner(-1.0, -1.0),
+            corner(1.0, -1.0),
+            corner(1.0, 1.0),
+            corner(-1.0, 1.0),
+        ];
         let colour = if o.is_door() { DOOR } else { FURNITURE };
         for c in 0..4 {
             canvas.line(corners[c], corners[(c + 1) % 4], colour);
@@ -123,8 +132,12 @@ fn encode(canvas: &Canvas) -> Vec<u8> {
         let mut encoder = png::Encoder::new(&mut out, canvas.width as u32, canvas.height as u32);
         encoder.set_color(png::ColorType::Rgb);
         encoder.set_depth(png::BitDepth::Eight);
-        let mut writer = encoder.write_header().expect("writing to a Vec cannot fail");
-        writer.write_image_data(&canvas.pixels).expect("buffer matches the header");
+        let mut writer = encoder
+            .write_header()
+            .expect("writing to a Vec cannot fail");
+        writer
+            .write_image_data(&canvas.pixels)
+            .expect("buffer matches the header");
     }
     out
 }
@@ -142,7 +155,14 @@ mod tests {
             "t",
         )
         .unwrap();
-        let ctx = ExecContext::new(&scene, &CategoryTable::embedded(), [0.5, 0.5], 0.05, ValidityConfig::default()).unwrap();
+        let ctx = ExecContext::new(
+            &scene,
+            &CategoryTable::embedded(),
+            [0.5, 0.5],
+            0.05,
+            ValidityConfig::default(),
+        )
+        .unwrap();
         let mask = ctx.execute(&parse_program("face(obj0)").unwrap()).unwrap();
         let bytes = render_png(&scene, ctx.grid(), Some(&mask));
         let decoder = png::Decoder::new(std::io::Cursor::new(bytes));

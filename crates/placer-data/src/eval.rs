@@ -1,0 +1,255 @@
+//! Scoring predictors: on evaluation pairs (the metric per room type) and by
+//! leave-one-out on real rooms (hit rate and predicted area).
+
+use std::collections::BTreeMap;
+
+use placer_dsl::{ExecContext, Mask};
+use placer_scene::{CategoryTable, Placement, Query, Scene};
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::dataset::EvalPair;
+use crate::error::DataError;
+use crate::extract::{ExtractConfig, mask_hits, naive_program};
+use crate::metric::{Scores, score};
+
+/// What a predictor sees: the partial scene, the query and the executor
+/// context on the pair's grid. `original` is there only for the
+/// single-placement reference predictor.
+pub struct PredictTask<'a> {
+    pub scene: &'a Scene,
+    pub query: &'a Query,
+    pub ctx: &'a ExecContext,
+    pub categories: &'a CategoryTable,
+    pub original: Placement,
+}
+
+pub trait Predictor: Sync {
+    fn name(&self) -> &str;
+    fn predict(&self, task: &PredictTask) -> Result<Mask, DataError>;
+}
+
+/// Every cell where the query fits.
+pub struct FreePredictor;
+
+impl Predictor for FreePredictor {
+    fn name(&self) -> &str {
+        "free"
+    }
+
+    fn predict(&self, task: &PredictTask) -> Result<Mask, DataError> {
+        Ok(task.ctx.validity().clone())
+    }
+}
+
+/// The naive program of the pair's own original placement.
+pub struct NaivePredictor(pub ExtractConfig);
+
+impl Predictor for NaivePredictor {
+    fn name(&self) -> &str {
+        "naive"
+    }
+
+    fn predict(&self, task: &PredictTask) -> Result<Mask, DataError> {
+        Ok(naive_program(task.ctx, task.scene, task.original, &self.0)
+            .map(|e| e.mask)
+            .unwrap_or_else(|| Mask::empty(task.ctx.grid().width, task.ctx.grid().height)))
+    }
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct EvalRow {
+    pub room_type: String,
+    pub pairs: usize,
+    #[serde(flatten)]
+    pub scores: Scores,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct EvalTable {
+    pub predictor: String,
+    pub tolerance: f64,
+    pub rows: Vec<EvalRow>,
+    /// Per pair, in input order: (id, scores).
+    #[serde(skip)]
+    pub per_pair: Vec<(String, Scores)>,
+}
+
+impl EvalTable {
+    pub fn all(&self) -> &EvalRow {
+        self.rows.last().expect("the table ends with the 'all' row")
+    }
+
+    pub fn render(&self) -> String {
+        let mut s = format!(
+            "{:<12} {:>5} {:>9} {:>7} {:>7} {:>6} {:>11}\n",
+            "room type", "pairs", "precision", "recall", "F1", "hit", "oriented F1"
+        );
+        for r in &self.rows {
+            s += &format!(
+                "{:<12} {:>5} {:>9.3} {:>7.3} {:>7.3} {:>6.3} {:>11.3}\n",
+                r.room_type,
+                r.pairs,
+                r.scores.precision,
+                r.scores.recall,
+                r.scores.f1,
+                r.scores.hit,
+                r.scores.oriented_f1
+            );
+        }
+        s
+    }
+}
+
+pub fn evaluate(
+    pairs: &[EvalPair],
+    predictor: &dyn Predictor,
+    categories: &CategoryTable,
+    config: &ExtractConfig,
+    tolerance: f64,
+) -> Result<EvalTable, DataError> {
+    let per_pair: Vec<(String, String, Scores)> = pairs
+        .par_iter()
+        .map(|p| {
+            let pair = &p.pair;
+            let ctx = ExecContext::new(
+                &pair.scene,
+                categories,
+                pair.query.size,
+                pair.resolution,
+                config.validity,
+            )?;
+            let task = PredictTask {
+                scene: &pair.scene,
+                query: &pair.query,
+                ctx: &ctx,
+                categories,
+                original: pair.original,
+            };
+            let predicted = predictor.predict(&task)?;
+            let s = score(&predicted, &p.truth, ctx.grid(), &pair.original, tolerance);
+            Ok((pair.id.clone(), pair.scene.room_type.clone(), s))
+        })
+        .collect::<Result<_, DataError>>()?;
+    let mut by_type: BTreeMap<String, Vec<Scores>> = BTreeMap::new();
+    for (_, t, s) in &per_pair {
+        by_type.entry(t.clone()).or_default().push(*s);
+    }
+    let mut rows: Vec<EvalRow> = by_type
+        .into_iter()
+        .map(|(room_type, s)| EvalRow {
+            room_type,
+            pairs: s.len(),
+            scores: Scores::mean(&s),
+        })
+        .collect();
+    let all: Vec<Scores> = per_pair.iter().map(|p| p.2).collect();
+    rows.push(EvalRow {
+        room_type: "all".into(),
+        pairs: all.len(),
+        scores: Scores::mean(&all),
+    });
+    Ok(EvalTable {
+        predictor: predictor.name().to_string(),
+        tolerance,
+        rows,
+        per_pair: per_pair.into_iter().map(|(id, _, s)| (id, s)).collect(),
+    })
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct LooReport {
+    pub predictor: String,
+    pub scenes: usize,
+    pub objects: usize,
+    /// Fraction of removed objects with a predicted cell within the tolerance.
+    pub hit: f64,
+    /// Mean predicted cells over collision-free cells (collapsed).
+    pub area_fraction: f64,
+    pub per_room_type: BTreeMap<String, (usize, f64, f64)>,
+}
+
+/// Removes each furniture object of a known category in turn, predicts it
+/// back into the rest of its room, and reports hit rate and predicted area.
+pub fn leave_one_out(
+    scenes: &[Scene],
+    predictor: &dyn Predictor,
+    categories: &CategoryTable,
+    config: &ExtractConfig,
+    tolerance: f64,
+) -> Result<LooReport, DataError> {
+    let tasks: Vec<(usize, usize)> = scenes
+        .iter()
+        .enumerate()
+        .flat_map(|(s, scene)| {
+            scene
+                .objects
+                .iter()
+                .enumerate()
+                .filter(|(_, o)| !o.is_door() && categories.get(&o.category).is_some())
+                .map(move |(i, _)| (s, i))
+        })
+        .collect();
+    let results: Vec<(String, bool, f64)> = tasks
+        .par_iter()
+        .map(|&(s, i)| {
+            let full = &scenes[s];
+            let o = &full.objects[i];
+            let mut rest = full.clone();
+            rest.objects.remove(i);
+            let query = Query {
+                category: o.category.clone(),
+                size: o.size,
+                holds_humans: o.holds_humans,
+            };
+            let ctx = ExecContext::new(
+                &rest,
+                categories,
+                o.size,
+                config.resolution,
+                config.validity,
+            )?;
+            let original = Placement {
+                position: o.position,
+                heading: o.heading,
+            };
+            let task = PredictTask {
+                scene: &rest,
+                query: &query,
+                ctx: &ctx,
+                categories,
+                original,
+            };
+            let predicted = predictor.predict(&task)?;
+            let hit = mask_hits(&predicted, ctx.grid(), o.position, tolerance, None);
+            let free = ctx.validity().collapsed().iter().filter(|&&c| c).count();
+            let cells = predicted.collapsed().iter().filter(|&&c| c).count();
+            let area = if free == 0 {
+                0.0
+            } else {
+                cells as f64 / free as f64
+            };
+            Ok((full.room_type.clone(), hit, area))
+        })
+        .collect::<Result<_, DataError>>()?;
+    let n = results.len().max(1) as f64;
+    let mut per: BTreeMap<String, (usize, f64, f64)> = BTreeMap::new();
+    for (t, hit, area) in &results {
+        let e = per.entry(t.clone()).or_default();
+        e.0 += 1;
+        e.1 += *hit as u8 as f64;
+        e.2 += area;
+    }
+    for e in per.values_mut() {
+        e.1 /= e.0 as f64;
+        e.2 /= e.0 as f64;
+    }
+    Ok(LooReport {
+        predictor: predictor.name().to_string(),
+        scenes: scenes.len(),
+        objects: results.len(),
+        hit: results.iter().filter(|r| r.1).count() as f64 / n,
+        area_fraction: results.iter().map(|r| r.2).sum::<f64>() / n,
+        per_room_type: per,
+    })
+}

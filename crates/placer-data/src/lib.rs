@@ -1,0 +1,26 @@
+//! Data for learning placement programs: dataset folders (and the small
+//! sample embedded in the binary), training pairs in placement order, the
+//! naive program extraction of the paper's appendix, and the
+//! location-distribution metric of `shared/spec/evaluation.md` with its
+//! evaluation and leave-one-out drivers.
+
+mod dataset;
+mod embedded;
+mod error;
+mod eval;
+mod extract;
+mod metric;
+mod pairs;
+mod rng;
+
+pub use dataset::{BadLines, Dataset, EvalPair, load_dataset, load_pairs, read_scenes_jsonl};
+pub use embedded::{embedded_dataset, embedded_pairs};
+pub use error::DataError;
+pub use eval::{
+    EvalRow, EvalTable, FreePredictor, LooReport, NaivePredictor, PredictTask, Predictor, evaluate,
+    leave_one_out,
+};
+pub use extract::{ExtractConfig, Extraction, has_major_collision, mask_hits, naive_program};
+pub use metric::{Scores, score};
+pub use pairs::{TrainingPair, training_pairs};
+pub use rng::Rng;
