@@ -31,6 +31,9 @@ pub fn validity_config(grid: &GridArgs) -> Result<ValidityConfig> {
 
 /// The query's size: `--size W D` when given (checked), else the category mean.
 pub fn query_size(table: &CategoryTable, category: &str, size: Option<&[f64]>) -> Result<[f64; 2]> {
+    if category == "door" {
+        bail!("--object: doors are architecture, never the object to place");
+    }
     let known = table.require(category).with_context(|| "--object")?;
     match size {
         None => Ok(known.mean_size),

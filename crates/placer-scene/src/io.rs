@@ -67,7 +67,7 @@ struct RawCategories {
 
 fn from_json<T: DeserializeOwned>(text: &str, origin: &str) -> Result<T, SceneError> {
     let de = &mut serde_json::Deserializer::from_str(text);
-    serde_path_to_error::deserialize(de).map_err(|e| {
+    let value: T = serde_path_to_error::deserialize(&mut *de).map_err(|e| {
         let path = e.path().to_string();
         let inner = e.into_inner();
         let message = if path == "." || path.is_empty() {
@@ -79,7 +79,13 @@ fn from_json<T: DeserializeOwned>(text: &str, origin: &str) -> Result<T, SceneEr
             origin: origin.to_string(),
             message,
         }
-    })
+    })?;
+    // Anything after the first value is malformed input too.
+    de.end().map_err(|e| SceneError::Json {
+        origin: origin.to_string(),
+        message: format!("trailing characters after the JSON value: {e}"),
+    })?;
+    Ok(value)
 }
 
 fn check_format(found: &Option<String>, expected: &str, origin: &str) -> Result<(), SceneError> {
@@ -296,6 +302,7 @@ mod tests {
         let bowtie = ROOM.replace("[[0,0],[4,0],[4,3],[0,3]]", "[[0,0],[4,3],[4,0],[0,3]]");
         let e = parse_scene(&bowtie, "room.json").unwrap_err().to_string();
         assert!(e.contains("floor") && e.contains("not simple"), "{e}");
+        assert!(parse_scene(&format!("{ROOM} }}"), "room.json").is_err());
         let wrong = ROOM.replace("placer-scene/1", "placer-scene/9");
         assert!(
             parse_scene(&wrong, "room.json")
