@@ -33,7 +33,7 @@ impl Scores {
 
 /// Cell offsets within `radius` cells (centre to centre).
 fn disk(radius: f64) -> Vec<(isize, isize)> {
-    let r = radius.floor() as isize;
+    let r = (radius * radius + 1e-9).sqrt().floor() as isize;
     let r2 = radius * radius + 1e-9;
     let mut out = Vec::new();
     for di in -r..=r {

@@ -72,6 +72,20 @@ pub struct ExecContext {
     walls: Vec<ReferenceBox>,
     objects: Vec<ReferenceBox>,
     validity: Mask,
+    /// Per possible leaf (see `leaf_slot`), per orientation: its rectangle of cells.
+    leaf_spans: Vec<[Option<CellSpan>; 4]>,
+}
+
+/// attach × 4 sides, reachable_by_arm × 4 sides, align, face.
+const LEAVES_PER_REFERENCE: usize = 10;
+
+/// Inclusive rows `i0..=i1` and columns `j0..=j1`.
+#[derive(Clone, Copy, Debug)]
+struct CellSpan {
+    i0: usize,
+    i1: usize,
+    j0: usize,
+    j1: usize,
 }
 
 /// A closed interval of cell centres along one axis.
@@ -121,9 +135,63 @@ impl ExecContext {
             walls,
             objects,
             validity: Mask::empty(grid.width, grid.height),
+            leaf_spans: Vec::new(),
         };
         ctx.validity = ctx.compute_validity(scene, config);
+        ctx.leaf_spans = ctx.compute_leaf_spans();
         Ok(ctx)
+    }
+
+    /// Index of a (checked) constraint in `leaf_spans`.
+    fn leaf_slot(&self, c: &Constraint) -> usize {
+        let r = match c.reference {
+            Reference::Wall(i) => i,
+            Reference::Object(i) => self.walls.len() + i,
+        };
+        let code = match (c.kind, c.direction.quarter_turns()) {
+            (ConstraintKind::Attach, Some(t)) => t,
+            (ConstraintKind::ReachableByArm, Some(t)) => 4 + t,
+            (ConstraintKind::Align, _) => 8,
+            _ => 9,
+        };
+        r * LEAVES_PER_REFERENCE + code
+    }
+
+    /// The cell spans of every leaf this scene can hold, so executing a
+    /// program only looks them up.
+    fn compute_leaf_spans(&self) -> Vec<[Option<CellSpan>; 4]> {
+        let refs = (0..self.walls.len())
+            .map(Reference::Wall)
+            .chain((0..self.objects.len()).map(Reference::Object));
+        let mut out =
+            Vec::with_capacity((self.walls.len() + self.objects.len()) * LEAVES_PER_REFERENCE);
+        for r in refs {
+            let kinds = [
+                (ConstraintKind::Attach, Direction::SIDES),
+                (ConstraintKind::ReachableByArm, Direction::SIDES),
+            ];
+            let mut leaves: Vec<Constraint> = kinds
+                .iter()
+                .flat_map(|(k, ds)| ds.map(|d| Constraint::new(*k, r, d)))
+                .collect();
+            // Direction::SIDES is up, down, left, right; slots go by quarter turns.
+            leaves.sort_by_key(|c| (c.kind, c.direction.quarter_turns()));
+            leaves.push(Constraint::new(ConstraintKind::Align, r, Direction::Null));
+            leaves.push(Constraint::new(ConstraintKind::Face, r, Direction::Null));
+            for c in leaves {
+                let mut spans = [None; 4];
+                self.leaf_region(&c, |k, x, y| {
+                    if let (Some((j0, j1)), Some((i0, i1))) =
+                        (self.column_span(x), self.row_span(y))
+                    {
+                        spans[k] = Some(CellSpan { i0, i1, j0, j1 });
+                    }
+                });
+                debug_assert_eq!(out.len(), self.leaf_slot(&c));
+                out.push(spans);
+            }
+        }
+        out
     }
 
     pub fn grid(&self) -> &Grid {
@@ -197,8 +265,33 @@ impl ExecContext {
     pub fn executor(&self) -> Executor<'_> {
         Executor {
             ctx: self,
-            pool: Vec::new(),
+            leaves: Vec::new(),
+            rows: Vec::new(),
+            cols: Vec::new(),
+            ops: Vec::new(),
+            stack: Vec::new(),
+            breaks: Vec::new(),
         }
+    }
+
+    /// The plain evaluation (one full mask per tree node), kept to check the
+    /// row-run executor against.
+    #[cfg(test)]
+    fn run_by_masks(&self, program: &Program) -> Mask {
+        let mut out = self.empty_mask();
+        match program {
+            Program::Leaf(c) => self.constraint_mask_into(c, &mut out),
+            Program::And(a, b) | Program::Or(a, b) => {
+                out = self.run_by_masks(a);
+                let rhs = self.run_by_masks(b);
+                if matches!(program, Program::And(..)) {
+                    out.and_assign(&rhs);
+                } else {
+                    out.or_assign(&rhs);
+                }
+            }
+        }
+        out
     }
 
     fn empty_mask(&self) -> Mask {
@@ -206,15 +299,39 @@ impl ExecContext {
     }
 
     /// Columns (or rows) whose centre lies in `[lo, hi]`, as an inclusive range.
-    fn span(centres: &[f64], band: Band) -> Option<(usize, usize)> {
-        let first = centres.partition_point(|&c| c < band.lo);
-        let end = centres.partition_point(|&c| c <= band.hi);
+    /// The index is first estimated from the grid formula, then moved until
+    /// the exact comparisons on the stored centres agree, so the result is
+    /// the same as scanning every centre.
+    fn span(centres: &[f64], origin: f64, r: f64, band: Band) -> Option<(usize, usize)> {
+        let n = centres.len();
+        let estimate = |v: f64| v.max(0.0).min(n as f64) as usize;
+        let mut first = estimate(((band.lo - origin) / r - 0.5).ceil());
+        while first > 0 && centres[first - 1] >= band.lo {
+            first -= 1;
+        }
+        while first < n && centres[first] < band.lo {
+            first += 1;
+        }
+        let mut end = estimate(((band.hi - origin) / r - 0.5).floor() + 1.0);
+        while end > 0 && centres[end - 1] > band.hi {
+            end -= 1;
+        }
+        while end < n && centres[end] <= band.hi {
+            end += 1;
+        }
         (first < end).then(|| (first, end - 1))
     }
 
+    fn column_span(&self, band: Band) -> Option<(usize, usize)> {
+        Self::span(&self.xs, self.grid.xmin, self.grid.resolution, band)
+    }
+
+    fn row_span(&self, band: Band) -> Option<(usize, usize)> {
+        Self::span(&self.ys, self.grid.ymin, self.grid.resolution, band)
+    }
+
     fn fill(&self, out: &mut Mask, k: usize, x: Band, y: Band) {
-        if let (Some((j0, j1)), Some((i0, i1))) = (Self::span(&self.xs, x), Self::span(&self.ys, y))
-        {
+        if let (Some((j0, j1)), Some((i0, i1))) = (self.column_span(x), self.row_span(y)) {
             out.fill_rect(k, i0, i1, j0, j1);
         }
     }
@@ -426,10 +543,26 @@ fn clear_cross(cells: &mut [bool], width: usize, rows: &[bool], cols: &[bool]) {
     }
 }
 
-/// Executes programs on one context, reusing scratch masks between calls.
+/// Executes programs on one context, reusing scratch buffers between calls.
+///
+/// Every leaf is at most one rectangle per orientation, so along the rows of
+/// one orientation the set of leaves that cover a row changes only at the
+/// leaves' first and last rows. The tree is evaluated once per run of equal
+/// rows, on one row of column words, and the result is written (ANDed with
+/// validity) into each row of the run. The cost is a few word operations per
+/// breakpoint instead of a full-mask pass per tree node.
 pub struct Executor<'a> {
     ctx: &'a ExecContext,
-    pool: Vec<Mask>,
+    leaves: Vec<Constraint>,
+    /// Per (leaf, orientation): the inclusive row span of its rectangle.
+    rows: Vec<Option<(usize, usize)>>,
+    /// Per (leaf, orientation): its columns as row words.
+    cols: Vec<u64>,
+    /// The program in postfix order.
+    ops: Vec<Op>,
+    /// One row of words per stack slot.
+    stack: Vec<u64>,
+    breaks: Vec<usize>,
 }
 
 impl Executor<'_> {
@@ -443,30 +576,176 @@ impl Executor<'_> {
 
     /// Like [`run`](Self::run), writing into `out` (which must be on this grid).
     pub fn run_into(&mut self, program: &Program, out: &mut Mask) {
-        self.raw_into(program, out);
-        out.and_assign(&self.ctx.validity);
-    }
-
-    /// The program's mask without the validity pass.
-    pub fn raw_into(&mut self, program: &Program, out: &mut Mask) {
-        match program {
-            Program::Leaf(c) => self.ctx.constraint_mask_into(c, out),
-            Program::And(a, b) | Program::Or(a, b) => {
-                self.raw_into(a, out);
-                let mut tmp = self.pool.pop().unwrap_or_else(|| self.ctx.empty_mask());
-                self.raw_into(b, &mut tmp);
-                if matches!(program, Program::And(..)) {
-                    out.and_assign(&tmp);
-                } else {
-                    out.or_assign(&tmp);
+        let ctx = self.ctx;
+        let (h, w) = (ctx.grid.height, ctx.grid.width);
+        let wpr = w.div_ceil(64);
+        self.leaves.clear();
+        self.ops.clear();
+        let height = postfix(program, &mut self.leaves, &mut self.ops);
+        let n = self.leaves.len();
+        self.rows.clear();
+        self.rows.resize(4 * n, None);
+        self.cols.clear();
+        self.cols.resize(4 * n * wpr, 0);
+        for (l, c) in self.leaves.iter().enumerate() {
+            for (k, span) in ctx.leaf_spans[ctx.leaf_slot(c)].iter().enumerate() {
+                if let Some(s) = span {
+                    let slot = l * 4 + k;
+                    self.rows[slot] = Some((s.i0, s.i1));
+                    set_columns(&mut self.cols[slot * wpr..(slot + 1) * wpr], s.j0, s.j1);
                 }
-                self.pool.push(tmp);
+            }
+        }
+        self.stack.clear();
+        self.stack.resize(height * wpr, 0);
+        for k in 0..4 {
+            self.breaks.clear();
+            self.breaks.extend([0, h]);
+            for l in 0..n {
+                if let Some((i0, i1)) = self.rows[l * 4 + k] {
+                    self.breaks.extend([i0, i1 + 1]);
+                }
+            }
+            self.breaks.sort_unstable();
+            self.breaks.dedup();
+            for b in 1..self.breaks.len() {
+                let (start, end) = (self.breaks[b - 1], self.breaks[b]);
+                let target = out.rows_mut(k, start, end);
+                // With no leaf covering these rows every leaf is empty, and
+                // and / or of empty rows is empty.
+                let active = (0..n).any(|l| matches!(self.rows[l * 4 + k], Some((i0, i1)) if i0 <= start && start <= i1));
+                if !active {
+                    target.fill(0);
+                    continue;
+                }
+                let pattern = eval_row(
+                    &self.ops,
+                    &self.rows,
+                    &self.cols,
+                    k,
+                    start,
+                    wpr,
+                    &mut self.stack,
+                );
+                if pattern.iter().all(|&p| p == 0) {
+                    target.fill(0);
+                } else {
+                    let valid = ctx.validity.rows(k, start, end);
+                    match wpr {
+                        1 => and_rows::<1>(target, valid, pattern),
+                        2 => and_rows::<2>(target, valid, pattern),
+                        3 => and_rows::<3>(target, valid, pattern),
+                        4 => and_rows::<4>(target, valid, pattern),
+                        _ => {
+                            for (o, v) in target.chunks_exact_mut(wpr).zip(valid.chunks_exact(wpr))
+                            {
+                                o.iter_mut()
+                                    .zip(v)
+                                    .zip(pattern)
+                                    .for_each(|((o, v), p)| *o = p & v);
+                            }
+                        }
+                    }
+                }
             }
         }
     }
 
     pub fn context(&self) -> &ExecContext {
         self.ctx
+    }
+}
+
+/// One step of a program in postfix order.
+#[derive(Clone, Copy, Debug)]
+enum Op {
+    /// Push leaf n (in-order index).
+    Leaf(usize),
+    And,
+    Or,
+}
+
+/// Appends the program's leaves (in order) and postfix ops; returns the
+/// stack height its evaluation needs.
+fn postfix(node: &Program, leaves: &mut Vec<Constraint>, ops: &mut Vec<Op>) -> usize {
+    match node {
+        Program::Leaf(c) => {
+            ops.push(Op::Leaf(leaves.len()));
+            leaves.push(*c);
+            1
+        }
+        Program::And(a, b) | Program::Or(a, b) => {
+            let left = postfix(a, leaves, ops);
+            let right = postfix(b, leaves, ops);
+            ops.push(if matches!(node, Program::And(..)) {
+                Op::And
+            } else {
+                Op::Or
+            });
+            left.max(right + 1)
+        }
+    }
+}
+
+/// Evaluates the postfix program on row `row` of orientation k; returns the
+/// result row (the bottom of `stack`).
+fn eval_row<'s>(
+    ops: &[Op],
+    rows: &[Option<(usize, usize)>],
+    cols: &[u64],
+    k: usize,
+    row: usize,
+    wpr: usize,
+    stack: &'s mut [u64],
+) -> &'s [u64] {
+    let mut top = 0;
+    for op in ops {
+        match *op {
+            Op::Leaf(l) => {
+                let slot = l * 4 + k;
+                let out = &mut stack[top * wpr..(top + 1) * wpr];
+                match rows[slot] {
+                    Some((i0, i1)) if i0 <= row && row <= i1 => {
+                        out.copy_from_slice(&cols[slot * wpr..(slot + 1) * wpr])
+                    }
+                    _ => out.fill(0),
+                }
+                top += 1;
+            }
+            Op::And | Op::Or => {
+                top -= 1;
+                let (lower, upper) = stack.split_at_mut(top * wpr);
+                let left = &mut lower[(top - 1) * wpr..];
+                let right = &upper[..wpr];
+                if matches!(op, Op::And) {
+                    left.iter_mut().zip(right).for_each(|(x, y)| *x &= y);
+                } else {
+                    left.iter_mut().zip(right).for_each(|(x, y)| *x |= y);
+                }
+            }
+        }
+    }
+    &stack[..wpr]
+}
+
+/// `target[row] = pattern & valid[row]` for rows of `W` words (a fixed
+/// width lets the compiler unroll and vectorise the common room sizes).
+fn and_rows<const W: usize>(target: &mut [u64], valid: &[u64], pattern: &[u64]) {
+    let p: [u64; W] = pattern[..W].try_into().expect("pattern is one row");
+    for (o, v) in target.chunks_exact_mut(W).zip(valid.chunks_exact(W)) {
+        for w in 0..W {
+            o[w] = p[w] & v[w];
+        }
+    }
+}
+
+/// Sets columns `j0..=j1` in a row of words.
+fn set_columns(words: &mut [u64], j0: usize, j1: usize) {
+    let (w0, w1) = (j0 / 64, j1 / 64);
+    for (w, word) in words.iter_mut().enumerate().take(w1 + 1).skip(w0) {
+        let lo = if w == w0 { j0 % 64 } else { 0 };
+        let hi = if w == w1 { j1 % 64 } else { 63 };
+        *word |= (u64::MAX >> (63 - hi)) & (u64::MAX << lo);
     }
 }
 
@@ -592,6 +871,50 @@ mod tests {
             assert!((0.15 - 1e-9..=0.60 + 1e-9).contains(&gap), "gap {gap}");
         }
         assert!(m.count() > 0);
+    }
+
+    #[test]
+    fn row_runs_agree_with_full_mask_evaluation() {
+        let s = bedroom();
+        let c = ctx(&s);
+        let mut seed = 12345u64;
+        let mut next = move |n: usize| {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 33) as usize % n
+        };
+        let mut executor = c.executor();
+        for _ in 0..500 {
+            fn random(next: &mut impl FnMut(usize) -> usize, depth: usize) -> Program {
+                if depth == 1 || next(3) == 0 {
+                    let kind = ConstraintKind::ALL[next(4)];
+                    let reference = if kind == ConstraintKind::ReachableByArm {
+                        Reference::Object(1)
+                    } else if next(2) == 0 {
+                        Reference::Wall(next(4))
+                    } else {
+                        Reference::Object(next(3))
+                    };
+                    let direction = if kind.takes_side() {
+                        Direction::SIDES[next(4)]
+                    } else {
+                        Direction::Null
+                    };
+                    return Program::leaf(kind, reference, direction);
+                }
+                let (a, b) = (random(next, depth - 1), random(next, depth - 1));
+                if next(2) == 0 {
+                    Program::and(a, b)
+                } else {
+                    Program::or(a, b)
+                }
+            }
+            let p = random(&mut next, 4);
+            let mut expect = c.run_by_masks(&p);
+            expect.and_assign(c.validity());
+            assert_eq!(executor.run(&p), expect, "{p}");
+        }
     }
 
     #[test]

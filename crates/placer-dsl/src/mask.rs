@@ -81,6 +81,17 @@ impl Mask {
         &mut self.bits[at..at + self.words_per_row]
     }
 
+    /// Rows `start..end` of orientation k, as one run of words.
+    pub fn rows_mut(&mut self, k: usize, start: usize, end: usize) -> &mut [u64] {
+        let at = k * self.plane();
+        &mut self.bits[at + start * self.words_per_row..at + end * self.words_per_row]
+    }
+
+    pub fn rows(&self, k: usize, start: usize, end: usize) -> &[u64] {
+        let at = k * self.plane();
+        &self.bits[at + start * self.words_per_row..at + end * self.words_per_row]
+    }
+
     pub fn row(&self, k: usize, i: usize) -> &[u64] {
         let at = k * self.plane() + i * self.words_per_row;
         &self.bits[at..at + self.words_per_row]

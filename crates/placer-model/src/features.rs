@@ -90,7 +90,10 @@ impl SceneInput {
             return Err(ModelError::InvalidInput("scene has no tokens".into()));
         }
         if self.query >= n {
-            return Err(ModelError::InvalidInput(format!("query index {} out of {} tokens", self.query, n)));
+            return Err(ModelError::InvalidInput(format!(
+                "query index {} out of {} tokens",
+                self.query, n
+            )));
         }
         if self.referenceable.len() != n || self.holds_humans_ref.len() != n {
             return Err(ModelError::InvalidInput(format!(
@@ -101,13 +104,26 @@ impl SceneInput {
             )));
         }
         if self.referenceable[self.query] {
-            return Err(ModelError::InvalidInput("the query token is marked referenceable".into()));
+            return Err(ModelError::InvalidInput(
+                "the query token is marked referenceable".into(),
+            ));
         }
-        if let Some(t) = self.tokens.iter().find(|t| t.category as usize >= num_categories) {
-            return Err(ModelError::InvalidInput(format!("category {} >= num_categories {}", t.category, num_categories)));
+        if let Some(t) = self
+            .tokens
+            .iter()
+            .find(|t| t.category as usize >= num_categories)
+        {
+            return Err(ModelError::InvalidInput(format!(
+                "category {} >= num_categories {}",
+                t.category, num_categories
+            )));
         }
-        if let Some(t) = self.tokens.iter().find(|t| !(t.size.iter().chain(&t.position).all(|v| v.is_finite()) && t.heading_rad.is_finite())) {
-            return Err(ModelError::InvalidInput(format!("non-finite token feature: {t:?}")));
+        if let Some(t) = self.tokens.iter().find(|t| {
+            !(t.size.iter().chain(&t.position).all(|v| v.is_finite()) && t.heading_rad.is_finite())
+        }) {
+            return Err(ModelError::InvalidInput(format!(
+                "non-finite token feature: {t:?}"
+            )));
         }
         Ok(())
     }
@@ -148,15 +164,37 @@ mod tests {
     use super::*;
 
     fn tok(x: f32, y: f32, h: f32) -> ObjectToken {
-        ObjectToken { category: 1, size: [2.0, 1.0], position: [x, y], heading_rad: h, holds_humans: true }
+        ObjectToken {
+            category: 1,
+            size: [2.0, 1.0],
+            position: [x, y],
+            heading_rad: h,
+            holds_humans: true,
+        }
     }
 
     #[test]
     fn columns_are_distinct_and_dense() {
-        let mut cols = [FEAT_SIZE_W, FEAT_SIZE_D, FEAT_POS_X, FEAT_POS_Y, FEAT_HEADING_SIN, FEAT_HEADING_COS, FEAT_HOLDS_HUMANS, FEAT_IS_QUERY];
+        let mut cols = [
+            FEAT_SIZE_W,
+            FEAT_SIZE_D,
+            FEAT_POS_X,
+            FEAT_POS_Y,
+            FEAT_HEADING_SIN,
+            FEAT_HEADING_COS,
+            FEAT_HOLDS_HUMANS,
+            FEAT_IS_QUERY,
+        ];
         cols.sort();
         assert_eq!(cols.to_vec(), (0..NUM_FEATURES).collect::<Vec<_>>());
-        let mut ecols = [EDGE_FRONT, EDGE_RIGHT, EDGE_DIST, EDGE_REL_SIN, EDGE_REL_COS, EDGE_VALID];
+        let mut ecols = [
+            EDGE_FRONT,
+            EDGE_RIGHT,
+            EDGE_DIST,
+            EDGE_REL_SIN,
+            EDGE_REL_COS,
+            EDGE_VALID,
+        ];
         ecols.sort();
         assert_eq!(ecols.to_vec(), (0..NUM_EDGE_FEATURES).collect::<Vec<_>>());
     }
@@ -172,7 +210,10 @@ mod tests {
         assert!(f[FEAT_HEADING_COS].abs() < 1e-6);
         assert_eq!(f[FEAT_HOLDS_HUMANS], 1.0);
         assert_eq!(f[FEAT_IS_QUERY], 1.0);
-        assert_eq!(token_features(&tok(0.0, 0.0, 0.0), false)[FEAT_IS_QUERY], 0.0);
+        assert_eq!(
+            token_features(&tok(0.0, 0.0, 0.0), false)[FEAT_IS_QUERY],
+            0.0
+        );
     }
 
     #[test]
@@ -184,7 +225,10 @@ mod tests {
         assert!(e[EDGE_FRONT].abs() < 1e-6);
         assert!((e[EDGE_RIGHT] - 1.0).abs() < 1e-6);
         assert!((e[EDGE_DIST] - 1.0).abs() < 1e-6);
-        assert!((e[EDGE_REL_SIN] + 1.0).abs() < 1e-6, "relative heading -90°");
+        assert!(
+            (e[EDGE_REL_SIN] + 1.0).abs() < 1e-6,
+            "relative heading -90°"
+        );
         assert_eq!(e[EDGE_VALID], 1.0);
         let ahead = edge_features(&i, &tok(0.0, 2.0, 0.0));
         assert!((ahead[EDGE_FRONT] - 2.0).abs() < 1e-6 && ahead[EDGE_RIGHT].abs() < 1e-6);
@@ -192,7 +236,12 @@ mod tests {
 
     #[test]
     fn validate_rejects_broken_scenes() {
-        let good = SceneInput { tokens: vec![tok(0.0, 0.0, 0.0), tok(1.0, 0.0, 0.0)], query: 1, referenceable: vec![true, false], holds_humans_ref: vec![true, false] };
+        let good = SceneInput {
+            tokens: vec![tok(0.0, 0.0, 0.0), tok(1.0, 0.0, 0.0)],
+            query: 1,
+            referenceable: vec![true, false],
+            holds_humans_ref: vec![true, false],
+        };
         assert!(good.validate(4).is_ok());
         let mut bad = good.clone();
         bad.referenceable[1] = true;
@@ -200,6 +249,9 @@ mod tests {
         let mut bad = good.clone();
         bad.query = 5;
         assert!(bad.validate(4).is_err());
-        assert!(good.validate(1).is_err(), "category 1 needs num_categories >= 2");
+        assert!(
+            good.validate(1).is_err(),
+            "category 1 needs num_categories >= 2"
+        );
     }
 }

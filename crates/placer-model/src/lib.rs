@@ -1,27 +1,21 @@
-//! smoke
-use burn::prelude::*;
-#[test]
-fn smoke() {
-    let device = Device::flex();
-    let a = Tensor::<4>::ones([2, 3, 4, 5], &device);
-    let b = Tensor::<4>::ones([2, 1, 1, 5], &device);
-    let c = a.clone() + b;
-    println!("add {:?}", c.dims());
-    let m = Tensor::<4>::ones([2, 1, 5, 6], &device);
-    let r = a.clone().matmul(m);
-    println!("mm {:?}", r.dims());
-    let mask = Tensor::<4, Bool>::from_data(
-        TensorData::new(
-            vec![
-                true, false, true, false, true, false, true, false, true, true,
-            ],
-            [2, 1, 1, 5],
-        ),
-        &device,
-    );
-    let f = a.mask_fill(mask, -1e9);
-    println!("mf {:?}", f.dims());
-    let i = Tensor::<1, Int>::from_data(TensorData::new(vec![1i64, 2], [2]), &device);
-    let v: Vec<i64> = i.into_data().to_vec().unwrap();
-    println!("{v:?}");
-}
+//! placer-model: token-level neural models of the placer pipeline (CVPR 2026 paper §5, §6 and
+//! the appendix on edge attention), written on Burn 0.22.1.
+//!
+//! * [`features`] — object-token feature columns and edge features (defined once).
+//! * [`program`] — program targets (prefix structure + leaf attributes) and grammar rules.
+//! * [`nn`] — object encoder, edge attention (literal/factored), encoder/decoder stacks.
+//!
+//! This crate knows nothing about scenes or the DSL: the caller converts to [`SceneInput`] /
+//! [`ProgramTarget`].
+
+pub mod backend;
+pub mod error;
+pub mod features;
+pub mod nn;
+pub mod program;
+pub mod rng;
+
+pub use error::{ModelError, Result};
+pub use features::{ObjectToken, SceneInput};
+pub use nn::EdgeForm;
+pub use program::{GeneratedProgram, LeafTarget, ProgramTarget, StructToken};

@@ -127,7 +127,8 @@ pub fn reference_allowed(scene: &SceneInput, kind: u32, reference: usize) -> boo
 
 /// Whether a scene offers at least one legal reference for `kind`.
 pub fn kind_possible(scene: &SceneInput, kind: u32) -> bool {
-    (kind as usize) < NUM_KINDS && (0..scene.tokens.len()).any(|r| reference_allowed(scene, kind, r))
+    (kind as usize) < NUM_KINDS
+        && (0..scene.tokens.len()).any(|r| reference_allowed(scene, kind, r))
 }
 
 /// Largest leaf count a structure of at most `max_len` tokens can hold.
@@ -148,7 +149,12 @@ pub struct Grammar {
 impl Grammar {
     /// Empty tree with one open slot (the root).
     pub fn new(max_len: usize) -> Self {
-        Self { open: 1, len: 0, max_len, done: false }
+        Self {
+            open: 1,
+            len: 0,
+            max_len,
+            done: false,
+        }
     }
     /// Whether `EOS` has been accepted.
     pub fn is_done(&self) -> bool {
@@ -188,7 +194,10 @@ impl Grammar {
 impl ProgramTarget {
     /// Number of `Leaf` tokens in the structure.
     pub fn num_leaves(&self) -> usize {
-        self.structure.iter().filter(|t| **t == StructToken::Leaf).count()
+        self.structure
+            .iter()
+            .filter(|t| **t == StructToken::Leaf)
+            .count()
     }
 
     /// Checks the program against the grammar, the length limit and the scene's reference rules.
@@ -196,18 +205,31 @@ impl ProgramTarget {
         let mut g = Grammar::new(max_len);
         for t in &self.structure {
             if !g.allowed(t.id()) {
-                return Err(ModelError::InvalidInput(format!("structure {:?} is not a complete binary prefix tree of <= {max_len} tokens", self.structure)));
+                return Err(ModelError::InvalidInput(format!(
+                    "structure {:?} is not a complete binary prefix tree of <= {max_len} tokens",
+                    self.structure
+                )));
             }
             g.push(t.id());
         }
         if !g.allowed(STRUCT_EOS) {
-            return Err(ModelError::InvalidInput(format!("structure {:?} is incomplete", self.structure)));
+            return Err(ModelError::InvalidInput(format!(
+                "structure {:?} is incomplete",
+                self.structure
+            )));
         }
         if self.leaves.len() != self.num_leaves() {
-            return Err(ModelError::InvalidInput(format!("{} leaves for {} Leaf tokens", self.leaves.len(), self.num_leaves())));
+            return Err(ModelError::InvalidInput(format!(
+                "{} leaves for {} Leaf tokens",
+                self.leaves.len(),
+                self.num_leaves()
+            )));
         }
         for l in &self.leaves {
-            if l.kind as usize >= NUM_KINDS || !direction_allowed(l.kind, l.direction) || !reference_allowed(scene, l.kind, l.reference) {
+            if l.kind as usize >= NUM_KINDS
+                || !direction_allowed(l.kind, l.direction)
+                || !reference_allowed(scene, l.kind, l.reference)
+            {
                 return Err(ModelError::InvalidInput(format!("illegal leaf {l:?}")));
             }
         }
@@ -236,7 +258,10 @@ mod tests {
         assert!(accepts(&[And, Leaf, Or, Leaf, Leaf], 15));
         assert!(!accepts(&[And, Leaf], 15));
         assert!(!accepts(&[Leaf, Leaf], 15));
-        assert!(!accepts(&[And, And, Leaf, Leaf, Leaf], 4), "5 tokens > max 4");
+        assert!(
+            !accepts(&[And, And, Leaf, Leaf, Leaf], 4),
+            "5 tokens > max 4"
+        );
     }
 
     #[test]
@@ -246,7 +271,10 @@ mod tests {
             let mut g = Grammar::new(max);
             let mut n = 0;
             while !g.is_done() {
-                let t = [STRUCT_AND, STRUCT_LEAF, STRUCT_EOS].into_iter().find(|&t| g.allowed(t)).expect("some token allowed");
+                let t = [STRUCT_AND, STRUCT_LEAF, STRUCT_EOS]
+                    .into_iter()
+                    .find(|&t| g.allowed(t))
+                    .expect("some token allowed");
                 g.push(t);
                 n += 1;
             }

@@ -41,13 +41,35 @@ impl SplitMix64 {
 
 /// Index chosen by greedy argmax (`temperature == None`) or by sampling `softmax(logits / T)`.
 /// Entries at `f32::NEG_INFINITY` (masked) are never chosen. Returns (index, log-probability).
-pub(crate) fn choose(logits: &[f32], temperature: Option<f32>, rng: &mut SplitMix64) -> (usize, f32) {
+pub(crate) fn choose(
+    logits: &[f32],
+    temperature: Option<f32>,
+    rng: &mut SplitMix64,
+) -> (usize, f32) {
     let t = temperature.unwrap_or(1.0).max(1e-4);
     let max = logits.iter().cloned().fold(f32::NEG_INFINITY, f32::max);
-    let weights: Vec<f32> = logits.iter().map(|&l| if l == f32::NEG_INFINITY { 0.0 } else { ((l - max) / t).exp() }).collect();
+    let weights: Vec<f32> = logits
+        .iter()
+        .map(|&l| {
+            if l == f32::NEG_INFINITY {
+                0.0
+            } else {
+                ((l - max) / t).exp()
+            }
+        })
+        .collect();
     let total: f32 = weights.iter().sum();
     let idx = match temperature {
-        None => logits.iter().enumerate().fold((0, f32::NEG_INFINITY), |acc, (i, &l)| if l > acc.1 { (i, l) } else { acc }).0,
+        None => {
+            logits
+                .iter()
+                .enumerate()
+                .fold(
+                    (0, f32::NEG_INFINITY),
+                    |acc, (i, &l)| if l > acc.1 { (i, l) } else { acc },
+                )
+                .0
+        }
         Some(_) => {
             let mut u = rng.next_f32() * total;
             let mut pick = weights.iter().rposition(|&w| w > 0.0).unwrap_or(0);

@@ -1,0 +1,89 @@
+//! Checkpoint directories: `config.json` (format version, model kind, the `#[derive(Config)]`
+//! model config and the training config), `model.bpk` (Burn burnpack weights),
+//! `optimizer.bpk` (Adam state, training checkpoints only) and `progress.json` (epochs done and
+//! per-epoch reports, for resuming). Every failure is a [`ModelError`], never a panic.
+
+use std::path::{Path, PathBuf};
+
+use burn::module::Module;
+use burn::prelude::Device;
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{ModelError, Result};
+
+/// Version of the checkpoint layout this build writes and reads.
+pub const FORMAT_VERSION: u32 = 1;
+/// Config file name inside a checkpoint directory.
+pub const CONFIG_FILE: &str = "config.json";
+/// Weight file name inside a checkpoint directory.
+pub const MODEL_FILE: &str = "model.bpk";
+/// Optimizer state file name.
+pub const OPTIMIZER_FILE: &str = "optimizer.bpk";
+/// Training progress file name.
+pub const PROGRESS_FILE: &str = "progress.json";
+
+#[derive(Serialize, Deserialize)]
+struct Envelope<C> {
+    format_version: u32,
+    kind: String,
+    model: C,
+    #[serde(default)]
+    train: Option<serde_json::Value>,
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> ModelError + '_ {
+    move |source| ModelError::Io { path: path.to_path_buf(), source }
+}
+
+/// Writes `config.json` atomically (temp file + rename) so a crash never leaves half a config.
+pub(crate) fn write_config<C: Serialize>(dir: &Path, kind: &str, model: &C, train: Option<serde_json::Value>) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    let env = Envelope { format_version: FORMAT_VERSION, kind: kind.to_string(), model, train };
+    let text = serde_json::to_string_pretty(&env).expect("configs serialise");
+    write_atomic(&dir.join(CONFIG_FILE), text.as_bytes())
+}
+
+pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let tmp = path.with_extension("tmp");
+    std::fs::write(&tmp, bytes).map_err(io(&tmp))?;
+    std::fs::rename(&tmp, path).map_err(io(path))
+}
+
+/// Reads and checks `config.json`: presence, JSON, version, kind.
+pub(crate) fn read_config<C: DeserializeOwned>(dir: &Path, kind: &str) -> Result<(C, Option<serde_json::Value>)> {
+    let path = dir.join(CONFIG_FILE);
+    if !path.exists() {
+        return Err(ModelError::MissingFile { path });
+    }
+    let text = std::fs::read_to_string(&path).map_err(io(&path))?;
+    let value: serde_json::Value = serde_json::from_str(&text).map_err(|e| ModelError::BadConfig { path: path.clone(), message: e.to_string() })?;
+    let found = value.get("format_version").and_then(|v| v.as_u64()).ok_or_else(|| ModelError::BadConfig { path: path.clone(), message: "no format_version".into() })?;
+    if found != FORMAT_VERSION as u64 {
+        return Err(ModelError::WrongVersion { path: dir.to_path_buf(), found: found as u32, expected: FORMAT_VERSION });
+    }
+    let found_kind = value.get("kind").and_then(|v| v.as_str()).unwrap_or("unknown");
+    if found_kind != kind {
+        return Err(ModelError::WrongKind { path: dir.to_path_buf(), found: found_kind.into(), expected: kind.into() });
+    }
+    let env: Envelope<C> = serde_json::from_value(value).map_err(|e| ModelError::BadConfig { path: path.clone(), message: e.to_string() })?;
+    Ok((env.model, env.train))
+}
+
+/// Saves weights atomically.
+pub(crate) fn save_weights<M: Module>(dir: &Path, model: &M) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    let path = dir.join(MODEL_FILE);
+    let tmp: PathBuf = dir.join("model.bpk.tmp");
+    model.clone().save_file(&tmp).map_err(|e| ModelError::Weights { path: tmp.clone(), message: format!("{e:?}") })?;
+    std::fs::rename(&tmp, &path).map_err(io(&path))
+}
+
+/// Loads weights into `model` (freshly initialised from the saved config).
+pub(crate) fn load_weights<M: Module>(dir: &Path, model: M, _device: &Device) -> Result<M> {
+    let path = dir.join(MODEL_FILE);
+    if !path.exists() {
+        return Err(ModelError::MissingFile { path });
+    }
+    model.try_load_file(&path).map_err(|e| ModelError::Weights { path, message: format!("{e:?}") })
+}

@@ -1,0 +1,185 @@
+//! Generic training loop (Adam, seeded shuffling, padded batches, validation figure per
+//! epoch, checkpoint + resume) shared by the generator and the classifier.
+
+use std::path::Path;
+use std::time::Instant;
+
+use burn::grad_clipping::GradientClippingConfig;
+use burn::module::Module;
+use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
+use burn::prelude::*;
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
+
+use crate::checkpoint::*;
+use crate::error::{ModelError, Result};
+use crate::rng::SplitMix64;
+
+/// Optimisation settings (saved in `config.json` beside the model config).
+#[derive(Config, Debug, PartialEq)]
+pub struct TrainConfig {
+    /// Passes over the training set.
+    #[config(default = 10)]
+    pub epochs: usize,
+    /// Samples per optimiser step.
+    #[config(default = 64)]
+    pub batch_size: usize,
+    /// Adam learning rate.
+    #[config(default = 1e-3)]
+    pub learning_rate: f64,
+    /// Seeds parameter init and shuffling.
+    #[config(default = 42)]
+    pub seed: u64,
+    /// Gradient-norm clip (0 disables).
+    #[config(default = 1.0)]
+    pub grad_clip_norm: f32,
+}
+
+/// What one epoch did; handed to the progress callback and stored in `progress.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EpochReport {
+    /// 1-based epoch number.
+    pub epoch: usize,
+    /// Mean training loss over the epoch's batches.
+    pub train_loss: f32,
+    /// Mean validation loss (None without validation data).
+    pub val_loss: Option<f32>,
+    /// Validation accuracy: exact teacher-forced programs (generator) or classification
+    /// accuracy at 0.5 (classifier).
+    pub val_accuracy: Option<f32>,
+    /// Training throughput.
+    pub samples_per_sec: f32,
+}
+
+/// Prints one line per epoch to stderr (a ready-made progress callback).
+pub fn stderr_progress(r: &EpochReport) {
+    let val = match (r.val_loss, r.val_accuracy) {
+        (Some(l), Some(a)) => format!(" val_loss {l:.4} val_acc {:.1}%", 100.0 * a),
+        _ => String::new(),
+    };
+    eprintln!("epoch {:>3} train_loss {:.4}{val} ({:.1} samples/s)", r.epoch, r.train_loss, r.samples_per_sec);
+}
+
+#[derive(Serialize, Deserialize)]
+struct Progress {
+    epochs_done: usize,
+    history: Vec<EpochReport>,
+}
+
+/// A trainable model family.
+pub(crate) trait Task {
+    const KIND: &'static str;
+    type Config: Serialize + DeserializeOwned + PartialEq + Clone;
+    type Model: Module;
+    type Item;
+    fn init(config: &Self::Config, device: &Device) -> Self::Model;
+    /// Loss scalar and (when asked) the number of correct items.
+    fn loss(model: &Self::Model, config: &Self::Config, items: &[&Self::Item], device: &Device, want_correct: bool) -> Result<(Tensor<1>, usize)>;
+}
+
+fn scalar(t: Tensor<1>) -> Result<f32> {
+    t.into_data().to_vec::<f32>().map_err(|e| ModelError::Readback(format!("{e:?}"))).map(|v| v[0])
+}
+
+fn optimizer(tc: &TrainConfig) -> ModuleOptimizer {
+    let mut cfg = AdamConfig::new();
+    if tc.grad_clip_norm > 0.0 {
+        cfg = cfg.with_grad_clipping(Some(GradientClippingConfig::Norm(tc.grad_clip_norm)));
+    }
+    cfg.init()
+}
+
+/// Mean loss and accuracy over `data` with the model in validation mode.
+pub(crate) fn evaluate<T: Task>(model: &T::Model, config: &T::Config, data: &[T::Item], batch: usize, device: &Device) -> Result<(f32, f32)> {
+    let device = device.clone().without_autodiff();
+    let valid = model.valid();
+    let (mut loss_sum, mut correct) = (0.0f32, 0usize);
+    for chunk in data.chunks(batch.max(1)) {
+        let items: Vec<&T::Item> = chunk.iter().collect();
+        let (l, c) = T::loss(&valid, config, &items, &device, true)?;
+        loss_sum += scalar(l)? * chunk.len() as f32;
+        correct += c;
+    }
+    let n = data.len().max(1) as f32;
+    Ok((loss_sum / n, correct as f32 / n))
+}
+
+/// Trains from scratch or resumes from `checkpoint` (when `resume` and it holds progress).
+/// Returns the trained model (on the autodiff `device`) and every epoch's report.
+pub(crate) fn fit<T: Task>(
+    config: &T::Config,
+    tc: &TrainConfig,
+    train: &[T::Item],
+    val: &[T::Item],
+    checkpoint: Option<&Path>,
+    resume: bool,
+    device: &Device,
+    progress: &mut dyn FnMut(&EpochReport),
+) -> Result<(T::Model, Vec<EpochReport>)> {
+    if train.is_empty() {
+        return Err(ModelError::InvalidInput("empty training set".into()));
+    }
+    let device = device.clone().autodiff();
+    device.seed(tc.seed);
+    let mut model = T::init(config, &device);
+    let mut optim = optimizer(tc);
+    let mut history = Vec::new();
+    let mut start = 0;
+    if let (Some(dir), true) = (checkpoint, resume) {
+        if dir.join(PROGRESS_FILE).exists() {
+            let (saved, _): (T::Config, _) = read_config(dir, T::KIND)?;
+            if &saved != config {
+                return Err(ModelError::InvalidInput(format!("checkpoint {} was trained with a different model config", dir.display())));
+            }
+            model = load_weights(dir, model, &device)?;
+            let opath = dir.join(OPTIMIZER_FILE);
+            if !opath.exists() {
+                return Err(ModelError::MissingFile { path: opath });
+            }
+            optim = optim.load(&opath).map_err(|e| ModelError::Weights { path: opath.clone(), message: format!("{e:?}") })?;
+            let ppath = dir.join(PROGRESS_FILE);
+            let text = std::fs::read_to_string(&ppath).map_err(|source| ModelError::Io { path: ppath.clone(), source })?;
+            let p: Progress = serde_json::from_str(&text).map_err(|e| ModelError::BadConfig { path: ppath.clone(), message: e.to_string() })?;
+            start = p.epochs_done;
+            history = p.history;
+        }
+    }
+    let mut order: Vec<usize> = (0..train.len()).collect();
+    for epoch in start..tc.epochs {
+        // Shuffle from (seed, epoch) so a resumed run sees the same order as an unbroken one.
+        let mut rng = SplitMix64::new(tc.seed ^ (epoch as u64).wrapping_mul(0xA24B_AED4_963E_E407));
+        order.sort_unstable();
+        rng.shuffle(&mut order);
+        let clock = Instant::now();
+        let (mut loss_sum, mut batches) = (0.0f32, 0usize);
+        for idx in order.chunks(tc.batch_size.max(1)) {
+            let items: Vec<&T::Item> = idx.iter().map(|&i| &train[i]).collect();
+            let (loss, _) = T::loss(&model, config, &items, &device, false)?;
+            loss_sum += scalar(loss.clone())?;
+            batches += 1;
+            let grads = GradientsParams::from_grads(loss.backward(), &model);
+            model = optim.step(tc.learning_rate, model, grads);
+        }
+        let secs = clock.elapsed().as_secs_f32().max(1e-9);
+        let (val_loss, val_accuracy) = if val.is_empty() {
+            (None, None)
+        } else {
+            let (l, a) = evaluate::<T>(&model, config, val, tc.batch_size, &device)?;
+            (Some(l), Some(a))
+        };
+        let report = EpochReport { epoch: epoch + 1, train_loss: loss_sum / batches.max(1) as f32, val_loss, val_accuracy, samples_per_sec: train.len() as f32 / secs };
+        progress(&report);
+        history.push(report);
+        if let Some(dir) = checkpoint {
+            write_config(dir, T::KIND, config, Some(serde_json::to_value(tc).expect("train config serialises")))?;
+            save_weights(dir, &model)?;
+            let opath = dir.join(OPTIMIZER_FILE);
+            let otmp = dir.join("optimizer.bpk.tmp");
+            optim.save(&otmp).map_err(|e| ModelError::Weights { path: otmp.clone(), message: format!("{e:?}") })?;
+            std::fs::rename(&otmp, &opath).map_err(|source| ModelError::Io { path: opath.clone(), source })?;
+            let p = Progress { epochs_done: epoch + 1, history: history.clone() };
+            write_atomic(&dir.join(PROGRESS_FILE), serde_json::to_string_pretty(&p).expect("progress serialises").as_bytes())?;
+        }
+    }
+    Ok((model, history))
+}
