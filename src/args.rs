@@ -21,6 +21,12 @@ pub enum Command {
     Exec(ExecArgs),
     /// Execute many (scene, query, program) jobs from a JSON-lines file.
     ExecBatch(ExecBatchArgs),
+    /// Predict the program for placing an object, execute it, report the options.
+    Suggest(SuggestArgs),
+    /// Train the generator on naive programs and the classifier (iteration 0).
+    Train(TrainArgs),
+    /// The whole self-training pipeline.
+    Bootstrap(BootstrapArgs),
     /// Extract naive single-placement programs for every training pair.
     Extract(ExtractArgs),
     /// Score a predictor on evaluation pairs (or leave-one-out on real rooms).
@@ -62,8 +68,78 @@ pub struct ExtractArgs {
     pub json: bool,
 }
 
+#[derive(Args)]
+pub struct SuggestArgs {
+    /// The partial scene (placer-scene/1).
+    pub scene: PathBuf,
+    /// Category of the object to place.
+    #[arg(long)]
+    pub object: String,
+    #[arg(long, num_args = 2, value_names = ["W", "D"], allow_negative_numbers = true)]
+    pub size: Option<Vec<f64>>,
+    /// Model folder (from `placer train` / `placer bootstrap`); default: the shipped model.
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    #[command(flatten)]
+    pub grid: GridArgs,
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    #[arg(long)]
+    pub png: Option<PathBuf>,
+    #[arg(long)]
+    pub json: bool,
+    /// Seeds the sampled example placements.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+}
+
+/// Settings shared by `train` and `bootstrap`.
+#[derive(Args, Clone)]
+pub struct RunArgs {
+    #[command(flatten)]
+    pub data: DataArgs,
+    /// Run folder: checkpoints, config, metrics.
+    #[arg(long, default_value = "runs/bootstrap")]
+    pub out: PathBuf,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Continue from the last finished iteration in --out.
+    #[arg(long)]
+    pub resume: bool,
+    /// Evaluation pairs scored after every iteration; default: the dataset's
+    /// pairs/val, else the embedded val pairs.
+    #[arg(long)]
+    pub pairs: Option<PathBuf>,
+    /// Real rooms (JSON lines) for the leave-one-out check after every iteration.
+    #[arg(long)]
+    pub real: Option<PathBuf>,
+    /// A JSON file overriding the run's settings (the format of DIR/config.json).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Generator epochs of iteration 0.
+    #[arg(long)]
+    pub epochs: Option<usize>,
+}
+
+#[derive(Args)]
+pub struct TrainArgs {
+    #[command(flatten)]
+    pub run: RunArgs,
+}
+
+#[derive(Args)]
+pub struct BootstrapArgs {
+    /// Self-training iterations after iteration 0.
+    #[arg(long, default_value_t = 8)]
+    pub iters: usize,
+    #[command(flatten)]
+    pub run: RunArgs,
+}
+
 #[derive(clap::ValueEnum, Clone, Copy, PartialEq, Eq, Debug)]
 pub enum PredictorArg {
+    /// The trained generator (greedy program).
+    Model,
     /// Every cell where the query fits.
     Free,
     /// The naive program of the pair's own original placement.
@@ -78,8 +154,11 @@ pub struct EvalArgs {
     /// Leave-one-out on a JSON-lines file of real rooms instead of pairs.
     #[arg(long)]
     pub leave_one_out: Option<PathBuf>,
-    #[arg(long, value_enum, default_value_t = PredictorArg::Naive)]
+    #[arg(long, value_enum, default_value_t = PredictorArg::Model)]
     pub predictor: PredictorArg,
+    /// Model folder for `--predictor model`; default: the shipped model.
+    #[arg(long)]
+    pub model: Option<PathBuf>,
     /// Metric tolerance t, metres.
     #[arg(long, default_value_t = 0.10)]
     pub tolerance: f64,
@@ -157,6 +236,22 @@ pub enum BenchWhat {
         /// Times over the set.
         #[arg(long, default_value_t = 5)]
         repeats: usize,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Generator and classifier training samples/s on random shapes.
+    Train {
+        /// Timed optimiser steps per figure.
+        #[arg(long, default_value_t = 5)]
+        steps: usize,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Greedy decoding speed.
+    Infer {
+        /// Batch-1 programs timed.
+        #[arg(long, default_value_t = 20)]
+        programs: usize,
         #[arg(long)]
         json: bool,
     },

@@ -14,6 +14,39 @@ use crate::args::{BenchArgs, BenchWhat};
 pub fn bench(args: BenchArgs) -> Result<()> {
     match args.what {
         BenchWhat::Exec { set, repeats, json } => bench_exec(&set, repeats, json),
+        BenchWhat::Train { steps, json } => {
+            let b = placer_model::bench::bench_train(steps.max(1))?;
+            if json {
+                println!("{}", serde_json::to_string(&b)?);
+            } else {
+                println!(
+                    "generator (batch 64, {} parameters): {:.1} samples/s literal edge attention, {:.1} factored, {:.1} plain\n\
+                     classifier (batch {}, {} parameters): {:.1} samples/s literal, {:.1} factored, {:.1} plain",
+                    b.generator_params,
+                    b.generator_literal,
+                    b.generator_factored,
+                    b.generator_plain,
+                    b.classifier_batch,
+                    b.classifier_params,
+                    b.classifier_literal,
+                    b.classifier_factored,
+                    b.classifier_plain
+                );
+            }
+            Ok(())
+        }
+        BenchWhat::Infer { programs, json } => {
+            let b = placer_model::bench::bench_infer(programs.max(1))?;
+            if json {
+                println!("{}", serde_json::to_string(&b)?);
+            } else {
+                println!(
+                    "greedy decoding: {:.2} ms per program at batch 1, {:.1} programs/s at batch 64",
+                    b.greedy_ms_per_program_batch1, b.greedy_programs_per_sec_batch64
+                );
+            }
+            Ok(())
+        }
     }
 }
 

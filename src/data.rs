@@ -160,9 +160,21 @@ pub fn eval(args: EvalArgs) -> Result<()> {
             args.tolerance
         );
     }
-    let predictor: Box<dyn Predictor> = match args.predictor {
-        PredictorArg::Free => Box::new(FreePredictor),
-        PredictorArg::Naive => Box::new(NaivePredictor(config)),
+    let model = match args.predictor {
+        PredictorArg::Model => Some(crate::model::load_model(args.model.as_deref())?),
+        _ => None,
+    };
+    let table = match &model {
+        Some(m) => m.vocab.table.clone(),
+        None => table,
+    };
+    let predictor: Box<dyn Predictor + '_> = match (&model, args.predictor) {
+        (Some(m), _) => Box::new(placer_train::predictor::ModelPredictor {
+            generator: &m.generator,
+            vocab: &m.vocab,
+        }),
+        (None, PredictorArg::Free) => Box::new(FreePredictor),
+        (None, _) => Box::new(NaivePredictor(config)),
     };
     if let Some(path) = &args.leave_one_out {
         let (scenes, _) = read_scenes_jsonl(path, BadLines::Stop)?;

@@ -27,6 +27,11 @@ pub struct PredictTask<'a> {
 pub trait Predictor: Sync {
     fn name(&self) -> &str;
     fn predict(&self, task: &PredictTask) -> Result<Mask, DataError>;
+
+    /// Predicts many tasks; models override this to batch their forward passes.
+    fn predict_batch(&self, tasks: &[PredictTask]) -> Result<Vec<Mask>, DataError> {
+        tasks.par_iter().map(|t| self.predict(t)).collect()
+    }
 }
 
 /// Every cell where the query fits.
@@ -108,29 +113,39 @@ pub fn evaluate(
     config: &ExtractConfig,
     tolerance: f64,
 ) -> Result<EvalTable, DataError> {
-    let per_pair: Vec<(String, String, Scores)> = pairs
+    let contexts: Vec<ExecContext> = pairs
         .par_iter()
         .map(|p| {
-            let pair = &p.pair;
-            let ctx = ExecContext::new(
-                &pair.scene,
+            ExecContext::new(
+                &p.pair.scene,
                 categories,
-                pair.query.size,
-                pair.resolution,
+                p.pair.query.size,
+                p.pair.resolution,
                 config.validity,
-            )?;
-            let task = PredictTask {
-                scene: &pair.scene,
-                query: &pair.query,
-                ctx: &ctx,
-                categories,
-                original: pair.original,
-            };
-            let predicted = predictor.predict(&task)?;
-            let s = score(&predicted, &p.truth, ctx.grid(), &pair.original, tolerance);
-            Ok((pair.id.clone(), pair.scene.room_type.clone(), s))
+            )
         })
-        .collect::<Result<_, DataError>>()?;
+        .collect::<Result<_, _>>()?;
+    let tasks: Vec<PredictTask> = pairs
+        .iter()
+        .zip(&contexts)
+        .map(|(p, ctx)| PredictTask {
+            scene: &p.pair.scene,
+            query: &p.pair.query,
+            ctx,
+            categories,
+            original: p.pair.original,
+        })
+        .collect();
+    let predicted = predictor.predict_batch(&tasks)?;
+    let per_pair: Vec<(String, String, Scores)> = pairs
+        .par_iter()
+        .zip(&contexts)
+        .zip(&predicted)
+        .map(|((p, ctx), m)| {
+            let s = score(m, &p.truth, ctx.grid(), &p.pair.original, tolerance);
+            (p.pair.id.clone(), p.pair.scene.room_type.clone(), s)
+        })
+        .collect();
     let mut by_type: BTreeMap<String, Vec<Scores>> = BTreeMap::new();
     for (_, t, s) in &per_pair {
         by_type.entry(t.clone()).or_default().push(*s);
@@ -190,18 +205,19 @@ pub fn leave_one_out(
                 .map(move |(i, _)| (s, i))
         })
         .collect();
-    let results: Vec<(String, bool, f64)> = tasks
+    struct Removed {
+        rest: Scene,
+        query: Query,
+        original: Placement,
+        ctx: ExecContext,
+    }
+    let removed: Vec<Removed> = tasks
         .par_iter()
         .map(|&(s, i)| {
             let full = &scenes[s];
             let o = &full.objects[i];
             let mut rest = full.clone();
             rest.objects.remove(i);
-            let query = Query {
-                category: o.category.clone(),
-                size: o.size,
-                holds_humans: o.holds_humans,
-            };
             let ctx = ExecContext::new(
                 &rest,
                 categories,
@@ -209,29 +225,48 @@ pub fn leave_one_out(
                 config.resolution,
                 config.validity,
             )?;
-            let original = Placement {
-                position: o.position,
-                heading: o.heading,
-            };
-            let task = PredictTask {
-                scene: &rest,
-                query: &query,
-                ctx: &ctx,
-                categories,
-                original,
-            };
-            let predicted = predictor.predict(&task)?;
-            let hit = mask_hits(&predicted, ctx.grid(), o.position, tolerance, None);
-            let free = ctx.validity().collapsed().iter().filter(|&&c| c).count();
-            let cells = predicted.collapsed().iter().filter(|&&c| c).count();
+            Ok(Removed {
+                rest,
+                query: Query {
+                    category: o.category.clone(),
+                    size: o.size,
+                    holds_humans: o.holds_humans,
+                },
+                original: Placement {
+                    position: o.position,
+                    heading: o.heading,
+                },
+                ctx,
+            })
+        })
+        .collect::<Result<_, DataError>>()?;
+    let predict_tasks: Vec<PredictTask> = removed
+        .iter()
+        .map(|r| PredictTask {
+            scene: &r.rest,
+            query: &r.query,
+            ctx: &r.ctx,
+            categories,
+            original: r.original,
+        })
+        .collect();
+    let predicted = predictor.predict_batch(&predict_tasks)?;
+    let results: Vec<(String, bool, f64)> = removed
+        .par_iter()
+        .zip(&predicted)
+        .zip(&tasks)
+        .map(|((r, m), &(s, _))| {
+            let hit = mask_hits(m, r.ctx.grid(), r.original.position, tolerance, None);
+            let free = r.ctx.validity().collapsed().iter().filter(|&&c| c).count();
+            let cells = m.collapsed().iter().filter(|&&c| c).count();
             let area = if free == 0 {
                 0.0
             } else {
                 cells as f64 / free as f64
             };
-            Ok((full.room_type.clone(), hit, area))
+            (scenes[s].room_type.clone(), hit, area)
         })
-        .collect::<Result<_, DataError>>()?;
+        .collect();
     let n = results.len().max(1) as f64;
     let mut per: BTreeMap<String, (usize, f64, f64)> = BTreeMap::new();
     for (t, hit, area) in &results {

@@ -4,11 +4,11 @@
 
 use placer_dsl::Mask;
 use placer_scene::{Grid, Placement};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::extract::mask_hits;
 
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Scores {
     pub precision: f64,
     pub recall: f64,

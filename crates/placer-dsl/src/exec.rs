@@ -565,7 +565,7 @@ pub struct Executor<'a> {
     breaks: Vec<usize>,
 }
 
-impl Executor<'_> {
+impl<'a> Executor<'a> {
     /// The program's mask AND validity. The program must have been checked
     /// ([`ExecContext::check`]); unchecked references panic.
     pub fn run(&mut self, program: &Program) -> Mask {
@@ -651,7 +651,7 @@ impl Executor<'_> {
         }
     }
 
-    pub fn context(&self) -> &ExecContext {
+    pub fn context(&self) -> &'a ExecContext {
         self.ctx
     }
 }

@@ -4,7 +4,9 @@
 use burn::prelude::*;
 
 use crate::error::{ModelError, Result};
-use crate::features::{edge_features, token_features, SceneInput, EDGE_WIDTH, NUM_EDGE_FEATURES, NUM_FEATURES};
+use crate::features::{
+    EDGE_WIDTH, NUM_EDGE_FEATURES, NUM_FEATURES, SceneInput, edge_features, token_features,
+};
 use crate::nn::MASK_BIAS;
 
 /// Padded object tokens of a batch.
@@ -19,7 +21,12 @@ pub(crate) struct SceneBatch {
 /// Pads `scenes` to the longest one.
 pub(crate) fn scene_batch(scenes: &[&SceneInput], device: &Device) -> SceneBatch {
     let b = scenes.len();
-    let t = scenes.iter().map(|s| s.tokens.len()).max().unwrap_or(1).max(1);
+    let t = scenes
+        .iter()
+        .map(|s| s.tokens.len())
+        .max()
+        .unwrap_or(1)
+        .max(1);
     let mut cats = vec![0i64; b * t];
     let mut feats = vec![0f32; b * t * NUM_FEATURES];
     for (bi, s) in scenes.iter().enumerate() {
@@ -40,13 +47,18 @@ pub(crate) fn scene_batch(scenes: &[&SceneInput], device: &Device) -> SceneBatch
 
 /// `[B,1,1,n]` additive key bias from a host padding mask (`true` = hidden).
 pub(crate) fn key_bias(hidden: &[bool], b: usize, n: usize, device: &Device) -> Tensor<4> {
-    let data: Vec<f32> = hidden.iter().map(|&h| if h { MASK_BIAS } else { 0.0 }).collect();
+    let data: Vec<f32> = hidden
+        .iter()
+        .map(|&h| if h { MASK_BIAS } else { 0.0 })
+        .collect();
     Tensor::from_data(TensorData::new(data, [b, 1, 1, n]), device)
 }
 
 /// Object padding mask `[B*t]`.
 pub(crate) fn object_padding(batch: &SceneBatch) -> Vec<bool> {
-    (0..batch.b * batch.t).map(|k| k % batch.t >= batch.lens[k / batch.t]).collect()
+    (0..batch.b * batch.t)
+        .map(|k| k % batch.t >= batch.lens[k / batch.t])
+        .collect()
 }
 
 /// Augmented edge tensor `[B,n,n,EDGE_WIDTH]`: real features between the first `len` object
@@ -60,7 +72,8 @@ pub(crate) fn edge_tensor(scenes: &[&SceneInput], n: usize, device: &Device) -> 
                 let base = ((bi * n + i) * n + j) * EDGE_WIDTH;
                 data[base + NUM_EDGE_FEATURES] = 1.0;
                 if i < s.tokens.len() && j < s.tokens.len() {
-                    data[base..base + NUM_EDGE_FEATURES].copy_from_slice(&edge_features(&s.tokens[i], &s.tokens[j]));
+                    data[base..base + NUM_EDGE_FEATURES]
+                        .copy_from_slice(&edge_features(&s.tokens[i], &s.tokens[j]));
                 }
             }
         }
@@ -71,29 +84,47 @@ pub(crate) fn edge_tensor(scenes: &[&SceneInput], n: usize, device: &Device) -> 
 /// Rows `x[b, idx[b*L + l]]` as `[B,L,d]`.
 pub(crate) fn gather_rows(x: Tensor<3>, idx: &[usize], l: usize) -> Tensor<3> {
     let [b, t, d] = x.dims();
-    let flat: Vec<i64> = idx.iter().enumerate().map(|(k, &i)| ((k / l) * t + i) as i64).collect();
+    let flat: Vec<i64> = idx
+        .iter()
+        .enumerate()
+        .map(|(k, &i)| ((k / l) * t + i) as i64)
+        .collect();
     let idx = Tensor::<1, Int>::from_data(TensorData::new(flat, [b * l]), &x.device());
     x.reshape([b * t, d]).select(0, idx).reshape([b, l, d])
 }
 
 /// Int tensor from host ids.
-pub(crate) fn int_tensor<const D: usize>(ids: Vec<i64>, shape: [usize; D], device: &Device) -> Tensor<D, Int> {
+pub(crate) fn int_tensor<const D: usize>(
+    ids: Vec<i64>,
+    shape: [usize; D],
+    device: &Device,
+) -> Tensor<D, Int> {
     Tensor::from_data(TensorData::new(ids, shape), device)
 }
 
 /// Float tensor from host values.
-pub(crate) fn float_tensor<const D: usize>(v: Vec<f32>, shape: [usize; D], device: &Device) -> Tensor<D> {
+pub(crate) fn float_tensor<const D: usize>(
+    v: Vec<f32>,
+    shape: [usize; D],
+    device: &Device,
+) -> Tensor<D> {
     Tensor::from_data(TensorData::new(v, shape), device)
 }
 
 /// Bool tensor from host values.
-pub(crate) fn bool_tensor<const D: usize>(v: Vec<bool>, shape: [usize; D], device: &Device) -> Tensor<D, Bool> {
+pub(crate) fn bool_tensor<const D: usize>(
+    v: Vec<bool>,
+    shape: [usize; D],
+    device: &Device,
+) -> Tensor<D, Bool> {
     Tensor::from_data(TensorData::new(v, shape), device)
 }
 
 /// Reads a float tensor back to the host.
 pub(crate) fn to_host<const D: usize>(x: Tensor<D>) -> Result<Vec<f32>> {
-    x.into_data().to_vec::<f32>().map_err(|e| ModelError::Readback(format!("{e:?}")))
+    x.into_data()
+        .try_to_vec::<f32>()
+        .map_err(|e| ModelError::Readback(format!("{e:?}")))
 }
 
 /// Mean cross-entropy of `logits [B,L,V]` against `targets` (`[B*L]`), counting only entries
@@ -102,7 +133,11 @@ pub(crate) fn cross_entropy(logits: Tensor<3>, targets: &[usize], weights: &[f32
     let [b, l, _] = logits.dims();
     let device = logits.device();
     let logp = burn::tensor::activation::log_softmax(logits, 2);
-    let idx = int_tensor(targets.iter().map(|&t| t as i64).collect(), [b, l, 1], &device);
+    let idx = int_tensor(
+        targets.iter().map(|&t| t as i64).collect(),
+        [b, l, 1],
+        &device,
+    );
     let picked = logp.gather(2, idx).reshape([b * l]);
     let w = float_tensor(weights.to_vec(), [b * l], &device);
     let count = weights.iter().filter(|w| **w > 0.0).count().max(1) as f32;
@@ -111,5 +146,16 @@ pub(crate) fn cross_entropy(logits: Tensor<3>, targets: &[usize], weights: &[f32
 
 /// Host argmax over the last axis of a `[.., V]` row-major buffer.
 pub(crate) fn argmax_rows(values: &[f32], v: usize) -> Vec<usize> {
-    values.chunks(v).map(|row| row.iter().enumerate().fold((0, f32::NEG_INFINITY), |a, (i, &x)| if x > a.1 { (i, x) } else { a }).0).collect()
+    values
+        .chunks(v)
+        .map(|row| {
+            row.iter()
+                .enumerate()
+                .fold(
+                    (0, f32::NEG_INFINITY),
+                    |a, (i, &x)| if x > a.1 { (i, x) } else { a },
+                )
+                .0
+        })
+        .collect()
 }

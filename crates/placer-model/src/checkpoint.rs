@@ -33,13 +33,26 @@ struct Envelope<C> {
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> ModelError + '_ {
-    move |source| ModelError::Io { path: path.to_path_buf(), source }
+    move |source| ModelError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
 }
 
 /// Writes `config.json` atomically (temp file + rename) so a crash never leaves half a config.
-pub(crate) fn write_config<C: Serialize>(dir: &Path, kind: &str, model: &C, train: Option<serde_json::Value>) -> Result<()> {
+pub(crate) fn write_config<C: Serialize>(
+    dir: &Path,
+    kind: &str,
+    model: &C,
+    train: Option<serde_json::Value>,
+) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(io(dir))?;
-    let env = Envelope { format_version: FORMAT_VERSION, kind: kind.to_string(), model, train };
+    let env = Envelope {
+        format_version: FORMAT_VERSION,
+        kind: kind.to_string(),
+        model,
+        train,
+    };
     let text = serde_json::to_string_pretty(&env).expect("configs serialise");
     write_atomic(&dir.join(CONFIG_FILE), text.as_bytes())
 }
@@ -51,22 +64,49 @@ pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 }
 
 /// Reads and checks `config.json`: presence, JSON, version, kind.
-pub(crate) fn read_config<C: DeserializeOwned>(dir: &Path, kind: &str) -> Result<(C, Option<serde_json::Value>)> {
+pub(crate) fn read_config<C: DeserializeOwned>(
+    dir: &Path,
+    kind: &str,
+) -> Result<(C, Option<serde_json::Value>)> {
     let path = dir.join(CONFIG_FILE);
     if !path.exists() {
         return Err(ModelError::MissingFile { path });
     }
     let text = std::fs::read_to_string(&path).map_err(io(&path))?;
-    let value: serde_json::Value = serde_json::from_str(&text).map_err(|e| ModelError::BadConfig { path: path.clone(), message: e.to_string() })?;
-    let found = value.get("format_version").and_then(|v| v.as_u64()).ok_or_else(|| ModelError::BadConfig { path: path.clone(), message: "no format_version".into() })?;
+    let value: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| ModelError::BadConfig {
+            path: path.clone(),
+            message: e.to_string(),
+        })?;
+    let found = value
+        .get("format_version")
+        .and_then(|v| v.as_u64())
+        .ok_or_else(|| ModelError::BadConfig {
+            path: path.clone(),
+            message: "no format_version".into(),
+        })?;
     if found != FORMAT_VERSION as u64 {
-        return Err(ModelError::WrongVersion { path: dir.to_path_buf(), found: found as u32, expected: FORMAT_VERSION });
+        return Err(ModelError::WrongVersion {
+            path: dir.to_path_buf(),
+            found: found as u32,
+            expected: FORMAT_VERSION,
+        });
     }
-    let found_kind = value.get("kind").and_then(|v| v.as_str()).unwrap_or("unknown");
+    let found_kind = value
+        .get("kind")
+        .and_then(|v| v.as_str())
+        .unwrap_or("unknown");
     if found_kind != kind {
-        return Err(ModelError::WrongKind { path: dir.to_path_buf(), found: found_kind.into(), expected: kind.into() });
+        return Err(ModelError::WrongKind {
+            path: dir.to_path_buf(),
+            found: found_kind.into(),
+            expected: kind.into(),
+        });
     }
-    let env: Envelope<C> = serde_json::from_value(value).map_err(|e| ModelError::BadConfig { path: path.clone(), message: e.to_string() })?;
+    let env: Envelope<C> = serde_json::from_value(value).map_err(|e| ModelError::BadConfig {
+        path: path.clone(),
+        message: e.to_string(),
+    })?;
     Ok((env.model, env.train))
 }
 
@@ -75,7 +115,13 @@ pub(crate) fn save_weights<M: Module>(dir: &Path, model: &M) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let path = dir.join(MODEL_FILE);
     let tmp: PathBuf = dir.join("model.bpk.tmp");
-    model.clone().save_file(&tmp).map_err(|e| ModelError::Weights { path: tmp.clone(), message: format!("{e:?}") })?;
+    model
+        .clone()
+        .save_file(&tmp)
+        .map_err(|e| ModelError::Weights {
+            path: tmp.clone(),
+            message: format!("{e:?}"),
+        })?;
     std::fs::rename(&tmp, &path).map_err(io(&path))
 }
 
@@ -85,5 +131,8 @@ pub(crate) fn load_weights<M: Module>(dir: &Path, model: M, _device: &Device) ->
     if !path.exists() {
         return Err(ModelError::MissingFile { path });
     }
-    model.try_load_file(&path).map_err(|e| ModelError::Weights { path, message: format!("{e:?}") })
+    model.try_load_file(&path).map_err(|e| ModelError::Weights {
+        path,
+        message: format!("{e:?}"),
+    })
 }

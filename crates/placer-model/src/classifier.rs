@@ -8,7 +8,7 @@ use burn::prelude::*;
 use burn::tensor::Distribution;
 
 use crate::batch::*;
-use crate::error::Result;
+
 use crate::features::SceneInput;
 use crate::nn::{EdgeForm, Encoder, Mlp, ObjectEncoder};
 
@@ -55,14 +55,30 @@ impl ClassifierModel {
         let d = c.d_model;
         Self {
             objects: ObjectEncoder::new(c.num_categories, c.category_dim, d, device),
-            query_embedding: Param::from_tensor(Tensor::random([d], Distribution::Normal(0.0, 0.02), device)),
-            encoder: Encoder::new(d, c.n_heads, c.d_ff, c.encoder_layers, c.edge_attention, device),
+            query_embedding: Param::from_tensor(Tensor::random(
+                [d],
+                Distribution::Normal(0.0, 0.02),
+                device,
+            )),
+            encoder: Encoder::new(
+                d,
+                c.n_heads,
+                c.d_ff,
+                c.encoder_layers,
+                c.edge_attention,
+                device,
+            ),
             head: Mlp::new(2 * d, d, 1, device),
         }
     }
 
     /// Logits of "real" `[B]`.
-    pub fn logits(&self, c: &ClassifierConfig, scenes: &[&SceneInput], device: &Device) -> Result<Tensor<1>> {
+    pub fn logits(
+        &self,
+        c: &ClassifierConfig,
+        scenes: &[&SceneInput],
+        device: &Device,
+    ) -> crate::error::Result<Tensor<1>> {
         for s in scenes {
             s.validate(c.num_categories)?;
         }
@@ -70,31 +86,55 @@ impl ClassifierModel {
         let (b, t, d) = (batch.b, batch.t, c.d_model);
         let pad = object_padding(&batch);
         let bias = key_bias(&pad, b, t, device);
-        let query_onehot: Vec<f32> = (0..b * t).map(|k| (k % t == scenes[k / t].query) as u8 as f32).collect();
+        let query_onehot: Vec<f32> = (0..b * t)
+            .map(|k| (k % t == scenes[k / t].query) as u8 as f32)
+            .collect();
         let x = self.objects.forward(batch.categories, batch.features)
-            + float_tensor(query_onehot, [b, t, 1], device) * self.query_embedding.val().reshape([1, 1, d]);
+            + float_tensor(query_onehot, [b, t, 1], device)
+                * self.query_embedding.val().reshape([1, 1, d]);
         let edges = c.edge_attention.then(|| edge_tensor(scenes, t, device));
         let h = self.encoder.forward(x, Some(bias), edges, c.edge_form);
         let valid: Vec<f32> = pad.iter().map(|&p| (!p) as u8 as f32).collect();
         let counts: Vec<f32> = batch.lens.iter().map(|&n| n as f32).collect();
-        let pooled = (h.clone() * float_tensor(valid, [b, t, 1], device)).sum_dim(1).reshape([b, d]) / float_tensor(counts, [b, 1], device);
+        let pooled = (h.clone() * float_tensor(valid, [b, t, 1], device))
+            .sum_dim(1)
+            .reshape([b, d])
+            / float_tensor(counts, [b, 1], device);
         let queries: Vec<usize> = scenes.iter().map(|s| s.query).collect();
         let q = gather_rows(h, &queries, 1).reshape([b, d]);
-        Ok(self.head.forward(Tensor::cat(vec![pooled, q], 1)).reshape([b]))
+        Ok(self
+            .head
+            .forward(Tensor::cat(vec![pooled, q], 1))
+            .reshape([b]))
     }
 
     /// Binary cross-entropy with logits (numerically stable form) and the count of correct
     /// predictions at threshold 0.5 (when asked).
-    pub fn loss(&self, c: &ClassifierConfig, items: &[(&SceneInput, bool)], device: &Device, want_correct: bool) -> Result<(Tensor<1>, usize)> {
+    pub fn loss(
+        &self,
+        c: &ClassifierConfig,
+        items: &[(&SceneInput, bool)],
+        device: &Device,
+        want_correct: bool,
+    ) -> crate::error::Result<(Tensor<1>, usize)> {
         let scenes: Vec<&SceneInput> = items.iter().map(|i| i.0).collect();
         let z = self.logits(c, &scenes, device)?;
-        let y = float_tensor(items.iter().map(|i| i.1 as u8 as f32).collect(), [items.len()], device);
+        let y = float_tensor(
+            items.iter().map(|i| i.1 as u8 as f32).collect(),
+            [items.len()],
+            device,
+        );
         // max(z,0) - z*y + log(1 + exp(-|z|))
-        let loss = (z.clone().clamp_min(0.0) - z.clone() * y + z.clone().abs().neg().exp().log1p()).mean();
+        let loss =
+            (z.clone().clamp_min(0.0) - z.clone() * y + z.clone().abs().neg().exp().log1p()).mean();
         let mut correct = 0;
         if want_correct {
             let zs = to_host(z)?;
-            correct = zs.iter().zip(items).filter(|(z, i)| (**z > 0.0) == i.1).count();
+            correct = zs
+                .iter()
+                .zip(items)
+                .filter(|(z, i)| (**z > 0.0) == i.1)
+                .count();
         }
         Ok((loss, correct))
     }

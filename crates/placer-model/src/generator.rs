@@ -11,11 +11,11 @@ use burn::nn::{Embedding, EmbeddingConfig, Linear, LinearConfig};
 use burn::prelude::*;
 
 use crate::batch::*;
-use crate::error::{ModelError, Result};
+use crate::error::ModelError;
 use crate::features::SceneInput;
-use crate::nn::{Decoder, EdgeForm, Encoder, KvCache, Mlp, ObjectEncoder, MASK_BIAS};
+use crate::nn::{Decoder, EdgeForm, Encoder, KvCache, MASK_BIAS, Mlp, ObjectEncoder};
 use crate::program::*;
-use crate::rng::{choose, SplitMix64};
+use crate::rng::{SplitMix64, choose};
 
 /// Architecture of the generator (saved as JSON beside the weights).
 #[derive(Config, Debug, PartialEq)]
@@ -116,8 +116,18 @@ struct Targets {
 
 fn targets(programs: &[&ProgramTarget]) -> Targets {
     let b = programs.len();
-    let s = programs.iter().map(|p| p.structure.len()).max().unwrap_or(1).max(1);
-    let lf = programs.iter().map(|p| p.leaves.len()).max().unwrap_or(1).max(1);
+    let s = programs
+        .iter()
+        .map(|p| p.structure.len())
+        .max()
+        .unwrap_or(1)
+        .max(1);
+    let lf = programs
+        .iter()
+        .map(|p| p.leaves.len())
+        .max()
+        .unwrap_or(1)
+        .max(1);
     let mut t = Targets {
         s,
         lf,
@@ -172,7 +182,10 @@ fn reference_mask(scenes: &[&SceneInput], kinds: &[usize], lf: usize, t: usize) 
 }
 
 fn direction_mask(kinds: &[usize]) -> Vec<bool> {
-    kinds.iter().flat_map(|&k| (0..NUM_DIRECTIONS as u32).map(move |d| !direction_allowed(k as u32, d))).collect()
+    kinds
+        .iter()
+        .flat_map(|&k| (0..NUM_DIRECTIONS as u32).map(move |d| !direction_allowed(k as u32, d)))
+        .collect()
 }
 
 /// Encoder-side state shared by training and decoding.
@@ -188,7 +201,16 @@ impl GeneratorModel {
     pub fn new(c: &GeneratorConfig, device: &Device) -> Self {
         let d = c.d_model;
         let ml = max_leaves(c.max_structure_len).max(1);
-        let enc = || Encoder::new(d, c.n_heads, c.d_ff, c.encoder_layers, c.edge_attention, device);
+        let enc = || {
+            Encoder::new(
+                d,
+                c.n_heads,
+                c.d_ff,
+                c.encoder_layers,
+                c.edge_attention,
+                device,
+            )
+        };
         let dec = || Decoder::new(d, c.n_heads, c.d_ff, c.decoder_layers, device);
         Self {
             objects: ObjectEncoder::new(c.num_categories, c.category_dim, d, device),
@@ -219,21 +241,49 @@ impl GeneratorModel {
         let obj_pad = object_padding(&batch);
         let obj_bias = key_bias(&obj_pad, batch.b, batch.t, device);
         let t = batch.t;
-        Encoded { x0: self.objects.forward(batch.categories, batch.features), obj_pad, obj_bias, t }
+        Encoded {
+            x0: self.objects.forward(batch.categories, batch.features),
+            obj_pad,
+            obj_bias,
+            t,
+        }
     }
 
-    fn pair1_memory(&self, c: &GeneratorConfig, scenes: &[&SceneInput], e: &Encoded, device: &Device) -> crate::nn::Memory {
+    fn pair1_memory(
+        &self,
+        c: &GeneratorConfig,
+        scenes: &[&SceneInput],
+        e: &Encoded,
+        device: &Device,
+    ) -> crate::nn::Memory {
         let edges = c.edge_attention.then(|| edge_tensor(scenes, e.t, device));
-        let mem1 = self.enc1.forward(e.x0.clone(), Some(e.obj_bias.clone()), edges, c.edge_form);
+        let mem1 = self
+            .enc1
+            .forward(e.x0.clone(), Some(e.obj_bias.clone()), edges, c.edge_form);
         self.dec1.memory(mem1, Some(e.obj_bias.clone()))
     }
 
+    #[allow(clippy::too_many_arguments)]
     /// Pair-2 encoder over objects ‖ structure; returns (all states, object states, bias).
-    fn pair2(&self, c: &GeneratorConfig, scenes: &[&SceneInput], e: &Encoded, struct_ids: Vec<i64>, struct_pad: &[bool], s: usize, device: &Device) -> (Tensor<3>, Tensor<3>, Tensor<4>) {
+    fn pair2(
+        &self,
+        c: &GeneratorConfig,
+        scenes: &[&SceneInput],
+        e: &Encoded,
+        struct_ids: Vec<i64>,
+        struct_pad: &[bool],
+        s: usize,
+        device: &Device,
+    ) -> (Tensor<3>, Tensor<3>, Tensor<4>) {
         let b = scenes.len();
         let d = c.d_model;
         let ids = int_tensor(struct_ids, [b, s], device);
-        let pos = self.pos2.weight.val().slice([0..s, 0..d]).unsqueeze_dim::<3>(0);
+        let pos = self
+            .pos2
+            .weight
+            .val()
+            .slice([0..s, 0..d])
+            .unsqueeze_dim::<3>(0);
         let xs = self.struct2.forward(ids) + pos;
         let n = e.t + s;
         let mut hidden = Vec::with_capacity(b * n);
@@ -243,26 +293,56 @@ impl GeneratorModel {
         }
         let bias = key_bias(&hidden, b, n, device);
         let edges = c.edge_attention.then(|| edge_tensor(scenes, n, device));
-        let mem2 = self.enc2.forward(Tensor::cat(vec![e.x0.clone(), xs], 1), Some(bias.clone()), edges, c.edge_form);
+        let mem2 = self.enc2.forward(
+            Tensor::cat(vec![e.x0.clone(), xs], 1),
+            Some(bias.clone()),
+            edges,
+            c.edge_form,
+        );
         let x2 = mem2.clone().slice([0..b, 0..e.t, 0..d]);
         (mem2, x2, bias)
     }
 
+    #[allow(clippy::too_many_arguments)]
     /// Decoder-2 input for leaf step(s): structure state + previous leaf's attributes + position.
-    fn leaf_inputs(&self, mem2: Tensor<3>, x2: Tensor<3>, t_obj: usize, leaf_pos: &[usize], prev_kind: Vec<i64>, prev_dir: Vec<i64>, prev_ref: &[usize], prev_valid: Vec<f32>, first_pos: usize, l: usize) -> Tensor<3> {
+    fn leaf_inputs(
+        &self,
+        mem2: Tensor<3>,
+        x2: Tensor<3>,
+        t_obj: usize,
+        leaf_pos: &[usize],
+        prev_kind: Vec<i64>,
+        prev_dir: Vec<i64>,
+        prev_ref: &[usize],
+        prev_valid: Vec<f32>,
+        first_pos: usize,
+        l: usize,
+    ) -> Tensor<3> {
         let [b, _, d] = mem2.dims();
         let device = mem2.device();
         let at: Vec<usize> = leaf_pos.iter().map(|p| t_obj + p).collect();
         let state = self.leaf_in.forward(gather_rows(mem2, &at, l));
         let kind = self.kind_in.forward(int_tensor(prev_kind, [b, l], &device));
         let dir = self.dir_in.forward(int_tensor(prev_dir, [b, l], &device));
-        let refs = self.ref_in.forward(gather_rows(x2, prev_ref, l)) * float_tensor(prev_valid, [b, l, 1], &device);
-        let pos = self.leaf_pos.weight.val().slice([first_pos..first_pos + l, 0..d]).unsqueeze_dim::<3>(0);
+        let refs = self.ref_in.forward(gather_rows(x2, prev_ref, l))
+            * float_tensor(prev_valid, [b, l, 1], &device);
+        let pos = self
+            .leaf_pos
+            .weight
+            .val()
+            .slice([first_pos..first_pos + l, 0..d])
+            .unsqueeze_dim::<3>(0);
         state + kind + dir + refs + pos
     }
 
     /// Teacher-forced loss `CE(structure) + CE(kind) + CE(pointer) + CE(direction)`.
-    pub fn loss(&self, c: &GeneratorConfig, items: &[(&SceneInput, &ProgramTarget)], device: &Device, want_exact: bool) -> Result<GeneratorLoss> {
+    pub fn loss(
+        &self,
+        c: &GeneratorConfig,
+        items: &[(&SceneInput, &ProgramTarget)],
+        device: &Device,
+        want_exact: bool,
+    ) -> crate::error::Result<GeneratorLoss> {
         let scenes: Vec<&SceneInput> = items.iter().map(|i| i.0).collect();
         let programs: Vec<&ProgramTarget> = items.iter().map(|i| i.1).collect();
         for (s, p) in items {
@@ -276,12 +356,30 @@ impl GeneratorModel {
         // Pair 1.
         let memory1 = self.pair1_memory(c, &scenes, &e, device);
         let s1 = tg.s + 1;
-        let pos1 = self.pos1.weight.val().slice([0..s1, 0..d]).unsqueeze_dim::<3>(0);
-        let h1 = self.dec1.forward(self.struct_in.forward(int_tensor(tg.struct_in.clone(), [b, s1], device)) + pos1, &memory1);
+        let pos1 = self
+            .pos1
+            .weight
+            .val()
+            .slice([0..s1, 0..d])
+            .unsqueeze_dim::<3>(0);
+        let h1 = self.dec1.forward(
+            self.struct_in
+                .forward(int_tensor(tg.struct_in.clone(), [b, s1], device))
+                + pos1,
+            &memory1,
+        );
         let struct_logits = self.struct_head.forward(h1);
         let l_struct = cross_entropy(struct_logits.clone(), &tg.struct_tgt, &tg.struct_w);
         // Pair 2.
-        let (mem2, x2, bias2) = self.pair2(c, &scenes, &e, tg.struct_ids.clone(), &tg.struct_pad, tg.s, device);
+        let (mem2, x2, bias2) = self.pair2(
+            c,
+            &scenes,
+            &e,
+            tg.struct_ids.clone(),
+            &tg.struct_pad,
+            tg.s,
+            device,
+        );
         let lf = tg.lf;
         let mut prev_kind = vec![NUM_KINDS as i64; b * lf];
         let mut prev_dir = vec![NUM_DIRECTIONS as i64; b * lf];
@@ -295,10 +393,22 @@ impl GeneratorModel {
                 prev_valid[bi * lf + k] = 1.0;
             }
         }
-        let input = self.leaf_inputs(mem2.clone(), x2.clone(), e.t, &tg.leaf_pos, prev_kind, prev_dir, &prev_ref, prev_valid, 0, lf);
+        let input = self.leaf_inputs(
+            mem2.clone(),
+            x2.clone(),
+            e.t,
+            &tg.leaf_pos,
+            prev_kind,
+            prev_dir,
+            &prev_ref,
+            prev_valid,
+            0,
+            lf,
+        );
         let memory2 = self.dec2.memory(mem2, Some(bias2));
         let h = self.dec2.forward(input, &memory2);
-        let (kind_logits, ref_logits, dir_logits) = self.heads(h, x2, &scenes, &tg.kinds, &tg.refs, lf, e.t, device);
+        let (kind_logits, ref_logits, dir_logits) =
+            self.heads(h, x2, &scenes, &tg.kinds, &tg.refs, lf, e.t, device);
         let total = l_struct
             + cross_entropy(kind_logits.clone(), &tg.kinds, &tg.leaf_w)
             + cross_entropy(ref_logits.clone(), &tg.refs, &tg.leaf_w)
@@ -310,10 +420,13 @@ impl GeneratorModel {
             let rp = argmax_rows(&to_host(ref_logits)?, e.t);
             let dp = argmax_rows(&to_host(dir_logits)?, NUM_DIRECTIONS);
             for bi in 0..b {
-                let s_ok = (0..s1).all(|k| tg.struct_w[bi * s1 + k] == 0.0 || sp[bi * s1 + k] == tg.struct_tgt[bi * s1 + k]);
+                let s_ok = (0..s1).all(|k| {
+                    tg.struct_w[bi * s1 + k] == 0.0 || sp[bi * s1 + k] == tg.struct_tgt[bi * s1 + k]
+                });
                 let l_ok = (0..lf).all(|k| {
                     let i = bi * lf + k;
-                    tg.leaf_w[i] == 0.0 || (kp[i] == tg.kinds[i] && rp[i] == tg.refs[i] && dp[i] == tg.dirs[i])
+                    tg.leaf_w[i] == 0.0
+                        || (kp[i] == tg.kinds[i] && rp[i] == tg.refs[i] && dp[i] == tg.dirs[i])
                 });
                 exact += (s_ok && l_ok) as usize;
             }
@@ -323,35 +436,67 @@ impl GeneratorModel {
 
     /// Chained heads for `l` leaf states `h [B,l,d]`, conditioned on the given kinds/refs.
     #[allow(clippy::too_many_arguments)]
-    fn heads(&self, h: Tensor<3>, x2: Tensor<3>, scenes: &[&SceneInput], kinds: &[usize], refs: &[usize], l: usize, t: usize, device: &Device) -> (Tensor<3>, Tensor<3>, Tensor<3>) {
+    fn heads(
+        &self,
+        h: Tensor<3>,
+        x2: Tensor<3>,
+        scenes: &[&SceneInput],
+        kinds: &[usize],
+        refs: &[usize],
+        l: usize,
+        t: usize,
+        device: &Device,
+    ) -> (Tensor<3>, Tensor<3>, Tensor<3>) {
         let b = scenes.len();
         let d = h.dims()[2];
         let kind_logits = self.kind_head.forward(h.clone());
-        let hk = h + self.kind_cond.forward(int_tensor(kinds.iter().map(|&k| k as i64).collect(), [b, l], device));
+        let hk = h + self.kind_cond.forward(int_tensor(
+            kinds.iter().map(|&k| k as i64).collect(),
+            [b, l],
+            device,
+        ));
         let v = self.pointer.forward(hk.clone());
-        let ref_logits = v.matmul(x2.clone().swap_dims(1, 2)).div_scalar((d as f32).sqrt());
-        let ref_logits = ref_logits.mask_fill(bool_tensor(reference_mask(scenes, kinds, l, t), [b, l, t], device), MASK_BIAS);
+        let ref_logits = v
+            .matmul(x2.clone().swap_dims(1, 2))
+            .div_scalar((d as f32).sqrt());
+        let ref_logits = ref_logits.mask_fill(
+            bool_tensor(reference_mask(scenes, kinds, l, t), [b, l, t], device),
+            MASK_BIAS,
+        );
         let hd = hk + self.ref_cond.forward(gather_rows(x2, refs, l));
-        let dir_logits = self.dir_head.forward(hd).mask_fill(bool_tensor(direction_mask(kinds), [b, l, NUM_DIRECTIONS], device), MASK_BIAS);
+        let dir_logits = self.dir_head.forward(hd).mask_fill(
+            bool_tensor(direction_mask(kinds), [b, l, NUM_DIRECTIONS], device),
+            MASK_BIAS,
+        );
         (kind_logits, ref_logits, dir_logits)
     }
 
     /// Grammar-constrained batched decoding with KV caches in both decoders.
-    pub fn generate(&self, c: &GeneratorConfig, scenes: &[SceneInput], mode: DecodeMode, device: &Device) -> Result<Vec<GeneratedProgram>> {
+    pub fn generate(
+        &self,
+        c: &GeneratorConfig,
+        scenes: &[SceneInput],
+        mode: DecodeMode,
+        device: &Device,
+    ) -> crate::error::Result<Vec<GeneratedProgram>> {
         if scenes.is_empty() {
             return Ok(Vec::new());
         }
         for s in scenes {
             s.validate(c.num_categories)?;
             if !(0..NUM_KINDS as u32).any(|k| kind_possible(s, k)) {
-                return Err(ModelError::InvalidInput("scene has no referenceable token, no program exists".into()));
+                return Err(ModelError::InvalidInput(
+                    "scene has no referenceable token, no program exists".into(),
+                ));
             }
         }
         let (temperature, seed) = match mode {
             DecodeMode::Greedy => (None, 0),
             DecodeMode::Sample { temperature, seed } => {
                 if !(temperature > 0.0 && temperature.is_finite()) {
-                    return Err(ModelError::InvalidInput(format!("temperature {temperature} must be > 0")));
+                    return Err(ModelError::InvalidInput(format!(
+                        "temperature {temperature} must be > 0"
+                    )));
                 }
                 (Some(temperature), seed)
             }
@@ -370,15 +515,34 @@ impl GeneratorModel {
         let mut current = vec![STRUCT_BOS as i64; b];
         let mut cache = KvCache::default();
         for step in 0..=c.max_structure_len {
-            let pos = self.pos1.weight.val().slice([step..step + 1, 0..d]).unsqueeze_dim::<3>(0);
-            let x = self.struct_in.forward(int_tensor(current.clone(), [b, 1], device)) + pos;
-            let logits = to_host(self.struct_head.forward(self.dec1.step(x, &memory1, &mut cache)))?;
+            let pos = self
+                .pos1
+                .weight
+                .val()
+                .slice([step..step + 1, 0..d])
+                .unsqueeze_dim::<3>(0);
+            let x = self
+                .struct_in
+                .forward(int_tensor(current.clone(), [b, 1], device))
+                + pos;
+            let logits = to_host(
+                self.struct_head
+                    .forward(self.dec1.step(x, &memory1, &mut cache)),
+            )?;
             for bi in 0..b {
                 if grammars[bi].is_done() {
                     current[bi] = STRUCT_PAD as i64;
                     continue;
                 }
-                let row: Vec<f32> = (0..STRUCT_VOCAB).map(|v| if grammars[bi].allowed(v as u32) { logits[bi * STRUCT_VOCAB + v] } else { f32::NEG_INFINITY }).collect();
+                let row: Vec<f32> = (0..STRUCT_VOCAB)
+                    .map(|v| {
+                        if grammars[bi].allowed(v as u32) {
+                            logits[bi * STRUCT_VOCAB + v]
+                        } else {
+                            f32::NEG_INFINITY
+                        }
+                    })
+                    .collect();
                 let (tok, lp) = choose(&row, temperature, &mut rng);
                 log_probs[bi] += lp;
                 grammars[bi].push(tok as u32);
@@ -411,17 +575,44 @@ impl GeneratorModel {
         let n_steps = leaf_positions.iter().map(Vec::len).max().unwrap_or(0);
         let mut leaves: Vec<Vec<LeafTarget>> = vec![Vec::new(); b];
         let mut cache = KvCache::default();
-        let (mut pk, mut pd, mut pr, mut pv) = (vec![NUM_KINDS as i64; b], vec![NUM_DIRECTIONS as i64; b], vec![0usize; b], vec![0f32; b]);
+        let (mut pk, mut pd, mut pr, mut pv) = (
+            vec![NUM_KINDS as i64; b],
+            vec![NUM_DIRECTIONS as i64; b],
+            vec![0usize; b],
+            vec![0f32; b],
+        );
         for k in 0..n_steps {
-            let lp: Vec<usize> = leaf_positions.iter().map(|v| v.get(k).copied().unwrap_or(0)).collect();
-            let x = self.leaf_inputs(mem2.clone(), x2.clone(), e.t, &lp, pk.clone(), pd.clone(), &pr, pv.clone(), k, 1);
+            let lp: Vec<usize> = leaf_positions
+                .iter()
+                .map(|v| v.get(k).copied().unwrap_or(0))
+                .collect();
+            let x = self.leaf_inputs(
+                mem2.clone(),
+                x2.clone(),
+                e.t,
+                &lp,
+                pk.clone(),
+                pd.clone(),
+                &pr,
+                pv.clone(),
+                k,
+                1,
+            );
             let h = self.dec2.step(x, &memory2, &mut cache);
             let active: Vec<bool> = leaf_positions.iter().map(|v| k < v.len()).collect();
             // Kind.
             let kl = to_host(self.kind_head.forward(h.clone()))?;
             let mut kinds = vec![0usize; b];
             for bi in 0..b {
-                let row: Vec<f32> = (0..NUM_KINDS).map(|q| if kind_possible(&scenes[bi], q as u32) { kl[bi * NUM_KINDS + q] } else { f32::NEG_INFINITY }).collect();
+                let row: Vec<f32> = (0..NUM_KINDS)
+                    .map(|q| {
+                        if kind_possible(&scenes[bi], q as u32) {
+                            kl[bi * NUM_KINDS + q]
+                        } else {
+                            f32::NEG_INFINITY
+                        }
+                    })
+                    .collect();
                 let (q, p) = choose(&row, temperature, &mut rng);
                 kinds[bi] = q;
                 if active[bi] {
@@ -429,12 +620,27 @@ impl GeneratorModel {
                 }
             }
             // Reference (pointer over pair-2 object states).
-            let hk = h + self.kind_cond.forward(int_tensor(kinds.iter().map(|&q| q as i64).collect(), [b, 1], device));
+            let hk = h + self.kind_cond.forward(int_tensor(
+                kinds.iter().map(|&q| q as i64).collect(),
+                [b, 1],
+                device,
+            ));
             let v = self.pointer.forward(hk.clone());
-            let rl = to_host(v.matmul(x2.clone().swap_dims(1, 2)).div_scalar((d as f32).sqrt()))?;
+            let rl = to_host(
+                v.matmul(x2.clone().swap_dims(1, 2))
+                    .div_scalar((d as f32).sqrt()),
+            )?;
             let mut refs_k = vec![0usize; b];
             for bi in 0..b {
-                let row: Vec<f32> = (0..e.t).map(|r| if reference_allowed(&scenes[bi], kinds[bi] as u32, r) { rl[bi * e.t + r] } else { f32::NEG_INFINITY }).collect();
+                let row: Vec<f32> = (0..e.t)
+                    .map(|r| {
+                        if reference_allowed(&scenes[bi], kinds[bi] as u32, r) {
+                            rl[bi * e.t + r]
+                        } else {
+                            f32::NEG_INFINITY
+                        }
+                    })
+                    .collect();
                 let (r, p) = choose(&row, temperature, &mut rng);
                 refs_k[bi] = r;
                 if active[bi] {
@@ -445,11 +651,23 @@ impl GeneratorModel {
             let hd = hk + self.ref_cond.forward(gather_rows(x2.clone(), &refs_k, 1));
             let dl = to_host(self.dir_head.forward(hd))?;
             for bi in 0..b {
-                let row: Vec<f32> = (0..NUM_DIRECTIONS).map(|q| if direction_allowed(kinds[bi] as u32, q as u32) { dl[bi * NUM_DIRECTIONS + q] } else { f32::NEG_INFINITY }).collect();
+                let row: Vec<f32> = (0..NUM_DIRECTIONS)
+                    .map(|q| {
+                        if direction_allowed(kinds[bi] as u32, q as u32) {
+                            dl[bi * NUM_DIRECTIONS + q]
+                        } else {
+                            f32::NEG_INFINITY
+                        }
+                    })
+                    .collect();
                 let (dir, p) = choose(&row, temperature, &mut rng);
                 if active[bi] {
                     log_probs[bi] += p;
-                    leaves[bi].push(LeafTarget { kind: kinds[bi] as u32, reference: refs_k[bi], direction: dir as u32 });
+                    leaves[bi].push(LeafTarget {
+                        kind: kinds[bi] as u32,
+                        reference: refs_k[bi],
+                        direction: dir as u32,
+                    });
                 }
                 pd[bi] = dir as i64;
             }
@@ -457,6 +675,15 @@ impl GeneratorModel {
             pr = refs_k;
             pv = vec![1.0; b];
         }
-        Ok(structures.into_iter().zip(leaves).zip(log_probs).map(|((structure, leaves), log_prob)| GeneratedProgram { structure, leaves, log_prob }).collect())
+        Ok(structures
+            .into_iter()
+            .zip(leaves)
+            .zip(log_probs)
+            .map(|((structure, leaves), log_prob)| GeneratedProgram {
+                structure,
+                leaves,
+                log_prob,
+            })
+            .collect())
     }
 }

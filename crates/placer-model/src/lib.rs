@@ -1,21 +1,40 @@
 //! placer-model: token-level neural models of the placer pipeline (CVPR 2026 paper §5, §6 and
-//! the appendix on edge attention), written on Burn 0.22.1.
+//! the appendix on edge attention), written on Burn 0.22.1 (Flex CPU backend by default).
 //!
 //! * [`features`] — object-token feature columns and edge features (defined once).
 //! * [`program`] — program targets (prefix structure + leaf attributes) and grammar rules.
 //! * [`nn`] — object encoder, edge attention (literal/factored), encoder/decoder stacks.
+//! * [`Generator`] / [`Classifier`] — inference, save/load; [`train_generator`] /
+//!   [`train_classifier`] — training with checkpoints.
+//! * [`toy`] — the nightstand toy set and random shapes; [`bench`] — throughput figures.
 //!
 //! This crate knows nothing about scenes or the DSL: the caller converts to [`SceneInput`] /
 //! [`ProgramTarget`].
 
+mod api;
 pub mod backend;
+mod batch;
+pub mod bench;
+mod checkpoint;
+pub mod classifier;
 pub mod error;
 pub mod features;
+pub mod generator;
 pub mod nn;
 pub mod program;
 pub mod rng;
+pub mod toy;
+pub mod train;
 
+pub use api::{
+    Classifier, Generator, train_classifier, train_classifier_on, train_generator,
+    train_generator_on,
+};
+pub use checkpoint::{CONFIG_FILE, FORMAT_VERSION, MODEL_FILE, OPTIMIZER_FILE, PROGRESS_FILE};
+pub use classifier::ClassifierConfig;
 pub use error::{ModelError, Result};
 pub use features::{ObjectToken, SceneInput};
+pub use generator::{DecodeMode, GeneratorConfig};
 pub use nn::EdgeForm;
 pub use program::{GeneratedProgram, LeafTarget, ProgramTarget, StructToken};
+pub use train::{EpochReport, TrainConfig, stderr_progress};

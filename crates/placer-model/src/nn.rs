@@ -90,6 +90,7 @@ pub struct EdgeProj {
 
 /// The per-forward edge context an encoder hands to its layers.
 #[derive(Debug, Clone)]
+#[allow(clippy::large_enum_variant)]
 pub enum EdgeCtx {
     /// Materialised edge embedding `E = W_e ẽ`, `[B,t,t,d]`.
     Literal(Tensor<4>),
@@ -117,7 +118,10 @@ fn split_heads(x: Tensor<3>, h: usize) -> Tensor<4> {
 impl Attention {
     /// New attention block; `with_edges` adds `W_ek`, `W_ev`.
     pub fn new(d: usize, n_heads: usize, with_edges: bool, device: &Device) -> Self {
-        assert!(d % n_heads == 0, "d_model must be divisible by n_heads");
+        assert!(
+            d.is_multiple_of(n_heads),
+            "d_model must be divisible by n_heads"
+        );
         let lin = || LinearConfig::new(d, d).init(device);
         let edge = with_edges.then(|| EdgeProj {
             ek: LinearConfig::new(d, d).with_bias(false).init(device),
@@ -463,11 +467,6 @@ pub(crate) fn causal_bias(s: usize, device: &Device) -> Tensor<4> {
         .map(|k| if k % s > k / s { MASK_BIAS } else { 0.0 })
         .collect();
     Tensor::from_data(TensorData::new(data, [1, 1, s, s]), device)
-}
-
-/// A learned positional table.
-pub(crate) fn positions(n: usize, d: usize, device: &Device) -> Embedding {
-    EmbeddingConfig::new(n, d).init(device)
 }
 
 #[cfg(test)]

@@ -169,7 +169,7 @@ impl Grammar {
             STRUCT_EOS => self.open == 0,
             // An inner node fills one slot and opens two: afterwards `open + 1` leaves are still
             // needed, which must fit in the remaining positions.
-            STRUCT_AND | STRUCT_OR => self.open > 0 && self.len + 1 + self.open + 1 <= self.max_len,
+            STRUCT_AND | STRUCT_OR => self.open > 0 && self.len + self.open + 2 <= self.max_len,
             STRUCT_LEAF => self.open > 0 && self.len < self.max_len,
             _ => false,
         }

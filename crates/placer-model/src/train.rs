@@ -12,7 +12,7 @@ use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
 use crate::checkpoint::*;
-use crate::error::{ModelError, Result};
+use crate::error::ModelError;
 use crate::rng::SplitMix64;
 
 /// Optimisation settings (saved in `config.json` beside the model config).
@@ -57,7 +57,10 @@ pub fn stderr_progress(r: &EpochReport) {
         (Some(l), Some(a)) => format!(" val_loss {l:.4} val_acc {:.1}%", 100.0 * a),
         _ => String::new(),
     };
-    eprintln!("epoch {:>3} train_loss {:.4}{val} ({:.1} samples/s)", r.epoch, r.train_loss, r.samples_per_sec);
+    eprintln!(
+        "epoch {:>3} train_loss {:.4}{val} ({:.1} samples/s)",
+        r.epoch, r.train_loss, r.samples_per_sec
+    );
 }
 
 #[derive(Serialize, Deserialize)]
@@ -74,11 +77,20 @@ pub(crate) trait Task {
     type Item;
     fn init(config: &Self::Config, device: &Device) -> Self::Model;
     /// Loss scalar and (when asked) the number of correct items.
-    fn loss(model: &Self::Model, config: &Self::Config, items: &[&Self::Item], device: &Device, want_correct: bool) -> Result<(Tensor<1>, usize)>;
+    fn loss(
+        model: &Self::Model,
+        config: &Self::Config,
+        items: &[&Self::Item],
+        device: &Device,
+        want_correct: bool,
+    ) -> crate::error::Result<(Tensor<1>, usize)>;
 }
 
-fn scalar(t: Tensor<1>) -> Result<f32> {
-    t.into_data().to_vec::<f32>().map_err(|e| ModelError::Readback(format!("{e:?}"))).map(|v| v[0])
+fn scalar(t: Tensor<1>) -> crate::error::Result<f32> {
+    t.into_data()
+        .try_to_vec::<f32>()
+        .map_err(|e| ModelError::Readback(format!("{e:?}")))
+        .map(|v| v[0])
 }
 
 fn optimizer(tc: &TrainConfig) -> ModuleOptimizer {
@@ -90,7 +102,13 @@ fn optimizer(tc: &TrainConfig) -> ModuleOptimizer {
 }
 
 /// Mean loss and accuracy over `data` with the model in validation mode.
-pub(crate) fn evaluate<T: Task>(model: &T::Model, config: &T::Config, data: &[T::Item], batch: usize, device: &Device) -> Result<(f32, f32)> {
+pub(crate) fn evaluate<T: Task>(
+    model: &T::Model,
+    config: &T::Config,
+    data: &[T::Item],
+    batch: usize,
+    device: &Device,
+) -> crate::error::Result<(f32, f32)> {
     let device = device.clone().without_autodiff();
     let valid = model.valid();
     let (mut loss_sum, mut correct) = (0.0f32, 0usize);
@@ -106,6 +124,7 @@ pub(crate) fn evaluate<T: Task>(model: &T::Model, config: &T::Config, data: &[T:
 
 /// Trains from scratch or resumes from `checkpoint` (when `resume` and it holds progress).
 /// Returns the trained model (on the autodiff `device`) and every epoch's report.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn fit<T: Task>(
     config: &T::Config,
     tc: &TrainConfig,
@@ -115,7 +134,7 @@ pub(crate) fn fit<T: Task>(
     resume: bool,
     device: &Device,
     progress: &mut dyn FnMut(&EpochReport),
-) -> Result<(T::Model, Vec<EpochReport>)> {
+) -> crate::error::Result<(T::Model, Vec<EpochReport>)> {
     if train.is_empty() {
         return Err(ModelError::InvalidInput("empty training set".into()));
     }
@@ -125,21 +144,33 @@ pub(crate) fn fit<T: Task>(
     let mut optim = optimizer(tc);
     let mut history = Vec::new();
     let mut start = 0;
-    if let (Some(dir), true) = (checkpoint, resume) {
-        if dir.join(PROGRESS_FILE).exists() {
+    if let Some(dir) = checkpoint.filter(|d| resume && d.join(PROGRESS_FILE).exists()) {
+        {
             let (saved, _): (T::Config, _) = read_config(dir, T::KIND)?;
             if &saved != config {
-                return Err(ModelError::InvalidInput(format!("checkpoint {} was trained with a different model config", dir.display())));
+                return Err(ModelError::InvalidInput(format!(
+                    "checkpoint {} was trained with a different model config",
+                    dir.display()
+                )));
             }
             model = load_weights(dir, model, &device)?;
             let opath = dir.join(OPTIMIZER_FILE);
             if !opath.exists() {
                 return Err(ModelError::MissingFile { path: opath });
             }
-            optim = optim.load(&opath).map_err(|e| ModelError::Weights { path: opath.clone(), message: format!("{e:?}") })?;
+            optim = optim.load(&opath).map_err(|e| ModelError::Weights {
+                path: opath.clone(),
+                message: format!("{e:?}"),
+            })?;
             let ppath = dir.join(PROGRESS_FILE);
-            let text = std::fs::read_to_string(&ppath).map_err(|source| ModelError::Io { path: ppath.clone(), source })?;
-            let p: Progress = serde_json::from_str(&text).map_err(|e| ModelError::BadConfig { path: ppath.clone(), message: e.to_string() })?;
+            let text = std::fs::read_to_string(&ppath).map_err(|source| ModelError::Io {
+                path: ppath.clone(),
+                source,
+            })?;
+            let p: Progress = serde_json::from_str(&text).map_err(|e| ModelError::BadConfig {
+                path: ppath.clone(),
+                message: e.to_string(),
+            })?;
             start = p.epochs_done;
             history = p.history;
         }
@@ -167,18 +198,43 @@ pub(crate) fn fit<T: Task>(
             let (l, a) = evaluate::<T>(&model, config, val, tc.batch_size, &device)?;
             (Some(l), Some(a))
         };
-        let report = EpochReport { epoch: epoch + 1, train_loss: loss_sum / batches.max(1) as f32, val_loss, val_accuracy, samples_per_sec: train.len() as f32 / secs };
+        let report = EpochReport {
+            epoch: epoch + 1,
+            train_loss: loss_sum / batches.max(1) as f32,
+            val_loss,
+            val_accuracy,
+            samples_per_sec: train.len() as f32 / secs,
+        };
         progress(&report);
         history.push(report);
         if let Some(dir) = checkpoint {
-            write_config(dir, T::KIND, config, Some(serde_json::to_value(tc).expect("train config serialises")))?;
+            write_config(
+                dir,
+                T::KIND,
+                config,
+                Some(serde_json::to_value(tc).expect("train config serialises")),
+            )?;
             save_weights(dir, &model)?;
             let opath = dir.join(OPTIMIZER_FILE);
             let otmp = dir.join("optimizer.bpk.tmp");
-            optim.save(&otmp).map_err(|e| ModelError::Weights { path: otmp.clone(), message: format!("{e:?}") })?;
-            std::fs::rename(&otmp, &opath).map_err(|source| ModelError::Io { path: opath.clone(), source })?;
-            let p = Progress { epochs_done: epoch + 1, history: history.clone() };
-            write_atomic(&dir.join(PROGRESS_FILE), serde_json::to_string_pretty(&p).expect("progress serialises").as_bytes())?;
+            optim.save(&otmp).map_err(|e| ModelError::Weights {
+                path: otmp.clone(),
+                message: format!("{e:?}"),
+            })?;
+            std::fs::rename(&otmp, &opath).map_err(|source| ModelError::Io {
+                path: opath.clone(),
+                source,
+            })?;
+            let p = Progress {
+                epochs_done: epoch + 1,
+                history: history.clone(),
+            };
+            write_atomic(
+                &dir.join(PROGRESS_FILE),
+                serde_json::to_string_pretty(&p)
+                    .expect("progress serialises")
+                    .as_bytes(),
+            )?;
         }
     }
     Ok((model, history))

@@ -175,3 +175,55 @@ mod tests {
         assert!(has(ORIENTATION[0]) && has(FURNITURE) && has(ARROW));
     }
 }
+
+/// Series colours of [`plot_iterations`]: precision, recall, F1.
+pub const PLOT_COLOURS: [[u8; 3]; 3] = [[40, 90, 200], [230, 120, 20], [30, 150, 60]];
+
+/// A line plot of precision, recall and F1 (values in [0, 1]) over
+/// iterations, like the paper's figure: grid lines every 0.1 and every
+/// iteration, one coloured line per series ([`PLOT_COLOURS`]), a dot per value.
+pub fn plot_iterations(precision: &[f64], recall: &[f64], f1: &[f64]) -> Vec<u8> {
+    let (width, height, margin) = (640usize, 400usize, 30usize);
+    let mut canvas = Canvas {
+        width,
+        height,
+        pixels: vec![255; 3 * width * height],
+    };
+    let n = precision.len().max(2);
+    let x_of = |i: usize| margin as f64 + i as f64 * (width - 2 * margin) as f64 / (n - 1) as f64;
+    let y_of = |v: f64| (height - margin) as f64 - v.clamp(0.0, 1.0) * (height - 2 * margin) as f64;
+    for t in 0..=10 {
+        let y = y_of(t as f64 / 10.0);
+        let c = if t % 5 == 0 {
+            [150, 150, 150]
+        } else {
+            [225, 225, 225]
+        };
+        canvas.line((margin as f64, y), ((width - margin) as f64, y), c);
+    }
+    for i in 0..n {
+        canvas.line(
+            (x_of(i), margin as f64),
+            (x_of(i), (height - margin) as f64),
+            [225, 225, 225],
+        );
+    }
+    for (series, colour) in [precision, recall, f1].iter().zip(PLOT_COLOURS) {
+        for i in 1..series.len() {
+            canvas.line(
+                (x_of(i - 1), y_of(series[i - 1])),
+                (x_of(i), y_of(series[i])),
+                colour,
+            );
+        }
+        for (i, v) in series.iter().enumerate() {
+            let (x, y) = (x_of(i).round() as i64, y_of(*v).round() as i64);
+            for dx in -2..=2 {
+                for dy in -2..=2 {
+                    canvas.put(x + dx, y + dy, colour);
+                }
+            }
+        }
+    }
+    encode(&canvas)
+}

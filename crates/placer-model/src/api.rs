@@ -1,0 +1,297 @@
+//! Public entry points: [`Generator`] and [`Classifier`] (load / save / infer) and the
+//! training functions [`train_generator`] and [`train_classifier`].
+
+use std::path::Path;
+
+use burn::module::Module;
+use burn::prelude::*;
+
+use crate::backend;
+use crate::checkpoint::*;
+use crate::classifier::{ClassifierConfig, ClassifierModel};
+use crate::error::Result;
+use crate::features::SceneInput;
+use crate::generator::{DecodeMode, GeneratorConfig, GeneratorModel};
+use crate::program::{GeneratedProgram, ProgramTarget};
+use crate::train::{EpochReport, Task, TrainConfig, fit};
+
+const GENERATOR_KIND: &str = "generator";
+const CLASSIFIER_KIND: &str = "classifier";
+
+struct GenTask;
+impl Task for GenTask {
+    const KIND: &'static str = GENERATOR_KIND;
+    type Config = GeneratorConfig;
+    type Model = GeneratorModel;
+    type Item = (SceneInput, ProgramTarget);
+    fn init(config: &GeneratorConfig, device: &Device) -> GeneratorModel {
+        GeneratorModel::new(config, device)
+    }
+    fn loss(
+        model: &GeneratorModel,
+        config: &GeneratorConfig,
+        items: &[&Self::Item],
+        device: &Device,
+        want: bool,
+    ) -> Result<(Tensor<1>, usize)> {
+        let pairs: Vec<(&SceneInput, &ProgramTarget)> =
+            items.iter().map(|i| (&i.0, &i.1)).collect();
+        let l = model.loss(config, &pairs, device, want)?;
+        Ok((l.total, l.exact))
+    }
+}
+
+struct ClsTask;
+impl Task for ClsTask {
+    const KIND: &'static str = CLASSIFIER_KIND;
+    type Config = ClassifierConfig;
+    type Model = ClassifierModel;
+    type Item = (SceneInput, bool);
+    fn init(config: &ClassifierConfig, device: &Device) -> ClassifierModel {
+        ClassifierModel::new(config, device)
+    }
+    fn loss(
+        model: &ClassifierModel,
+        config: &ClassifierConfig,
+        items: &[&Self::Item],
+        device: &Device,
+        want: bool,
+    ) -> Result<(Tensor<1>, usize)> {
+        let pairs: Vec<(&SceneInput, bool)> = items.iter().map(|i| (&i.0, i.1)).collect();
+        model.loss(config, &pairs, device, want)
+    }
+}
+
+/// A program generator ready for inference.
+#[derive(Debug, Clone)]
+pub struct Generator {
+    model: GeneratorModel,
+    config: GeneratorConfig,
+    device: Device,
+}
+
+impl Generator {
+    /// Freshly initialised (untrained) generator on `device` (autodiff is stripped).
+    pub fn new(config: GeneratorConfig, device: &Device) -> Self {
+        let device = device.clone().without_autodiff();
+        Self {
+            model: GeneratorModel::new(&config, &device),
+            config,
+            device,
+        }
+    }
+    /// Loads a checkpoint directory onto the default inference device.
+    pub fn load(dir: impl AsRef<Path>) -> Result<Self> {
+        Self::load_on(dir, &backend::inference_device())
+    }
+    /// Loads a checkpoint directory onto `device`.
+    pub fn load_on(dir: impl AsRef<Path>, device: &Device) -> Result<Self> {
+        let dir = dir.as_ref();
+        let (config, _): (GeneratorConfig, _) = read_config(dir, GENERATOR_KIND)?;
+        let device = device.clone().without_autodiff();
+        let model = load_weights(dir, GeneratorModel::new(&config, &device), &device)?;
+        Ok(Self {
+            model,
+            config,
+            device,
+        })
+    }
+    /// Writes `config.json` and `model.bpk` into `dir`.
+    pub fn save(&self, dir: impl AsRef<Path>) -> Result<()> {
+        write_config(dir.as_ref(), GENERATOR_KIND, &self.config, None)?;
+        save_weights(dir.as_ref(), &self.model)
+    }
+    /// The architecture.
+    pub fn config(&self) -> &GeneratorConfig {
+        &self.config
+    }
+    /// Trainable parameter count.
+    pub fn num_params(&self) -> usize {
+        self.model.num_params()
+    }
+    /// The underlying module (for custom evaluation).
+    pub fn model(&self) -> &GeneratorModel {
+        &self.model
+    }
+    /// Decodes one grammar-valid program per scene, batched.
+    pub fn generate(
+        &self,
+        scenes: &[SceneInput],
+        mode: DecodeMode,
+    ) -> Result<Vec<GeneratedProgram>> {
+        self.model
+            .generate(&self.config, scenes, mode, &self.device)
+    }
+    /// Teacher-forced mean loss on `data` (for evaluation).
+    pub fn loss(&self, data: &[(SceneInput, ProgramTarget)]) -> Result<f32> {
+        crate::train::evaluate::<GenTask>(&self.model, &self.config, data, 64, &self.device)
+            .map(|r| r.0)
+    }
+}
+
+/// A placement classifier ready for inference.
+#[derive(Debug, Clone)]
+pub struct Classifier {
+    model: ClassifierModel,
+    config: ClassifierConfig,
+    device: Device,
+}
+
+impl Classifier {
+    /// Freshly initialised classifier on `device`.
+    pub fn new(config: ClassifierConfig, device: &Device) -> Self {
+        let device = device.clone().without_autodiff();
+        Self {
+            model: ClassifierModel::new(&config, &device),
+            config,
+            device,
+        }
+    }
+    /// Loads a checkpoint directory onto the default inference device.
+    pub fn load(dir: impl AsRef<Path>) -> Result<Self> {
+        Self::load_on(dir, &backend::inference_device())
+    }
+    /// Loads a checkpoint directory onto `device`.
+    pub fn load_on(dir: impl AsRef<Path>, device: &Device) -> Result<Self> {
+        let dir = dir.as_ref();
+        let (config, _): (ClassifierConfig, _) = read_config(dir, CLASSIFIER_KIND)?;
+        let device = device.clone().without_autodiff();
+        let model = load_weights(dir, ClassifierModel::new(&config, &device), &device)?;
+        Ok(Self {
+            model,
+            config,
+            device,
+        })
+    }
+    /// Writes `config.json` and `model.bpk` into `dir`.
+    pub fn save(&self, dir: impl AsRef<Path>) -> Result<()> {
+        write_config(dir.as_ref(), CLASSIFIER_KIND, &self.config, None)?;
+        save_weights(dir.as_ref(), &self.model)
+    }
+    /// The architecture.
+    pub fn config(&self) -> &ClassifierConfig {
+        &self.config
+    }
+    /// Trainable parameter count.
+    pub fn num_params(&self) -> usize {
+        self.model.num_params()
+    }
+    /// Probability that each scene's query placement is real, batched.
+    pub fn score(&self, scenes: &[SceneInput]) -> Result<Vec<f32>> {
+        if scenes.is_empty() {
+            return Ok(Vec::new());
+        }
+        let refs: Vec<&SceneInput> = scenes.iter().collect();
+        let z = self.model.logits(&self.config, &refs, &self.device)?;
+        crate::batch::to_host(burn::tensor::activation::sigmoid(z))
+    }
+}
+
+/// Trains a generator. With `checkpoint`, writes the checkpoint after every epoch; with
+/// `resume` too, continues from what is there. `progress` is called once per epoch.
+pub fn train_generator(
+    config: &GeneratorConfig,
+    train_config: &TrainConfig,
+    train: &[(SceneInput, ProgramTarget)],
+    val: &[(SceneInput, ProgramTarget)],
+    checkpoint: Option<&Path>,
+    resume: bool,
+    progress: &mut dyn FnMut(&EpochReport),
+) -> Result<(Generator, Vec<EpochReport>)> {
+    train_generator_on(
+        config,
+        train_config,
+        train,
+        val,
+        checkpoint,
+        resume,
+        &backend::training_device(),
+        progress,
+    )
+}
+
+/// [`train_generator`] on an explicit device.
+#[allow(clippy::too_many_arguments)]
+pub fn train_generator_on(
+    config: &GeneratorConfig,
+    train_config: &TrainConfig,
+    train: &[(SceneInput, ProgramTarget)],
+    val: &[(SceneInput, ProgramTarget)],
+    checkpoint: Option<&Path>,
+    resume: bool,
+    device: &Device,
+    progress: &mut dyn FnMut(&EpochReport),
+) -> Result<(Generator, Vec<EpochReport>)> {
+    let (model, history) = fit::<GenTask>(
+        config,
+        train_config,
+        train,
+        val,
+        checkpoint,
+        resume,
+        device,
+        progress,
+    )?;
+    Ok((
+        Generator {
+            model: model.valid(),
+            config: config.clone(),
+            device: device.clone().without_autodiff(),
+        },
+        history,
+    ))
+}
+
+/// Trains a classifier (same checkpoint/resume semantics as [`train_generator`]).
+pub fn train_classifier(
+    config: &ClassifierConfig,
+    train_config: &TrainConfig,
+    train: &[(SceneInput, bool)],
+    val: &[(SceneInput, bool)],
+    checkpoint: Option<&Path>,
+    resume: bool,
+    progress: &mut dyn FnMut(&EpochReport),
+) -> Result<(Classifier, Vec<EpochReport>)> {
+    train_classifier_on(
+        config,
+        train_config,
+        train,
+        val,
+        checkpoint,
+        resume,
+        &backend::training_device(),
+        progress,
+    )
+}
+
+/// [`train_classifier`] on an explicit device.
+#[allow(clippy::too_many_arguments)]
+pub fn train_classifier_on(
+    config: &ClassifierConfig,
+    train_config: &TrainConfig,
+    train: &[(SceneInput, bool)],
+    val: &[(SceneInput, bool)],
+    checkpoint: Option<&Path>,
+    resume: bool,
+    device: &Device,
+    progress: &mut dyn FnMut(&EpochReport),
+) -> Result<(Classifier, Vec<EpochReport>)> {
+    let (model, history) = fit::<ClsTask>(
+        config,
+        train_config,
+        train,
+        val,
+        checkpoint,
+        resume,
+        device,
+        progress,
+    )?;
+    Ok((
+        Classifier {
+            model: model.valid(),
+            config: config.clone(),
+            device: device.clone().without_autodiff(),
+        },
+        history,
+    ))
+}

@@ -1,0 +1,260 @@
+//! Public-API tests: parameter count, grammar-valid decoding, determinism, batching,
+//! checkpoint save/load/resume and the errors for broken model files.
+
+use placer_model::program::*;
+use placer_model::toy::{TOY_NUM_CATEGORIES, nightstand_dataset, random_dataset};
+use placer_model::*;
+
+fn tiny(num_categories: usize) -> GeneratorConfig {
+    GeneratorConfig::new(num_categories)
+        .with_d_model(16)
+        .with_n_heads(2)
+        .with_d_ff(32)
+        .with_encoder_layers(1)
+        .with_decoder_layers(1)
+        .with_category_dim(4)
+}
+
+fn device() -> burn::prelude::Device {
+    burn::prelude::Device::flex()
+}
+
+#[test]
+fn default_generator_has_about_two_million_parameters() {
+    let g = Generator::new(GeneratorConfig::new(32), &device());
+    let c = Classifier::new(ClassifierConfig::new(32), &device());
+    eprintln!(
+        "generator parameters: {}, classifier parameters: {}",
+        g.num_params(),
+        c.num_params()
+    );
+    assert!(
+        (1_700_000..2_400_000).contains(&g.num_params()),
+        "{}",
+        g.num_params()
+    );
+}
+
+#[test]
+fn untrained_sampling_is_always_grammar_valid_and_deterministic() {
+    let data = random_dataset(24, 10, 4);
+    let scenes: Vec<SceneInput> = data.into_iter().map(|x| x.0).collect();
+    for edge_form in [EdgeForm::Factored, EdgeForm::Literal] {
+        let g = Generator::new(tiny(10).with_edge_form(edge_form), &device());
+        let mode = DecodeMode::Sample {
+            temperature: 2.0,
+            seed: 8,
+        };
+        let a = g.generate(&scenes, mode).unwrap();
+        let b = g.generate(&scenes, mode).unwrap();
+        assert_eq!(a, b, "same seed, same programs");
+        for (p, s) in a.iter().zip(&scenes) {
+            let t = ProgramTarget {
+                structure: p.structure.clone(),
+                leaves: p.leaves.clone(),
+            };
+            t.validate(s, 15).unwrap_or_else(|e| panic!("{e}: {p:?}"));
+            assert!(p.log_prob <= 0.0);
+        }
+    }
+}
+
+#[test]
+fn greedy_batched_equals_one_by_one() {
+    let scenes: Vec<SceneInput> = random_dataset(6, 10, 5).into_iter().map(|x| x.0).collect();
+    let g = Generator::new(tiny(10), &device());
+    let batched = g.generate(&scenes, DecodeMode::Greedy).unwrap();
+    for (s, p) in scenes.iter().zip(&batched) {
+        let single = g
+            .generate(std::slice::from_ref(s), DecodeMode::Greedy)
+            .unwrap();
+        assert_eq!(single[0].structure, p.structure);
+        assert_eq!(single[0].leaves, p.leaves);
+    }
+}
+
+#[test]
+fn reachable_by_arm_only_points_at_holds_humans() {
+    let scenes: Vec<SceneInput> = random_dataset(32, 10, 6).into_iter().map(|x| x.0).collect();
+    let g = Generator::new(tiny(10), &device());
+    let out = g
+        .generate(
+            &scenes,
+            DecodeMode::Sample {
+                temperature: 5.0,
+                seed: 1,
+            },
+        )
+        .unwrap();
+    let mut seen = 0;
+    for (p, s) in out.iter().zip(&scenes) {
+        for l in &p.leaves {
+            if l.kind == KIND_REACHABLE_BY_ARM {
+                seen += 1;
+                assert!(s.holds_humans_ref[l.reference]);
+                assert!(l.direction <= DIR_RIGHT);
+            }
+        }
+    }
+    assert!(
+        seen > 0,
+        "temperature 5 should sample some reachable_by_arm leaves"
+    );
+}
+
+#[test]
+fn checkpoint_roundtrip_resume_and_errors() {
+    let dir = std::env::temp_dir().join(format!("placer-model-ckpt-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let data = nightstand_dataset(64, 2);
+    let (train, val) = data.split_at(48);
+    let config = tiny(TOY_NUM_CATEGORIES);
+    let tc = TrainConfig::new().with_epochs(2).with_batch_size(16);
+    let (g, h) = train_generator_on(
+        &config,
+        &tc,
+        train,
+        val,
+        Some(&dir),
+        false,
+        &device(),
+        &mut |_| {},
+    )
+    .unwrap();
+    assert_eq!(h.len(), 2);
+    assert!(h[0].val_loss.is_some() && h[0].val_accuracy.is_some());
+    for f in [CONFIG_FILE, MODEL_FILE, OPTIMIZER_FILE, PROGRESS_FILE] {
+        assert!(dir.join(f).exists(), "{f} written");
+    }
+    // Loaded model decodes exactly like the trained one.
+    let loaded = Generator::load_on(&dir, &device()).unwrap();
+    let scenes: Vec<SceneInput> = val.iter().map(|x| x.0.clone()).collect();
+    assert_eq!(
+        loaded.generate(&scenes, DecodeMode::Greedy).unwrap(),
+        g.generate(&scenes, DecodeMode::Greedy).unwrap()
+    );
+    assert!((loaded.loss(val).unwrap() - g.loss(val).unwrap()).abs() < 1e-4);
+    // Resume continues at epoch 3 instead of starting over.
+    let tc4 = tc.clone().with_epochs(4);
+    let (_, h2) = train_generator_on(
+        &config,
+        &tc4,
+        train,
+        val,
+        Some(&dir),
+        true,
+        &device(),
+        &mut |_| {},
+    )
+    .unwrap();
+    assert_eq!(
+        h2.iter().map(|r| r.epoch).collect::<Vec<_>>(),
+        vec![1, 2, 3, 4]
+    );
+    assert_eq!(h2[..2], h[..]);
+    // Wrong kind.
+    assert!(matches!(
+        Classifier::load_on(&dir, &device()),
+        Err(ModelError::WrongKind { .. })
+    ));
+    // Missing directory.
+    assert!(matches!(
+        Generator::load_on(dir.join("nope"), &device()),
+        Err(ModelError::MissingFile { .. })
+    ));
+    // Truncated weights.
+    let bytes = std::fs::read(dir.join(MODEL_FILE)).unwrap();
+    std::fs::write(dir.join(MODEL_FILE), &bytes[..bytes.len() / 2]).unwrap();
+    let err = Generator::load_on(&dir, &device()).unwrap_err();
+    assert!(matches!(err, ModelError::Weights { .. }), "{err}");
+    // Wrong version.
+    let cfg = std::fs::read_to_string(dir.join(CONFIG_FILE)).unwrap();
+    std::fs::write(
+        dir.join(CONFIG_FILE),
+        cfg.replace("\"format_version\": 1", "\"format_version\": 99"),
+    )
+    .unwrap();
+    assert!(matches!(
+        Generator::load_on(&dir, &device()),
+        Err(ModelError::WrongVersion { found: 99, .. })
+    ));
+    // Garbage config.
+    std::fs::write(dir.join(CONFIG_FILE), "{ not json").unwrap();
+    assert!(matches!(
+        Generator::load_on(&dir, &device()),
+        Err(ModelError::BadConfig { .. })
+    ));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn classifier_learns_a_simple_rule_and_roundtrips() {
+    // "Real" iff the query nightstand sits near the bed (a geometric rule on the query token).
+    let mut data = Vec::new();
+    for (k, (mut s, _)) in nightstand_dataset(160, 3).into_iter().enumerate() {
+        let real = k % 2 == 0;
+        let q = s.query;
+        s.tokens[q].position = if real {
+            s.tokens[5].position
+        } else {
+            [-s.tokens[5].position[0], -s.tokens[5].position[1]]
+        };
+        data.push((s, real));
+    }
+    let (train, val) = data.split_at(128);
+    let config = ClassifierConfig::new(TOY_NUM_CATEGORIES)
+        .with_d_model(32)
+        .with_d_ff(64)
+        .with_encoder_layers(2)
+        .with_category_dim(8);
+    let tc = TrainConfig::new()
+        .with_epochs(15)
+        .with_batch_size(32)
+        .with_learning_rate(3e-3);
+    let dir = std::env::temp_dir().join(format!("placer-model-cls-{}", std::process::id()));
+    let (c, h) = train_classifier_on(
+        &config,
+        &tc,
+        train,
+        val,
+        Some(&dir),
+        false,
+        &device(),
+        &mut |r| stderr_progress(r),
+    )
+    .unwrap();
+    assert!(
+        h.last().unwrap().val_accuracy.unwrap() >= 0.9,
+        "{:?}",
+        h.last()
+    );
+    let scenes: Vec<SceneInput> = val.iter().map(|x| x.0.clone()).collect();
+    let p = c.score(&scenes).unwrap();
+    assert!(p.iter().all(|v| (0.0..=1.0).contains(v)));
+    let loaded = Classifier::load_on(&dir, &device()).unwrap();
+    let q = loaded.score(&scenes).unwrap();
+    assert!(p.iter().zip(&q).all(|(a, b)| (a - b).abs() < 1e-5));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn invalid_inputs_are_errors_not_panics() {
+    let g = Generator::new(tiny(3), &device());
+    let (mut s, _) = nightstand_dataset(1, 1).pop().unwrap();
+    s.tokens[0].category = 7;
+    assert!(matches!(
+        g.generate(&[s], DecodeMode::Greedy),
+        Err(ModelError::InvalidInput(_))
+    ));
+    let (s, _) = nightstand_dataset(1, 1).pop().unwrap();
+    assert!(
+        g.generate(
+            &[s],
+            DecodeMode::Sample {
+                temperature: 0.0,
+                seed: 0
+            }
+        )
+        .is_err()
+    );
+}

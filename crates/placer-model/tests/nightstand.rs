@@ -1,0 +1,94 @@
+//! The appendix's nightstand experiment as an automated test: with edge attention the
+//! generator must put the second nightstand on the bed's free side in >= 95% of samples at
+//! temperature 1; the figure without edge attention is measured and printed (paper: ~50%).
+
+use std::time::Instant;
+
+use placer_model::program::{DIR_LEFT, DIR_RIGHT, KIND_ATTACH};
+use placer_model::toy::{TOY_BED_INDEX, TOY_NUM_CATEGORIES, nightstand_dataset};
+use placer_model::{DecodeMode, GeneratorConfig, TrainConfig, train_generator_on};
+
+/// Trains a small generator and returns the fraction of sampled programs that are exactly
+/// `attach(bed, free side)`.
+fn free_side_rate(edge_attention: bool) -> f32 {
+    let clock = Instant::now();
+    // Small architecture: the toy needs geometry, not capacity, and the test must stay fast.
+    let config = GeneratorConfig::new(TOY_NUM_CATEGORIES)
+        .with_d_model(32)
+        .with_n_heads(4)
+        .with_d_ff(64)
+        .with_encoder_layers(2)
+        .with_decoder_layers(1)
+        .with_category_dim(8)
+        .with_max_structure_len(3)
+        .with_edge_attention(edge_attention);
+    let train = nightstand_dataset(384, 1);
+    let tc = TrainConfig::new()
+        .with_epochs(12)
+        .with_batch_size(32)
+        .with_learning_rate(3e-3)
+        .with_seed(3);
+    let device = burn::prelude::Device::flex();
+    let (generator, history) =
+        train_generator_on(&config, &tc, &train, &[], None, false, &device, &mut |r| {
+            placer_model::stderr_progress(r)
+        })
+        .unwrap();
+    assert!(
+        history.last().unwrap().train_loss < history[0].train_loss,
+        "training must reduce the loss"
+    );
+    let test = nightstand_dataset(200, 99);
+    let scenes: Vec<_> = test.iter().map(|x| x.0.clone()).collect();
+    let programs = generator
+        .generate(
+            &scenes,
+            DecodeMode::Sample {
+                temperature: 1.0,
+                seed: 5,
+            },
+        )
+        .unwrap();
+    let correct = programs
+        .iter()
+        .zip(&test)
+        .filter(|(p, (_, t))| {
+            p.leaves.len() == 1
+                && p.leaves[0].kind == KIND_ATTACH
+                && p.leaves[0].reference == TOY_BED_INDEX
+                && p.leaves[0].direction == t.leaves[0].direction
+        })
+        .count();
+    let sides_only = programs
+        .iter()
+        .filter(|p| {
+            p.leaves
+                .iter()
+                .all(|l| l.direction == DIR_LEFT || l.direction == DIR_RIGHT)
+        })
+        .count();
+    let rate = correct as f32 / test.len() as f32;
+    eprintln!(
+        "nightstand edge_attention={edge_attention}: {:.1}% correct free side ({sides_only}/{} programs use left/right), {:.1}s",
+        100.0 * rate,
+        test.len(),
+        clock.elapsed().as_secs_f32()
+    );
+    rate
+}
+
+#[test]
+fn edge_attention_finds_the_free_side() {
+    let with = free_side_rate(true);
+    let without = free_side_rate(false);
+    eprintln!(
+        "nightstand summary: with edge attention {:.1}%, without {:.1}%",
+        100.0 * with,
+        100.0 * without
+    );
+    assert!(
+        with >= 0.95,
+        "with edge attention only {:.1}% correct",
+        100.0 * with
+    );
+}

@@ -1,0 +1,185 @@
+//! Training data of the placement classifier (paper §6): positives are
+//! randomly subsampled real scenes with one object standing where it stood;
+//! negatives move that object to a random collision-free cell in a random
+//! orientation (so the classifier learns arrangement, not collision, which
+//! the executor's validity pass already removes).
+
+use placer_data::Rng;
+use placer_dsl::{ExecContext, ValidityConfig};
+use placer_model::SceneInput;
+use placer_scene::{Placement, Query, Scene};
+use rayon::prelude::*;
+
+use crate::encode::{Vocabulary, scene_input};
+
+#[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize, PartialEq)]
+pub struct ClassifierDataConfig {
+    /// Positive (and as many negative) samples drawn from each scene.
+    pub samples_per_scene: usize,
+    /// A negative lies at least this far from the original, or faces another way.
+    pub min_offset: f64,
+}
+
+impl Default for ClassifierDataConfig {
+    fn default() -> Self {
+        ClassifierDataConfig {
+            samples_per_scene: 4,
+            min_offset: 0.3,
+        }
+    }
+}
+
+/// The centre and heading of mask cell `(k, i, j)`.
+pub fn cell_placement(ctx: &ExecContext, k: usize, i: usize, j: usize) -> Placement {
+    Placement {
+        position: [ctx.grid().x(j), ctx.grid().y(i)],
+        heading: 90.0 * k as f64,
+    }
+}
+
+/// Balanced real / fake samples from `scenes`; deterministic for a seed.
+pub fn classifier_samples(
+    scenes: &[Scene],
+    vocab: &Vocabulary,
+    validity: ValidityConfig,
+    resolution: f64,
+    config: &ClassifierDataConfig,
+    seed: u64,
+) -> Vec<(SceneInput, bool)> {
+    let base = Rng::new(seed);
+    scenes
+        .par_iter()
+        .enumerate()
+        .flat_map_iter(|(s, scene)| {
+            let mut rng = base.fork(s as u64);
+            let furniture: Vec<usize> = (0..scene.objects.len())
+                .filter(|&i| !scene.objects[i].is_door())
+                .collect();
+            let mut out = Vec::new();
+            if furniture.is_empty() {
+                return out.into_iter();
+            }
+            for _ in 0..config.samples_per_scene {
+                let q = furniture[rng.below(furniture.len())];
+                let keep = 0.3 + 0.7 * rng.next_f64();
+                let mut partial = scene.clone();
+                partial.objects = scene
+                    .objects
+                    .iter()
+                    .enumerate()
+                    .filter(|(i, o)| *i != q && (o.is_door() || rng.next_f64() < keep))
+                    .map(|(_, o)| o.clone())
+                    .collect();
+                let o = &scene.objects[q];
+                let query = Query {
+                    category: o.category.clone(),
+                    size: o.size,
+                    holds_humans: o.holds_humans,
+                };
+                let original = Placement {
+                    position: o.position,
+                    heading: o.heading,
+                };
+                out.push((scene_input(&partial, vocab, &query, Some(original)), true));
+                let Ok(ctx) =
+                    ExecContext::new(&partial, &vocab.table, o.size, resolution, validity)
+                else {
+                    continue;
+                };
+                let k0 = original.orientation();
+                let far: Vec<(usize, usize, usize)> = ctx
+                    .validity()
+                    .cells()
+                    .filter(|&(k, i, j)| {
+                        let (dx, dy) = (
+                            ctx.grid().x(j) - o.position[0],
+                            ctx.grid().y(i) - o.position[1],
+                        );
+                        k != k0 || (dx * dx + dy * dy).sqrt() >= config.min_offset
+                    })
+                    .collect();
+                if far.is_empty() {
+                    continue;
+                }
+                let (k, i, j) = far[rng.below(far.len())];
+                out.push((
+                    scene_input(&partial, vocab, &query, Some(cell_placement(&ctx, k, i, j))),
+                    false,
+                ));
+            }
+            out.into_iter()
+        })
+        .collect()
+}
+
+/// Area under the ROC curve of scores for labels (ties count half).
+pub fn roc_auc(scores: &[f32], labels: &[bool]) -> f64 {
+    let mut order: Vec<usize> = (0..scores.len()).collect();
+    order.sort_by(|&a, &b| scores[a].total_cmp(&scores[b]));
+    let (mut rank_sum, mut i) = (0.0, 0);
+    while i < order.len() {
+        let mut j = i;
+        while j + 1 < order.len() && scores[order[j + 1]] == scores[order[i]] {
+            j += 1;
+        }
+        let mid = (i + j) as f64 / 2.0 + 1.0;
+        for &o in &order[i..=j] {
+            if labels[o] {
+                rank_sum += mid;
+            }
+        }
+        i = j + 1;
+    }
+    let pos = labels.iter().filter(|&&l| l).count() as f64;
+    let neg = labels.len() as f64 - pos;
+    if pos == 0.0 || neg == 0.0 {
+        return 0.5;
+    }
+    (rank_sum - pos * (pos + 1.0) / 2.0) / (pos * neg)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use placer_data::embedded_dataset;
+
+    #[test]
+    fn auc_of_perfect_and_reversed_scores() {
+        assert_eq!(
+            roc_auc(&[0.1, 0.2, 0.8, 0.9], &[false, false, true, true]),
+            1.0
+        );
+        assert_eq!(
+            roc_auc(&[0.9, 0.8, 0.2, 0.1], &[false, false, true, true]),
+            0.0
+        );
+        assert_eq!(roc_auc(&[0.5, 0.5], &[false, true]), 0.5);
+    }
+
+    #[test]
+    fn samples_are_balanced_and_deterministic() {
+        let d = embedded_dataset();
+        let vocab = Vocabulary::new(d.categories.clone());
+        let cfg = ClassifierDataConfig::default();
+        let a = classifier_samples(
+            &d.train[..20],
+            &vocab,
+            ValidityConfig::default(),
+            0.05,
+            &cfg,
+            3,
+        );
+        let b = classifier_samples(
+            &d.train[..20],
+            &vocab,
+            ValidityConfig::default(),
+            0.05,
+            &cfg,
+            3,
+        );
+        assert_eq!(a, b);
+        let pos = a.iter().filter(|s| s.1).count();
+        assert_eq!(pos, 80);
+        assert!(a.len() - pos >= 70, "negatives {}", a.len() - pos);
+    }
+}

@@ -1,0 +1,306 @@
+//! Candidate programs for one pair (paper §6): generator samples and random
+//! relaxations (leaf deletions) of the current and sampled programs; those
+//! with empty or whole-room masks dropped; multi-orientation programs split
+//! into their single-orientation subtrees; then, after classifier scoring,
+//! the largest accepted candidate per orientation combined with `or`.
+
+use std::collections::HashSet;
+
+use placer_data::{Rng, mask_hits};
+use placer_dsl::{ExecContext, Executor, Mask, Program};
+use placer_scene::Placement;
+use serde::{Deserialize, Serialize};
+
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SearchConfig {
+    /// Generator samples per pair.
+    pub samples: usize,
+    pub temperature: f32,
+    /// Random relaxations of each base program.
+    pub relaxations: usize,
+    /// At most this many leaves deleted by one relaxation.
+    pub max_deletions: usize,
+    /// A mask covering at least this fraction of the valid cells (of its
+    /// orientation) is "the whole room" and dropped.
+    pub whole_room: f64,
+    /// Placements sampled from a candidate's mask for its score.
+    pub score_samples: usize,
+    /// Accept candidates whose mean real probability reaches this.
+    pub threshold: f32,
+    /// Longest combined program, in leaves (the generator's structure limit).
+    pub max_leaves: usize,
+    /// The new program must hold the original within this distance.
+    pub hit_tolerance: f64,
+}
+
+impl Default for SearchConfig {
+    fn default() -> Self {
+        SearchConfig {
+            samples: 4,
+            temperature: 1.0,
+            relaxations: 3,
+            max_deletions: 2,
+            whole_room: 0.9,
+            score_samples: 6,
+            threshold: 0.7,
+            max_leaves: 8,
+            hit_tolerance: 0.10,
+        }
+    }
+}
+
+/// A single-orientation program with its mask.
+#[derive(Clone, Debug)]
+pub struct Candidate {
+    pub program: Program,
+    pub orientation: usize,
+    pub mask: Mask,
+    pub cells: usize,
+    /// Carried over from the current program (not re-scored).
+    pub carried: bool,
+}
+
+/// What the proposal step did, for the iteration record.
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct SearchCounts {
+    pub proposed: usize,
+    pub filtered: usize,
+    pub accepted: usize,
+}
+
+/// The bases and their random relaxations, deduplicated, in a fixed order.
+pub fn propose(
+    current: &Program,
+    samples: &[Program],
+    rng: &mut Rng,
+    config: &SearchConfig,
+) -> Vec<Program> {
+    let mut seen = HashSet::new();
+    let mut out = Vec::new();
+    let mut push = |p: Program, out: &mut Vec<Program>| {
+        if seen.insert(p.clone()) {
+            out.push(p);
+        }
+    };
+    let bases: Vec<Program> = std::iter::once(current.clone())
+        .chain(samples.iter().cloned())
+        .collect();
+    for base in &bases {
+        push(base.clone(), &mut out);
+        for _ in 0..config.relaxations {
+            let mut p = base.clone();
+            let deletions = 1 + rng.below(config.max_deletions.max(1));
+            for _ in 0..deletions {
+                if p.num_leaves() <= 1 {
+                    break;
+                }
+                let leaf = rng.below(p.num_leaves());
+                p = p.without_leaf(leaf).expect("more than one leaf");
+            }
+            push(p, &mut out);
+        }
+    }
+    out
+}
+
+fn usable(mask: &Mask, ctx: &ExecContext, k: usize, config: &SearchConfig) -> bool {
+    let cells = mask.count_orientation(k);
+    cells > 0 && (cells as f64) < config.whole_room * ctx.validity().count_orientation(k) as f64
+}
+
+/// Executes proposals, drops empty and whole-room ones, and splits the
+/// rest into single-orientation candidates (the program itself when it has
+/// one orientation, else its single-orientation subtrees).
+pub fn split_candidates(
+    executor: &mut Executor,
+    programs: &[Program],
+    config: &SearchConfig,
+) -> Vec<Candidate> {
+    let ctx = executor.context();
+    let total_valid = ctx.validity().count() as f64;
+    let mut seen = HashSet::new();
+    let mut out = Vec::new();
+    for p in programs {
+        let mask = executor.run(p);
+        let cells = mask.count();
+        if cells == 0 || cells as f64 >= config.whole_room * total_valid {
+            continue;
+        }
+        let orientations = mask.orientations();
+        let parts: Vec<(Program, Mask)> = if orientations.len() == 1 {
+            vec![(p.clone(), mask)]
+        } else {
+            p.subtrees()
+                .into_iter()
+                .skip(1)
+                .filter_map(|sub| {
+                    let m = executor.run(sub);
+                    (m.orientations().len() == 1).then(|| (sub.clone(), m))
+                })
+                .collect()
+        };
+        for (program, mask) in parts {
+            let k = mask.orientations()[0];
+            if usable(&mask, ctx, k, config) && seen.insert(program.clone()) {
+                out.push(Candidate {
+                    cells: mask.count(),
+                    orientation: k,
+                    program,
+                    mask,
+                    carried: false,
+                });
+            }
+        }
+    }
+    out
+}
+
+/// The current program's single-orientation parts, kept as pre-accepted
+/// modes so earlier discoveries survive an iteration that proposes less.
+pub fn carried_modes(executor: &mut Executor, current: &Program) -> Vec<Candidate> {
+    let mut out: Vec<Candidate> = Vec::new();
+    for sub in current.subtrees() {
+        let mask = executor.run(sub);
+        let ks = mask.orientations();
+        if ks.len() == 1 && !out.iter().any(|c| c.orientation == ks[0]) {
+            out.push(Candidate {
+                cells: mask.count(),
+                orientation: ks[0],
+                program: sub.clone(),
+                mask,
+                carried: true,
+            });
+        }
+    }
+    out
+}
+
+/// `score_samples` cells drawn uniformly from the mask (with replacement).
+pub fn sample_cells(mask: &Mask, n: usize, rng: &mut Rng) -> Vec<(usize, usize, usize)> {
+    let cells: Vec<_> = mask.cells().collect();
+    if cells.is_empty() {
+        return Vec::new();
+    }
+    (0..n).map(|_| cells[rng.below(cells.len())]).collect()
+}
+
+/// The new program: per orientation the largest accepted candidate, the
+/// original's orientation restricted to candidates holding the original
+/// (falling back to the current program), or-ed together, cut to
+/// `max_leaves` by dropping the smallest other modes.
+pub fn combine(
+    current: &Program,
+    accepted: &[&Candidate],
+    original: Placement,
+    ctx: &ExecContext,
+    config: &SearchConfig,
+) -> Program {
+    let k0 = original.orientation();
+    let grid = *ctx.grid();
+    let holds = |c: &Candidate| {
+        mask_hits(
+            &c.mask,
+            &grid,
+            original.position,
+            config.hit_tolerance,
+            Some(k0),
+        )
+    };
+    let largest = |pred: &dyn Fn(&Candidate) -> bool| {
+        accepted.iter().copied().filter(|c| pred(c)).max_by(|a, b| {
+            a.cells
+                .cmp(&b.cells)
+                .then_with(|| b.program.num_leaves().cmp(&a.program.num_leaves()))
+        })
+    };
+    let main = largest(&|c| c.orientation == k0 && holds(c))
+        .map(|c| c.program.clone())
+        .unwrap_or_else(|| {
+            // Keep the current program's part that holds the original.
+            let mut ex = ctx.executor();
+            current
+                .subtrees()
+                .into_iter()
+                .find(|s| {
+                    let m = ex.run(s);
+                    m.orientations() == [k0]
+                        && mask_hits(&m, &grid, original.position, config.hit_tolerance, Some(k0))
+                })
+                .cloned()
+                .unwrap_or_else(|| current.clone())
+        });
+    let mut others: Vec<&Candidate> = (0..4)
+        .filter(|&k| k != k0)
+        .filter_map(|k| largest(&|c| c.orientation == k))
+        .collect();
+    others.sort_by(|a, b| b.cells.cmp(&a.cells));
+    let mut leaves = main.num_leaves();
+    let mut program = main;
+    for c in others {
+        if leaves + c.program.num_leaves() > config.max_leaves {
+            continue;
+        }
+        leaves += c.program.num_leaves();
+        program = Program::or(program, c.program.clone());
+    }
+    program
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use placer_dsl::{ValidityConfig, parse_program};
+    use placer_scene::{CategoryTable, parse_scene};
+
+    fn room() -> (placer_scene::Scene, ExecContext) {
+        let scene = parse_scene(
+            r#"{"floor":[[0,0],[4,0],[4,3],[0,3]],"objects":[{"category":"door","size":[0.9,0.9],"position":[0.6,0.45],"heading":0}]}"#,
+            "t",
+        )
+        .unwrap();
+        let ctx = ExecContext::new(
+            &scene,
+            &CategoryTable::embedded(),
+            [1.4, 0.6],
+            0.05,
+            ValidityConfig::default(),
+        )
+        .unwrap();
+        (scene, ctx)
+    }
+
+    #[test]
+    fn relaxations_split_and_combine_into_more_modes() {
+        let (_, ctx) = room();
+        let config = SearchConfig::default();
+        // A wardrobe against the north wall, facing south.
+        let current =
+            parse_program("and(and(attach(wall2,up),align(wall2)),attach(wall1,up))").unwrap();
+        let sample = parse_program("and(attach(wall3,up),align(wall3))").unwrap();
+        let mut rng = Rng::new(1);
+        let proposals = propose(&current, std::slice::from_ref(&sample), &mut rng, &config);
+        assert!(proposals.contains(&current) && proposals.contains(&sample));
+        assert!(proposals.len() > 2);
+        let mut ex = ctx.executor();
+        let candidates = split_candidates(&mut ex, &proposals, &config);
+        assert!(
+            candidates
+                .iter()
+                .all(|c| c.mask.orientations() == [c.orientation])
+        );
+        let original = Placement {
+            position: [3.2, 2.69],
+            heading: 180.0,
+        };
+        let refs: Vec<&Candidate> = candidates.iter().collect();
+        let combined = combine(&current, &refs, original, &ctx, &config);
+        let m = ctx.execute(&combined).unwrap();
+        assert!(
+            mask_hits(&m, ctx.grid(), original.position, 0.1, Some(2)),
+            "{combined}"
+        );
+        assert!(m.orientations().len() >= 2, "{combined}");
+        assert!(m.count() > ctx.execute(&current).unwrap().count());
+        assert!(combined.num_leaves() <= config.max_leaves);
+    }
+}
