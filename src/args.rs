@@ -70,24 +70,11 @@ pub struct ExtractArgs {
 
 #[derive(Args)]
 pub struct SuggestArgs {
-    /// The partial scene (placer-scene/1).
-    pub scene: PathBuf,
-    /// Category of the object to place.
-    #[arg(long)]
-    pub object: String,
-    #[arg(long, num_args = 2, value_names = ["W", "D"], allow_negative_numbers = true)]
-    pub size: Option<Vec<f64>>,
+    #[command(flatten)]
+    pub place: PlacementArgs,
     /// Model folder (from `placer train` / `placer bootstrap`); default: the shipped model.
     #[arg(long)]
     pub model: Option<PathBuf>,
-    #[command(flatten)]
-    pub grid: GridArgs,
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    #[arg(long)]
-    pub png: Option<PathBuf>,
-    #[arg(long)]
-    pub json: bool,
     /// Seeds the sampled example placements.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -182,16 +169,15 @@ pub struct GridArgs {
     pub categories: Option<PathBuf>,
 }
 
+/// A partial scene, the object to place and where the result goes
+/// (shared by `exec` and `suggest`).
 #[derive(Args)]
-pub struct ExecArgs {
+pub struct PlacementArgs {
     /// The partial scene (placer-scene/1).
     pub scene: PathBuf,
     /// Category of the object to place.
     #[arg(long)]
     pub object: String,
-    /// The program text, or @FILE holding it.
-    #[arg(long)]
-    pub program: String,
     /// Width and depth of the object; default: its category's mean size.
     #[arg(long, num_args = 2, value_names = ["W", "D"], allow_negative_numbers = true)]
     pub size: Option<Vec<f64>>,
@@ -206,6 +192,15 @@ pub struct ExecArgs {
     /// Print one JSON object instead of the summary.
     #[arg(long)]
     pub json: bool,
+}
+
+#[derive(Args)]
+pub struct ExecArgs {
+    #[command(flatten)]
+    pub place: PlacementArgs,
+    /// The program text, or @FILE holding it.
+    #[arg(long)]
+    pub program: String,
 }
 
 #[derive(Args)]

@@ -8,7 +8,7 @@ use placer_dsl::{ExecContext, Mask, Program, ValidityConfig, mask_to_npy_bytes, 
 use placer_scene::{CategoryTable, Scene, read_categories, read_scene, scene_from_value};
 use serde::Deserialize;
 
-use crate::args::{ExecArgs, ExecBatchArgs, GridArgs};
+use crate::args::{ExecArgs, ExecBatchArgs, GridArgs, PlacementArgs};
 use crate::output::write_all_or_nothing;
 
 pub fn categories(grid: &GridArgs) -> Result<CategoryTable> {
@@ -69,34 +69,49 @@ pub fn mask_summary(mask: &Mask) -> String {
     )
 }
 
+/// Writes the mask (`--out`) and picture (`--png`) together, all or nothing.
+pub fn write_outputs(
+    place: &PlacementArgs,
+    scene: &Scene,
+    ctx: &ExecContext,
+    mask: &Mask,
+) -> Result<()> {
+    let mut files: Vec<(&Path, Vec<u8>)> = Vec::new();
+    if let Some(out) = &place.out {
+        files.push((out, mask_to_npy_bytes(mask)));
+    }
+    if let Some(png) = &place.png {
+        files.push((png, placer_viz::render_png(scene, ctx.grid(), Some(mask))));
+    }
+    write_all_or_nothing(&files)
+}
+
+/// Cells per orientation, for `--json`.
+pub fn counts(mask: &Mask) -> Vec<usize> {
+    (0..4).map(|k| mask.count_orientation(k)).collect()
+}
+
 pub fn exec(args: ExecArgs) -> Result<()> {
-    let table = categories(&args.grid)?;
-    let scene = read_scene(&args.scene)?;
-    let size = query_size(&table, &args.object, args.size.as_deref())?;
+    let place = &args.place;
+    let table = categories(&place.grid)?;
+    let scene = read_scene(&place.scene)?;
+    let size = query_size(&table, &place.object, place.size.as_deref())?;
     let program = program_arg(&args.program)?;
     let ctx = ExecContext::new(
         &scene,
         &table,
         size,
-        args.grid.resolution,
-        validity_config(&args.grid)?,
+        place.grid.resolution,
+        validity_config(&place.grid)?,
     )
-    .with_context(|| args.scene.display().to_string())?;
+    .with_context(|| place.scene.display().to_string())?;
     let mask = ctx.execute(&program).with_context(|| program.to_string())?;
-    let mut files: Vec<(&Path, Vec<u8>)> = Vec::new();
-    if let Some(out) = &args.out {
-        files.push((out, mask_to_npy_bytes(&mask)));
-    }
-    if let Some(png) = &args.png {
-        files.push((png, placer_viz::render_png(&scene, ctx.grid(), Some(&mask))));
-    }
-    write_all_or_nothing(&files)?;
-    if args.json {
-        let counts: Vec<usize> = (0..4).map(|k| mask.count_orientation(k)).collect();
+    write_outputs(place, &scene, &ctx, &mask)?;
+    if place.json {
         let out = serde_json::json!({
             "program": program.to_string(),
             "shape": [4, mask.height(), mask.width()],
-            "counts": counts,
+            "counts": counts(&mask),
             "total": mask.count(),
         });
         println!("{out}");

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use placer_data::{EvalPair, PredictTask, Rng};
-use placer_dsl::{ExecContext, mask_to_npy_bytes};
+use placer_dsl::ExecContext;
 use placer_model::Generator;
 use placer_scene::{CategoryTable, Query, parse_categories, read_categories, read_scene};
 use placer_train::bootstrap::{BootstrapConfig, EvalSets, bootstrap as run_bootstrap};
@@ -15,7 +15,7 @@ use placer_train::predictor::ModelPredictor;
 
 use crate::args::{BootstrapArgs, RunArgs, SuggestArgs, TrainArgs};
 use crate::data::{dataset, eval_pairs};
-use crate::exec::{mask_summary, query_size, validity_config};
+use crate::exec::{counts, mask_summary, query_size, validity_config, write_outputs};
 use crate::output::write_all_or_nothing;
 
 pub struct EmbeddedModel {
@@ -86,12 +86,13 @@ pub fn load_model(path: Option<&Path>) -> Result<Model> {
 }
 
 pub fn suggest(args: SuggestArgs) -> Result<()> {
+    let place = &args.place;
     let model = load_model(args.model.as_deref())?;
     let table: &CategoryTable = &model.vocab.table;
-    let scene = read_scene(&args.scene)?;
-    let size = query_size(table, &args.object, args.size.as_deref())?;
+    let scene = read_scene(&place.scene)?;
+    let size = query_size(table, &place.object, place.size.as_deref())?;
     let query = Query {
-        category: args.object.clone(),
+        category: place.object.clone(),
         size,
         holds_humans: None,
     };
@@ -99,10 +100,10 @@ pub fn suggest(args: SuggestArgs) -> Result<()> {
         &scene,
         table,
         size,
-        args.grid.resolution,
-        validity_config(&args.grid)?,
+        place.grid.resolution,
+        validity_config(&place.grid)?,
     )
-    .with_context(|| args.scene.display().to_string())?;
+    .with_context(|| place.scene.display().to_string())?;
     let predictor = ModelPredictor {
         generator: &model.generator,
         vocab: &model.vocab,
@@ -125,15 +126,8 @@ pub fn suggest(args: SuggestArgs) -> Result<()> {
         .remove(0)
         .context("the model produced no executable program for this scene")?;
     let mask = ctx.executor().run(&program);
-    let mut files: Vec<(&Path, Vec<u8>)> = Vec::new();
-    if let Some(out) = &args.out {
-        files.push((out, mask_to_npy_bytes(&mask)));
-    }
-    if let Some(png) = &args.png {
-        files.push((png, placer_viz::render_png(&scene, ctx.grid(), Some(&mask))));
-    }
-    write_all_or_nothing(&files)?;
-    if args.json {
+    write_outputs(place, &scene, &ctx, &mask)?;
+    if place.json {
         let mut rng = Rng::new(args.seed);
         let cells: Vec<_> = mask.cells().collect();
         let samples: Vec<serde_json::Value> = (0..cells.len().min(5))
@@ -142,13 +136,12 @@ pub fn suggest(args: SuggestArgs) -> Result<()> {
                 serde_json::json!({"position": [ctx.grid().x(j), ctx.grid().y(i)], "heading": 90.0 * k as f64})
             })
             .collect();
-        let counts: Vec<usize> = (0..4).map(|k| mask.count_orientation(k)).collect();
         println!(
             "{}",
             serde_json::json!({
                 "program": program.to_string(),
                 "shape": [4, mask.height(), mask.width()],
-                "counts": counts,
+                "counts": counts(&mask),
                 "total": mask.count(),
                 "placements": samples,
             })
@@ -177,7 +170,12 @@ fn run_setup(
             serde_json::from_str(&text)
                 .with_context(|| format!("{}: not a bootstrap config", path.display()))?
         }
-        None => BootstrapConfig::new(vocab.num_categories(), run.seed, run.data.train_fraction),
+        None => {
+            let pairs =
+                placer_data::training_pairs(&d.train, run.data.train_fraction, run.seed).len();
+            BootstrapConfig::new(vocab.num_categories(), run.seed, run.data.train_fraction)
+                .scaled_for(pairs)
+        }
     };
     config.seed = run.seed;
     config.train_fraction = run.data.train_fraction;

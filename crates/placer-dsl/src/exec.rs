@@ -270,6 +270,7 @@ impl ExecContext {
             cols: Vec::new(),
             ops: Vec::new(),
             stack: Vec::new(),
+            hulls: Vec::new(),
             breaks: Vec::new(),
         }
     }
@@ -562,6 +563,7 @@ pub struct Executor<'a> {
     ops: Vec<Op>,
     /// One row of words per stack slot.
     stack: Vec<u64>,
+    hulls: Vec<Option<(usize, usize)>>,
     breaks: Vec<usize>,
 }
 
@@ -577,8 +579,10 @@ impl<'a> Executor<'a> {
     /// Like [`run`](Self::run), writing into `out` (which must be on this grid).
     pub fn run_into(&mut self, program: &Program, out: &mut Mask) {
         let ctx = self.ctx;
-        let (h, w) = (ctx.grid.height, ctx.grid.width);
+        let w = ctx.grid.width;
         let wpr = w.div_ceil(64);
+        // One clear of the whole mask; below only rows that can be set are written.
+        out.clear();
         self.leaves.clear();
         self.ops.clear();
         let height = postfix(program, &mut self.leaves, &mut self.ops);
@@ -599,11 +603,17 @@ impl<'a> Executor<'a> {
         self.stack.clear();
         self.stack.resize(height * wpr, 0);
         for k in 0..4 {
+            // Rows outside the hull the tree allows (leaf spans; `and`
+            // intersects, `or` joins) are empty; only the rows inside are evaluated.
+            let Some((lo, hi)) = row_hull(&self.ops, &self.rows, k, &mut self.hulls) else {
+                continue;
+            };
             self.breaks.clear();
-            self.breaks.extend([0, h]);
+            self.breaks.extend([lo, hi + 1]);
             for l in 0..n {
                 if let Some((i0, i1)) = self.rows[l * 4 + k] {
-                    self.breaks.extend([i0, i1 + 1]);
+                    self.breaks
+                        .extend([i0.clamp(lo, hi + 1), (i1 + 1).clamp(lo, hi + 1)]);
                 }
             }
             self.breaks.sort_unstable();
@@ -615,7 +625,6 @@ impl<'a> Executor<'a> {
                 // and / or of empty rows is empty.
                 let active = (0..n).any(|l| matches!(self.rows[l * 4 + k], Some((i0, i1)) if i0 <= start && start <= i1));
                 if !active {
-                    target.fill(0);
                     continue;
                 }
                 let pattern = eval_row(
@@ -627,9 +636,7 @@ impl<'a> Executor<'a> {
                     wpr,
                     &mut self.stack,
                 );
-                if pattern.iter().all(|&p| p == 0) {
-                    target.fill(0);
-                } else {
+                if pattern.iter().any(|&p| p != 0) {
                     let valid = ctx.validity.rows(k, start, end);
                     match wpr {
                         1 => and_rows::<1>(target, valid, pattern),
@@ -685,6 +692,37 @@ fn postfix(node: &Program, leaves: &mut Vec<Constraint>, ops: &mut Vec<Op>) -> u
             left.max(right + 1)
         }
     }
+}
+
+/// The rows the tree can set in orientation k, as an inclusive hull: a leaf
+/// gives its span, `and` the intersection, `or` the smallest range holding
+/// both. `None` when nothing can be set.
+fn row_hull(
+    ops: &[Op],
+    rows: &[Option<(usize, usize)>],
+    k: usize,
+    stack: &mut Vec<Option<(usize, usize)>>,
+) -> Option<(usize, usize)> {
+    stack.clear();
+    for op in ops {
+        match *op {
+            Op::Leaf(l) => stack.push(rows[l * 4 + k]),
+            Op::And | Op::Or => {
+                let b = stack.pop().expect("postfix is well formed");
+                let a = stack.last_mut().expect("postfix is well formed");
+                *a = match (*a, b, matches!(op, Op::And)) {
+                    (Some((a0, a1)), Some((b0, b1)), true) => {
+                        (a0.max(b0) <= a1.min(b1)).then(|| (a0.max(b0), a1.min(b1)))
+                    }
+                    (_, _, true) => None,
+                    (Some((a0, a1)), Some((b0, b1)), false) => Some((a0.min(b0), a1.max(b1))),
+                    (x, None, false) => x,
+                    (None, y, false) => y,
+                };
+            }
+        }
+    }
+    stack.pop().flatten()
 }
 
 /// Evaluates the postfix program on row `row` of orientation k; returns the

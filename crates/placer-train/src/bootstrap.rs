@@ -106,10 +106,71 @@ impl BootstrapConfig {
             classifier_epochs: 4,
             classifier_batch: 128,
             classifier_data: ClassifierDataConfig::default(),
-            pairs_per_iteration: 0.25,
+            pairs_per_iteration: PAIRS_PER_ITERATION,
             search: SearchConfig::default(),
             eval_tolerance: 0.10,
         }
+    }
+}
+
+/// Optimiser steps the generator gets at least in iteration 0 and in each
+/// fine-tune, and the fewest epochs. A small run (the 5 % data-sparsity
+/// run: 874 pairs, 14 steps an epoch) needs many epochs to see as many
+/// steps as the embedded sample (2,268 pairs) in 8 + 2 epochs; a large one
+/// (full world-v1, 273 steps an epoch) already has them in 5 + 1, which
+/// keeps eight iterations within an hour on two cores.
+pub const MIN_STEPS: (usize, usize) = (288, 72);
+pub const MIN_EPOCHS: (usize, usize) = (5, 1);
+/// Pairs searched per iteration: this fraction of them, but at least
+/// [`MIN_SEARCHED_PAIRS`] (all of a smaller run).
+pub const PAIRS_PER_ITERATION: f64 = 0.25;
+pub const MIN_SEARCHED_PAIRS: usize = 500;
+
+impl BootstrapConfig {
+    /// Epochs and searched fraction for a run of `pairs` training pairs.
+    pub fn scaled_for(mut self, pairs: usize) -> BootstrapConfig {
+        let steps_per_epoch = pairs.div_ceil(self.generator_batch).max(1);
+        let epochs = |steps: usize, least: usize| steps.div_ceil(steps_per_epoch).max(least);
+        self.generator_epochs = epochs(MIN_STEPS.0, MIN_EPOCHS.0);
+        self.finetune_epochs = epochs(MIN_STEPS.1, MIN_EPOCHS.1);
+        let least = MIN_SEARCHED_PAIRS.min(pairs);
+        self.pairs_per_iteration = if ((pairs as f64 * PAIRS_PER_ITERATION).ceil() as usize) < least
+        {
+            least as f64 / pairs as f64
+        } else {
+            PAIRS_PER_ITERATION
+        };
+        self
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn epochs_and_search_scale_with_the_run() {
+        let full = BootstrapConfig::new(30, 0, 1.0).scaled_for(17_478);
+        assert_eq!(
+            (
+                full.generator_epochs,
+                full.finetune_epochs,
+                full.pairs_per_iteration
+            ),
+            (5, 1, 0.25)
+        );
+        let embedded = BootstrapConfig::new(30, 0, 1.0).scaled_for(2_268);
+        assert_eq!(
+            (
+                embedded.generator_epochs,
+                embedded.finetune_epochs,
+                embedded.pairs_per_iteration
+            ),
+            (8, 2, 0.25)
+        );
+        let sparse = BootstrapConfig::new(30, 0, 0.05).scaled_for(874);
+        assert_eq!((sparse.generator_epochs, sparse.finetune_epochs), (21, 6));
+        assert!((sparse.pairs_per_iteration * 874.0 - 500.0).abs() < 1e-9);
     }
 }
 
@@ -335,6 +396,12 @@ pub fn bootstrap(
             &out.join("categories.json"),
             &categories_json(&dataset.categories),
         )?;
+        if !resume {
+            // A fresh run must not pick up checkpoints of an earlier one.
+            for dir in [&work_dir, &classifier_dir, &generator_dir] {
+                let _ = std::fs::remove_dir_all(dir);
+            }
+        }
         iteration_zero(
             &run,
             sets,
@@ -543,8 +610,15 @@ fn iteration_zero(
     ));
     // The classifier: trained once, on train scenes; judged on val scenes.
     let t = Instant::now();
+    // Only the scenes of this run's pairs: a --train-fraction run sees that
+    // fraction of the data, for the classifier too.
+    let used: std::collections::BTreeSet<usize> = run.pairs.iter().map(|p| p.scene).collect();
+    let scenes: Vec<placer_scene::Scene> = used
+        .into_iter()
+        .map(|i| run.dataset.train[i].clone())
+        .collect();
     let train = classifier_samples(
-        &run.dataset.train,
+        &scenes,
         &run.vocab,
         extract.validity,
         extract.resolution,
@@ -595,7 +669,8 @@ fn iteration_zero(
     let t = Instant::now();
     let data = run.generator_data(&programs);
     let val_data = generator_val_data(run);
-    let _ = std::fs::remove_dir_all(work_dir);
+    // With --resume the classifier and this training continue from their
+    // last finished epoch (the checkpoints in classifier/ and work/).
     std::fs::create_dir_all(work_dir).map_err(TrainError::io(work_dir))?;
     let (generator, _) = train_generator(
         &config.generator,

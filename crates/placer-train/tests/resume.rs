@@ -1,0 +1,86 @@
+//! A bootstrap run interrupted after an iteration (with a half-trained
+//! generator left in `work/`) and resumed ends exactly where an
+//! uninterrupted run with the same seed ends: same programs, same metrics.
+
+use placer_data::{embedded_dataset, embedded_pairs};
+use placer_train::bootstrap::{BootstrapConfig, EvalSets, IterationRecord, bootstrap};
+use placer_train::encode::Vocabulary;
+
+fn tiny_config(num_categories: usize) -> BootstrapConfig {
+    let mut c = BootstrapConfig::new(num_categories, 7, 1.0);
+    c.generator = c
+        .generator
+        .with_d_model(16)
+        .with_n_heads(2)
+        .with_d_ff(32)
+        .with_encoder_layers(1)
+        .with_decoder_layers(1)
+        .with_category_dim(8);
+    c.classifier = c
+        .classifier
+        .with_d_model(16)
+        .with_n_heads(2)
+        .with_d_ff(32)
+        .with_encoder_layers(1)
+        .with_category_dim(8);
+    c.generator_epochs = 1;
+    c.finetune_epochs = 1;
+    c.classifier_epochs = 1;
+    c.classifier_data.samples_per_scene = 1;
+    c.pairs_per_iteration = 0.5;
+    c.search.samples = 1;
+    c.search.relaxations = 1;
+    c.search.score_samples = 2;
+    c
+}
+
+fn without_times(records: &[IterationRecord]) -> Vec<IterationRecord> {
+    records
+        .iter()
+        .cloned()
+        .map(|mut r| {
+            r.seconds = Default::default();
+            r
+        })
+        .collect()
+}
+
+#[test]
+fn killed_and_resumed_equals_uninterrupted() {
+    let mut d = embedded_dataset();
+    d.train.truncate(12);
+    d.val.truncate(4);
+    let pairs = embedded_pairs().unwrap();
+    let sets = EvalSets {
+        pairs: &pairs[..4],
+        real: None,
+    };
+    let config = tiny_config(Vocabulary::new(d.categories.clone()).num_categories());
+    let root = std::env::temp_dir().join(format!("placer-resume-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&root);
+    let (a, b) = (root.join("straight"), root.join("interrupted"));
+    let quiet = &mut |_: &str| {};
+    let straight = bootstrap(&config, &d, &sets, &a, 2, false, quiet).unwrap();
+    bootstrap(&config, &d, &sets, &b, 1, false, quiet).unwrap();
+    // The kill: iteration 2 had started training when the process died.
+    std::fs::write(
+        b.join("work/generator/progress.json"),
+        "{\"epochs_done\": 99, \"hist",
+    )
+    .unwrap();
+    let resumed = bootstrap(&config, &d, &sets, &b, 2, true, quiet).unwrap();
+    assert_eq!(straight.len(), 3);
+    assert_eq!(without_times(&straight), without_times(&resumed));
+    let programs = |dir: &std::path::Path| {
+        let state: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("state.json")).unwrap())
+                .unwrap();
+        state["programs"].clone()
+    };
+    assert_eq!(programs(&a), programs(&b));
+    // Resuming with other settings is refused.
+    let mut other = config.clone();
+    other.search.threshold = 0.5;
+    assert!(bootstrap(&other, &d, &sets, &b, 3, true, quiet).is_err());
+    std::fs::remove_dir_all(&root).unwrap();
+}

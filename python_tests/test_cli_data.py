@@ -1,0 +1,125 @@
+"""Bad input to the data and model commands: one line on stderr, exit 2,
+no panic, no output file left behind."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from _paths import REPO
+
+
+def run(placer: Path, *args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([str(placer), *args], capture_output=True, text=True, timeout=120)
+
+
+def assert_one_line_error(p: subprocess.CompletedProcess, *needles: str) -> None:
+    assert p.returncode == 2, (p.returncode, p.stdout, p.stderr)
+    lines = [l for l in p.stderr.splitlines() if l.strip()]
+    assert len(lines) == 1, p.stderr
+    assert "panicked" not in p.stderr
+    for n in needles:
+        assert n in lines[0], (n, lines[0])
+
+
+def make_dataset(root: Path) -> Path:
+    d = root / "ds"
+    (d / "scenes").mkdir(parents=True)
+    shutil.copy(REPO / "data/default/categories.json", d / "categories.json")
+    lines = (REPO / "data/default/scenes/train.jsonl").read_text().splitlines()[:5]
+    (d / "scenes/train.jsonl").write_text("\n".join(lines) + "\n")
+    (d / "scenes/val.jsonl").write_text(lines[0] + "\n")
+    return d
+
+
+def test_missing_dataset_file(placer, tmp_path):
+    d = make_dataset(tmp_path)
+    (d / "scenes/val.jsonl").unlink()
+    out = tmp_path / "programs.jsonl"
+    p = run(placer, "extract", "--data", str(d), "--out", str(out))
+    assert_one_line_error(p, "val.jsonl", "missing")
+    assert not out.exists()
+
+
+def test_bad_json_line_stops_or_is_skipped(placer, tmp_path):
+    d = make_dataset(tmp_path)
+    train = d / "scenes/train.jsonl"
+    lines = train.read_text().splitlines()
+    lines.insert(2, "{\"floor\": [[0, 0], [1")
+    train.write_text("\n".join(lines) + "\n")
+    out = tmp_path / "programs.jsonl"
+    p = run(placer, "extract", "--data", str(d), "--out", str(out))
+    assert_one_line_error(p, "train.jsonl:3")
+    assert not out.exists()
+    p = run(placer, "extract", "--data", str(d), "--out", str(out), "--bad-lines", "skip", "--json")
+    assert p.returncode == 0, p.stderr
+    assert "skipped 1 malformed lines" in p.stderr
+    stats = json.loads(p.stdout)
+    assert stats["contains_original"] >= 0.99
+    assert len(out.read_text().splitlines()) == stats["extracted"] > 0
+
+
+def test_mask_shape_mismatch(placer, tmp_path):
+    pairs = tmp_path / "pairs"
+    pairs.mkdir()
+    src = REPO / "data/default/pairs/val/bedroom-val-0000.json"
+    meta = json.loads(src.read_text())
+    (pairs / src.name).write_text(src.read_text())
+    np.save(pairs / meta["mask"], np.zeros((4, 3, 3), dtype=np.uint8))
+    p = run(placer, "eval", "--pairs", str(pairs), "--predictor", "free")
+    assert_one_line_error(p, "mask is [4, 3, 3]")
+
+
+def test_eval_free_on_embedded_pairs(placer):
+    p = run(placer, "eval", "--predictor", "free", "--json")
+    assert p.returncode == 0, p.stderr
+    table = json.loads(p.stdout)
+    assert table["rows"][-1]["room_type"] == "all"
+    assert table["rows"][-1]["recall"] == 1.0
+
+
+@pytest.mark.parametrize("model", ["missing", "truncated", "other-version"])
+def test_bad_model_folder(placer, tmp_path, model):
+    m = tmp_path / "model"
+    scene = REPO / "fixtures/scenes/rect-bedroom.json"
+    if model != "missing":
+        (m / "generator").mkdir(parents=True)
+        shutil.copy(REPO / "data/default/categories.json", m / "categories.json")
+        if model == "truncated":
+            (m / "generator/config.json").write_text("{\"format_version\": 1, \"kin")
+        else:
+            (m / "generator/config.json").write_text(json.dumps({"format_version": 999, "kind": "generator"}))
+        (m / "generator/model.bpk").write_bytes(b"\0" * 10)
+    out = tmp_path / "mask.npy"
+    p = run(placer, "suggest", str(scene), "--object", "nightstand", "--model", str(m), "--out", str(out))
+    assert_one_line_error(p, "model")
+    assert not out.exists()
+
+
+def test_suggest_with_the_shipped_model(placer, tmp_path):
+    """The model inside the binary writes a program whose mask holds the
+    options it reports, and the mask file matches `exec` of that program."""
+    scene = REPO / "fixtures/scenes/rect-bedroom.json"
+    out = tmp_path / "suggest.npy"
+    p = run(placer, "suggest", str(scene), "--object", "wardrobe", "--out", str(out), "--json")
+    assert p.returncode == 0, p.stderr
+    s = json.loads(p.stdout)
+    mask = np.load(out)
+    assert list(mask.shape) == s["shape"]
+    assert mask.sum() == s["total"] > 0
+    assert [int(mask[k].sum()) for k in range(4)] == s["counts"]
+    again = tmp_path / "exec.npy"
+    e = run(placer, "exec", str(scene), "--object", "wardrobe", "--program", s["program"], "--out", str(again))
+    assert e.returncode == 0, e.stderr
+    assert (np.load(again) == mask).all()
+    for pl in s["placements"]:
+        k = int(round(pl["heading"] / 90)) % 4
+        x0, y0 = 0.0, 0.0
+        j = int((pl["position"][0] - x0) / 0.05)
+        i = int((pl["position"][1] - y0) / 0.05)
+        assert mask[k, i, j] == 1
