@@ -681,6 +681,7 @@ fn iteration_zero(
         true,
         &mut |r: &EpochReport| progress(&epoch_line("generator", r)),
     )?;
+    progress(&format!("generator: {} parameters", generator.num_params()));
     let finetune = t.elapsed().as_secs_f64();
     let t = Instant::now();
     let (val_scores, loo) = run.evaluate(&generator, sets)?;
