@@ -227,15 +227,8 @@ pub fn leave_one_out(
             )?;
             Ok(Removed {
                 rest,
-                query: Query {
-                    category: o.category.clone(),
-                    size: o.size,
-                    holds_humans: o.holds_humans,
-                },
-                original: Placement {
-                    position: o.position,
-                    heading: o.heading,
-                },
+                query: o.as_query(),
+                original: o.placement(),
                 ctx,
             })
         })

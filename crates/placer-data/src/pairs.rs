@@ -38,15 +38,8 @@ pub fn training_pairs(scenes: &[Scene], fraction: f64, seed: u64) -> Vec<Trainin
                 scene: s,
                 object: i,
                 partial: scene.prefix(i),
-                query: Query {
-                    category: o.category.clone(),
-                    size: o.size,
-                    holds_humans: o.holds_humans,
-                },
-                original: Placement {
-                    position: o.position,
-                    heading: o.heading,
-                },
+                query: o.as_query(),
+                original: o.placement(),
             });
         }
     }

@@ -32,6 +32,23 @@ impl SceneObject {
         AxisBox::snapped(self.position, self.size, self.orientation())
     }
 
+    /// This object as the query of a placement (category, size, flag).
+    pub fn as_query(&self) -> Query {
+        Query {
+            category: self.category.clone(),
+            size: self.size,
+            holds_humans: self.holds_humans,
+        }
+    }
+
+    /// Where this object stands.
+    pub fn placement(&self) -> Placement {
+        Placement {
+            position: self.position,
+            heading: self.heading,
+        }
+    }
+
     /// The object's own flag, else its category's; doors never hold humans.
     pub fn holds_humans(&self, categories: &CategoryTable) -> bool {
         !self.is_door()

@@ -7,7 +7,7 @@
 use placer_data::Rng;
 use placer_dsl::{ExecContext, ValidityConfig};
 use placer_model::SceneInput;
-use placer_scene::{Placement, Query, Scene};
+use placer_scene::{Placement, Scene};
 use rayon::prelude::*;
 
 use crate::encode::{Vocabulary, scene_input};
@@ -71,15 +71,8 @@ pub fn classifier_samples(
                     .map(|(_, o)| o.clone())
                     .collect();
                 let o = &scene.objects[q];
-                let query = Query {
-                    category: o.category.clone(),
-                    size: o.size,
-                    holds_humans: o.holds_humans,
-                };
-                let original = Placement {
-                    position: o.position,
-                    heading: o.heading,
-                };
+                let query = o.as_query();
+                let original = o.placement();
                 out.push((scene_input(&partial, vocab, &query, Some(original)), true));
                 let Ok(ctx) =
                     ExecContext::new(&partial, &vocab.table, o.size, resolution, validity)
