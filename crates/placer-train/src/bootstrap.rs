@@ -435,7 +435,8 @@ pub fn bootstrap(
         chosen.truncate(((chosen.len() as f64) * config.pairs_per_iteration).ceil() as usize);
         chosen.sort_unstable();
         progress(&format!(
-            "iteration {iteration}/{iterations}: searching {} pairs",
+            "{} iteration {iteration}/{iterations}: searching {} pairs",
+            progress_bar(iteration - 1, iterations),
             chosen.len()
         ));
         let t = Instant::now();
@@ -523,7 +524,11 @@ pub fn bootstrap(
             classifier_accuracy: None,
             classifier_auc: None,
         };
-        progress(&record_line(&record));
+        progress(&format!(
+            "{} {}",
+            progress_bar(iteration, iterations),
+            record_line(&record)
+        ));
         copy_dir(&work_dir, &generator_dir)?;
         state.iteration = iteration;
         state.generator_epochs = epochs;
@@ -554,6 +559,16 @@ fn write_metrics(out: &Path, records: &[IterationRecord]) -> Result<(), TrainErr
         text.push('\n');
     }
     crate::write_atomic(&out.join("metrics.jsonl"), text.as_bytes())
+}
+
+/// `[####----]`: `done` of `total` iterations finished.
+pub fn progress_bar(done: usize, total: usize) -> String {
+    const WIDTH: usize = 20;
+    let filled = (done * WIDTH)
+        .checked_div(total)
+        .unwrap_or(WIDTH)
+        .min(WIDTH);
+    format!("[{}{}]", "#".repeat(filled), "-".repeat(WIDTH - filled))
 }
 
 pub fn epoch_line(what: &str, r: &EpochReport) -> String {
