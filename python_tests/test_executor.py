@@ -142,10 +142,13 @@ def test_reference_clockwise_floor_is_reversed():
 
 def test_exec_batch_val_pairs(placer, tmp_path, val_pairs, categories):
     jobs, expected, cache = [], {}, {}
+    # At least 1,000 programs whichever val set is found (the 100 shared
+    # pairs, or the 40 embedded ones on a clone without shared/).
+    per_pair = max(PROGRAMS_PER_VAL_PAIR, -(-1000 // len(val_pairs)))
     for p in val_pairs:
         sc = R.load_scene(p["scene"], categories)
         rng = random.Random(f"val:{p['id']}")
-        for n in range(PROGRAMS_PER_VAL_PAIR):
+        for n in range(per_pair):
             text = R.print_program(R.random_program(sc, rng))
             jid = f"{p['id']}-{n:03d}"
             size = p["query"]["size"]
