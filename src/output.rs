@@ -11,18 +11,10 @@ pub fn write_all_or_nothing(files: &[(&Path, Vec<u8>)]) -> Result<()> {
     let mut temps: Vec<(PathBuf, &Path)> = Vec::new();
     let result = (|| -> Result<()> {
         for (path, bytes) in files {
-            let dir = path
-                .parent()
-                .filter(|p| !p.as_os_str().is_empty())
-                .unwrap_or(Path::new("."));
-            let name = path
-                .file_name()
-                .with_context(|| format!("{}: not a file name", path.display()))?;
-            let tmp = dir.join(format!(
-                ".{}.tmp{}",
-                name.to_string_lossy(),
-                std::process::id()
-            ));
+            if path.file_name().is_none() {
+                anyhow::bail!("{}: not a file name", path.display());
+            }
+            let tmp = placer_dsl::temp_sibling(path);
             let mut f = std::fs::File::create(&tmp)
                 .with_context(|| format!("cannot write {}", path.display()))?;
             temps.push((tmp, path));

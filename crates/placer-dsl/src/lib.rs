@@ -18,8 +18,8 @@ pub use exec::{
 };
 pub use mask::Mask;
 pub use npy::{
-    NpyError, mask_to_npy_bytes, read_mask_npy, read_mask_npy_bytes, write_atomically,
-    write_mask_npy,
+    NpyError, mask_to_npy_bytes, read_mask_npy, read_mask_npy_bytes, temp_sibling,
+    write_atomically, write_mask_npy,
 };
 pub use program::{Constraint, ConstraintKind, Direction, Program, Reference};
 pub use text::{ParseError, parse_program};

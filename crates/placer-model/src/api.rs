@@ -62,6 +62,21 @@ impl Task for ClsTask {
     }
 }
 
+/// A model's weights and config from a checkpoint folder, on `device`
+/// without autodiff (what both `load_on`s share).
+fn load_checkpoint<T: Task>(dir: &Path, device: &Device) -> Result<(T::Model, T::Config, Device)> {
+    let (config, _): (T::Config, _) = read_config(dir, T::KIND)?;
+    let device = device.clone().without_autodiff();
+    let model = load_weights(dir, T::init(&config, &device), &device)?;
+    Ok((model, config, device))
+}
+
+/// Writes `config.json` and `model.bpk` of a model into `dir`.
+fn save_checkpoint<T: Task>(dir: &Path, model: &T::Model, config: &T::Config) -> Result<()> {
+    write_config(dir, T::KIND, config, None)?;
+    save_weights(dir, model)
+}
+
 /// A program generator ready for inference.
 #[derive(Debug, Clone)]
 pub struct Generator {
@@ -86,10 +101,7 @@ impl Generator {
     }
     /// Loads a checkpoint directory onto `device`.
     pub fn load_on(dir: impl AsRef<Path>, device: &Device) -> Result<Self> {
-        let dir = dir.as_ref();
-        let (config, _): (GeneratorConfig, _) = read_config(dir, GENERATOR_KIND)?;
-        let device = device.clone().without_autodiff();
-        let model = load_weights(dir, GeneratorModel::new(&config, &device), &device)?;
+        let (model, config, device) = load_checkpoint::<GenTask>(dir.as_ref(), device)?;
         Ok(Self {
             model,
             config,
@@ -98,8 +110,7 @@ impl Generator {
     }
     /// Writes `config.json` and `model.bpk` into `dir`.
     pub fn save(&self, dir: impl AsRef<Path>) -> Result<()> {
-        write_config(dir.as_ref(), GENERATOR_KIND, &self.config, None)?;
-        save_weights(dir.as_ref(), &self.model)
+        save_checkpoint::<GenTask>(dir.as_ref(), &self.model, &self.config)
     }
     /// The architecture.
     pub fn config(&self) -> &GeneratorConfig {
@@ -153,10 +164,7 @@ impl Classifier {
     }
     /// Loads a checkpoint directory onto `device`.
     pub fn load_on(dir: impl AsRef<Path>, device: &Device) -> Result<Self> {
-        let dir = dir.as_ref();
-        let (config, _): (ClassifierConfig, _) = read_config(dir, CLASSIFIER_KIND)?;
-        let device = device.clone().without_autodiff();
-        let model = load_weights(dir, ClassifierModel::new(&config, &device), &device)?;
+        let (model, config, device) = load_checkpoint::<ClsTask>(dir.as_ref(), device)?;
         Ok(Self {
             model,
             config,
@@ -165,8 +173,7 @@ impl Classifier {
     }
     /// Writes `config.json` and `model.bpk` into `dir`.
     pub fn save(&self, dir: impl AsRef<Path>) -> Result<()> {
-        write_config(dir.as_ref(), CLASSIFIER_KIND, &self.config, None)?;
-        save_weights(dir.as_ref(), &self.model)
+        save_checkpoint::<ClsTask>(dir.as_ref(), &self.model, &self.config)
     }
     /// The architecture.
     pub fn config(&self) -> &ClassifierConfig {
