@@ -5,7 +5,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use placer_dsl::{ExecContext, Mask, Program, ValidityConfig, parse_program};
+use placer_dsl::{ExecContext, Program, ValidityConfig, parse_program};
 use placer_scene::{CategoryTable, scene_from_value};
 use serde::Deserialize;
 
@@ -108,19 +108,16 @@ fn bench_exec(set: &Path, repeats: usize, json: bool) -> Result<()> {
         jobs.push((ctx, program));
     }
     let mut times = Vec::with_capacity(jobs.len() * repeats);
-    let mut executors: std::collections::HashMap<*const ExecContext, (placer_dsl::Executor, Mask)> =
+    let mut executors: std::collections::HashMap<*const ExecContext, placer_dsl::Executor> =
         std::collections::HashMap::new();
     let mut checksum = 0usize;
     let total = Instant::now();
     for _ in 0..repeats.max(1) {
         for (ctx, program) in &jobs {
             let key = *ctx as *const ExecContext;
-            let (executor, out) = executors.entry(key).or_insert_with(|| {
-                let g = ctx.grid();
-                (ctx.executor(), Mask::empty(g.width, g.height))
-            });
+            let executor = executors.entry(key).or_insert_with(|| ctx.executor());
             let start = Instant::now();
-            executor.run_into(program, out);
+            let out = executor.run_reused(program);
             times.push(start.elapsed().as_secs_f64() * 1e6);
             checksum = checksum.wrapping_add(out.count());
         }

@@ -171,10 +171,10 @@ fn run_setup(
                 .with_context(|| format!("{}: not a bootstrap config", path.display()))?
         }
         None => {
-            let pairs =
-                placer_data::training_pairs(&d.train, run.data.train_fraction, run.seed).len();
+            let pairs = placer_data::training_pairs(&d.train, run.data.train_fraction, run.seed);
+            let scenes: std::collections::BTreeSet<usize> = pairs.iter().map(|p| p.scene).collect();
             BootstrapConfig::new(vocab.num_categories(), run.seed, run.data.train_fraction)
-                .scaled_for(pairs)
+                .scaled_for(pairs.len(), scenes.len())
         }
     };
     config.seed = run.seed;

@@ -272,6 +272,8 @@ impl ExecContext {
             stack: Vec::new(),
             hulls: Vec::new(),
             breaks: Vec::new(),
+            own: Mask::empty(0, 0),
+            dirty: [None; 4],
         }
     }
 
@@ -556,106 +558,174 @@ pub struct Executor<'a> {
     ctx: &'a ExecContext,
     leaves: Vec<Constraint>,
     /// Per (leaf, orientation): the inclusive row span of its rectangle.
-    rows: Vec<Option<(usize, usize)>>,
+    rows: Vec<RowSpan>,
     /// Per (leaf, orientation): its columns as row words.
     cols: Vec<u64>,
     /// The program in postfix order.
     ops: Vec<Op>,
     /// One row of words per stack slot.
     stack: Vec<u64>,
-    hulls: Vec<Option<(usize, usize)>>,
-    breaks: Vec<usize>,
+    hulls: Vec<[RowSpan; 4]>,
+    breaks: Vec<u32>,
+    /// The mask of [`run_reused`](Executor::run_reused), and per
+    /// orientation the rows its last run wrote.
+    own: Mask,
+    dirty: [Option<(usize, usize)>; 4],
 }
 
 impl<'a> Executor<'a> {
-    /// The program's mask AND validity. The program must have been checked
-    /// ([`ExecContext::check`]); unchecked references panic.
+    /// The program's mask AND validity, in a new mask. The program must have
+    /// been checked ([`ExecContext::check`]); unchecked references panic.
     pub fn run(&mut self, program: &Program) -> Mask {
         let mut out = self.ctx.empty_mask();
-        self.run_into(program, &mut out);
+        self.write(program, &mut out);
         out
     }
 
     /// Like [`run`](Self::run), writing into `out` (which must be on this grid).
     pub fn run_into(&mut self, program: &Program, out: &mut Mask) {
-        let ctx = self.ctx;
-        let w = ctx.grid.width;
-        let wpr = w.div_ceil(64);
-        // One clear of the whole mask; below only rows that can be set are written.
         out.clear();
+        self.write(program, out);
+    }
+
+    /// Like [`run`](Self::run), into the executor's own mask. Only the rows
+    /// the last run wrote are cleared first, not the whole mask: most masks
+    /// are a few bands, and clearing a room-sized mask would otherwise cost
+    /// more than executing the program. For the many programs that are
+    /// looked at once (counted, tested, then dropped).
+    pub fn run_reused(&mut self, program: &Program) -> &Mask {
+        let mut out = std::mem::replace(&mut self.own, Mask::empty(0, 0));
+        if out.width() != self.ctx.grid.width || out.height() != self.ctx.grid.height {
+            out = self.ctx.empty_mask();
+        } else {
+            for (k, dirty) in self.dirty.iter().enumerate() {
+                if let Some((lo, hi)) = *dirty {
+                    out.rows_mut(k, lo, hi + 1).fill(0);
+                }
+            }
+        }
+        self.dirty = self.write(program, &mut out);
+        self.own = out;
+        &self.own
+    }
+
+    /// Writes the program's rows into `out`, which must be empty; returns
+    /// per orientation the rows it wrote (an inclusive hull).
+    fn write(&mut self, program: &Program, out: &mut Mask) -> [Option<(usize, usize)>; 4] {
+        let ctx = self.ctx;
+        let wpr = ctx.grid.width.div_ceil(64);
+        // Rows are evaluated in chunks of a fixed number of words, so the
+        // tree's word operations compile to straight-line code: the whole
+        // row for rooms up to 256 cells wide, chunks of four words beyond.
+        let (width, chunks) = if wpr <= 4 {
+            (wpr, 1)
+        } else {
+            (4, wpr.div_ceil(4))
+        };
+        let stride = width * chunks;
         self.leaves.clear();
         self.ops.clear();
         let height = postfix(program, &mut self.leaves, &mut self.ops);
         let n = self.leaves.len();
         self.rows.clear();
-        self.rows.resize(4 * n, None);
+        self.rows.resize(4 * n, RowSpan::EMPTY);
         self.cols.clear();
-        self.cols.resize(4 * n * wpr, 0);
+        self.cols.resize(4 * n * stride, 0);
         for (l, c) in self.leaves.iter().enumerate() {
             for (k, span) in ctx.leaf_spans[ctx.leaf_slot(c)].iter().enumerate() {
                 if let Some(s) = span {
                     let slot = l * 4 + k;
-                    self.rows[slot] = Some((s.i0, s.i1));
-                    set_columns(&mut self.cols[slot * wpr..(slot + 1) * wpr], s.j0, s.j1);
+                    self.rows[slot] = RowSpan::new(s.i0, s.i1);
+                    set_columns(
+                        &mut self.cols[slot * stride..(slot + 1) * stride],
+                        s.j0,
+                        s.j1,
+                    );
                 }
             }
         }
         self.stack.clear();
-        self.stack.resize(height * wpr, 0);
-        for k in 0..4 {
+        self.stack.resize(height * width, 0);
+        match width {
+            1 => self.sweep::<1>(out, chunks),
+            2 => self.sweep::<2>(out, chunks),
+            3 => self.sweep::<3>(out, chunks),
+            _ => self.sweep::<4>(out, chunks),
+        }
+    }
+
+    /// The row-run sweep with rows cut into `chunks` chunks of `W` words.
+    fn sweep<const W: usize>(
+        &mut self,
+        out: &mut Mask,
+        chunks: usize,
+    ) -> [Option<(usize, usize)>; 4] {
+        let ctx = self.ctx;
+        let wpr = ctx.grid.width.div_ceil(64);
+        let n = self.leaves.len();
+        let cols = self.cols.as_chunks::<W>().0;
+        let stack = self.stack.as_chunks_mut::<W>().0;
+        let mut written = [None; 4];
+        let hulls = row_hulls(&self.ops, &self.rows, &mut self.hulls);
+        for (k, written) in written.iter_mut().enumerate() {
             // Rows outside the hull the tree allows (leaf spans; `and`
             // intersects, `or` joins) are empty; only the rows inside are evaluated.
-            let Some((lo, hi)) = row_hull(&self.ops, &self.rows, k, &mut self.hulls) else {
+            let hull = hulls[k];
+            if hull.is_empty() {
                 continue;
-            };
+            }
+            let (lo, end) = (hull.lo, hull.hi + 1);
             self.breaks.clear();
-            self.breaks.extend([lo, hi + 1]);
+            self.breaks.extend([lo, end]);
             for l in 0..n {
-                if let Some((i0, i1)) = self.rows[l * 4 + k] {
+                let span = self.rows[l * 4 + k];
+                if !span.is_empty() {
                     self.breaks
-                        .extend([i0.clamp(lo, hi + 1), (i1 + 1).clamp(lo, hi + 1)]);
+                        .extend([span.lo.clamp(lo, end), (span.hi + 1).clamp(lo, end)]);
                 }
             }
             self.breaks.sort_unstable();
             self.breaks.dedup();
             for b in 1..self.breaks.len() {
-                let (start, end) = (self.breaks[b - 1], self.breaks[b]);
+                let (start, end) = (self.breaks[b - 1] as usize, self.breaks[b] as usize);
                 let target = out.rows_mut(k, start, end);
-                // With no leaf covering these rows every leaf is empty, and
-                // and / or of empty rows is empty.
-                let active = (0..n).any(|l| matches!(self.rows[l * 4 + k], Some((i0, i1)) if i0 <= start && start <= i1));
-                if !active {
-                    continue;
-                }
-                let pattern = eval_row(
-                    &self.ops,
-                    &self.rows,
-                    &self.cols,
-                    k,
-                    start,
-                    wpr,
-                    &mut self.stack,
-                );
-                if pattern.iter().any(|&p| p != 0) {
-                    let valid = ctx.validity.rows(k, start, end);
-                    match wpr {
-                        1 => and_rows::<1>(target, valid, pattern),
-                        2 => and_rows::<2>(target, valid, pattern),
-                        3 => and_rows::<3>(target, valid, pattern),
-                        4 => and_rows::<4>(target, valid, pattern),
-                        _ => {
-                            for (o, v) in target.chunks_exact_mut(wpr).zip(valid.chunks_exact(wpr))
-                            {
-                                o.iter_mut()
-                                    .zip(v)
-                                    .zip(pattern)
-                                    .for_each(|((o, v), p)| *o = p & v);
+                let valid = ctx.validity.rows(k, start, end);
+                let mut any = false;
+                for c in 0..chunks {
+                    let pattern = eval_chunk::<W>(
+                        &self.ops,
+                        &self.rows,
+                        cols,
+                        chunks,
+                        c,
+                        k,
+                        start as u32,
+                        stack,
+                    );
+                    if pattern.iter().all(|&p| p == 0) {
+                        continue;
+                    }
+                    any = true;
+                    if chunks == 1 {
+                        and_rows::<W>(target, valid, &pattern);
+                    } else {
+                        let words = c * W..((c + 1) * W).min(wpr);
+                        for (o, v) in target.chunks_exact_mut(wpr).zip(valid.chunks_exact(wpr)) {
+                            for (w, p) in words.clone().zip(pattern) {
+                                o[w] = p & v[w];
                             }
                         }
                     }
                 }
+                if any {
+                    *written = Some(match *written {
+                        Some((first, _)) => (first, end - 1),
+                        None => (start, end - 1),
+                    });
+                }
             }
         }
+        written
     }
 
     pub fn context(&self) -> &'a ExecContext {
@@ -694,82 +764,136 @@ fn postfix(node: &Program, leaves: &mut Vec<Constraint>, ops: &mut Vec<Op>) -> u
     }
 }
 
-/// The rows the tree can set in orientation k, as an inclusive hull: a leaf
+/// An inclusive range of rows; empty when `lo > hi`. [`RowSpan::EMPTY`] is
+/// the identity of [`join`](RowSpan::join) and absorbs in
+/// [`meet`](RowSpan::meet), so hulls need no branches.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct RowSpan {
+    lo: u32,
+    hi: u32,
+}
+
+impl RowSpan {
+    const EMPTY: RowSpan = RowSpan {
+        lo: u32::MAX,
+        hi: 0,
+    };
+
+    fn new(i0: usize, i1: usize) -> RowSpan {
+        // Grids have at most 4096 rows (`placer_scene::Grid`).
+        RowSpan {
+            lo: i0 as u32,
+            hi: i1 as u32,
+        }
+    }
+
+    fn is_empty(self) -> bool {
+        self.lo > self.hi
+    }
+
+    fn contains(self, row: u32) -> bool {
+        self.lo <= row && row <= self.hi
+    }
+
+    fn meet(self, other: RowSpan) -> RowSpan {
+        RowSpan {
+            lo: self.lo.max(other.lo),
+            hi: self.hi.min(other.hi),
+        }
+    }
+
+    fn join(self, other: RowSpan) -> RowSpan {
+        if self.is_empty() {
+            return other;
+        }
+        if other.is_empty() {
+            return self;
+        }
+        RowSpan {
+            lo: self.lo.min(other.lo),
+            hi: self.hi.max(other.hi),
+        }
+    }
+}
+
+/// Per orientation, the rows the tree can set, as an inclusive hull: a leaf
 /// gives its span, `and` the intersection, `or` the smallest range holding
-/// both. `None` when nothing can be set.
-fn row_hull(
-    ops: &[Op],
-    rows: &[Option<(usize, usize)>],
-    k: usize,
-    stack: &mut Vec<Option<(usize, usize)>>,
-) -> Option<(usize, usize)> {
+/// both.
+fn row_hulls(ops: &[Op], rows: &[RowSpan], stack: &mut Vec<[RowSpan; 4]>) -> [RowSpan; 4] {
     stack.clear();
     for op in ops {
         match *op {
-            Op::Leaf(l) => stack.push(rows[l * 4 + k]),
+            Op::Leaf(l) => stack.push([
+                rows[l * 4],
+                rows[l * 4 + 1],
+                rows[l * 4 + 2],
+                rows[l * 4 + 3],
+            ]),
             Op::And | Op::Or => {
                 let b = stack.pop().expect("postfix is well formed");
                 let a = stack.last_mut().expect("postfix is well formed");
-                *a = match (*a, b, matches!(op, Op::And)) {
-                    (Some((a0, a1)), Some((b0, b1)), true) => {
-                        (a0.max(b0) <= a1.min(b1)).then(|| (a0.max(b0), a1.min(b1)))
-                    }
-                    (_, _, true) => None,
-                    (Some((a0, a1)), Some((b0, b1)), false) => Some((a0.min(b0), a1.max(b1))),
-                    (x, None, false) => x,
-                    (None, y, false) => y,
-                };
+                for k in 0..4 {
+                    a[k] = if matches!(op, Op::And) {
+                        a[k].meet(b[k])
+                    } else {
+                        a[k].join(b[k])
+                    };
+                }
             }
         }
     }
-    stack.pop().flatten()
+    stack.pop().expect("a program has a leaf")
 }
 
-/// Evaluates the postfix program on row `row` of orientation k; returns the
-/// result row (the bottom of `stack`).
-fn eval_row<'s>(
+/// Evaluates the postfix program on chunk `c` of row `row` of orientation
+/// k. `cols` holds per (leaf, orientation) its columns as `chunks` chunks.
+#[allow(clippy::too_many_arguments)]
+fn eval_chunk<const W: usize>(
     ops: &[Op],
-    rows: &[Option<(usize, usize)>],
-    cols: &[u64],
+    rows: &[RowSpan],
+    cols: &[[u64; W]],
+    chunks: usize,
+    c: usize,
     k: usize,
-    row: usize,
-    wpr: usize,
-    stack: &'s mut [u64],
-) -> &'s [u64] {
+    row: u32,
+    stack: &mut [[u64; W]],
+) -> [u64; W] {
     let mut top = 0;
     for op in ops {
         match *op {
             Op::Leaf(l) => {
                 let slot = l * 4 + k;
-                let out = &mut stack[top * wpr..(top + 1) * wpr];
-                match rows[slot] {
-                    Some((i0, i1)) if i0 <= row && row <= i1 => {
-                        out.copy_from_slice(&cols[slot * wpr..(slot + 1) * wpr])
-                    }
-                    _ => out.fill(0),
-                }
+                stack[top] = if rows[slot].contains(row) {
+                    cols[slot * chunks + c]
+                } else {
+                    [0; W]
+                };
                 top += 1;
             }
-            Op::And | Op::Or => {
+            Op::And => {
                 top -= 1;
-                let (lower, upper) = stack.split_at_mut(top * wpr);
-                let left = &mut lower[(top - 1) * wpr..];
-                let right = &upper[..wpr];
-                if matches!(op, Op::And) {
-                    left.iter_mut().zip(right).for_each(|(x, y)| *x &= y);
-                } else {
-                    left.iter_mut().zip(right).for_each(|(x, y)| *x |= y);
+                let right = stack[top];
+                let left = &mut stack[top - 1];
+                for w in 0..W {
+                    left[w] &= right[w];
+                }
+            }
+            Op::Or => {
+                top -= 1;
+                let right = stack[top];
+                let left = &mut stack[top - 1];
+                for w in 0..W {
+                    left[w] |= right[w];
                 }
             }
         }
     }
-    &stack[..wpr]
+    stack[0]
 }
 
 /// `target[row] = pattern & valid[row]` for rows of `W` words (a fixed
 /// width lets the compiler unroll and vectorise the common room sizes).
-fn and_rows<const W: usize>(target: &mut [u64], valid: &[u64], pattern: &[u64]) {
-    let p: [u64; W] = pattern[..W].try_into().expect("pattern is one row");
+fn and_rows<const W: usize>(target: &mut [u64], valid: &[u64], p: &[u64; W]) {
     for (o, v) in target.chunks_exact_mut(W).zip(valid.chunks_exact(W)) {
         for w in 0..W {
             o[w] = p[w] & v[w];
@@ -911,10 +1035,30 @@ mod tests {
         assert!(m.count() > 0);
     }
 
+    /// The bedroom's furniture in a room `length` metres long, so rows span
+    /// one to several chunks of words.
+    fn long_room(length: f64) -> Scene {
+        let text = r#"{"floor":[[0,0],[L,0],[L,3],[0,3]],
+            "objects":[{"category":"door","size":[0.9,0.9],"position":[0.6,0.45],"heading":0},
+                       {"category":"double_bed","size":[1.6,2.0],"position":[M,2.0],"heading":180},
+                       {"category":"nightstand","size":[0.5,0.4],"position":[N,2.8],"heading":180}]}"#
+            .replace('L', &length.to_string())
+            .replace('M', &(length - 3.0).to_string())
+            .replace('N', &(length - 1.9).to_string());
+        parse_scene(&text, "long").unwrap()
+    }
+
     #[test]
     fn row_runs_agree_with_full_mask_evaluation() {
-        let s = bedroom();
-        let c = ctx(&s);
+        // 80 cells (two words a row), 150 (three), 300 (two chunks, the
+        // second partial) and 520 (three chunks) wide.
+        for s in [bedroom(), long_room(7.5), long_room(15.0), long_room(26.0)] {
+            row_runs_agree_on(&s);
+        }
+    }
+
+    fn row_runs_agree_on(s: &Scene) {
+        let c = ctx(s);
         let mut seed = 12345u64;
         let mut next = move |n: usize| {
             seed = seed
@@ -923,6 +1067,7 @@ mod tests {
             (seed >> 33) as usize % n
         };
         let mut executor = c.executor();
+        let mut reused = c.executor();
         for _ in 0..500 {
             fn random(next: &mut impl FnMut(usize) -> usize, depth: usize) -> Program {
                 if depth == 1 || next(3) == 0 {
@@ -952,6 +1097,12 @@ mod tests {
             let mut expect = c.run_by_masks(&p);
             expect.and_assign(c.validity());
             assert_eq!(executor.run(&p), expect, "{p}");
+            // The reused mask, cleared only where the previous program wrote.
+            assert_eq!(reused.run_reused(&p), &expect, "{p}");
+            let mut dirty = expect.clone();
+            dirty.fill_orientation(next(4));
+            executor.run_into(&p, &mut dirty);
+            assert_eq!(dirty, expect, "{p}");
         }
     }
 

@@ -113,6 +113,15 @@ impl Mask {
             .for_each(|(a, b)| *a |= b);
     }
 
+    /// Clears the cells set in `other`.
+    pub fn and_not_assign(&mut self, other: &Mask) {
+        debug_assert_eq!(self.bits.len(), other.bits.len());
+        self.bits
+            .iter_mut()
+            .zip(&other.bits)
+            .for_each(|(a, b)| *a &= !b);
+    }
+
     pub fn count(&self) -> usize {
         self.bits.iter().map(|w| w.count_ones() as usize).sum()
     }
@@ -219,6 +228,10 @@ mod tests {
         let mut both = m.clone();
         both.and_assign(&other);
         assert_eq!(both.count(), 3 * 4);
+        let mut only_m = m.clone();
+        only_m.and_not_assign(&other);
+        assert_eq!(only_m.count(), 3 * 70 - 12);
+        assert!(only_m.get(2, 1, 64) && !only_m.get(2, 1, 63));
         m.or_assign(&other);
         assert_eq!(m.count(), 3 * 70 + 5 * 64 - 12);
         assert_eq!(Mask::from_bytes(130, 5, &m.to_bytes()), m);

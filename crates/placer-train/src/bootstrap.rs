@@ -32,7 +32,7 @@ use crate::encode::{Vocabulary, program_target, scene_input};
 use crate::predictor::ModelPredictor;
 use crate::search::{
     Candidate, SearchConfig, SearchCounts, carried_modes, combine, propose, sample_cells,
-    split_candidates,
+    scored_area, split_candidates,
 };
 use crate::{TrainError, write_json_atomic};
 
@@ -125,10 +125,17 @@ pub const MIN_EPOCHS: (usize, usize) = (5, 1);
 /// [`MIN_SEARCHED_PAIRS`] (all of a smaller run).
 pub const PAIRS_PER_ITERATION: f64 = 0.25;
 pub const MIN_SEARCHED_PAIRS: usize = 500;
+/// Positive classifier samples drawn at least, over all scenes. Each
+/// sample is a fresh random subset of a scene with a random query, so a
+/// run with few scenes draws more per scene instead of training its
+/// classifier on a handful of batches (155 scenes × 4 gave the 5 % run
+/// 40 optimiser steps in all and ROC-AUC 0.87).
+pub const MIN_CLASSIFIER_POSITIVES: usize = 4_800;
 
 impl BootstrapConfig {
-    /// Epochs and searched fraction for a run of `pairs` training pairs.
-    pub fn scaled_for(mut self, pairs: usize) -> BootstrapConfig {
+    /// Epochs, searched fraction and classifier samples for a run of
+    /// `pairs` training pairs from `scenes` scenes.
+    pub fn scaled_for(mut self, pairs: usize, scenes: usize) -> BootstrapConfig {
         let steps_per_epoch = pairs.div_ceil(self.generator_batch).max(1);
         let epochs = |steps: usize, least: usize| steps.div_ceil(steps_per_epoch).max(least);
         self.generator_epochs = epochs(MIN_STEPS.0, MIN_EPOCHS.0);
@@ -140,6 +147,9 @@ impl BootstrapConfig {
         } else {
             PAIRS_PER_ITERATION
         };
+        let per_scene = MIN_CLASSIFIER_POSITIVES.div_ceil(scenes.max(1));
+        self.classifier_data.samples_per_scene =
+            self.classifier_data.samples_per_scene.max(per_scene);
         self
     }
 }
@@ -150,7 +160,7 @@ mod tests {
 
     #[test]
     fn epochs_and_search_scale_with_the_run() {
-        let full = BootstrapConfig::new(30, 0, 1.0).scaled_for(17_478);
+        let full = BootstrapConfig::new(30, 0, 1.0).scaled_for(17_478, 3_100);
         assert_eq!(
             (
                 full.generator_epochs,
@@ -159,7 +169,8 @@ mod tests {
             ),
             (5, 1, 0.25)
         );
-        let embedded = BootstrapConfig::new(30, 0, 1.0).scaled_for(2_268);
+        assert_eq!(full.classifier_data.samples_per_scene, 4);
+        let embedded = BootstrapConfig::new(30, 0, 1.0).scaled_for(2_268, 400);
         assert_eq!(
             (
                 embedded.generator_epochs,
@@ -168,9 +179,11 @@ mod tests {
             ),
             (8, 2, 0.25)
         );
-        let sparse = BootstrapConfig::new(30, 0, 0.05).scaled_for(874);
+        assert_eq!(embedded.classifier_data.samples_per_scene, 12);
+        let sparse = BootstrapConfig::new(30, 0, 0.05).scaled_for(874, 155);
         assert_eq!((sparse.generator_epochs, sparse.finetune_epochs), (21, 6));
         assert!((sparse.pairs_per_iteration * 874.0 - 500.0).abs() < 1e-9);
+        assert_eq!(sparse.classifier_data.samples_per_scene, 31);
     }
 }
 
@@ -645,12 +658,18 @@ fn iteration_zero(
     } else {
         &run.dataset.val[..]
     };
+    // The held-out set stays the same size whatever the run draws for
+    // training, so its figures compare across runs.
+    let held_out = ClassifierDataConfig {
+        samples_per_scene: ClassifierDataConfig::default().samples_per_scene,
+        ..config.classifier_data
+    };
     let val = classifier_samples(
         val_scenes,
         &run.vocab,
         extract.validity,
         extract.resolution,
-        &config.classifier_data,
+        &held_out,
         config.seed ^ 1,
     );
     progress(&format!(
@@ -815,13 +834,15 @@ fn score_candidates(
                 .as_ref()
                 .expect("chosen pairs have contexts");
             let mut r = rng.fork(1_000_003 + i as u64);
+            let carried: Vec<&Candidate> = cands.iter().filter(|c| c.carried).collect();
             cands
                 .iter()
                 .map(|c| {
                     if c.carried {
                         return Vec::new();
                     }
-                    sample_cells(&c.mask, config.search.score_samples, &mut r)
+                    let area = scored_area(c, &carried, &config.search);
+                    sample_cells(&area, config.search.score_samples, &mut r)
                         .into_iter()
                         .map(|(k, ci, cj)| {
                             scene_input(

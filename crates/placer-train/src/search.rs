@@ -27,6 +27,12 @@ pub struct SearchConfig {
     pub score_samples: usize,
     /// Accept candidates whose mean real probability reaches this.
     pub threshold: f32,
+    /// Score a candidate that grows the current program's mode of its
+    /// orientation on the cells it adds, not on its whole mask: a
+    /// relaxation must earn its new area, or a good old mode averages away
+    /// a bad new one (the precision loss of unguarded self-training).
+    #[serde(default)]
+    pub score_added_area: bool,
     /// Longest combined program, in leaves (the generator's structure limit).
     pub max_leaves: usize,
     /// The new program must hold the original within this distance.
@@ -43,6 +49,7 @@ impl Default for SearchConfig {
             whole_room: 0.9,
             score_samples: 6,
             threshold: 0.7,
+            score_added_area: true,
             max_leaves: 8,
             hit_tolerance: 0.10,
         }
@@ -121,14 +128,16 @@ pub fn split_candidates(
     let mut seen = HashSet::new();
     let mut out = Vec::new();
     for p in programs {
-        let mask = executor.run(p);
+        // Most proposals are dropped here, so they run in the executor's
+        // reused mask and only the kept ones are copied out.
+        let mask = executor.run_reused(p);
         let cells = mask.count();
         if cells == 0 || cells as f64 >= config.whole_room * total_valid {
             continue;
         }
         let orientations = mask.orientations();
         let parts: Vec<(Program, Mask)> = if orientations.len() == 1 {
-            vec![(p.clone(), mask)]
+            vec![(p.clone(), mask.clone())]
         } else {
             p.subtrees()
                 .into_iter()
@@ -173,6 +182,24 @@ pub fn carried_modes(executor: &mut Executor, current: &Program) -> Vec<Candidat
         }
     }
     out
+}
+
+/// The cells a candidate is scored on: with `score_added_area`, those it
+/// adds to the carried mode of its orientation (all of them when it adds
+/// none, or there is no such mode).
+pub fn scored_area(candidate: &Candidate, carried: &[&Candidate], config: &SearchConfig) -> Mask {
+    let mut area = candidate.mask.clone();
+    if config.score_added_area
+        && let Some(base) = carried
+            .iter()
+            .find(|c| c.orientation == candidate.orientation)
+    {
+        area.and_not_assign(&base.mask);
+        if area.is_empty() {
+            return candidate.mask.clone();
+        }
+    }
+    area
 }
 
 /// `score_samples` cells drawn uniformly from the mask (with replacement).
