@@ -72,21 +72,21 @@ pub struct ExecContext {
     walls: Vec<ReferenceBox>,
     objects: Vec<ReferenceBox>,
     validity: Mask,
-    /// Per possible leaf (see `leaf_slot`), per orientation: its rectangle of cells.
-    leaf_spans: Vec<[Option<CellSpan>; 4]>,
+    /// Per possible leaf (see `leaf_slot`) and orientation (index
+    /// `slot * 4 + k`): the rows of its rectangle, and its columns as
+    /// [`ExecContext::chunks`] chunks of [`ExecContext::chunk_words`] words.
+    /// Tabulated once, so a program's leaves cost a lookup.
+    leaf_rows: Vec<RowSpan>,
+    leaf_cols: Vec<u64>,
+    /// Rows are evaluated in chunks of a fixed number of words, so the
+    /// tree's word operations compile to straight-line code: the whole row
+    /// for rooms up to 256 cells wide, chunks of four words beyond.
+    chunk_words: usize,
+    chunks: usize,
 }
 
 /// attach × 4 sides, reachable_by_arm × 4 sides, align, face.
 const LEAVES_PER_REFERENCE: usize = 10;
-
-/// Inclusive rows `i0..=i1` and columns `j0..=j1`.
-#[derive(Clone, Copy, Debug)]
-struct CellSpan {
-    i0: usize,
-    i1: usize,
-    j0: usize,
-    j1: usize,
-}
 
 /// A closed interval of cell centres along one axis.
 #[derive(Clone, Copy)]
@@ -135,14 +135,23 @@ impl ExecContext {
             walls,
             objects,
             validity: Mask::empty(grid.width, grid.height),
-            leaf_spans: Vec::new(),
+            leaf_rows: Vec::new(),
+            leaf_cols: Vec::new(),
+            chunk_words: 0,
+            chunks: 0,
+        };
+        let wpr = grid.width.div_ceil(64);
+        (ctx.chunk_words, ctx.chunks) = if wpr <= 4 {
+            (wpr, 1)
+        } else {
+            (4, wpr.div_ceil(4))
         };
         ctx.validity = ctx.compute_validity(scene, config);
-        ctx.leaf_spans = ctx.compute_leaf_spans();
+        ctx.compute_leaf_tables();
         Ok(ctx)
     }
 
-    /// Index of a (checked) constraint in `leaf_spans`.
+    /// Index of a (checked) constraint in the leaf tables (times 4).
     fn leaf_slot(&self, c: &Constraint) -> usize {
         let r = match c.reference {
             Reference::Wall(i) => i,
@@ -157,14 +166,16 @@ impl ExecContext {
         r * LEAVES_PER_REFERENCE + code
     }
 
-    /// The cell spans of every leaf this scene can hold, so executing a
-    /// program only looks them up.
-    fn compute_leaf_spans(&self) -> Vec<[Option<CellSpan>; 4]> {
+    /// The rows and columns of every leaf this scene can hold, so executing
+    /// a program only looks them up.
+    fn compute_leaf_tables(&mut self) {
         let refs = (0..self.walls.len())
             .map(Reference::Wall)
             .chain((0..self.objects.len()).map(Reference::Object));
-        let mut out =
-            Vec::with_capacity((self.walls.len() + self.objects.len()) * LEAVES_PER_REFERENCE);
+        let slots = (self.walls.len() + self.objects.len()) * LEAVES_PER_REFERENCE;
+        let stride = self.chunk_words * self.chunks;
+        let mut rows = Vec::with_capacity(4 * slots);
+        let mut cols = vec![0; 4 * slots * stride];
         for r in refs {
             let kinds = [
                 (ConstraintKind::Attach, Direction::SIDES),
@@ -179,19 +190,23 @@ impl ExecContext {
             leaves.push(Constraint::new(ConstraintKind::Align, r, Direction::Null));
             leaves.push(Constraint::new(ConstraintKind::Face, r, Direction::Null));
             for c in leaves {
-                let mut spans = [None; 4];
+                let slot = self.leaf_slot(&c);
+                debug_assert_eq!(rows.len(), 4 * slot);
+                let mut spans = [RowSpan::EMPTY; 4];
                 self.leaf_region(&c, |k, x, y| {
                     if let (Some((j0, j1)), Some((i0, i1))) =
                         (self.column_span(x), self.row_span(y))
                     {
-                        spans[k] = Some(CellSpan { i0, i1, j0, j1 });
+                        spans[k] = RowSpan::new(i0, i1);
+                        let at = (4 * slot + k) * stride;
+                        set_columns(&mut cols[at..at + stride], j0, j1);
                     }
                 });
-                debug_assert_eq!(out.len(), self.leaf_slot(&c));
-                out.push(spans);
+                rows.extend(spans);
             }
         }
-        out
+        self.leaf_rows = rows;
+        self.leaf_cols = cols;
     }
 
     pub fn grid(&self) -> &Grid {
@@ -266,8 +281,6 @@ impl ExecContext {
         Executor {
             ctx: self,
             leaves: Vec::new(),
-            rows: Vec::new(),
-            cols: Vec::new(),
             ops: Vec::new(),
             stack: Vec::new(),
             hulls: Vec::new(),
@@ -556,14 +569,11 @@ fn clear_cross(cells: &mut [bool], width: usize, rows: &[bool], cols: &[bool]) {
 /// breakpoint instead of a full-mask pass per tree node.
 pub struct Executor<'a> {
     ctx: &'a ExecContext,
-    leaves: Vec<Constraint>,
-    /// Per (leaf, orientation): the inclusive row span of its rectangle.
-    rows: Vec<RowSpan>,
-    /// Per (leaf, orientation): its columns as row words.
-    cols: Vec<u64>,
+    /// Per leaf of the program (in order), its index in the leaf tables.
+    leaves: Vec<usize>,
     /// The program in postfix order.
     ops: Vec<Op>,
-    /// One row of words per stack slot.
+    /// One row chunk per stack slot.
     stack: Vec<u64>,
     hulls: Vec<[RowSpan; 4]>,
     breaks: Vec<u32>,
@@ -613,60 +623,28 @@ impl<'a> Executor<'a> {
     /// per orientation the rows it wrote (an inclusive hull).
     fn write(&mut self, program: &Program, out: &mut Mask) -> [Option<(usize, usize)>; 4] {
         let ctx = self.ctx;
-        let wpr = ctx.grid.width.div_ceil(64);
-        // Rows are evaluated in chunks of a fixed number of words, so the
-        // tree's word operations compile to straight-line code: the whole
-        // row for rooms up to 256 cells wide, chunks of four words beyond.
-        let (width, chunks) = if wpr <= 4 {
-            (wpr, 1)
-        } else {
-            (4, wpr.div_ceil(4))
-        };
-        let stride = width * chunks;
         self.leaves.clear();
         self.ops.clear();
-        let height = postfix(program, &mut self.leaves, &mut self.ops);
-        let n = self.leaves.len();
-        self.rows.clear();
-        self.rows.resize(4 * n, RowSpan::EMPTY);
-        self.cols.clear();
-        self.cols.resize(4 * n * stride, 0);
-        for (l, c) in self.leaves.iter().enumerate() {
-            for (k, span) in ctx.leaf_spans[ctx.leaf_slot(c)].iter().enumerate() {
-                if let Some(s) = span {
-                    let slot = l * 4 + k;
-                    self.rows[slot] = RowSpan::new(s.i0, s.i1);
-                    set_columns(
-                        &mut self.cols[slot * stride..(slot + 1) * stride],
-                        s.j0,
-                        s.j1,
-                    );
-                }
-            }
-        }
+        let height = postfix(program, ctx, &mut self.leaves, &mut self.ops);
         self.stack.clear();
-        self.stack.resize(height * width, 0);
-        match width {
-            1 => self.sweep::<1>(out, chunks),
-            2 => self.sweep::<2>(out, chunks),
-            3 => self.sweep::<3>(out, chunks),
-            _ => self.sweep::<4>(out, chunks),
+        self.stack.resize(height * ctx.chunk_words, 0);
+        match ctx.chunk_words {
+            1 => self.sweep::<1>(out),
+            2 => self.sweep::<2>(out),
+            3 => self.sweep::<3>(out),
+            _ => self.sweep::<4>(out),
         }
     }
 
-    /// The row-run sweep with rows cut into `chunks` chunks of `W` words.
-    fn sweep<const W: usize>(
-        &mut self,
-        out: &mut Mask,
-        chunks: usize,
-    ) -> [Option<(usize, usize)>; 4] {
+    /// The row-run sweep with rows cut into chunks of `W` words.
+    fn sweep<const W: usize>(&mut self, out: &mut Mask) -> [Option<(usize, usize)>; 4] {
         let ctx = self.ctx;
-        let wpr = ctx.grid.width.div_ceil(64);
-        let n = self.leaves.len();
-        let cols = self.cols.as_chunks::<W>().0;
+        let (wpr, chunks) = (ctx.grid.width.div_ceil(64), ctx.chunks);
+        let rows = &ctx.leaf_rows[..];
+        let cols = ctx.leaf_cols.as_chunks::<W>().0;
         let stack = self.stack.as_chunks_mut::<W>().0;
         let mut written = [None; 4];
-        let hulls = row_hulls(&self.ops, &self.rows, &mut self.hulls);
+        let hulls = row_hulls(&self.ops, rows, &mut self.hulls);
         for (k, written) in written.iter_mut().enumerate() {
             // Rows outside the hull the tree allows (leaf spans; `and`
             // intersects, `or` joins) are empty; only the rows inside are evaluated.
@@ -677,8 +655,8 @@ impl<'a> Executor<'a> {
             let (lo, end) = (hull.lo, hull.hi + 1);
             self.breaks.clear();
             self.breaks.extend([lo, end]);
-            for l in 0..n {
-                let span = self.rows[l * 4 + k];
+            for &leaf in &self.leaves {
+                let span = rows[leaf + k];
                 if !span.is_empty() {
                     self.breaks
                         .extend([span.lo.clamp(lo, end), (span.hi + 1).clamp(lo, end)]);
@@ -692,16 +670,13 @@ impl<'a> Executor<'a> {
                 let valid = ctx.validity.rows(k, start, end);
                 let mut any = false;
                 for c in 0..chunks {
-                    let pattern = eval_chunk::<W>(
-                        &self.ops,
-                        &self.rows,
-                        cols,
-                        chunks,
-                        c,
+                    let at = Cursor {
                         k,
-                        start as u32,
-                        stack,
-                    );
+                        row: start as u32,
+                        chunks,
+                        chunk: c,
+                    };
+                    let pattern = eval_chunk::<W>(&self.ops, rows, cols, at, stack);
                     if pattern.iter().all(|&p| p == 0) {
                         continue;
                     }
@@ -736,7 +711,7 @@ impl<'a> Executor<'a> {
 /// One step of a program in postfix order.
 #[derive(Clone, Copy, Debug)]
 enum Op {
-    /// Push leaf n (in-order index).
+    /// Push the leaf at this index of the leaf tables.
     Leaf(usize),
     And,
     Or,
@@ -744,16 +719,17 @@ enum Op {
 
 /// Appends the program's leaves (in order) and postfix ops; returns the
 /// stack height its evaluation needs.
-fn postfix(node: &Program, leaves: &mut Vec<Constraint>, ops: &mut Vec<Op>) -> usize {
+fn postfix(node: &Program, ctx: &ExecContext, leaves: &mut Vec<usize>, ops: &mut Vec<Op>) -> usize {
     match node {
         Program::Leaf(c) => {
-            ops.push(Op::Leaf(leaves.len()));
-            leaves.push(*c);
+            let at = 4 * ctx.leaf_slot(c);
+            ops.push(Op::Leaf(at));
+            leaves.push(at);
             1
         }
         Program::And(a, b) | Program::Or(a, b) => {
-            let left = postfix(a, leaves, ops);
-            let right = postfix(b, leaves, ops);
+            let left = postfix(a, ctx, leaves, ops);
+            let right = postfix(b, ctx, leaves, ops);
             ops.push(if matches!(node, Program::And(..)) {
                 Op::And
             } else {
@@ -823,12 +799,7 @@ fn row_hulls(ops: &[Op], rows: &[RowSpan], stack: &mut Vec<[RowSpan; 4]>) -> [Ro
     stack.clear();
     for op in ops {
         match *op {
-            Op::Leaf(l) => stack.push([
-                rows[l * 4],
-                rows[l * 4 + 1],
-                rows[l * 4 + 2],
-                rows[l * 4 + 3],
-            ]),
+            Op::Leaf(l) => stack.push([rows[l], rows[l + 1], rows[l + 2], rows[l + 3]]),
             Op::And | Op::Or => {
                 let b = stack.pop().expect("postfix is well formed");
                 let a = stack.last_mut().expect("postfix is well formed");
@@ -845,26 +816,31 @@ fn row_hulls(ops: &[Op], rows: &[RowSpan], stack: &mut Vec<[RowSpan; 4]>) -> [Ro
     stack.pop().expect("a program has a leaf")
 }
 
-/// Evaluates the postfix program on chunk `c` of row `row` of orientation
-/// k. `cols` holds per (leaf, orientation) its columns as `chunks` chunks.
-#[allow(clippy::too_many_arguments)]
+/// Where [`eval_chunk`] evaluates: orientation, row, and which of the
+/// row's chunks.
+#[derive(Clone, Copy)]
+struct Cursor {
+    k: usize,
+    row: u32,
+    chunks: usize,
+    chunk: usize,
+}
+
+/// Evaluates the postfix program on one row chunk.
 fn eval_chunk<const W: usize>(
     ops: &[Op],
     rows: &[RowSpan],
     cols: &[[u64; W]],
-    chunks: usize,
-    c: usize,
-    k: usize,
-    row: u32,
+    at: Cursor,
     stack: &mut [[u64; W]],
 ) -> [u64; W] {
     let mut top = 0;
     for op in ops {
         match *op {
             Op::Leaf(l) => {
-                let slot = l * 4 + k;
-                stack[top] = if rows[slot].contains(row) {
-                    cols[slot * chunks + c]
+                let slot = l + at.k;
+                stack[top] = if rows[slot].contains(at.row) {
+                    cols[slot * at.chunks + at.chunk]
                 } else {
                     [0; W]
                 };
