@@ -22,6 +22,8 @@ pub const MODEL_FILE: &str = "model.bpk";
 pub const OPTIMIZER_FILE: &str = "optimizer.bpk";
 /// Training progress file name.
 pub const PROGRESS_FILE: &str = "progress.json";
+/// Weights of the epoch with the best validation loss (early stopping).
+pub const BEST_MODEL_FILE: &str = "best.bpk";
 
 #[derive(Serialize, Deserialize)]
 struct Envelope<C> {
@@ -112,9 +114,14 @@ pub(crate) fn read_config<C: DeserializeOwned>(
 
 /// Saves weights atomically.
 pub(crate) fn save_weights<M: Module>(dir: &Path, model: &M) -> Result<()> {
+    save_weights_as(dir, MODEL_FILE, model)
+}
+
+/// Saves weights atomically as `file` in `dir`.
+pub(crate) fn save_weights_as<M: Module>(dir: &Path, file: &str, model: &M) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(io(dir))?;
-    let path = dir.join(MODEL_FILE);
-    let tmp: PathBuf = dir.join("model.bpk.tmp");
+    let path = dir.join(file);
+    let tmp: PathBuf = dir.join(format!("{file}.tmp"));
     model
         .clone()
         .save_file(&tmp)
@@ -126,8 +133,18 @@ pub(crate) fn save_weights<M: Module>(dir: &Path, model: &M) -> Result<()> {
 }
 
 /// Loads weights into `model` (freshly initialised from the saved config).
-pub(crate) fn load_weights<M: Module>(dir: &Path, model: M, _device: &Device) -> Result<M> {
-    let path = dir.join(MODEL_FILE);
+pub(crate) fn load_weights<M: Module>(dir: &Path, model: M, device: &Device) -> Result<M> {
+    load_weights_from(dir, MODEL_FILE, model, device)
+}
+
+/// Loads the weights saved as `file` in `dir` into `model`.
+pub(crate) fn load_weights_from<M: Module>(
+    dir: &Path,
+    file: &str,
+    model: M,
+    _device: &Device,
+) -> Result<M> {
+    let path = dir.join(file);
     if !path.exists() {
         return Err(ModelError::MissingFile { path });
     }

@@ -33,6 +33,11 @@ pub struct TrainConfig {
     /// Gradient-norm clip (0 disables).
     #[config(default = 1.0)]
     pub grad_clip_norm: f32,
+    /// Early stopping (with validation data): stop after this many epochs
+    /// without a lower validation loss and keep the best epoch's weights.
+    /// 0 trains every epoch and keeps the last.
+    #[config(default = 0)]
+    pub patience: usize,
 }
 
 /// What one epoch did; handed to the progress callback and stored in `progress.json`.
@@ -175,8 +180,25 @@ pub(crate) fn fit<T: Task>(
             history = p.history;
         }
     }
+    // Early stopping keeps the best epoch's weights, in memory and (for a
+    // resumed run) in the checkpoint; its epoch comes from the history.
+    let early = tc.patience > 0 && !val.is_empty();
+    let mut best: Option<(usize, f32, T::Model)> = None;
+    let last_epoch = |h: &[EpochReport]| h.last().map_or(0, |r| r.epoch);
+    if early && let Some((e, loss)) = best_epoch(&history) {
+        let weights = if e == last_epoch(&history) {
+            model.clone()
+        } else {
+            let dir = checkpoint.expect("a resumed run has a checkpoint");
+            load_weights_from(dir, BEST_MODEL_FILE, T::init(config, &device), &device)?
+        };
+        best = Some((e, loss, weights));
+    }
     let mut order: Vec<usize> = (0..train.len()).collect();
     for epoch in start..tc.epochs {
+        if early && best.as_ref().is_some_and(|b| epoch - b.0 >= tc.patience) {
+            break;
+        }
         // Shuffle from (seed, epoch) so a resumed run sees the same order as an unbroken one.
         let mut rng = SplitMix64::new(tc.seed ^ (epoch as u64).wrapping_mul(0xA24B_AED4_963E_E407));
         order.sort_unstable();
@@ -207,6 +229,15 @@ pub(crate) fn fit<T: Task>(
         };
         progress(&report);
         history.push(report);
+        if early
+            && let Some(loss) = val_loss
+            && best.as_ref().is_none_or(|b| loss < b.1)
+        {
+            if let Some(dir) = checkpoint {
+                save_weights_as(dir, BEST_MODEL_FILE, &model)?;
+            }
+            best = Some((epoch + 1, loss, model.clone()));
+        }
         if let Some(dir) = checkpoint {
             write_config(
                 dir,
@@ -225,17 +256,46 @@ pub(crate) fn fit<T: Task>(
                 path: opath.clone(),
                 source,
             })?;
-            let p = Progress {
-                epochs_done: epoch + 1,
-                history: history.clone(),
-            };
-            write_atomic(
-                &dir.join(PROGRESS_FILE),
-                serde_json::to_string_pretty(&p)
-                    .expect("progress serialises")
-                    .as_bytes(),
-            )?;
+            write_progress(dir, epoch + 1, &history)?;
+        }
+    }
+    if let Some((_, _, weights)) = best.filter(|b| b.0 < last_epoch(&history)) {
+        // Stopped early (or ran past the best epoch): the checkpoint
+        // becomes the best epoch's weights with the epoch budget spent, so
+        // a later `fit` over more epochs continues from there.
+        model = weights;
+        if let Some(dir) = checkpoint {
+            save_weights(dir, &model)?;
+            write_progress(dir, tc.epochs, &history)?;
         }
     }
     Ok((model, history))
+}
+
+fn write_progress(
+    dir: &Path,
+    epochs_done: usize,
+    history: &[EpochReport],
+) -> crate::error::Result<()> {
+    let p = Progress {
+        epochs_done,
+        history: history.to_vec(),
+    };
+    write_atomic(
+        &dir.join(PROGRESS_FILE),
+        serde_json::to_string_pretty(&p)
+            .expect("progress serialises")
+            .as_bytes(),
+    )
+}
+
+/// The 1-based epoch with the lowest validation loss, and that loss.
+fn best_epoch(history: &[EpochReport]) -> Option<(usize, f32)> {
+    history
+        .iter()
+        .filter_map(|r| Some((r.epoch, r.val_loss?)))
+        .fold(None, |best, (e, l)| match best {
+            Some((_, b)) if b <= l => best,
+            _ => Some((e, l)),
+        })
 }

@@ -258,3 +258,70 @@ fn invalid_inputs_are_errors_not_panics() {
         .is_err()
     );
 }
+
+#[test]
+fn early_stopping_keeps_the_best_epoch_and_resumes_to_the_same_end() {
+    let root = std::env::temp_dir().join(format!("placer-model-early-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&root);
+    // A small training set and a validation set it says nothing about:
+    // fitting the first makes the second's loss rise after a while.
+    let train = random_dataset(24, TOY_NUM_CATEGORIES, 3);
+    let val = random_dataset(24, TOY_NUM_CATEGORIES, 4);
+    let config = tiny(TOY_NUM_CATEGORIES);
+    // One batch: validation then sees the whole set at once, as `loss` does.
+    let tc = TrainConfig::new()
+        .with_epochs(30)
+        .with_batch_size(24)
+        .with_learning_rate(1e-2)
+        .with_patience(2);
+    let fit = |dir: &std::path::Path, resume: bool, progress: &mut dyn FnMut(&EpochReport)| {
+        train_generator_on(
+            &config,
+            &tc,
+            &train,
+            &val,
+            Some(dir),
+            resume,
+            &device(),
+            progress,
+        )
+    };
+    let whole = root.join("whole");
+    let (g, h) = fit(&whole, false, &mut |_| {}).unwrap();
+    let losses: Vec<f32> = h.iter().map(|r| r.val_loss.unwrap()).collect();
+    let best = losses
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.total_cmp(b.1))
+        .unwrap()
+        .0;
+    assert!(h.len() < 30, "stopped early: {losses:?}");
+    assert_eq!(
+        h.len(),
+        best + 1 + 2,
+        "two epochs past the best: {losses:?}"
+    );
+    // The returned and the saved model are the best epoch's.
+    assert!((g.loss(&val).unwrap() - losses[best]).abs() < 1e-4);
+    let saved = Generator::load_on(&whole, &device()).unwrap();
+    assert!((saved.loss(&val).unwrap() - losses[best]).abs() < 1e-4);
+    // Killed in the epoch after the best one, or in the one after that
+    // (the best weights then come back from best.bpk), and resumed: the
+    // same epochs and the same model.
+    let figures = |h: &[EpochReport]| -> Vec<(usize, f32, Option<f32>)> {
+        h.iter()
+            .map(|r| (r.epoch, r.train_loss, r.val_loss))
+            .collect()
+    };
+    for kill in [best + 2, best + 3] {
+        let broken = root.join(format!("broken-{kill}"));
+        let killed = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            fit(&broken, false, &mut |r| assert!(r.epoch < kill, "killed"))
+        }));
+        assert!(killed.is_err());
+        let (g2, h2) = fit(&broken, true, &mut |_| {}).unwrap();
+        assert_eq!(figures(&h2), figures(&h), "killed in epoch {kill}");
+        assert!((g2.loss(&val).unwrap() - losses[best]).abs() < 1e-4);
+    }
+    std::fs::remove_dir_all(&root).unwrap();
+}

@@ -43,8 +43,14 @@ pub struct BootstrapConfig {
     pub train_fraction: f64,
     pub extract: ExtractConfigSer,
     pub generator: GeneratorConfig,
-    /// Epochs of iteration 0 (from scratch).
+    /// Epochs of iteration 0 (from scratch), at most.
     pub generator_epochs: usize,
+    /// Iteration 0 stops after this many epochs without a lower loss on
+    /// the val scenes' naive programs and keeps its best epoch (0: never).
+    /// Small runs need many epochs for enough optimiser steps, and then
+    /// overfit: the 5 % run's val loss is lowest near epoch 11 of 21.
+    #[serde(default)]
+    pub generator_patience: usize,
     /// Epochs of fine-tuning per later iteration.
     pub finetune_epochs: usize,
     pub generator_batch: usize,
@@ -99,6 +105,7 @@ impl BootstrapConfig {
             },
             generator: GeneratorConfig::new(num_categories),
             generator_epochs: 8,
+            generator_patience: 3,
             finetune_epochs: 2,
             generator_batch: 64,
             learning_rate: 1e-3,
@@ -706,15 +713,29 @@ fn iteration_zero(
     // With --resume the classifier and this training continue from their
     // last finished epoch (the checkpoints in classifier/ and work/).
     std::fs::create_dir_all(work_dir).map_err(TrainError::io(work_dir))?;
-    let (generator, _) = train_generator(
+    let (generator, history) = train_generator(
         &config.generator,
-        &train_config(config, config.generator_epochs, config.generator_batch),
+        &train_config(config, config.generator_epochs, config.generator_batch)
+            .with_patience(config.generator_patience),
         &data,
         &val_data,
         Some(work_dir),
         true,
         &mut |r: &EpochReport| progress(&epoch_line("generator", r)),
     )?;
+    if history.len() < config.generator_epochs
+        && let Some(best) = history
+            .iter()
+            .filter_map(|r| Some((r.epoch, r.val_loss?)))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+    {
+        progress(&format!(
+            "generator: stopped after epoch {}, keeping epoch {} (val loss {:.4})",
+            history.len(),
+            best.0,
+            best.1
+        ));
+    }
     progress(&format!("generator: {} parameters", generator.num_params()));
     let finetune = t.elapsed().as_secs_f64();
     let t = Instant::now();
