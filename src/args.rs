@@ -228,8 +228,9 @@ pub enum BenchWhat {
         /// Folder with scenes.jsonl and programs.jsonl.
         #[arg(long, default_value = "fixtures/bench")]
         set: PathBuf,
-        /// Times over the set.
-        #[arg(long, default_value_t = 5)]
+        /// Times over the set (enough that one run takes a measurable
+        /// tenth of a second).
+        #[arg(long, default_value_t = 50)]
         repeats: usize,
         #[arg(long)]
         json: bool,

@@ -137,7 +137,7 @@ pub const MIN_SEARCHED_PAIRS: usize = 500;
 /// run with few scenes draws more per scene instead of training its
 /// classifier on a handful of batches (155 scenes × 4 gave the 5 % run
 /// 40 optimiser steps in all and ROC-AUC 0.87).
-pub const MIN_CLASSIFIER_POSITIVES: usize = 4_800;
+pub const MIN_CLASSIFIER_POSITIVES: usize = 4_000;
 
 impl BootstrapConfig {
     /// Epochs, searched fraction and classifier samples for a run of
@@ -186,11 +186,11 @@ mod tests {
             ),
             (8, 2, 0.25)
         );
-        assert_eq!(embedded.classifier_data.samples_per_scene, 12);
+        assert_eq!(embedded.classifier_data.samples_per_scene, 10);
         let sparse = BootstrapConfig::new(30, 0, 0.05).scaled_for(874, 155);
         assert_eq!((sparse.generator_epochs, sparse.finetune_epochs), (21, 6));
         assert!((sparse.pairs_per_iteration * 874.0 - 500.0).abs() < 1e-9);
-        assert_eq!(sparse.classifier_data.samples_per_scene, 31);
+        assert_eq!(sparse.classifier_data.samples_per_scene, 26);
     }
 }
 

@@ -1,0 +1,69 @@
+#!/usr/bin/env python3
+"""Markdown tables of `placer bootstrap` runs, for the README.
+
+    python tools/metrics_table.py RUN/metrics.jsonl            # one run, every column
+    python tools/metrics_table.py FULL/metrics.jsonl SPARSE/metrics.jsonl --side-by-side
+"""
+
+import argparse
+import json
+
+
+def records(path):
+    with open(path) as f:
+        return [json.loads(line) for line in f if line.strip()]
+
+
+def fmt(x):
+    return "–" if x is None else f"{x:.3f}"
+
+
+def full_table(rs):
+    head = (
+        "| iter | precision | recall | F1 | hit | oriented F1 | real LOO hit | real LOO area "
+        "| programs changed | mean mask cells | candidates proposed / kept / accepted "
+        "| s fine-tune / search / score | s total |"
+    )
+    lines = [head, "|" + "---|" * 13]
+    for r in rs:
+        v, c, s = r["val"], r["candidates"], r["seconds"]
+        lines.append(
+            f"| {r['iteration']} | {fmt(v['precision'])} | {fmt(v['recall'])} | {fmt(v['f1'])} "
+            f"| {fmt(v['hit'])} | {fmt(v['oriented_f1'])} | {fmt(r['loo_hit'])} | {fmt(r['loo_area'])} "
+            f"| {r['programs_changed']} | {r['mean_mask_cells']:.0f} "
+            f"| {c['proposed']} / {c['filtered']} / {c['accepted']} "
+            f"| {s['finetune']:.0f} / {s['search']:.0f} / {s['score']:.0f} | {s['total']:.0f} |"
+        )
+    return "\n".join(lines)
+
+
+def side_by_side(a, b, names=("full", "5 %")):
+    cols = ["P", "R", "F1", "hit"]
+    head = "| iter | " + " | ".join(f"{n} {c}" for n in names for c in cols) + " |"
+    lines = [head, "|" + "---|" * (1 + 2 * len(cols))]
+    for ra, rb in zip(a, b):
+        cells = []
+        for r in (ra, rb):
+            v = r["val"]
+            cells += [fmt(v["precision"]), fmt(v["recall"]), fmt(v["f1"]), fmt(v["hit"])]
+        lines.append(f"| {ra['iteration']} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("runs", nargs="+")
+    ap.add_argument("--side-by-side", action="store_true")
+    a = ap.parse_args()
+    if a.side_by_side:
+        print(side_by_side(records(a.runs[0]), records(a.runs[1])))
+    else:
+        for path in a.runs:
+            rs = records(path)
+            total = sum(r["seconds"]["total"] for r in rs)
+            print(f"<!-- {path}: {total / 60:.1f} min of iterations -->")
+            print(full_table(rs))
+
+
+if __name__ == "__main__":
+    main()
