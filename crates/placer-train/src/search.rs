@@ -47,7 +47,7 @@ impl Default for SearchConfig {
             relaxations: 3,
             max_deletions: 2,
             whole_room: 0.9,
-            score_samples: 6,
+            score_samples: 12,
             threshold: 0.7,
             score_added_area: true,
             max_leaves: 8,
