@@ -37,4 +37,4 @@ pub use features::{ObjectToken, SceneInput};
 pub use generator::{DecodeMode, GeneratorConfig};
 pub use nn::EdgeForm;
 pub use program::{GeneratedProgram, LeafTarget, ProgramTarget, StructToken};
-pub use train::{EpochReport, TrainConfig, stderr_progress};
+pub use train::{EpochReport, TrainConfig, best_epoch, stderr_progress};

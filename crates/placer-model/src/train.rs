@@ -289,8 +289,9 @@ fn write_progress(
     )
 }
 
-/// The 1-based epoch with the lowest validation loss, and that loss.
-fn best_epoch(history: &[EpochReport]) -> Option<(usize, f32)> {
+/// The 1-based epoch with the lowest validation loss (the first, on ties),
+/// and that loss.
+pub fn best_epoch(history: &[EpochReport]) -> Option<(usize, f32)> {
     history
         .iter()
         .filter_map(|r| Some((r.epoch, r.val_loss?)))

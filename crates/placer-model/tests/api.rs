@@ -15,12 +15,22 @@ fn tiny(num_categories: usize) -> GeneratorConfig {
         .with_category_dim(4)
 }
 
+/// The Flex device's random generator is one per process: tests that seed
+/// it and then initialise or train would interleave their draws when the
+/// harness runs them in parallel, and seeded runs would stop repeating. Each
+/// test holds this lock for its whole body.
+fn serial() -> std::sync::MutexGuard<'static, ()> {
+    static LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    LOCK.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
 fn device() -> burn::prelude::Device {
     burn::prelude::Device::flex()
 }
 
 #[test]
 fn default_generator_has_about_two_million_parameters() {
+    let _serial = serial();
     let g = Generator::new(GeneratorConfig::new(32), &device());
     let c = Classifier::new(ClassifierConfig::new(32), &device());
     eprintln!(
@@ -37,6 +47,7 @@ fn default_generator_has_about_two_million_parameters() {
 
 #[test]
 fn untrained_sampling_is_always_grammar_valid_and_deterministic() {
+    let _serial = serial();
     let data = random_dataset(24, 10, 4);
     let scenes: Vec<SceneInput> = data.into_iter().map(|x| x.0).collect();
     for edge_form in [EdgeForm::Factored, EdgeForm::Literal] {
@@ -61,6 +72,7 @@ fn untrained_sampling_is_always_grammar_valid_and_deterministic() {
 
 #[test]
 fn greedy_batched_equals_one_by_one() {
+    let _serial = serial();
     let scenes: Vec<SceneInput> = random_dataset(6, 10, 5).into_iter().map(|x| x.0).collect();
     let g = Generator::new(tiny(10), &device());
     let batched = g.generate(&scenes, DecodeMode::Greedy).unwrap();
@@ -75,6 +87,7 @@ fn greedy_batched_equals_one_by_one() {
 
 #[test]
 fn reachable_by_arm_only_points_at_holds_humans() {
+    let _serial = serial();
     let scenes: Vec<SceneInput> = random_dataset(32, 10, 6).into_iter().map(|x| x.0).collect();
     let g = Generator::new(tiny(10), &device());
     let out = g
@@ -104,6 +117,7 @@ fn reachable_by_arm_only_points_at_holds_humans() {
 
 #[test]
 fn checkpoint_roundtrip_resume_and_errors() {
+    let _serial = serial();
     let dir = std::env::temp_dir().join(format!("placer-model-ckpt-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let data = nightstand_dataset(64, 2);
@@ -189,6 +203,7 @@ fn checkpoint_roundtrip_resume_and_errors() {
 
 #[test]
 fn classifier_learns_a_simple_rule_and_roundtrips() {
+    let _serial = serial();
     // "Real" iff the query nightstand sits near the bed (a geometric rule on the query token).
     let mut data = Vec::new();
     for (k, (mut s, _)) in nightstand_dataset(160, 3).into_iter().enumerate() {
@@ -239,6 +254,7 @@ fn classifier_learns_a_simple_rule_and_roundtrips() {
 
 #[test]
 fn invalid_inputs_are_errors_not_panics() {
+    let _serial = serial();
     let g = Generator::new(tiny(3), &device());
     let (mut s, _) = nightstand_dataset(1, 1).pop().unwrap();
     s.tokens[0].category = 7;
@@ -261,6 +277,7 @@ fn invalid_inputs_are_errors_not_panics() {
 
 #[test]
 fn early_stopping_keeps_the_best_epoch_and_resumes_to_the_same_end() {
+    let _serial = serial();
     let root = std::env::temp_dir().join(format!("placer-model-early-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&root);
     // A small training set and a validation set it says nothing about:

@@ -724,10 +724,7 @@ fn iteration_zero(
         &mut |r: &EpochReport| progress(&epoch_line("generator", r)),
     )?;
     if history.len() < config.generator_epochs
-        && let Some(best) = history
-            .iter()
-            .filter_map(|r| Some((r.epoch, r.val_loss?)))
-            .min_by(|a, b| a.1.total_cmp(&b.1))
+        && let Some(best) = placer_model::best_epoch(&history)
     {
         progress(&format!(
             "generator: stopped after epoch {}, keeping epoch {} (val loss {:.4})",
