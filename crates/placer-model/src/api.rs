@@ -10,7 +10,7 @@ use crate::backend;
 use crate::checkpoint::*;
 use crate::classifier::{ClassifierConfig, ClassifierModel};
 use crate::error::Result;
-use crate::features::SceneInput;
+use crate::features::{SceneInput, Symmetry};
 use crate::generator::{DecodeMode, GeneratorConfig, GeneratorModel};
 use crate::program::{GeneratedProgram, ProgramTarget};
 use crate::train::{EpochReport, Task, TrainConfig, fit};
@@ -39,6 +39,14 @@ impl Task for GenTask {
         let l = model.loss(config, &pairs, device, want)?;
         Ok((l.total, l.exact))
     }
+    fn transformed((scene, target): &Self::Item, s: Symmetry) -> Self::Item {
+        let target = if s.mirror {
+            target.mirrored()
+        } else {
+            target.clone()
+        };
+        (scene.transformed(s, false), target)
+    }
 }
 
 struct ClsTask;
@@ -59,6 +67,9 @@ impl Task for ClsTask {
     ) -> Result<(Tensor<1>, usize)> {
         let pairs: Vec<(&SceneInput, bool)> = items.iter().map(|i| (&i.0, i.1)).collect();
         model.loss(config, &pairs, device, want)
+    }
+    fn transformed((scene, real): &Self::Item, s: Symmetry) -> Self::Item {
+        (scene.transformed(s, true), *real)
     }
 }
 

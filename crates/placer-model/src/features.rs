@@ -129,6 +129,93 @@ impl SceneInput {
     }
 }
 
+/// One of the eight symmetries of the square (the dihedral group D4): a
+/// mirror `x → -x` (when `mirror`), then `quarter_turns` counter-clockwise
+/// quarter turns about the room centre.
+///
+/// Programs are written in their reference objects' frames, so a turned
+/// room keeps its program and a mirrored one keeps it with `left` and
+/// `right` swapped ([`ProgramTarget::mirrored`](crate::ProgramTarget::mirrored)).
+/// Training on random symmetries of each scene stops the models from
+/// learning where rooms happen to put their doors.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct Symmetry {
+    /// Counter-clockwise quarter turns, 0–3.
+    pub quarter_turns: u8,
+    /// Whether x is negated first.
+    pub mirror: bool,
+}
+
+impl Symmetry {
+    /// The identity.
+    pub const IDENTITY: Symmetry = Symmetry {
+        quarter_turns: 0,
+        mirror: false,
+    };
+
+    /// Symmetry `i % 8`: turns `i % 4`, mirrored when `i % 8 >= 4`.
+    pub fn from_index(i: u64) -> Symmetry {
+        Symmetry {
+            quarter_turns: (i % 4) as u8,
+            mirror: i % 8 >= 4,
+        }
+    }
+
+    /// Image of a room-centred point.
+    pub fn apply_point(self, [x, y]: [f32; 2]) -> [f32; 2] {
+        let x = if self.mirror { -x } else { x };
+        match self.quarter_turns % 4 {
+            0 => [x, y],
+            1 => [-y, x],
+            2 => [-x, -y],
+            _ => [y, -x],
+        }
+    }
+
+    /// Image of a heading (radians counter-clockwise from +x).
+    pub fn apply_heading(self, h: f32) -> f32 {
+        let h = if self.mirror {
+            std::f32::consts::PI - h
+        } else {
+            h
+        };
+        h + f32::from(self.quarter_turns % 4) * std::f32::consts::FRAC_PI_2
+    }
+
+    /// Image of a token (size and flags are unchanged).
+    pub fn apply_token(self, t: &ObjectToken) -> ObjectToken {
+        ObjectToken {
+            position: self.apply_point(t.position),
+            heading_rad: self.apply_heading(t.heading_rad),
+            ..t.clone()
+        }
+    }
+}
+
+impl SceneInput {
+    /// The scene under symmetry `s`. The query token moves too when
+    /// `move_query`; the generator's query has no placement (it waits at
+    /// the centre facing +x), so it keeps that pose.
+    pub fn transformed(&self, s: Symmetry, move_query: bool) -> SceneInput {
+        let tokens = self
+            .tokens
+            .iter()
+            .enumerate()
+            .map(|(i, t)| {
+                if i == self.query && !move_query {
+                    t.clone()
+                } else {
+                    s.apply_token(t)
+                }
+            })
+            .collect();
+        SceneInput {
+            tokens,
+            ..self.clone()
+        }
+    }
+}
+
 /// The f32 feature row of one token, in the column order of the `FEAT_*` constants.
 pub fn token_features(token: &ObjectToken, is_query: bool) -> [f32; NUM_FEATURES] {
     let mut f = [0.0; NUM_FEATURES];
@@ -232,6 +319,49 @@ mod tests {
         assert_eq!(e[EDGE_VALID], 1.0);
         let ahead = edge_features(&i, &tok(0.0, 2.0, 0.0));
         assert!((ahead[EDGE_FRONT] - 2.0).abs() < 1e-6 && ahead[EDGE_RIGHT].abs() < 1e-6);
+    }
+
+    #[test]
+    fn symmetries_keep_edge_geometry_and_mirrors_flip_sides() {
+        let a = tok(0.3, -0.7, 0.4);
+        let b = tok(-1.1, 0.9, 2.0);
+        let e = edge_features(&a, &b);
+        for i in 0..8 {
+            let s = Symmetry::from_index(i);
+            let f = edge_features(&s.apply_token(&a), &s.apply_token(&b));
+            let sign = if s.mirror { -1.0 } else { 1.0 };
+            assert!((f[EDGE_FRONT] - e[EDGE_FRONT]).abs() < 1e-5, "{s:?}");
+            assert!((f[EDGE_RIGHT] - sign * e[EDGE_RIGHT]).abs() < 1e-5, "{s:?}");
+            assert!((f[EDGE_DIST] - e[EDGE_DIST]).abs() < 1e-5, "{s:?}");
+            assert!(
+                (f[EDGE_REL_SIN] - sign * e[EDGE_REL_SIN]).abs() < 1e-5,
+                "{s:?}"
+            );
+            assert!((f[EDGE_REL_COS] - e[EDGE_REL_COS]).abs() < 1e-5, "{s:?}");
+        }
+        // A quarter turn takes +x to +y and heading 0 to 90°.
+        let q = Symmetry::from_index(1);
+        assert_eq!(q.apply_point([1.0, 0.0]), [0.0, 1.0]);
+        assert!((q.apply_heading(0.0) - std::f32::consts::FRAC_PI_2).abs() < 1e-6);
+        assert_eq!(Symmetry::from_index(0), Symmetry::IDENTITY);
+        let distinct: std::collections::HashSet<_> = (0..8).map(Symmetry::from_index).collect();
+        assert_eq!(distinct.len(), 8);
+    }
+
+    #[test]
+    fn the_generator_query_keeps_its_pose() {
+        let scene = SceneInput {
+            tokens: vec![tok(1.0, 0.5, 0.0), tok(0.0, 0.0, 0.0)],
+            query: 1,
+            referenceable: vec![true, false],
+            holds_humans_ref: vec![true, false],
+        };
+        let s = Symmetry::from_index(5);
+        let kept = scene.transformed(s, false);
+        assert_eq!(kept.tokens[1], scene.tokens[1]);
+        assert_eq!(kept.tokens[0], s.apply_token(&scene.tokens[0]));
+        let moved = scene.transformed(s, true);
+        assert_eq!(moved.tokens[1], s.apply_token(&scene.tokens[1]));
     }
 
     #[test]

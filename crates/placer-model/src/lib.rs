@@ -33,7 +33,7 @@ pub use api::{
 pub use checkpoint::{CONFIG_FILE, FORMAT_VERSION, MODEL_FILE, OPTIMIZER_FILE, PROGRESS_FILE};
 pub use classifier::ClassifierConfig;
 pub use error::{ModelError, Result};
-pub use features::{ObjectToken, SceneInput};
+pub use features::{ObjectToken, SceneInput, Symmetry};
 pub use generator::{DecodeMode, GeneratorConfig};
 pub use nn::EdgeForm;
 pub use program::{GeneratedProgram, LeafTarget, ProgramTarget, StructToken};

@@ -192,6 +192,27 @@ impl Grammar {
 }
 
 impl ProgramTarget {
+    /// The program of the mirrored scene: `left` and `right` swap, since
+    /// a mirror turns every frame's right axis into its left.
+    pub fn mirrored(&self) -> ProgramTarget {
+        let swap = |d: u32| match d {
+            DIR_LEFT => DIR_RIGHT,
+            DIR_RIGHT => DIR_LEFT,
+            d => d,
+        };
+        ProgramTarget {
+            structure: self.structure.clone(),
+            leaves: self
+                .leaves
+                .iter()
+                .map(|l| LeafTarget {
+                    direction: swap(l.direction),
+                    ..*l
+                })
+                .collect(),
+        }
+    }
+
     /// Number of `Leaf` tokens in the structure.
     pub fn num_leaves(&self) -> usize {
         self.structure

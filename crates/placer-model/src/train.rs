@@ -13,6 +13,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::checkpoint::*;
 use crate::error::ModelError;
+use crate::features::Symmetry;
 use crate::rng::SplitMix64;
 
 /// Optimisation settings (saved in `config.json` beside the model config).
@@ -38,6 +39,10 @@ pub struct TrainConfig {
     /// 0 trains every epoch and keeps the last.
     #[config(default = 0)]
     pub patience: usize,
+    /// Train each item under a random symmetry of the square, drawn
+    /// afresh every epoch ([`Symmetry`]); validation stays as it is.
+    #[config(default = false)]
+    pub augment: bool,
 }
 
 /// What one epoch did; handed to the progress callback and stored in `progress.json`.
@@ -89,6 +94,8 @@ pub(crate) trait Task {
         device: &Device,
         want_correct: bool,
     ) -> crate::error::Result<(Tensor<1>, usize)>;
+    /// The item as it reads under symmetry `s` (input and target alike).
+    fn transformed(item: &Self::Item, s: Symmetry) -> Self::Item;
 }
 
 fn scalar(t: Tensor<1>) -> crate::error::Result<f32> {
@@ -205,8 +212,31 @@ pub(crate) fn fit<T: Task>(
         rng.shuffle(&mut order);
         let clock = Instant::now();
         let (mut loss_sum, mut batches) = (0.0f32, 0usize);
-        for idx in order.chunks(tc.batch_size.max(1)) {
-            let items: Vec<&T::Item> = idx.iter().map(|&i| &train[i]).collect();
+        // Drawn from the epoch's generator after the shuffle, so a resumed
+        // run draws the same symmetries.
+        let symmetries: Vec<Symmetry> = if tc.augment {
+            order
+                .iter()
+                .map(|_| Symmetry::from_index(rng.next_u64()))
+                .collect()
+        } else {
+            Vec::new()
+        };
+        for (b, idx) in order.chunks(tc.batch_size.max(1)).enumerate() {
+            let augmented: Vec<T::Item> = if tc.augment {
+                let first = b * tc.batch_size.max(1);
+                idx.iter()
+                    .zip(&symmetries[first..])
+                    .map(|(&i, &s)| T::transformed(&train[i], s))
+                    .collect()
+            } else {
+                Vec::new()
+            };
+            let items: Vec<&T::Item> = if tc.augment {
+                augmented.iter().collect()
+            } else {
+                idx.iter().map(|&i| &train[i]).collect()
+            };
             let (loss, _) = T::loss(&model, config, &items, &device, false)?;
             loss_sum += scalar(loss.clone())?;
             batches += 1;

@@ -64,6 +64,12 @@ pub struct BootstrapConfig {
     pub search: SearchConfig,
     /// Metric tolerance of the per-iteration evaluation.
     pub eval_tolerance: f64,
+    /// Train both models on a random turn or mirror of each scene, drawn
+    /// afresh every epoch (`placer_model::Symmetry`). Programs live in
+    /// their references' frames, so this is free data: the 5 % run sees
+    /// eight rooms where it had one. Absent in older configs: off.
+    #[serde(default)]
+    pub augment: bool,
 }
 
 /// The extraction settings, in a serialisable form.
@@ -116,6 +122,7 @@ impl BootstrapConfig {
             pairs_per_iteration: PAIRS_PER_ITERATION,
             search: SearchConfig::default(),
             eval_tolerance: 0.10,
+            augment: true,
         }
     }
 }
@@ -256,6 +263,7 @@ fn train_config(config: &BootstrapConfig, epochs: usize, batch: usize) -> TrainC
         .with_batch_size(batch)
         .with_learning_rate(config.learning_rate)
         .with_seed(config.seed)
+        .with_augment(config.augment)
 }
 
 fn copy_dir(from: &Path, to: &Path) -> Result<(), TrainError> {
