@@ -78,6 +78,10 @@ pub struct SuggestArgs {
     /// Seeds the sampled example placements.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// Decode the scene in its own frame only, not in its eight turned and
+    /// mirrored frames with a vote (models trained on symmetries vote).
+    #[arg(long)]
+    pub single_frame: bool,
 }
 
 /// Settings shared by `train` and `bootstrap`.
@@ -146,6 +150,10 @@ pub struct EvalArgs {
     /// Model folder for `--predictor model`; default: the shipped model.
     #[arg(long)]
     pub model: Option<PathBuf>,
+    /// Decode the scene in its own frame only, not in its eight turned and
+    /// mirrored frames with a vote (models trained on symmetries vote).
+    #[arg(long)]
+    pub single_frame: bool,
     /// Metric tolerance t, metres.
     #[arg(long, default_value_t = 0.10)]
     pub tolerance: f64,

@@ -169,10 +169,11 @@ pub fn eval(args: EvalArgs) -> Result<()> {
         None => table,
     };
     let predictor: Box<dyn Predictor + '_> = match (&model, args.predictor) {
-        (Some(m), _) => Box::new(placer_train::predictor::ModelPredictor {
-            generator: &m.generator,
-            vocab: &m.vocab,
-        }),
+        (Some(m), _) => {
+            let mut p = placer_train::predictor::ModelPredictor::new(&m.generator, &m.vocab);
+            p.vote_over_frames &= !args.single_frame;
+            Box::new(p)
+        }
         (None, PredictorArg::Free) => Box::new(FreePredictor),
         (None, _) => Box::new(NaivePredictor(config)),
     };

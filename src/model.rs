@@ -104,10 +104,8 @@ pub fn suggest(args: SuggestArgs) -> Result<()> {
         validity_config(&place.grid)?,
     )
     .with_context(|| place.scene.display().to_string())?;
-    let predictor = ModelPredictor {
-        generator: &model.generator,
-        vocab: &model.vocab,
-    };
+    let mut predictor = ModelPredictor::new(&model.generator, &model.vocab);
+    predictor.vote_over_frames &= !args.single_frame;
     let task = PredictTask {
         scene: &scene,
         query: &query,
@@ -119,10 +117,7 @@ pub fn suggest(args: SuggestArgs) -> Result<()> {
         },
     };
     let program = predictor
-        .programs(
-            std::slice::from_ref(&task),
-            placer_model::DecodeMode::Greedy,
-        )?
+        .greedy_programs(std::slice::from_ref(&task))?
         .remove(0)
         .context("the model produced no executable program for this scene")?;
     let mask = ctx.executor().run(&program);

@@ -75,16 +75,31 @@ impl Task for ClsTask {
 
 /// A model's weights and config from a checkpoint folder, on `device`
 /// without autodiff (what both `load_on`s share).
-fn load_checkpoint<T: Task>(dir: &Path, device: &Device) -> Result<(T::Model, T::Config, Device)> {
-    let (config, _): (T::Config, _) = read_config(dir, T::KIND)?;
+/// Returns the weights, the model config, the device and whether the model
+/// was trained on random symmetries (`TrainConfig::augment` in the
+/// checkpoint's train section; absent means no).
+fn load_checkpoint<T: Task>(
+    dir: &Path,
+    device: &Device,
+) -> Result<(T::Model, T::Config, Device, bool)> {
+    let (config, train): (T::Config, _) = read_config(dir, T::KIND)?;
     let device = device.clone().without_autodiff();
     let model = load_weights(dir, T::init(&config, &device), &device)?;
-    Ok((model, config, device))
+    let augmented = train
+        .and_then(|t| t.get("augment").and_then(|a| a.as_bool()))
+        .unwrap_or(false);
+    Ok((model, config, device, augmented))
 }
 
 /// Writes `config.json` and `model.bpk` of a model into `dir`.
-fn save_checkpoint<T: Task>(dir: &Path, model: &T::Model, config: &T::Config) -> Result<()> {
-    write_config(dir, T::KIND, config, None)?;
+fn save_checkpoint<T: Task>(
+    dir: &Path,
+    model: &T::Model,
+    config: &T::Config,
+    augmented: bool,
+) -> Result<()> {
+    let train = augmented.then(|| serde_json::json!({ "augment": true }));
+    write_config(dir, T::KIND, config, train)?;
     save_weights(dir, model)
 }
 
@@ -94,6 +109,7 @@ pub struct Generator {
     model: GeneratorModel,
     config: GeneratorConfig,
     device: Device,
+    augmented: bool,
 }
 
 impl Generator {
@@ -104,6 +120,7 @@ impl Generator {
             model: GeneratorModel::new(&config, &device),
             config,
             device,
+            augmented: false,
         }
     }
     /// Loads a checkpoint directory onto the default inference device.
@@ -112,20 +129,27 @@ impl Generator {
     }
     /// Loads a checkpoint directory onto `device`.
     pub fn load_on(dir: impl AsRef<Path>, device: &Device) -> Result<Self> {
-        let (model, config, device) = load_checkpoint::<GenTask>(dir.as_ref(), device)?;
+        let (model, config, device, augmented) = load_checkpoint::<GenTask>(dir.as_ref(), device)?;
         Ok(Self {
             model,
             config,
             device,
+            augmented,
         })
     }
     /// Writes `config.json` and `model.bpk` into `dir`.
     pub fn save(&self, dir: impl AsRef<Path>) -> Result<()> {
-        save_checkpoint::<GenTask>(dir.as_ref(), &self.model, &self.config)
+        save_checkpoint::<GenTask>(dir.as_ref(), &self.model, &self.config, self.augmented)
     }
     /// The architecture.
     pub fn config(&self) -> &GeneratorConfig {
         &self.config
+    }
+    /// Whether it was trained on random turns and mirrors of its scenes
+    /// (`TrainConfig::augment`), so that every frame of a scene is one it
+    /// knows.
+    pub fn trained_on_symmetries(&self) -> bool {
+        self.augmented
     }
     /// Trainable parameter count.
     pub fn num_params(&self) -> usize {
@@ -175,7 +199,7 @@ impl Classifier {
     }
     /// Loads a checkpoint directory onto `device`.
     pub fn load_on(dir: impl AsRef<Path>, device: &Device) -> Result<Self> {
-        let (model, config, device) = load_checkpoint::<ClsTask>(dir.as_ref(), device)?;
+        let (model, config, device, _) = load_checkpoint::<ClsTask>(dir.as_ref(), device)?;
         Ok(Self {
             model,
             config,
@@ -184,7 +208,7 @@ impl Classifier {
     }
     /// Writes `config.json` and `model.bpk` into `dir`.
     pub fn save(&self, dir: impl AsRef<Path>) -> Result<()> {
-        save_checkpoint::<ClsTask>(dir.as_ref(), &self.model, &self.config)
+        save_checkpoint::<ClsTask>(dir.as_ref(), &self.model, &self.config, false)
     }
     /// The architecture.
     pub fn config(&self) -> &ClassifierConfig {
@@ -255,6 +279,7 @@ pub fn train_generator_on(
             model: model.valid(),
             config: config.clone(),
             device: device.clone().without_autodiff(),
+            augmented: train_config.augment,
         },
         history,
     ))

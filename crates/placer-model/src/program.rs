@@ -108,6 +108,32 @@ pub struct GeneratedProgram {
     pub log_prob: f32,
 }
 
+/// Leaves with `left` and `right` swapped (the program of a mirrored scene).
+fn mirrored_leaves(leaves: &[LeafTarget]) -> Vec<LeafTarget> {
+    let swap = |d: u32| match d {
+        DIR_LEFT => DIR_RIGHT,
+        DIR_RIGHT => DIR_LEFT,
+        d => d,
+    };
+    leaves
+        .iter()
+        .map(|l| LeafTarget {
+            direction: swap(l.direction),
+            ..*l
+        })
+        .collect()
+}
+
+impl GeneratedProgram {
+    /// What this program of a mirrored scene says in the scene itself.
+    pub fn mirrored(&self) -> GeneratedProgram {
+        GeneratedProgram {
+            leaves: mirrored_leaves(&self.leaves),
+            ..self.clone()
+        }
+    }
+}
+
 /// Whether `kind` accepts `direction`.
 pub fn direction_allowed(kind: u32, direction: u32) -> bool {
     match kind {
@@ -195,21 +221,9 @@ impl ProgramTarget {
     /// The program of the mirrored scene: `left` and `right` swap, since
     /// a mirror turns every frame's right axis into its left.
     pub fn mirrored(&self) -> ProgramTarget {
-        let swap = |d: u32| match d {
-            DIR_LEFT => DIR_RIGHT,
-            DIR_RIGHT => DIR_LEFT,
-            d => d,
-        };
         ProgramTarget {
             structure: self.structure.clone(),
-            leaves: self
-                .leaves
-                .iter()
-                .map(|l| LeafTarget {
-                    direction: swap(l.direction),
-                    ..*l
-                })
-                .collect(),
+            leaves: mirrored_leaves(&self.leaves),
         }
     }
 

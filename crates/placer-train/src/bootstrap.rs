@@ -303,10 +303,7 @@ impl Run<'_> {
         generator: &Generator,
         sets: &EvalSets,
     ) -> Result<(Scores, Option<LooReport>), TrainError> {
-        let predictor = ModelPredictor {
-            generator,
-            vocab: &self.vocab,
-        };
+        let predictor = ModelPredictor::new(generator, &self.vocab);
         let extract: ExtractConfig = self.config.extract.into();
         let table = evaluate(
             sets.pairs,
@@ -813,10 +810,7 @@ fn sample_programs(
     iteration: usize,
     config: &BootstrapConfig,
 ) -> Result<Vec<Vec<Program>>, TrainError> {
-    let predictor = ModelPredictor {
-        generator,
-        vocab: &run.vocab,
-    };
+    let predictor = ModelPredictor::new(generator, &run.vocab);
     let tasks: Vec<PredictTask> = chosen
         .iter()
         .map(|&i| PredictTask {

@@ -1,8 +1,10 @@
 //! The trained generator as a predictor: greedy program per task, executed.
+//! A generator trained on turned and mirrored scenes reads each scene in
+//! all eight frames and keeps the program most frames agree on.
 
 use placer_data::{DataError, PredictTask, Predictor};
 use placer_dsl::{Mask, Program};
-use placer_model::{DecodeMode, Generator};
+use placer_model::{DecodeMode, Generator, SceneInput, Symmetry};
 
 use crate::encode::{Vocabulary, program_from_generated, scene_input};
 
@@ -12,9 +14,75 @@ pub const DECODE_BATCH: usize = 64;
 pub struct ModelPredictor<'a> {
     pub generator: &'a Generator,
     pub vocab: &'a Vocabulary,
+    /// Vote over the eight frames of each scene (see [`Self::greedy_programs`]).
+    pub vote_over_frames: bool,
 }
 
-impl ModelPredictor<'_> {
+impl<'a> ModelPredictor<'a> {
+    /// Votes over frames when the generator was trained on them.
+    pub fn new(generator: &'a Generator, vocab: &'a Vocabulary) -> ModelPredictor<'a> {
+        ModelPredictor {
+            generator,
+            vocab,
+            vote_over_frames: generator.trained_on_symmetries(),
+        }
+    }
+
+    /// The greedy program of each task (`None` where nothing executable
+    /// came out). With `vote_over_frames` each scene is decoded in its
+    /// eight turned and mirrored frames, each program read back into the
+    /// scene's own frame, and the one most frames produced wins (ties: the
+    /// highest summed log-probability). A program the generator writes from
+    /// every angle is less likely an accident of one frame.
+    pub fn greedy_programs(
+        &self,
+        tasks: &[PredictTask],
+    ) -> Result<Vec<Option<Program>>, DataError> {
+        if !self.vote_over_frames {
+            return self.programs(tasks, DecodeMode::Greedy);
+        }
+        let frames: Vec<Symmetry> = (0..8).map(Symmetry::from_index).collect();
+        let mut out = Vec::with_capacity(tasks.len());
+        for chunk in tasks.chunks((DECODE_BATCH / frames.len()).max(1)) {
+            let inputs: Vec<SceneInput> = chunk
+                .iter()
+                .flat_map(|t| {
+                    let input = scene_input(t.scene, self.vocab, t.query, None);
+                    frames.iter().map(move |&s| input.transformed(s, false))
+                })
+                .collect();
+            let generated = self
+                .generator
+                .generate(&inputs, DecodeMode::Greedy)
+                .map_err(|e| DataError::Other(format!("generator: {e}")))?;
+            for (t, decoded) in chunk.iter().zip(generated.chunks(frames.len())) {
+                let mut votes: Vec<(Program, usize, f32)> = Vec::new();
+                for (g, s) in decoded.iter().zip(&frames) {
+                    let g = if s.mirror { g.mirrored() } else { g.clone() };
+                    let Some(p) =
+                        program_from_generated(&g, t.scene).filter(|p| t.ctx.check(p).is_ok())
+                    else {
+                        continue;
+                    };
+                    match votes.iter_mut().find(|v| v.0 == p) {
+                        Some(v) => {
+                            v.1 += 1;
+                            v.2 += g.log_prob;
+                        }
+                        None => votes.push((p, 1, g.log_prob)),
+                    }
+                }
+                out.push(
+                    votes
+                        .into_iter()
+                        .max_by(|a, b| a.1.cmp(&b.1).then(a.2.total_cmp(&b.2)))
+                        .map(|v| v.0),
+                );
+            }
+        }
+        Ok(out)
+    }
+
     /// One program per task (`None` where decoding gave nothing executable).
     pub fn programs(
         &self,
@@ -49,7 +117,7 @@ impl Predictor for ModelPredictor<'_> {
     }
 
     fn predict_batch(&self, tasks: &[PredictTask]) -> Result<Vec<Mask>, DataError> {
-        let programs = self.programs(tasks, DecodeMode::Greedy)?;
+        let programs = self.greedy_programs(tasks)?;
         Ok(tasks
             .iter()
             .zip(programs)
