@@ -278,6 +278,42 @@ mod tests {
     use StructToken::*;
 
     #[test]
+    fn mirroring_swaps_left_and_right_only() {
+        let leaf = |kind, direction| LeafTarget {
+            kind,
+            reference: 3,
+            direction,
+        };
+        let t = ProgramTarget {
+            structure: vec![And, Leaf, Or, Leaf, Leaf],
+            leaves: vec![
+                leaf(KIND_ATTACH, DIR_LEFT),
+                leaf(KIND_REACHABLE_BY_ARM, DIR_RIGHT),
+                leaf(KIND_FACE, DIR_NULL),
+            ],
+        };
+        let m = t.mirrored();
+        assert_eq!(m.structure, t.structure);
+        let dirs: Vec<u32> = m.leaves.iter().map(|l| l.direction).collect();
+        assert_eq!(dirs, [DIR_RIGHT, DIR_LEFT, DIR_NULL]);
+        assert_eq!(m.mirrored(), t);
+        let g = GeneratedProgram {
+            structure: t.structure.clone(),
+            leaves: t.leaves.clone(),
+            log_prob: -1.5,
+        };
+        let gm = g.mirrored();
+        assert_eq!((gm.leaves, gm.log_prob), (m.leaves, -1.5));
+        for d in [DIR_UP, DIR_DOWN] {
+            let one = ProgramTarget {
+                structure: vec![Leaf],
+                leaves: vec![leaf(KIND_ATTACH, d)],
+            };
+            assert_eq!(one.mirrored(), one);
+        }
+    }
+
+    #[test]
     fn grammar_accepts_complete_trees_only() {
         let accepts = |s: &[StructToken], max| {
             let mut g = Grammar::new(max);

@@ -342,3 +342,59 @@ fn early_stopping_keeps_the_best_epoch_and_resumes_to_the_same_end() {
     }
     std::fs::remove_dir_all(&root).unwrap();
 }
+
+#[test]
+fn augmented_training_is_seeded_and_remembered_by_the_checkpoint() {
+    let _serial = serial();
+    let dir = std::env::temp_dir().join(format!("placer-model-aug-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let data = nightstand_dataset(64, 3);
+    let (train, val) = data.split_at(48);
+    let config = tiny(TOY_NUM_CATEGORIES);
+    let fit = |augment: bool, checkpoint: Option<&std::path::Path>| {
+        let tc = TrainConfig::new()
+            .with_epochs(2)
+            .with_batch_size(16)
+            .with_augment(augment);
+        train_generator_on(
+            &config,
+            &tc,
+            train,
+            val,
+            checkpoint,
+            false,
+            &device(),
+            &mut |_| {},
+        )
+        .unwrap()
+    };
+    let (g, h) = fit(true, Some(&dir));
+    let (_, again) = fit(true, None);
+    let (plain, h_plain) = fit(false, None);
+    let losses = |h: &[EpochReport]| h.iter().map(|r| r.train_loss).collect::<Vec<_>>();
+    assert_eq!(losses(&h), losses(&again), "same seed, same symmetries");
+    assert_ne!(
+        losses(&h),
+        losses(&h_plain),
+        "augmentation changes what is trained on"
+    );
+    // Validation is never transformed: the same weights give the same figure.
+    assert!((h.last().unwrap().val_loss.unwrap() - g.loss(val).unwrap()).abs() < 1e-4);
+    assert!(g.trained_on_symmetries() && !plain.trained_on_symmetries());
+    let loaded = Generator::load_on(&dir, &device()).unwrap();
+    assert!(loaded.trained_on_symmetries());
+    let resaved = dir.join("resaved");
+    loaded.save(&resaved).unwrap();
+    assert!(
+        Generator::load_on(&resaved, &device())
+            .unwrap()
+            .trained_on_symmetries()
+    );
+    plain.save(&resaved).unwrap();
+    assert!(
+        !Generator::load_on(&resaved, &device())
+            .unwrap()
+            .trained_on_symmetries()
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
