@@ -65,9 +65,11 @@ pub struct BootstrapConfig {
     /// Metric tolerance of the per-iteration evaluation.
     pub eval_tolerance: f64,
     /// Train both models on a random turn or mirror of each scene, drawn
-    /// afresh every epoch (`placer_model::Symmetry`). Programs live in
-    /// their references' frames, so this is free data: the 5 % run sees
-    /// eight rooms where it had one. Absent in older configs: off.
+    /// afresh every epoch (`placer_model::Symmetry`); the generator then
+    /// votes over the eight frames when it predicts. Programs live in their
+    /// references' frames, so this is free data for a run that would
+    /// otherwise see its few scenes many times over (see
+    /// [`BootstrapConfig::scaled_for`]). Absent in older configs: off.
     #[serde(default)]
     pub augment: bool,
 }
@@ -122,7 +124,7 @@ impl BootstrapConfig {
             pairs_per_iteration: PAIRS_PER_ITERATION,
             search: SearchConfig::default(),
             eval_tolerance: 0.10,
-            augment: true,
+            augment: false,
         }
     }
 }
@@ -161,6 +163,12 @@ impl BootstrapConfig {
         } else {
             PAIRS_PER_ITERATION
         };
+        // A run that must pass over its pairs more than the fewest epochs to
+        // get its steps trains on symmetries: measured on world-v1 val, they
+        // lift the embedded run's final F1 from 0.642 to 0.714 and the 5 %
+        // run's from 0.613 to 0.671, and leave the full run (17,478 pairs,
+        // 273 steps an epoch) at 0.682 against 0.711 without.
+        self.augment = steps_per_epoch * MIN_EPOCHS.0 < MIN_STEPS.0;
         let per_scene = MIN_CLASSIFIER_POSITIVES.div_ceil(scenes.max(1));
         self.classifier_data.samples_per_scene =
             self.classifier_data.samples_per_scene.max(per_scene);
@@ -184,6 +192,7 @@ mod tests {
             (5, 1, 0.25)
         );
         assert_eq!(full.classifier_data.samples_per_scene, 4);
+        assert!(!full.augment);
         let embedded = BootstrapConfig::new(30, 0, 1.0).scaled_for(2_268, 400);
         assert_eq!(
             (
@@ -194,10 +203,12 @@ mod tests {
             (8, 2, 0.25)
         );
         assert_eq!(embedded.classifier_data.samples_per_scene, 10);
+        assert!(embedded.augment);
         let sparse = BootstrapConfig::new(30, 0, 0.05).scaled_for(874, 155);
         assert_eq!((sparse.generator_epochs, sparse.finetune_epochs), (21, 6));
         assert!((sparse.pairs_per_iteration * 874.0 - 500.0).abs() < 1e-9);
         assert_eq!(sparse.classifier_data.samples_per_scene, 26);
+        assert!(sparse.augment);
     }
 }
 

@@ -31,6 +31,8 @@ fn tiny_config(num_categories: usize) -> BootstrapConfig {
     c.search.samples = 1;
     c.search.relaxations = 1;
     c.search.score_samples = 2;
+    // Symmetries are drawn per epoch from the seed: resuming must redraw them.
+    c.augment = true;
     c
 }
 
