@@ -212,22 +212,12 @@ pub(crate) fn fit<T: Task>(
         rng.shuffle(&mut order);
         let clock = Instant::now();
         let (mut loss_sum, mut batches) = (0.0f32, 0usize);
-        // Drawn from the epoch's generator after the shuffle, so a resumed
-        // run draws the same symmetries.
-        let symmetries: Vec<Symmetry> = if tc.augment {
-            order
-                .iter()
-                .map(|_| Symmetry::from_index(rng.next_u64()))
-                .collect()
-        } else {
-            Vec::new()
-        };
-        for (b, idx) in order.chunks(tc.batch_size.max(1)).enumerate() {
+        for idx in order.chunks(tc.batch_size.max(1)) {
+            // Drawn from the epoch's generator after the shuffle, so a
+            // resumed run draws the same symmetries.
             let augmented: Vec<T::Item> = if tc.augment {
-                let first = b * tc.batch_size.max(1);
                 idx.iter()
-                    .zip(&symmetries[first..])
-                    .map(|(&i, &s)| T::transformed(&train[i], s))
+                    .map(|&i| T::transformed(&train[i], Symmetry::from_index(rng.next_u64())))
                     .collect()
             } else {
                 Vec::new()

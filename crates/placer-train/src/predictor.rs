@@ -38,10 +38,31 @@ impl<'a> ModelPredictor<'a> {
         &self,
         tasks: &[PredictTask],
     ) -> Result<Vec<Option<Program>>, DataError> {
-        if !self.vote_over_frames {
-            return self.programs(tasks, DecodeMode::Greedy);
+        if self.vote_over_frames {
+            let frames: Vec<Symmetry> = (0..8).map(Symmetry::from_index).collect();
+            self.decode_in_frames(tasks, DecodeMode::Greedy, &frames)
+        } else {
+            self.programs(tasks, DecodeMode::Greedy)
         }
-        let frames: Vec<Symmetry> = (0..8).map(Symmetry::from_index).collect();
+    }
+
+    /// One program per task (`None` where decoding gave nothing executable).
+    pub fn programs(
+        &self,
+        tasks: &[PredictTask],
+        mode: DecodeMode,
+    ) -> Result<Vec<Option<Program>>, DataError> {
+        self.decode_in_frames(tasks, mode, &[Symmetry::IDENTITY])
+    }
+
+    /// Decodes every task in every frame and keeps, per task, the program
+    /// most frames gave (see [`Self::greedy_programs`]).
+    fn decode_in_frames(
+        &self,
+        tasks: &[PredictTask],
+        mode: DecodeMode,
+        frames: &[Symmetry],
+    ) -> Result<Vec<Option<Program>>, DataError> {
         let mut out = Vec::with_capacity(tasks.len());
         for chunk in tasks.chunks((DECODE_BATCH / frames.len()).max(1)) {
             let inputs: Vec<SceneInput> = chunk
@@ -53,11 +74,11 @@ impl<'a> ModelPredictor<'a> {
                 .collect();
             let generated = self
                 .generator
-                .generate(&inputs, DecodeMode::Greedy)
+                .generate(&inputs, mode)
                 .map_err(|e| DataError::Other(format!("generator: {e}")))?;
             for (t, decoded) in chunk.iter().zip(generated.chunks(frames.len())) {
                 let mut votes: Vec<(Program, usize, f32)> = Vec::new();
-                for (g, s) in decoded.iter().zip(&frames) {
+                for (g, s) in decoded.iter().zip(frames) {
                     let g = if s.mirror { g.mirrored() } else { g.clone() };
                     let Some(p) =
                         program_from_generated(&g, t.scene).filter(|p| t.ctx.check(p).is_ok())
@@ -78,29 +99,6 @@ impl<'a> ModelPredictor<'a> {
                         .max_by(|a, b| a.1.cmp(&b.1).then(a.2.total_cmp(&b.2)))
                         .map(|v| v.0),
                 );
-            }
-        }
-        Ok(out)
-    }
-
-    /// One program per task (`None` where decoding gave nothing executable).
-    pub fn programs(
-        &self,
-        tasks: &[PredictTask],
-        mode: DecodeMode,
-    ) -> Result<Vec<Option<Program>>, DataError> {
-        let mut out = Vec::with_capacity(tasks.len());
-        for chunk in tasks.chunks(DECODE_BATCH) {
-            let inputs: Vec<_> = chunk
-                .iter()
-                .map(|t| scene_input(t.scene, self.vocab, t.query, None))
-                .collect();
-            let generated = self
-                .generator
-                .generate(&inputs, mode)
-                .map_err(|e| DataError::Other(format!("generator: {e}")))?;
-            for (t, g) in chunk.iter().zip(&generated) {
-                out.push(program_from_generated(g, t.scene).filter(|p| t.ctx.check(p).is_ok()));
             }
         }
         Ok(out)

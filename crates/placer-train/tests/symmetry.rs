@@ -233,10 +233,8 @@ fn token_transform_is_the_encoding_of_the_turned_scene() {
         position: [0.2, 1.7],
         heading: 90.0,
     };
-    let target: ProgramTarget = program_target(
-        &placer_dsl::parse_program("and(attach(obj0,left),attach(wall5,up))").unwrap(),
-        &scene,
-    );
+    let program = placer_dsl::parse_program("and(attach(obj0,left),attach(wall5,up))").unwrap();
+    let target: ProgramTarget = program_target(&program, &scene);
     for index in 0..8 {
         let s = Symmetry::from_index(index);
         let turned = transformed_scene(&scene, s);
@@ -275,15 +273,7 @@ fn token_transform_is_the_encoding_of_the_turned_scene() {
             }
         }
         // The target: same structure, sides swapped by a mirror, walls renumbered.
-        let expected = program_target(
-            &program_image(
-                &placer_dsl::parse_program("and(attach(obj0,left),attach(wall5,up))").unwrap(),
-                &scene,
-                &turned,
-                s,
-            ),
-            &turned,
-        );
+        let expected = program_target(&program_image(&program, &scene, &turned, s), &turned);
         let got = if s.mirror {
             target.mirrored()
         } else {
