@@ -1,12 +1,17 @@
 #!/usr/bin/env bash
-# Every test of the project: the Rust workspace, then the Python checks that
-# compare `placer` against the independent NumPy reference. Installs the
-# Python packages into .venv (made here) on first use.
+# Every test of the project: formatting and lints, the Rust workspace, a
+# compile check of the GPU backend, then the Python checks that compare
+# `placer` against the independent NumPy reference. Installs the Python
+# packages into .venv (made here) on first use.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
+cargo fmt --all --check
 cargo build --release --locked
 cargo test --release --locked --workspace
+cargo clippy --locked --workspace --all-targets -- -D warnings
+# No GPU here: compiling the wgpu backend is what keeps it from rotting.
+cargo check --locked -p placer-model --features wgpu
 
 if [ ! -x .venv/bin/python ]; then
     python3 -m venv .venv

@@ -2,94 +2,26 @@
 
 use std::time::Instant;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use placer_data::{
-    BadLines, Dataset, EvalPair, ExtractConfig, FreePredictor, NaivePredictor, Predictor,
-    TrainingPair, embedded_dataset, embedded_pairs, evaluate, has_major_collision, leave_one_out,
-    load_dataset, load_pairs, naive_program, read_scenes_jsonl, training_pairs,
+    BadLines, ExtractConfig, FreePredictor, NaivePredictor, Predictor, evaluate, extract_all,
+    leave_one_out, read_scenes_jsonl,
 };
-use placer_dsl::ExecContext;
-use rayon::prelude::*;
+use placer_scene::write_atomically;
+use placer_train::predictor::ModelPredictor;
 
-use crate::args::{BadLinesArg, DataArgs, EvalArgs, ExtractArgs, PredictorArg};
-use crate::exec::{categories, validity_config};
-use crate::output::write_all_or_nothing;
-
-pub fn bad_lines(arg: BadLinesArg) -> BadLines {
-    match arg {
-        BadLinesArg::Stop => BadLines::Stop,
-        BadLinesArg::Skip => BadLines::Skip,
-    }
-}
-
-pub fn dataset(args: &DataArgs) -> Result<Dataset> {
-    let f = args.train_fraction;
-    if !(f > 0.0 && f <= 1.0) {
-        bail!("--train-fraction: must be in (0, 1], got {f}");
-    }
-    let d = match &args.data {
-        Some(dir) => load_dataset(dir, bad_lines(args.bad_lines))?,
-        None => embedded_dataset(),
-    };
-    if d.skipped_lines > 0 {
-        eprintln!(
-            "placer: skipped {} malformed lines in {}",
-            d.skipped_lines, d.origin
-        );
-    }
-    Ok(d)
-}
-
-/// Naive programs of training pairs, in pair order; `None` where extraction
-/// failed or the scene was skipped for a major collision.
-pub struct Extracted {
-    pub pairs: Vec<TrainingPair>,
-    pub programs: Vec<Option<placer_data::Extraction>>,
-    pub collision_skipped: usize,
-}
-
-pub fn extract_all(
-    d: &Dataset,
-    fraction: f64,
-    seed: u64,
-    config: &ExtractConfig,
-) -> Result<Extracted> {
-    let pairs = training_pairs(&d.train, fraction, seed);
-    let collided: Vec<bool> = d
-        .train
-        .iter()
-        .map(|s| has_major_collision(s, config.major_collision))
-        .collect();
-    let programs: Vec<Option<placer_data::Extraction>> = pairs
-        .par_iter()
-        .map(|p| {
-            if collided[p.scene] {
-                return Ok(None);
-            }
-            let ctx = ExecContext::new(
-                &p.partial,
-                &d.categories,
-                p.query.size,
-                config.resolution,
-                config.validity,
-            )
-            .with_context(|| p.id.clone())?;
-            Ok(naive_program(&ctx, &p.partial, p.original, config))
-        })
-        .collect::<Result<_>>()?;
-    let collision_skipped = pairs.iter().filter(|p| collided[p.scene]).count();
-    Ok(Extracted {
-        pairs,
-        programs,
-        collision_skipped,
-    })
-}
+use crate::args::{EvalArgs, ExtractArgs, PredictorArg};
+use crate::inputs::{categories, dataset, eval_pairs, model, no_categories_flag, validity_config};
 
 pub fn extract(args: ExtractArgs) -> Result<()> {
     let start = Instant::now();
     let d = dataset(&args.data)?;
-    let config = ExtractConfig::default();
-    let ex = extract_all(&d, args.data.train_fraction, args.seed, &config)?;
+    let ex = extract_all(
+        &d,
+        args.data.train_fraction,
+        args.seed,
+        &ExtractConfig::default(),
+    )?;
     let mut lines = String::new();
     let (mut ok, mut contains, mut cells, mut leaves) = (0usize, 0usize, 0usize, 0usize);
     for (p, e) in ex.pairs.iter().zip(&ex.programs) {
@@ -103,52 +35,45 @@ pub fn extract(args: ExtractArgs) -> Result<()> {
         }
     }
     if let Some(dir) = args.out.parent().filter(|p| !p.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        std::fs::create_dir_all(dir).map_err(placer_scene::io_at(dir))?;
     }
-    write_all_or_nothing(&[(&args.out, lines.into_bytes())])?;
+    write_atomically(&args.out, lines.as_bytes())?;
     let n = ok.max(1) as f64;
-    let stats = serde_json::json!({
-        "data": d.origin,
-        "pairs": ex.pairs.len(),
-        "extracted": ok,
-        "skipped": ex.pairs.len() - ok,
-        "skipped_major_collision": ex.collision_skipped,
-        "contains_original": contains as f64 / n,
-        "mean_mask_cells": cells as f64 / n,
-        "constraints_per_program": leaves as f64 / n,
-        "seconds": start.elapsed().as_secs_f64(),
-        "out": args.out.display().to_string(),
-    });
+    let skipped = ex.pairs.len() - ok;
+    let seconds = start.elapsed().as_secs_f64();
     if args.json {
+        let stats = serde_json::json!({
+            "data": d.origin,
+            "pairs": ex.pairs.len(),
+            "extracted": ok,
+            "skipped": skipped,
+            "skipped_major_collision": ex.collision_skipped,
+            "contains_original": contains as f64 / n,
+            "mean_mask_cells": cells as f64 / n,
+            "constraints_per_program": leaves as f64 / n,
+            "seconds": seconds,
+            "out": args.out.display().to_string(),
+        });
         println!("{stats}");
     } else {
         println!(
-            "{} pairs from {}: {} programs, {} skipped ({} in scenes with major collisions)\n\
-             original placement inside its mask: {:.2}%\nmean mask cells: {:.1}\nconstraints per program: {:.2}\n{:.1} s; programs in {}",
+            "{} pairs from {}: {ok} programs, {skipped} skipped ({} in scenes with major collisions)",
             ex.pairs.len(),
             d.origin,
-            ok,
-            ex.pairs.len() - ok,
             ex.collision_skipped,
-            100.0 * contains as f64 / n,
-            cells as f64 / n,
-            leaves as f64 / n,
-            start.elapsed().as_secs_f64(),
-            args.out.display()
         );
+        println!(
+            "original placement inside its mask: {:.2}%",
+            100.0 * contains as f64 / n
+        );
+        println!("mean mask cells: {:.1}", cells as f64 / n);
+        println!("constraints per program: {:.2}", leaves as f64 / n);
+        println!("{seconds:.1} s; programs in {}", args.out.display());
     }
     Ok(())
 }
 
-pub fn eval_pairs(dir: Option<&std::path::Path>) -> Result<Vec<EvalPair>> {
-    Ok(match dir {
-        Some(d) => load_pairs(d)?,
-        None => embedded_pairs()?,
-    })
-}
-
 pub fn eval(args: EvalArgs) -> Result<()> {
-    let table = categories(&args.grid)?;
     let config = ExtractConfig {
         resolution: args.grid.resolution,
         validity: validity_config(&args.grid)?,
@@ -160,17 +85,20 @@ pub fn eval(args: EvalArgs) -> Result<()> {
             args.tolerance
         );
     }
-    let model = match args.predictor {
-        PredictorArg::Model => Some(crate::model::load_model(args.model.as_deref())?),
+    let trained = match args.predictor {
+        PredictorArg::Model => {
+            no_categories_flag(&args.grid, "eval --predictor model")?;
+            Some(model(args.model.as_deref())?)
+        }
         _ => None,
     };
-    let table = match &model {
+    let table = match &trained {
         Some(m) => m.vocab.table.clone(),
-        None => table,
+        None => categories(&args.grid)?,
     };
-    let predictor: Box<dyn Predictor + '_> = match (&model, args.predictor) {
+    let predictor: Box<dyn Predictor + '_> = match (&trained, args.predictor) {
         (Some(m), _) => {
-            let mut p = placer_train::predictor::ModelPredictor::new(&m.generator, &m.vocab);
+            let mut p = ModelPredictor::new(&m.generator, &m.vocab);
             p.vote_over_frames &= !args.single_frame;
             Box::new(p)
         }

@@ -4,103 +4,24 @@ use std::io::BufRead;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
-use placer_dsl::{ExecContext, Mask, Program, ValidityConfig, mask_to_npy_bytes, parse_program};
-use placer_scene::{CategoryTable, Scene, read_categories, read_scene, scene_from_value};
+use placer_dsl::{ExecContext, mask_to_npy_bytes, parse_program};
+use placer_scene::{Scene, read_scene, scene_from_value, write_atomically};
 use serde::Deserialize;
 
-use crate::args::{ExecArgs, ExecBatchArgs, GridArgs, PlacementArgs};
-use crate::output::write_all_or_nothing;
-
-pub fn categories(grid: &GridArgs) -> Result<CategoryTable> {
-    Ok(match &grid.categories {
-        Some(path) => read_categories(path)?,
-        None => CategoryTable::embedded(),
-    })
-}
-
-pub fn validity_config(grid: &GridArgs) -> Result<ValidityConfig> {
-    let t = grid.overlap_tolerance;
-    if !(t.is_finite() && t >= 0.0) {
-        bail!("--overlap-tolerance: must be a non-negative number, got {t}");
-    }
-    Ok(ValidityConfig {
-        overlap_tolerance: t,
-        ..ValidityConfig::default()
-    })
-}
-
-/// The query's size: `--size W D` when given (checked), else the category mean.
-pub fn query_size(table: &CategoryTable, category: &str, size: Option<&[f64]>) -> Result<[f64; 2]> {
-    if category == "door" {
-        bail!("--object: doors are architecture, never the object to place");
-    }
-    let known = table.require(category).with_context(|| "--object")?;
-    match size {
-        None => Ok(known.mean_size),
-        Some(&[w, d]) if w.is_finite() && d.is_finite() && w > 0.0 && d > 0.0 => Ok([w, d]),
-        Some(s) => bail!("--size: width and depth must be positive numbers, got {s:?}"),
-    }
-}
-
-/// Program text, or the contents of `@FILE`.
-pub fn program_arg(arg: &str) -> Result<Program> {
-    let (text, origin) = match arg.strip_prefix('@') {
-        Some(path) => (
-            std::fs::read_to_string(path)
-                .with_context(|| format!("cannot read program file {path}"))?,
-            path.to_string(),
-        ),
-        None => (arg.to_string(), "--program".to_string()),
-    };
-    parse_program(text.trim()).with_context(|| origin)
-}
-
-pub fn mask_summary(mask: &Mask) -> String {
-    let c: Vec<usize> = (0..4).map(|k| mask.count_orientation(k)).collect();
-    format!(
-        "cells: N={} E={} S={} W={} (total {}) on a {}x{} grid",
-        c[0],
-        c[1],
-        c[2],
-        c[3],
-        mask.count(),
-        mask.width(),
-        mask.height()
-    )
-}
-
-/// Writes the mask (`--out`) and picture (`--png`) together, all or nothing.
-pub fn write_outputs(
-    place: &PlacementArgs,
-    scene: &Scene,
-    ctx: &ExecContext,
-    mask: &Mask,
-) -> Result<()> {
-    let mut files: Vec<(&Path, Vec<u8>)> = Vec::new();
-    if let Some(out) = &place.out {
-        files.push((out, mask_to_npy_bytes(mask)));
-    }
-    if let Some(png) = &place.png {
-        files.push((png, placer_viz::render_png(scene, ctx.grid(), Some(mask))));
-    }
-    write_all_or_nothing(&files)
-}
-
-/// Cells per orientation, for `--json`.
-pub fn counts(mask: &Mask) -> Vec<usize> {
-    (0..4).map(|k| mask.count_orientation(k)).collect()
-}
+use crate::args::{ExecArgs, ExecBatchArgs};
+use crate::inputs::{categories, program_arg, query, validity_config};
+use crate::outputs::{mask_json, print_summary, write_outputs};
 
 pub fn exec(args: ExecArgs) -> Result<()> {
     let place = &args.place;
     let table = categories(&place.grid)?;
     let scene = read_scene(&place.scene)?;
-    let size = query_size(&table, &place.object, place.size.as_deref())?;
+    let q = query(&table, &place.object, place.size.as_deref())?;
     let program = program_arg(&args.program)?;
     let ctx = ExecContext::new(
         &scene,
         &table,
-        size,
+        q.size,
         place.grid.resolution,
         validity_config(&place.grid)?,
     )
@@ -108,16 +29,9 @@ pub fn exec(args: ExecArgs) -> Result<()> {
     let mask = ctx.execute(&program).with_context(|| program.to_string())?;
     write_outputs(place, &scene, &ctx, &mask)?;
     if place.json {
-        let out = serde_json::json!({
-            "program": program.to_string(),
-            "shape": [4, mask.height(), mask.width()],
-            "counts": counts(&mask),
-            "total": mask.count(),
-        });
-        println!("{out}");
+        println!("{}", mask_json(&program, &mask, serde_json::json!({})));
     } else {
-        println!("program: {program}");
-        println!("{}", mask_summary(&mask));
+        print_summary(&program, &mask);
     }
     Ok(())
 }
@@ -160,16 +74,15 @@ pub fn exec_batch(args: ExecBatchArgs) -> Result<()> {
             bail!("{origin}: id '{}' is not a plain file name", job.id);
         }
         let scene = job_scene(job.scene, &base, &origin)?;
-        let size =
-            query_size(&table, &job.object, job.size.as_deref()).with_context(|| origin.clone())?;
+        let q = query(&table, &job.object, job.size.as_deref()).with_context(|| origin.clone())?;
         let program = parse_program(job.program.trim()).with_context(|| origin.clone())?;
-        let ctx = ExecContext::new(&scene, &table, size, args.grid.resolution, config)
+        let ctx = ExecContext::new(&scene, &table, q.size, args.grid.resolution, config)
             .with_context(|| origin.clone())?;
         let mask = ctx
             .execute(&program)
             .with_context(|| format!("{origin}: {program}"))?;
         let path: PathBuf = args.out_dir.join(format!("{}.npy", job.id));
-        write_all_or_nothing(&[(&path, mask_to_npy_bytes(&mask))])?;
+        write_atomically(&path, &mask_to_npy_bytes(&mask))?;
         done += 1;
     }
     println!("{done} masks written to {}", args.out_dir.display());

@@ -6,8 +6,10 @@ mod args;
 mod bench;
 mod data;
 mod exec;
-mod model;
-mod output;
+mod inputs;
+mod outputs;
+mod run;
+mod suggest;
 
 use std::process::ExitCode;
 
@@ -52,9 +54,9 @@ fn run(cli: args::Cli) -> anyhow::Result<()> {
     match cli.command {
         args::Command::Exec(a) => exec::exec(a),
         args::Command::ExecBatch(a) => exec::exec_batch(a),
-        args::Command::Suggest(a) => model::suggest(a),
-        args::Command::Train(a) => model::train(a),
-        args::Command::Bootstrap(a) => model::bootstrap(a),
+        args::Command::Suggest(a) => suggest::suggest(a),
+        args::Command::Train(a) => run::train(a),
+        args::Command::Bootstrap(a) => run::bootstrap_command(a),
         args::Command::Extract(a) => data::extract(a),
         args::Command::Eval(a) => data::eval(a),
         args::Command::Bench(a) => bench::bench(a),

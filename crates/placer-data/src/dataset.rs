@@ -38,10 +38,7 @@ pub struct EvalPair {
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> DataError + '_ {
-    move |error| DataError::Io {
-        path: path.display().to_string(),
-        error,
-    }
+    move |error| DataError::Io(placer_scene::io_at(path)(error))
 }
 
 pub(crate) fn parse_scenes_jsonl(

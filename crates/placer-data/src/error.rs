@@ -4,8 +4,8 @@ use thiserror::Error;
 
 #[derive(Debug, Error)]
 pub enum DataError {
-    #[error("{path}: {error}")]
-    Io { path: String, error: std::io::Error },
+    #[error(transparent)]
+    Io(#[from] placer_scene::PathError),
     #[error(
         "{path}: missing (a dataset folder has categories.json, scenes/train.jsonl, scenes/val.jsonl)"
     )]
@@ -28,6 +28,8 @@ pub enum DataError {
         found: String,
         expected: String,
     },
+    #[error("{pair}: {message}")]
+    Pair { pair: String, message: String },
     #[error("{0}")]
     Other(String),
 }

@@ -9,9 +9,9 @@ mod embedded;
 mod error;
 mod eval;
 mod extract;
+mod extract_all;
 mod metric;
 mod pairs;
-mod rng;
 
 pub use dataset::{BadLines, Dataset, EvalPair, load_dataset, load_pairs, read_scenes_jsonl};
 pub use embedded::{embedded_dataset, embedded_pairs};
@@ -21,6 +21,6 @@ pub use eval::{
     leave_one_out,
 };
 pub use extract::{ExtractConfig, Extraction, has_major_collision, mask_hits, naive_program};
+pub use extract_all::{Extracted, extract_all};
 pub use metric::{Scores, score};
 pub use pairs::{TrainingPair, training_pairs};
-pub use rng::Rng;

@@ -3,7 +3,7 @@
 
 use placer_scene::{Placement, Query, Scene};
 
-use crate::rng::Rng;
+use placer_scene::Rng;
 
 #[derive(Clone, Debug)]
 pub struct TrainingPair {

@@ -7,6 +7,7 @@
 //! `python_tests/` implements the same page independently. No model code
 //! lives here, so this crate builds and tests in seconds.
 
+pub mod bench;
 mod exec;
 mod mask;
 mod npy;
@@ -17,10 +18,7 @@ pub use exec::{
     DEFAULT_TOLERANCE, ExecContext, ExecError, Executor, ValidityConfig, allowed_directions,
 };
 pub use mask::Mask;
-pub use npy::{
-    NpyError, mask_to_npy_bytes, read_mask_npy, read_mask_npy_bytes, temp_sibling,
-    write_atomically, write_mask_npy,
-};
+pub use npy::{NpyError, mask_to_npy_bytes, read_mask_npy, read_mask_npy_bytes, write_mask_npy};
 pub use program::{Constraint, ConstraintKind, Direction, Program, Reference};
 pub use text::{ParseError, parse_program};
 

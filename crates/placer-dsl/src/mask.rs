@@ -126,6 +126,11 @@ impl Mask {
         self.bits.iter().map(|w| w.count_ones() as usize).sum()
     }
 
+    /// Cells set in each orientation (N, E, S, W).
+    pub fn orientation_counts(&self) -> [usize; 4] {
+        std::array::from_fn(|k| self.count_orientation(k))
+    }
+
     pub fn count_orientation(&self, k: usize) -> usize {
         let p = self.plane();
         self.bits[k * p..(k + 1) * p]

@@ -1,8 +1,8 @@
 //! The `.npy` files of masks (NumPy format 1.0, `[4, H, W]`, C order):
 //! written as `uint8`, read as `uint8` or `bool`. Writing goes to a temporary
-//! file renamed into place, so a failed write leaves nothing behind.
+//! file renamed into place (`placer_scene::write_atomically`), so a failed
+//! write leaves nothing behind.
 
-use std::io::Write;
 use std::path::Path;
 
 use thiserror::Error;
@@ -11,8 +11,8 @@ use crate::mask::Mask;
 
 #[derive(Debug, Error)]
 pub enum NpyError {
-    #[error("{path}: {error}")]
-    Io { path: String, error: std::io::Error },
+    #[error(transparent)]
+    Io(#[from] placer_scene::PathError),
     #[error("{path}: not a mask .npy: {message}")]
     Format { path: String, message: String },
 }
@@ -36,47 +36,15 @@ pub fn mask_to_npy_bytes(mask: &Mask) -> Vec<u8> {
     out
 }
 
-/// The temporary sibling `path` is written to before it is renamed into
-/// place (same folder, so the rename is atomic).
-pub fn temp_sibling(path: &Path) -> std::path::PathBuf {
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    dir.join(format!(".{name}.tmp{}", std::process::id()))
-}
-
-/// Writes `bytes` to `path` atomically (temporary file in the same folder, then rename).
-pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let tmp = temp_sibling(path);
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
-}
-
 pub fn write_mask_npy(path: &Path, mask: &Mask) -> Result<(), NpyError> {
-    write_atomically(path, &mask_to_npy_bytes(mask)).map_err(|error| NpyError::Io {
-        path: path.display().to_string(),
-        error,
-    })
+    Ok(placer_scene::write_atomically(
+        path,
+        &mask_to_npy_bytes(mask),
+    )?)
 }
 
 pub fn read_mask_npy(path: &Path) -> Result<Mask, NpyError> {
-    let bytes = std::fs::read(path).map_err(|error| NpyError::Io {
-        path: path.display().to_string(),
-        error,
-    })?;
+    let bytes = std::fs::read(path).map_err(placer_scene::io_at(path))?;
     read_mask_npy_bytes(&bytes, &path.display().to_string())
 }
 

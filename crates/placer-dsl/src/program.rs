@@ -259,7 +259,8 @@ impl Program {
         go(self, &mut i)
     }
 
-    /// Every subtree, root first (prefix order).
+    /// Every subtree, root first, then breadth-first (each node's left
+    /// child before its right); the search relies on the root coming first.
     pub fn subtrees(&self) -> Vec<&Program> {
         let mut out = vec![self];
         let mut i = 0;

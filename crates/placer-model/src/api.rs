@@ -9,7 +9,7 @@ use burn::prelude::*;
 use crate::backend;
 use crate::checkpoint::*;
 use crate::classifier::{ClassifierConfig, ClassifierModel};
-use crate::error::Result;
+use crate::error::{ModelError, Result};
 use crate::features::{SceneInput, Symmetry};
 use crate::generator::{DecodeMode, GeneratorConfig, GeneratorModel};
 use crate::program::{GeneratedProgram, ProgramTarget};
@@ -76,8 +76,7 @@ impl Task for ClsTask {
 /// A model's weights and config from a checkpoint folder, on `device`
 /// without autodiff (what both `load_on`s share).
 /// Returns the weights, the model config, the device and whether the model
-/// was trained on random symmetries (`TrainConfig::augment` in the
-/// checkpoint's train section; absent means no).
+/// was trained on random symmetries.
 fn load_checkpoint<T: Task>(
     dir: &Path,
     device: &Device,
@@ -85,10 +84,14 @@ fn load_checkpoint<T: Task>(
     let (config, train): (T::Config, _) = read_config(dir, T::KIND)?;
     let device = device.clone().without_autodiff();
     let model = load_weights(dir, T::init(&config, &device), &device)?;
-    let augmented = train
+    Ok((model, config, device, trained_on_symmetries(train.as_ref())))
+}
+
+/// `TrainConfig::augment` in a checkpoint's train section; absent means no.
+fn trained_on_symmetries(train: Option<&serde_json::Value>) -> bool {
+    train
         .and_then(|t| t.get("augment").and_then(|a| a.as_bool()))
-        .unwrap_or(false);
-    Ok((model, config, device, augmented))
+        .unwrap_or(false)
 }
 
 /// Writes `config.json` and `model.bpk` of a model into `dir`.
@@ -135,6 +138,28 @@ impl Generator {
             config,
             device,
             augmented,
+        })
+    }
+    /// Loads a checkpoint from the bytes of its `config.json` and `model.bpk` (a model
+    /// embedded in a binary), onto the default inference device; `origin` names it in errors.
+    pub fn from_bytes(config: &[u8], weights: &[u8], origin: &Path) -> Result<Self> {
+        let text = std::str::from_utf8(config).map_err(|e| ModelError::BadConfig {
+            path: origin.join(CONFIG_FILE),
+            message: e.to_string(),
+        })?;
+        let (config, train): (GeneratorConfig, _) =
+            parse_config(text, &origin.join(CONFIG_FILE), GENERATOR_KIND)?;
+        let device = backend::inference_device().without_autodiff();
+        let model = load_weights_bytes(
+            weights,
+            &origin.join(MODEL_FILE),
+            GeneratorModel::new(&config, &device),
+        )?;
+        Ok(Self {
+            model,
+            config,
+            device,
+            augmented: trained_on_symmetries(train.as_ref()),
         })
     }
     /// Writes `config.json` and `model.bpk` into `dir`.

@@ -3,12 +3,14 @@
 //! `optimizer.bpk` (Adam state, training checkpoints only) and `progress.json` (epochs done and
 //! per-epoch reports, for resuming). Every failure is a [`ModelError`], never a panic.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use burn::module::Module;
 use burn::prelude::Device;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
+
+use placer_scene::{io_at, temp_sibling};
 
 use crate::error::{ModelError, Result};
 
@@ -34,13 +36,6 @@ struct Envelope<C> {
     train: Option<serde_json::Value>,
 }
 
-fn io(path: &Path) -> impl FnOnce(std::io::Error) -> ModelError + '_ {
-    move |source| ModelError::Io {
-        path: path.to_path_buf(),
-        source,
-    }
-}
-
 /// Writes `config.json` atomically (temp file + rename) so a crash never leaves half a config.
 pub(crate) fn write_config<C: Serialize>(
     dir: &Path,
@@ -48,7 +43,7 @@ pub(crate) fn write_config<C: Serialize>(
     model: &C,
     train: Option<serde_json::Value>,
 ) -> Result<()> {
-    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    std::fs::create_dir_all(dir).map_err(io_at(dir))?;
     let env = Envelope {
         format_version: FORMAT_VERSION,
         kind: kind.to_string(),
@@ -60,9 +55,26 @@ pub(crate) fn write_config<C: Serialize>(
 }
 
 pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, bytes).map_err(io(&tmp))?;
-    std::fs::rename(&tmp, path).map_err(io(path))
+    Ok(placer_scene::write_atomically(path, bytes)?)
+}
+
+/// Has `save` write a file Burn's way to a temporary sibling of `path`, then renames it into
+/// place, so a crash mid-save never leaves a truncated checkpoint file.
+pub(crate) fn save_via_temp<E: std::fmt::Debug>(
+    path: &Path,
+    save: impl FnOnce(&Path) -> std::result::Result<(), E>,
+) -> Result<()> {
+    let tmp = temp_sibling(path);
+    let saved = save(&tmp)
+        .map_err(|e| ModelError::Weights {
+            path: path.to_path_buf(),
+            message: format!("{e:?}"),
+        })
+        .and_then(|()| Ok(std::fs::rename(&tmp, path).map_err(io_at(path))?));
+    if saved.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    saved
 }
 
 /// Reads and checks `config.json`: presence, JSON, version, kind.
@@ -74,22 +86,30 @@ pub(crate) fn read_config<C: DeserializeOwned>(
     if !path.exists() {
         return Err(ModelError::MissingFile { path });
     }
-    let text = std::fs::read_to_string(&path).map_err(io(&path))?;
-    let value: serde_json::Value =
-        serde_json::from_str(&text).map_err(|e| ModelError::BadConfig {
-            path: path.clone(),
-            message: e.to_string(),
-        })?;
+    let text = std::fs::read_to_string(&path).map_err(io_at(&path))?;
+    parse_config(&text, &path, kind)
+}
+
+/// Checks the text of a `config.json` (read from `path`, or embedded and named by it):
+/// JSON, version, kind.
+pub(crate) fn parse_config<C: DeserializeOwned>(
+    text: &str,
+    path: &Path,
+    kind: &str,
+) -> Result<(C, Option<serde_json::Value>)> {
+    let bad = |message: String| ModelError::BadConfig {
+        path: path.to_path_buf(),
+        message,
+    };
+    let value: serde_json::Value = serde_json::from_str(text).map_err(|e| bad(e.to_string()))?;
     let found = value
         .get("format_version")
         .and_then(|v| v.as_u64())
-        .ok_or_else(|| ModelError::BadConfig {
-            path: path.clone(),
-            message: "no format_version".into(),
-        })?;
+        .ok_or_else(|| bad("no format_version".into()))?;
+    let dir = path.parent().unwrap_or(path).to_path_buf();
     if found != FORMAT_VERSION as u64 {
         return Err(ModelError::WrongVersion {
-            path: dir.to_path_buf(),
+            path: dir,
             found: found as u32,
             expected: FORMAT_VERSION,
         });
@@ -100,15 +120,12 @@ pub(crate) fn read_config<C: DeserializeOwned>(
         .unwrap_or("unknown");
     if found_kind != kind {
         return Err(ModelError::WrongKind {
-            path: dir.to_path_buf(),
+            path: dir,
             found: found_kind.into(),
             expected: kind.into(),
         });
     }
-    let env: Envelope<C> = serde_json::from_value(value).map_err(|e| ModelError::BadConfig {
-        path: path.clone(),
-        message: e.to_string(),
-    })?;
+    let env: Envelope<C> = serde_json::from_value(value).map_err(|e| bad(e.to_string()))?;
     Ok((env.model, env.train))
 }
 
@@ -119,17 +136,8 @@ pub(crate) fn save_weights<M: Module>(dir: &Path, model: &M) -> Result<()> {
 
 /// Saves weights atomically as `file` in `dir`.
 pub(crate) fn save_weights_as<M: Module>(dir: &Path, file: &str, model: &M) -> Result<()> {
-    std::fs::create_dir_all(dir).map_err(io(dir))?;
-    let path = dir.join(file);
-    let tmp: PathBuf = dir.join(format!("{file}.tmp"));
-    model
-        .clone()
-        .save_file(&tmp)
-        .map_err(|e| ModelError::Weights {
-            path: tmp.clone(),
-            message: format!("{e:?}"),
-        })?;
-    std::fs::rename(&tmp, &path).map_err(io(&path))
+    std::fs::create_dir_all(dir).map_err(io_at(dir))?;
+    save_via_temp(&dir.join(file), |tmp| model.clone().save_file(tmp))
 }
 
 /// Loads weights into `model` (freshly initialised from the saved config).
@@ -152,4 +160,16 @@ pub(crate) fn load_weights_from<M: Module>(
         path,
         message: format!("{e:?}"),
     })
+}
+
+/// Loads burnpack `bytes` (named `origin` in errors) into `model`.
+pub(crate) fn load_weights_bytes<M: Module>(bytes: &[u8], origin: &Path, model: M) -> Result<M> {
+    let weights = |e: burn::store::RecordError| ModelError::Weights {
+        path: origin.to_path_buf(),
+        message: format!("{e:?}"),
+    };
+    let record =
+        burn::store::ModuleRecord::from_bytes(burn::tensor::Bytes::from_bytes_vec(bytes.to_vec()))
+            .map_err(weights)?;
+    model.try_load_record(record).map_err(weights)
 }

@@ -13,13 +13,8 @@ pub enum ModelError {
         path: PathBuf,
     },
     /// Reading or writing a file failed.
-    #[error("I/O error on {path}: {source}")]
-    Io {
-        /// The file involved.
-        path: PathBuf,
-        /// The underlying error.
-        source: std::io::Error,
-    },
+    #[error(transparent)]
+    Io(#[from] placer_scene::PathError),
     /// The JSON beside the weights could not be parsed (truncated or not ours).
     #[error("config file {path} is unreadable: {message}")]
     BadConfig {

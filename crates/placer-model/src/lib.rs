@@ -22,7 +22,6 @@ pub mod features;
 pub mod generator;
 pub mod nn;
 pub mod program;
-pub mod rng;
 pub mod toy;
 pub mod train;
 

@@ -7,7 +7,7 @@
 
 use crate::features::{ObjectToken, SceneInput};
 use crate::program::*;
-use crate::rng::SplitMix64;
+use placer_scene::Rng;
 
 /// Toy category: wall.
 pub const TOY_WALL: u32 = 0;
@@ -26,7 +26,7 @@ fn axes(h: f32) -> ([f32; 2], [f32; 2]) {
 }
 
 /// One nightstand scene and its target program.
-pub fn nightstand_example(rng: &mut SplitMix64) -> (SceneInput, ProgramTarget) {
+pub fn nightstand_example(rng: &mut Rng) -> (SceneInput, ProgramTarget) {
     use std::f32::consts::{FRAC_PI_2, PI};
     let walls = [
         ([0.0, -1.0], FRAC_PI_2),
@@ -104,12 +104,12 @@ pub fn nightstand_example(rng: &mut SplitMix64) -> (SceneInput, ProgramTarget) {
 
 /// `n` nightstand examples from `seed`.
 pub fn nightstand_dataset(n: usize, seed: u64) -> Vec<(SceneInput, ProgramTarget)> {
-    let mut rng = SplitMix64::new(seed);
+    let mut rng = Rng::new(seed);
     (0..n).map(|_| nightstand_example(&mut rng)).collect()
 }
 
 /// A random scene of `t` tokens (last one is the query) for throughput measurements.
-pub fn random_scene(rng: &mut SplitMix64, num_categories: usize, t: usize) -> SceneInput {
+pub fn random_scene(rng: &mut Rng, num_categories: usize, t: usize) -> SceneInput {
     let tokens: Vec<ObjectToken> = (0..t)
         .map(|_| ObjectToken {
             category: rng.below(num_categories) as u32,
@@ -130,7 +130,7 @@ pub fn random_scene(rng: &mut SplitMix64, num_categories: usize, t: usize) -> Sc
     }
 }
 
-fn random_tree(rng: &mut SplitMix64, leaves: usize, out: &mut Vec<StructToken>) {
+fn random_tree(rng: &mut Rng, leaves: usize, out: &mut Vec<StructToken>) {
     if leaves == 1 {
         out.push(StructToken::Leaf);
         return;
@@ -146,7 +146,7 @@ fn random_tree(rng: &mut SplitMix64, leaves: usize, out: &mut Vec<StructToken>) 
 }
 
 /// A random valid program with `leaves` leaves for `scene`.
-pub fn random_program(rng: &mut SplitMix64, scene: &SceneInput, leaves: usize) -> ProgramTarget {
+pub fn random_program(rng: &mut Rng, scene: &SceneInput, leaves: usize) -> ProgramTarget {
     let mut structure = Vec::new();
     random_tree(rng, leaves, &mut structure);
     let leaves = (0..leaves)
@@ -177,7 +177,7 @@ pub fn random_dataset(
     num_categories: usize,
     seed: u64,
 ) -> Vec<(SceneInput, ProgramTarget)> {
-    let mut rng = SplitMix64::new(seed);
+    let mut rng = Rng::new(seed);
     (0..n)
         .map(|_| {
             let t = 8 + rng.below(17);
@@ -214,7 +214,7 @@ mod tests {
 
     #[test]
     fn free_side_is_opposite_the_existing_nightstand() {
-        let mut rng = SplitMix64::new(5);
+        let mut rng = Rng::new(5);
         for _ in 0..50 {
             let (s, p) = nightstand_example(&mut rng);
             let e = crate::features::edge_features(&s.tokens[TOY_BED_INDEX], &s.tokens[5]);

@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 use crate::checkpoint::*;
 use crate::error::ModelError;
 use crate::features::Symmetry;
-use crate::rng::SplitMix64;
+use placer_scene::Rng;
 
 /// Optimisation settings (saved in `config.json` beside the model config).
 #[derive(Config, Debug, PartialEq)]
@@ -175,10 +175,7 @@ pub(crate) fn fit<T: Task>(
                 message: format!("{e:?}"),
             })?;
             let ppath = dir.join(PROGRESS_FILE);
-            let text = std::fs::read_to_string(&ppath).map_err(|source| ModelError::Io {
-                path: ppath.clone(),
-                source,
-            })?;
+            let text = std::fs::read_to_string(&ppath).map_err(placer_scene::io_at(&ppath))?;
             let p: Progress = serde_json::from_str(&text).map_err(|e| ModelError::BadConfig {
                 path: ppath.clone(),
                 message: e.to_string(),
@@ -207,7 +204,7 @@ pub(crate) fn fit<T: Task>(
             break;
         }
         // Shuffle from (seed, epoch) so a resumed run sees the same order as an unbroken one.
-        let mut rng = SplitMix64::new(tc.seed ^ (epoch as u64).wrapping_mul(0xA24B_AED4_963E_E407));
+        let mut rng = Rng::new(tc.seed ^ (epoch as u64).wrapping_mul(0xA24B_AED4_963E_E407));
         order.sort_unstable();
         rng.shuffle(&mut order);
         let clock = Instant::now();
@@ -266,16 +263,7 @@ pub(crate) fn fit<T: Task>(
                 Some(serde_json::to_value(tc).expect("train config serialises")),
             )?;
             save_weights(dir, &model)?;
-            let opath = dir.join(OPTIMIZER_FILE);
-            let otmp = dir.join("optimizer.bpk.tmp");
-            optim.save(&otmp).map_err(|e| ModelError::Weights {
-                path: otmp.clone(),
-                message: format!("{e:?}"),
-            })?;
-            std::fs::rename(&otmp, &opath).map_err(|source| ModelError::Io {
-                path: opath.clone(),
-                source,
-            })?;
+            save_via_temp(&dir.join(OPTIMIZER_FILE), |tmp| optim.save(tmp))?;
             write_progress(dir, epoch + 1, &history)?;
         }
     }

@@ -7,6 +7,7 @@ use std::collections::HashMap;
 use serde::{Deserialize, Serialize};
 
 use crate::error::SceneError;
+use crate::scene::Query;
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Category {
@@ -24,8 +25,6 @@ pub struct CategoryTable {
     index: HashMap<String, usize>,
 }
 
-const EMBEDDED: &str = include_str!("../../../data/default/categories.json");
-
 impl CategoryTable {
     pub fn new(categories: Vec<Category>) -> CategoryTable {
         let index = categories
@@ -34,12 +33,6 @@ impl CategoryTable {
             .map(|(i, c)| (c.name.clone(), i))
             .collect();
         CategoryTable { categories, index }
-    }
-
-    /// world-v1's table, compiled into the binary.
-    pub fn embedded() -> CategoryTable {
-        crate::io::parse_categories(EMBEDDED, "embedded categories.json")
-            .expect("the embedded category table is valid JSON checked by a test")
     }
 
     pub fn categories(&self) -> &[Category] {
@@ -69,6 +62,36 @@ impl CategoryTable {
             .ok_or_else(|| SceneError::UnknownCategory(name.to_string()))
     }
 
+    /// The query of placing an object of category `name`: its size is
+    /// `size` when given (width and depth, both positive), else the
+    /// category's mean size. Doors are architecture, never placed.
+    pub fn query(&self, name: &str, size: Option<[f64; 2]>) -> Result<Query, SceneError> {
+        if name == "door" {
+            return Err(SceneError::invalid(
+                "query",
+                "object",
+                "doors are architecture, never the object to place",
+            ));
+        }
+        let known = self.require(name)?;
+        let size = match size {
+            None => known.mean_size,
+            Some([w, d]) if w.is_finite() && d.is_finite() && w > 0.0 && d > 0.0 => [w, d],
+            Some(s) => {
+                return Err(SceneError::invalid(
+                    "query",
+                    "size",
+                    format!("width and depth must be positive numbers, got {s:?}"),
+                ));
+            }
+        };
+        Ok(Query {
+            category: name.to_string(),
+            size,
+            holds_humans: None,
+        })
+    }
+
     /// Whether objects of this category hold humans; unknown ones do not.
     pub fn holds_humans(&self, name: &str) -> bool {
         self.get(name).is_some_and(|c| c.holds_humans)
@@ -91,5 +114,26 @@ mod tests {
             t.require("spaceship"),
             Err(SceneError::UnknownCategory(_))
         ));
+    }
+
+    #[test]
+    fn a_query_takes_the_mean_size_or_a_checked_one() {
+        let t = CategoryTable::embedded();
+        let mean = t.require("nightstand").unwrap().mean_size;
+        assert_eq!(t.query("nightstand", None).unwrap().size, mean);
+        assert_eq!(
+            t.query("nightstand", Some([0.4, 0.5])).unwrap().size,
+            [0.4, 0.5]
+        );
+        for bad in [[0.0, 1.0], [f64::NAN, 1.0], [1.0, -2.0]] {
+            let e = t.query("nightstand", Some(bad)).unwrap_err().to_string();
+            assert!(e.contains("size"), "{e}");
+        }
+        assert!(
+            t.query("door", None)
+                .unwrap_err()
+                .to_string()
+                .contains("door")
+        );
     }
 }

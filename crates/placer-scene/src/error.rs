@@ -5,8 +5,8 @@ use thiserror::Error;
 
 #[derive(Debug, Error)]
 pub enum SceneError {
-    #[error("{path}: {error}")]
-    Io { path: String, error: std::io::Error },
+    #[error(transparent)]
+    Io(#[from] crate::files::PathError),
     #[error("{origin}: malformed JSON: {message}")]
     Json { origin: String, message: String },
     #[error("{origin}: {field}: {message}")]

@@ -59,7 +59,7 @@ impl AxisBox {
 
 /// World half-extents `(ax, ay)` of `size = [w, d]` in orientation k.
 pub fn half_extents(size: [f64; 2], k: usize) -> (f64, f64) {
-    if k % 2 == 0 {
+    if k.is_multiple_of(2) {
         (size[0] * 0.5, size[1] * 0.5)
     } else {
         (size[1] * 0.5, size[0] * 0.5)

@@ -86,7 +86,7 @@ impl Grid {
         let j = ((x - self.xmin) / self.resolution).floor();
         let i = ((y - self.ymin) / self.resolution).floor();
         (j >= 0.0 && i >= 0.0 && (j as usize) < self.width && (i as usize) < self.height)
-            .then(|| (i as usize, j as usize))
+            .then_some((i as usize, j as usize))
     }
 }
 

@@ -173,10 +173,7 @@ pub fn scene_from_value(value: serde_json::Value, origin: &str) -> Result<Scene,
 }
 
 fn read_text(path: &Path) -> Result<String, SceneError> {
-    std::fs::read_to_string(path).map_err(|error| SceneError::Io {
-        path: path.display().to_string(),
-        error,
-    })
+    Ok(std::fs::read_to_string(path).map_err(crate::files::io_at(path))?)
 }
 
 pub fn read_scene(path: &Path) -> Result<Scene, SceneError> {
@@ -227,6 +224,16 @@ pub fn parse_categories(text: &str, origin: &str) -> Result<CategoryTable, Scene
         positive_size(origin, &format!("categories[{i}].mean_size"), c.mean_size)?;
     }
     Ok(CategoryTable::new(raw.categories))
+}
+
+const EMBEDDED_CATEGORIES: &str = include_str!("../../../data/default/categories.json");
+
+impl CategoryTable {
+    /// world-v1's table, compiled into the binary.
+    pub fn embedded() -> CategoryTable {
+        parse_categories(EMBEDDED_CATEGORIES, "embedded categories.json")
+            .expect("the embedded category table is valid JSON checked by a test")
+    }
 }
 
 pub fn read_categories(path: &Path) -> Result<CategoryTable, SceneError> {

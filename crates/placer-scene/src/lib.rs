@@ -1,20 +1,26 @@
 //! Scenes, categories and evaluation pairs: the `placer-scene/1`,
 //! `placer-categories/1` and `placer-pair/1` formats of `shared/spec`, their
 //! validation, and the geometry every later stage shares (snapped boxes,
-//! walls, the mask grid, point-in-polygon).
+//! walls, the mask grid, point-in-polygon), and the two things every crate
+//! shares: the seeded random generator and atomic file writes.
 //!
 //! Everything here is plain Rust with no model dependency, so the executor and
 //! the tests build fast.
 
 mod categories;
 mod error;
+mod files;
 mod geometry;
 mod grid;
 mod io;
+mod rng;
 mod scene;
 
 pub use categories::{Category, CategoryTable};
 pub use error::SceneError;
+pub use files::{
+    PathError, io_at, replace_dir_with_copy, temp_sibling, write_all_or_nothing, write_atomically,
+};
 pub use geometry::{
     AxisBox, Polygon, half_extents, orientation_index, point_in_polygon, world_direction_vector,
 };
@@ -23,4 +29,5 @@ pub use io::{
     parse_categories, parse_pair, parse_scene, read_categories, read_pair, read_scene,
     scene_from_value, scene_to_json,
 };
+pub use rng::Rng;
 pub use scene::{Pair, Placement, Query, Scene, SceneObject, Wall};

@@ -4,9 +4,9 @@
 //! orientation (so the classifier learns arrangement, not collision, which
 //! the executor's validity pass already removes).
 
-use placer_data::Rng;
 use placer_dsl::{ExecContext, ValidityConfig};
 use placer_model::SceneInput;
+use placer_scene::Rng;
 use placer_scene::{Placement, Scene};
 use rayon::prelude::*;
 

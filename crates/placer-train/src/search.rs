@@ -6,9 +6,9 @@
 
 use std::collections::HashSet;
 
-use placer_data::{Rng, mask_hits};
+use placer_data::mask_hits;
 use placer_dsl::{ExecContext, Executor, Mask, Program};
-use placer_scene::Placement;
+use placer_scene::{Placement, Rng};
 use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -23,16 +23,9 @@ pub struct SearchConfig {
     /// A mask covering at least this fraction of the valid cells (of its
     /// orientation) is "the whole room" and dropped.
     pub whole_room: f64,
-    /// Placements sampled from a candidate's mask for its score.
-    pub score_samples: usize,
-    /// Accept candidates whose mean real probability reaches this.
-    pub threshold: f32,
-    /// Score a candidate that grows the current program's mode of its
-    /// orientation on the cells it adds, not on its whole mask: a
-    /// relaxation must earn its new area, or a good old mode averages away
-    /// a bad new one (the precision loss of unguarded self-training).
-    #[serde(default)]
-    pub score_added_area: bool,
+    /// Which scored candidates are kept.
+    #[serde(flatten)]
+    pub accept: AcceptRule,
     /// Longest combined program, in leaves (the generator's structure limit).
     pub max_leaves: usize,
     /// The new program must hold the original within this distance.
@@ -47,9 +40,11 @@ impl Default for SearchConfig {
             relaxations: 3,
             max_deletions: 2,
             whole_room: 0.9,
-            score_samples: 12,
-            threshold: 0.7,
-            score_added_area: true,
+            accept: AcceptRule {
+                samples: 12,
+                threshold: 0.7,
+                added_area_only: true,
+            },
             max_leaves: 8,
             hit_tolerance: 0.10,
         }
@@ -70,8 +65,13 @@ pub struct Candidate {
 /// What the proposal step did, for the iteration record.
 #[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq)]
 pub struct SearchCounts {
+    /// Distinct programs proposed (samples, current, relaxations).
     pub proposed: usize,
-    pub filtered: usize,
+    /// Single-orientation candidates kept after dropping empty and
+    /// whole-room masks (the carried modes not counted).
+    #[serde(alias = "filtered")]
+    pub kept: usize,
+    /// Kept candidates the classifier accepted.
     pub accepted: usize,
 }
 
@@ -184,25 +184,64 @@ pub fn carried_modes(executor: &mut Executor, current: &Program) -> Vec<Candidat
     out
 }
 
-/// The cells a candidate is scored on: with `score_added_area`, those it
-/// adds to the carried mode of its orientation (all of them when it adds
-/// none, or there is no such mode).
-pub fn scored_area(candidate: &Candidate, carried: &[&Candidate], config: &SearchConfig) -> Mask {
-    let mut area = candidate.mask.clone();
-    if config.score_added_area
-        && let Some(base) = carried
-            .iter()
-            .find(|c| c.orientation == candidate.orientation)
-    {
-        area.and_not_assign(&base.mask);
-        if area.is_empty() {
-            return candidate.mask.clone();
-        }
-    }
-    area
+/// The one rule that decides which candidates enter the combined program:
+/// the classifier's mean real-probability over `samples` placements drawn
+/// from the candidate's judged cells must reach `threshold`. Carried modes
+/// of the current program are kept without a score.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AcceptRule {
+    /// Placements drawn (with replacement) from the judged cells.
+    #[serde(rename = "score_samples")]
+    pub samples: usize,
+    pub threshold: f32,
+    /// Judge a candidate that grows the current program's mode of its
+    /// orientation on the cells it adds, not on its whole mask: a
+    /// relaxation must earn its new area, or a good old mode averages away
+    /// a bad new one (the precision loss of unguarded self-training).
+    #[serde(rename = "score_added_area", default)]
+    pub added_area_only: bool,
 }
 
-/// `score_samples` cells drawn uniformly from the mask (with replacement).
+impl AcceptRule {
+    /// The cells a candidate is judged on: with `added_area_only`, those it
+    /// adds to the carried mode of its orientation (all of them when it adds
+    /// none, or there is no such mode).
+    pub fn judged_cells(&self, candidate: &Candidate, carried: &[&Candidate]) -> Mask {
+        let mut area = candidate.mask.clone();
+        if self.added_area_only
+            && let Some(base) = carried
+                .iter()
+                .find(|c| c.orientation == candidate.orientation)
+        {
+            area.and_not_assign(&base.mask);
+            if area.is_empty() {
+                return candidate.mask.clone();
+            }
+        }
+        area
+    }
+
+    /// The `(orientation, row, column)` cells the classifier scores a
+    /// candidate on (none for a carried mode).
+    pub fn placements(
+        &self,
+        candidate: &Candidate,
+        carried: &[&Candidate],
+        rng: &mut Rng,
+    ) -> Vec<(usize, usize, usize)> {
+        if candidate.carried {
+            return Vec::new();
+        }
+        sample_cells(&self.judged_cells(candidate, carried), self.samples, rng)
+    }
+
+    /// Whether a candidate with this mean score (over [`Self::placements`]) is kept.
+    pub fn accepts(&self, candidate: &Candidate, mean_score: f32) -> bool {
+        candidate.carried || mean_score >= self.threshold
+    }
+}
+
+/// `n` cells drawn uniformly from the mask (with replacement).
 pub fn sample_cells(mask: &Mask, n: usize, rng: &mut Rng) -> Vec<(usize, usize, usize)> {
     let cells: Vec<_> = mask.cells().collect();
     if cells.is_empty() {
@@ -260,7 +299,7 @@ pub fn combine(
         .filter(|&k| k != k0)
         .filter_map(|k| largest(&|c| c.orientation == k))
         .collect();
-    others.sort_by(|a, b| b.cells.cmp(&a.cells));
+    others.sort_by_key(|c| std::cmp::Reverse(c.cells));
     let mut leaves = main.num_leaves();
     let mut program = main;
     for c in others {

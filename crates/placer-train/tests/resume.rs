@@ -27,10 +27,10 @@ fn tiny_config(num_categories: usize) -> BootstrapConfig {
     c.finetune_epochs = 1;
     c.classifier_epochs = 1;
     c.classifier_data.samples_per_scene = 1;
-    c.pairs_per_iteration = 0.5;
+    c.searched_fraction = 0.5;
     c.search.samples = 1;
     c.search.relaxations = 1;
-    c.search.score_samples = 2;
+    c.search.accept.samples = 2;
     // Symmetries are drawn per epoch from the seed: resuming must redraw them.
     c.augment = true;
     c
@@ -82,7 +82,7 @@ fn killed_and_resumed_equals_uninterrupted() {
     assert_eq!(programs(&a), programs(&b));
     // Resuming with other settings is refused.
     let mut other = config.clone();
-    other.search.threshold = 0.5;
+    other.search.accept.threshold = 0.5;
     assert!(bootstrap(&other, &d, &sets, &b, 3, true, quiet).is_err());
     std::fs::remove_dir_all(&root).unwrap();
 }

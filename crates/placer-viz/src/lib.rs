@@ -142,40 +142,6 @@ fn encode(canvas: &Canvas) -> Vec<u8> {
     out
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use placer_dsl::{ExecContext, ValidityConfig, parse_program};
-    use placer_scene::{CategoryTable, parse_scene};
-
-    #[test]
-    fn renders_a_decodable_png_with_mask_colours() {
-        let scene = parse_scene(
-            r#"{"floor":[[0,0],[3,0],[3,2],[0,2]],"objects":[{"category":"desk","size":[1.2,0.6],"position":[1.5,1.7],"heading":180}]}"#,
-            "t",
-        )
-        .unwrap();
-        let ctx = ExecContext::new(
-            &scene,
-            &CategoryTable::embedded(),
-            [0.5, 0.5],
-            0.05,
-            ValidityConfig::default(),
-        )
-        .unwrap();
-        let mask = ctx.execute(&parse_program("face(obj0)").unwrap()).unwrap();
-        let bytes = render_png(&scene, ctx.grid(), Some(&mask));
-        let decoder = png::Decoder::new(std::io::Cursor::new(bytes));
-        let mut reader = decoder.read_info().unwrap();
-        let mut buf = vec![0; reader.output_buffer_size().unwrap()];
-        let info = reader.next_frame(&mut buf).unwrap();
-        assert_eq!(info.width as usize, 60 * CELL_PX + 2 * MARGIN_PX);
-        // The desk faces south: chairs facing it stand south, orientation N (green).
-        let has = |c: [u8; 3]| buf.chunks(3).any(|p| p == c);
-        assert!(has(ORIENTATION[0]) && has(FURNITURE) && has(ARROW));
-    }
-}
-
 /// Series colours of [`plot_iterations`]: precision, recall, F1.
 pub const PLOT_COLOURS: [[u8; 3]; 3] = [[40, 90, 200], [230, 120, 20], [30, 150, 60]];
 
@@ -226,4 +192,38 @@ pub fn plot_iterations(precision: &[f64], recall: &[f64], f1: &[f64]) -> Vec<u8>
         }
     }
     encode(&canvas)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use placer_dsl::{ExecContext, ValidityConfig, parse_program};
+    use placer_scene::{CategoryTable, parse_scene};
+
+    #[test]
+    fn renders_a_decodable_png_with_mask_colours() {
+        let scene = parse_scene(
+            r#"{"floor":[[0,0],[3,0],[3,2],[0,2]],"objects":[{"category":"desk","size":[1.2,0.6],"position":[1.5,1.7],"heading":180}]}"#,
+            "t",
+        )
+        .unwrap();
+        let ctx = ExecContext::new(
+            &scene,
+            &CategoryTable::embedded(),
+            [0.5, 0.5],
+            0.05,
+            ValidityConfig::default(),
+        )
+        .unwrap();
+        let mask = ctx.execute(&parse_program("face(obj0)").unwrap()).unwrap();
+        let bytes = render_png(&scene, ctx.grid(), Some(&mask));
+        let decoder = png::Decoder::new(std::io::Cursor::new(bytes));
+        let mut reader = decoder.read_info().unwrap();
+        let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+        let info = reader.next_frame(&mut buf).unwrap();
+        assert_eq!(info.width as usize, 60 * CELL_PX + 2 * MARGIN_PX);
+        // The desk faces south: chairs facing it stand south, orientation N (green).
+        let has = |c: [u8; 3]| buf.chunks(3).any(|p| p == c);
+        assert!(has(ORIENTATION[0]) && has(FURNITURE) && has(ARROW));
+    }
 }

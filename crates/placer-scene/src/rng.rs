@@ -1,5 +1,6 @@
-//! A small seeded generator (SplitMix64): every random choice in placer goes
-//! through it, so a run is reproducible from `--seed` on any platform.
+//! The one random generator of placer (SplitMix64): every random choice, in
+//! data, search and model training alike, goes through it, so a run is
+//! reproducible from `--seed` on any platform with no `rand` version pin.
 
 #[derive(Clone, Debug)]
 pub struct Rng(u64);
@@ -29,11 +30,22 @@ impl Rng {
         (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
     }
 
+    /// Uniform in [0, 1), single precision (24 random bits).
+    pub fn next_f32(&mut self) -> f32 {
+        (self.next_u64() >> 40) as f32 / (1u64 << 24) as f32
+    }
+
+    /// Uniform in [lo, hi).
+    pub fn range_f32(&mut self, lo: f32, hi: f32) -> f32 {
+        lo + (hi - lo) * self.next_f32()
+    }
+
     /// Uniform in 0..n (n > 0).
     pub fn below(&mut self, n: usize) -> usize {
         (self.next_f64() * n as f64) as usize % n.max(1)
     }
 
+    /// Fisher–Yates shuffle.
     pub fn shuffle<T>(&mut self, items: &mut [T]) {
         for i in (1..items.len()).rev() {
             items.swap(i, self.below(i + 1));
@@ -62,5 +74,7 @@ mod tests {
             Rng::new(1).fork(1).next_u64(),
             Rng::new(1).fork(2).next_u64()
         );
+        let x = Rng::new(3).range_f32(-2.0, 2.0);
+        assert!((-2.0..2.0).contains(&x));
     }
 }

@@ -1,0 +1,251 @@
+//! Leaf regions: the bands of `docs/dsl.md` for each leaf kind, turned into
+//! ranges of rows and columns on the grid.
+
+use placer_scene::AxisBox;
+
+use super::ExecContext;
+use super::sweep::RowSpan;
+use crate::mask::Mask;
+#[cfg(test)]
+use crate::program::Program;
+use crate::program::{Constraint, ConstraintKind, Reference};
+use crate::{ATTACH_DISTANCE, ATTACH_SINK, REACH_MAX, REACH_MIN};
+
+/// attach × 4 sides, reachable_by_arm × 4 sides, align, face.
+pub(super) const LEAVES_PER_REFERENCE: usize = 10;
+
+/// A leaf on the grid: per orientation its region is one rectangle (or
+/// none), given as its rows and columns (inclusive).
+#[derive(Clone, Copy, Debug)]
+pub(super) struct LeafRects {
+    /// Empty in the orientations the region misses.
+    pub(super) rows: [RowSpan; 4],
+    /// Meaningful where `rows` is not empty.
+    pub(super) cols: [(usize, usize); 4],
+}
+
+/// A closed interval of cell centres along one axis.
+#[derive(Clone, Copy)]
+struct Band {
+    lo: f64,
+    hi: f64,
+}
+
+impl ExecContext {
+    /// Index of a (checked) constraint's slot in [`ExecContext::leaves`].
+    pub(super) fn leaf_slot(&self, c: &Constraint) -> usize {
+        let r = match c.reference {
+            Reference::Wall(i) => i,
+            Reference::Object(i) => self.walls.len() + i,
+        };
+        let code = match (c.kind, c.direction.quarter_turns()) {
+            (ConstraintKind::Attach, Some(t)) => t,
+            (ConstraintKind::ReachableByArm, Some(t)) => 4 + t,
+            (ConstraintKind::Align, _) => 8,
+            _ => 9,
+        };
+        r * LEAVES_PER_REFERENCE + code
+    }
+
+    /// The rectangles of leaf `c` (in slot `slot`), found on first use. The
+    /// constraint must have been checked.
+    pub(super) fn leaf_rects(&self, slot: usize, c: &Constraint) -> &LeafRects {
+        self.leaves[slot].get_or_init(|| self.build_leaf_rects(c))
+    }
+
+    /// How many leaf slots the scene has.
+    pub(super) fn leaf_slots(&self) -> usize {
+        self.leaves.len()
+    }
+
+    fn build_leaf_rects(&self, c: &Constraint) -> LeafRects {
+        let mut rects = LeafRects {
+            rows: [RowSpan::EMPTY; 4],
+            cols: [(0, 0); 4],
+        };
+        self.leaf_region(c, |k, x, y| {
+            if let (Some(cols), Some((i0, i1))) = (self.column_span(x), self.row_span(y)) {
+                rects.rows[k] = RowSpan::new(i0, i1);
+                rects.cols[k] = cols;
+            }
+        });
+        rects
+    }
+
+    /// Columns (or rows) whose centre lies in `[lo, hi]`, as an inclusive range.
+    /// The index is first estimated from the grid formula, then moved until
+    /// the exact comparisons on the stored centres agree, so the result is
+    /// the same as scanning every centre.
+    fn span(centres: &[f64], origin: f64, r: f64, band: Band) -> Option<(usize, usize)> {
+        let n = centres.len();
+        // About how many centres lie below v. Only a starting point, so a
+        // plain truncation (`as` saturates: NaN and negatives give 0) will
+        // do where `ceil` / `floor` would cost a library call.
+        let estimate = |v: f64| (((v - origin) / r + 0.5) as usize).min(n);
+        let mut first = estimate(band.lo);
+        while first > 0 && centres[first - 1] >= band.lo {
+            first -= 1;
+        }
+        while first < n && centres[first] < band.lo {
+            first += 1;
+        }
+        let mut end = estimate(band.hi);
+        while end > 0 && centres[end - 1] > band.hi {
+            end -= 1;
+        }
+        while end < n && centres[end] <= band.hi {
+            end += 1;
+        }
+        (first < end).then(|| (first, end - 1))
+    }
+
+    fn column_span(&self, band: Band) -> Option<(usize, usize)> {
+        Self::span(&self.xs, self.grid.xmin, self.grid.resolution, band)
+    }
+
+    fn row_span(&self, band: Band) -> Option<(usize, usize)> {
+        Self::span(&self.ys, self.grid.ymin, self.grid.resolution, band)
+    }
+
+    /// The face of `b` towards world direction d: (coordinate, lateral band).
+    fn side(b: &AxisBox, d: usize) -> (f64, Band) {
+        match d {
+            0 => (b.y1, Band { lo: b.x0, hi: b.x1 }),
+            1 => (b.x1, Band { lo: b.y0, hi: b.y1 }),
+            2 => (b.y0, Band { lo: b.x0, hi: b.x1 }),
+            _ => (b.x0, Band { lo: b.y0, hi: b.y1 }),
+        }
+    }
+
+    /// The band of gaps `[g0, g1]` off side d of `b` for orientation k, as
+    /// (x band, y band) of centres. A NaN `g0` stands for the attach sink,
+    /// `-(0.15 * e)`, which depends on the query's extent `e`.
+    fn gap_band(&self, k: usize, b: &AxisBox, d: usize, g0: f64, g1: f64) -> (Band, Band) {
+        let (s, lateral) = Self::side(b, d);
+        let (qx, qy) = self.half[k];
+        let e = if d.is_multiple_of(2) { qy } else { qx };
+        let g0 = if g0.is_nan() { -(ATTACH_SINK * e) } else { g0 };
+        let normal = if d <= 1 {
+            Band {
+                lo: (s + e) + g0,
+                hi: (s + e) + g1,
+            }
+        } else {
+            Band {
+                lo: (s - e) - g1,
+                hi: (s - e) - g0,
+            }
+        };
+        if d.is_multiple_of(2) {
+            (lateral, normal)
+        } else {
+            (normal, lateral)
+        }
+    }
+
+    /// Calls `emit(k, x band, y band)` for each box of the leaf's region.
+    /// The constraint must have been checked.
+    fn leaf_region(&self, c: &Constraint, mut emit: impl FnMut(usize, Band, Band)) {
+        let r = self
+            .reference(c.reference)
+            .expect("constraint checked before execution");
+        let b = r.bbox;
+        match c.kind {
+            ConstraintKind::Attach | ConstraintKind::ReachableByArm => {
+                let turns = c
+                    .direction
+                    .quarter_turns()
+                    .expect("side constraint checked");
+                let d = (r.orientation + turns) % 4;
+                let (g0, g1) = if c.kind == ConstraintKind::Attach {
+                    (f64::NAN, ATTACH_DISTANCE)
+                } else {
+                    (REACH_MIN, REACH_MAX)
+                };
+                for k in 0..4 {
+                    let (x, y) = self.gap_band(k, &b, d, g0, g1);
+                    emit(k, x, y);
+                }
+            }
+            ConstraintKind::Align => {
+                let all = Band {
+                    lo: f64::NEG_INFINITY,
+                    hi: f64::INFINITY,
+                };
+                emit(r.orientation, all, all);
+            }
+            ConstraintKind::Face => {
+                for k in 0..4 {
+                    let d = (k + 2) % 4;
+                    let (s, lateral) = Self::side(&b, d);
+                    let normal = if d <= 1 {
+                        Band {
+                            lo: s,
+                            hi: f64::INFINITY,
+                        }
+                    } else {
+                        Band {
+                            lo: f64::NEG_INFINITY,
+                            hi: s,
+                        }
+                    };
+                    if d.is_multiple_of(2) {
+                        emit(k, lateral, normal);
+                    } else {
+                        emit(k, normal, lateral);
+                    }
+                }
+            }
+        }
+    }
+
+    /// The leaf's mask before validity. The constraint must have been checked.
+    pub fn constraint_mask_into(&self, c: &Constraint, out: &mut Mask) {
+        out.clear();
+        self.leaf_region(c, |k, x, y| {
+            if let (Some((j0, j1)), Some((i0, i1))) = (self.column_span(x), self.row_span(y)) {
+                out.fill_rect(k, i0, i1, j0, j1);
+            }
+        });
+    }
+
+    /// Whether a continuous placement (centre, orientation k) lies in the
+    /// leaf's region: the same bands, tested on the point itself.
+    pub fn constraint_holds_at(&self, c: &Constraint, k: usize, x: f64, y: f64) -> bool {
+        let mut hit = false;
+        self.leaf_region(c, |kk, bx, by| {
+            hit |= kk == k && bx.lo <= x && x <= bx.hi && by.lo <= y && y <= by.hi;
+        });
+        hit
+    }
+
+    /// The plain evaluation (one full mask per tree node), kept to check the
+    /// row-run executor against.
+    #[cfg(test)]
+    pub(super) fn run_by_masks(&self, program: &Program) -> Mask {
+        let mut out = self.empty_mask();
+        match program {
+            Program::Leaf(c) => self.constraint_mask_into(c, &mut out),
+            Program::And(a, b) | Program::Or(a, b) => {
+                out = self.run_by_masks(a);
+                let rhs = self.run_by_masks(b);
+                if matches!(program, Program::And(..)) {
+                    out.and_assign(&rhs);
+                } else {
+                    out.or_assign(&rhs);
+                }
+            }
+        }
+        out
+    }
+}
+
+/// Sets columns `j0..=j1` in a row of words.
+pub(super) fn set_columns(words: &mut [u64], j0: usize, j1: usize) {
+    let (w0, w1) = (j0 / 64, j1 / 64);
+    for (w, word) in words.iter_mut().enumerate().take(w1 + 1).skip(w0) {
+        let lo = if w == w0 { j0 % 64 } else { 0 };
+        let hi = if w == w1 { j1 % 64 } else { 63 };
+        *word |= (u64::MAX >> (63 - hi)) & (u64::MAX << lo);
+    }
+}

@@ -1,0 +1,410 @@
+//! The executor against plainer evaluations: whole masks per tree node,
+//! and validity tested cell by cell as `docs/dsl.md` writes it.
+
+use super::*;
+use crate::parse_program;
+use placer_scene::parse_scene;
+
+fn bedroom() -> Scene {
+    // 4 m x 3 m; a bed against the north wall (heading 180 = faces south),
+    // a nightstand on the bed's left (its left is +x when it faces south).
+    parse_scene(
+        r#"{"format":"placer-scene/1","id":"b","room_type":"bedroom",
+        "floor":[[0,0],[4,0],[4,3],[0,3]],
+        "objects":[{"category":"door","size":[0.9,0.9],"position":[0.6,0.45],"heading":0},
+                   {"category":"double_bed","size":[1.6,2.0],"position":[2.0,2.0],"heading":180},
+                   {"category":"nightstand","size":[0.5,0.4],"position":[3.1,2.8],"heading":180}]}"#,
+        "bedroom",
+    )
+    .unwrap()
+}
+
+fn ctx(scene: &Scene) -> ExecContext {
+    ExecContext::new(
+        scene,
+        &CategoryTable::embedded(),
+        [0.5, 0.4],
+        0.05,
+        ValidityConfig::default(),
+    )
+    .unwrap()
+}
+
+fn run(ctx: &ExecContext, text: &str) -> Mask {
+    ctx.execute(&parse_program(text).unwrap()).unwrap()
+}
+
+#[test]
+fn nightstand_goes_beside_the_bed_against_the_wall() {
+    let s = bedroom();
+    let c = ctx(&s);
+    // The bed faces south, so its right is -x (west side, x < 1.2).
+    let m = run(
+        &c,
+        "and(and(attach(obj1,right),attach(wall2,up)),align(wall2))",
+    );
+    assert!(m.count() > 0);
+    for (k, i, j) in m.cells() {
+        assert_eq!(k, 2, "aligned with the north wall, facing south");
+        let (x, y) = (c.grid().x(j), c.grid().y(i));
+        assert!(x < 1.2 && x > 0.7, "x {x}");
+        assert!(y > 2.6, "y {y}");
+    }
+    // The left side is taken by the existing nightstand at the wall.
+    let left = run(
+        &c,
+        "and(and(attach(obj1,left),attach(wall2,up)),align(wall2))",
+    );
+    assert!(left.is_empty());
+}
+
+#[test]
+fn validity_keeps_the_query_inside_and_clear() {
+    let s = bedroom();
+    let c = ctx(&s);
+    let v = c.validity();
+    for (k, i, j) in v.cells() {
+        let (qx, qy) = half_extents([0.5, 0.4], k);
+        let (x, y) = (c.grid().x(j), c.grid().y(i));
+        assert!(x - qx >= -0.02 && x + qx <= 4.02 && y - qy >= -0.02 && y + qy <= 3.02);
+        assert!(
+            !(x > 1.2 + 0.1 && x < 2.8 - 0.1 && y > 1.0 + 0.1 && y < 3.0 - 0.1),
+            "inside bed"
+        );
+    }
+    assert!(v.count() > 0);
+}
+
+#[test]
+fn face_points_the_query_at_the_reference() {
+    let s = bedroom();
+    let c = ctx(&s);
+    let m = run(&c, "face(obj1)");
+    // South of the bed, facing north: orientation 0 only below it.
+    for (k, i, j) in m.cells() {
+        let (x, y) = (c.grid().x(j), c.grid().y(i));
+        match k {
+            0 => assert!(y <= 1.0 && (1.2..=2.8).contains(&x)),
+            1 => assert!(x <= 1.2),
+            3 => assert!(x >= 2.8),
+            _ => panic!("nothing north of the bed faces it: {x} {y}"),
+        }
+    }
+    assert!(m.count_orientation(0) > 0);
+}
+
+#[test]
+fn reachable_needs_a_human_holder_and_bounds_the_gap() {
+    let s = bedroom();
+    let c = ctx(&s);
+    assert!(matches!(
+        c.execute(&parse_program("reachable_by_arm(obj2,up)").unwrap()),
+        Err(ExecError::NotHumanHolding { .. })
+    ));
+    assert!(matches!(
+        c.execute(&parse_program("face(obj7)").unwrap()),
+        Err(ExecError::MissingObject { index: 7, count: 3 })
+    ));
+    let m = run(&c, "reachable_by_arm(obj1,up)");
+    for (k, i, _) in m.cells() {
+        let (_, qy) = half_extents([0.5, 0.4], k);
+        let gap = 1.0 - (c.grid().y(i) + qy);
+        assert!((0.15 - 1e-9..=0.60 + 1e-9).contains(&gap), "gap {gap}");
+    }
+    assert!(m.count() > 0);
+}
+
+/// The bedroom's furniture in a room `length` metres long, so rows span
+/// one to several chunks of words.
+fn long_room(length: f64) -> Scene {
+    let text = r#"{"floor":[[0,0],[L,0],[L,3],[0,3]],
+        "objects":[{"category":"door","size":[0.9,0.9],"position":[0.6,0.45],"heading":0},
+                   {"category":"double_bed","size":[1.6,2.0],"position":[M,2.0],"heading":180},
+                   {"category":"nightstand","size":[0.5,0.4],"position":[N,2.8],"heading":180}]}"#
+        .replace('L', &length.to_string())
+        .replace('M', &(length - 3.0).to_string())
+        .replace('N', &(length - 1.9).to_string());
+    parse_scene(&text, "long").unwrap()
+}
+
+#[test]
+fn row_runs_agree_with_full_mask_evaluation() {
+    // 80 cells (two words a row), 150 (three), 300 (two chunks, the
+    // second partial) and 520 (three chunks) wide.
+    for s in [bedroom(), long_room(7.5), long_room(15.0), long_room(26.0)] {
+        row_runs_agree_on(&s);
+    }
+}
+
+fn row_runs_agree_on(s: &Scene) {
+    let c = ctx(s);
+    let mut seed = 12345u64;
+    let mut next = move |n: usize| {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (seed >> 33) as usize % n
+    };
+    let mut executor = c.executor();
+    let mut reused = c.executor();
+    for _ in 0..500 {
+        fn random(next: &mut impl FnMut(usize) -> usize, depth: usize) -> Program {
+            if depth == 1 || next(3) == 0 {
+                let kind = ConstraintKind::ALL[next(4)];
+                let reference = if kind == ConstraintKind::ReachableByArm {
+                    Reference::Object(1)
+                } else if next(2) == 0 {
+                    Reference::Wall(next(4))
+                } else {
+                    Reference::Object(next(3))
+                };
+                let direction = if kind.takes_side() {
+                    Direction::SIDES[next(4)]
+                } else {
+                    Direction::Null
+                };
+                return Program::leaf(kind, reference, direction);
+            }
+            let (a, b) = (random(next, depth - 1), random(next, depth - 1));
+            if next(2) == 0 {
+                Program::and(a, b)
+            } else {
+                Program::or(a, b)
+            }
+        }
+        let p = random(&mut next, 4);
+        let mut expect = c.run_by_masks(&p);
+        expect.and_assign(c.validity());
+        assert_eq!(executor.run(&p), expect, "{p}");
+        // The reused mask, cleared only where the previous program wrote.
+        assert_eq!(reused.run_reused(&p), &expect, "{p}");
+        let mut dirty = expect.clone();
+        dirty.fill_orientation(next(4));
+        executor.run_into(&p, &mut dirty);
+        assert_eq!(dirty, expect, "{p}");
+    }
+}
+
+#[test]
+fn and_or_are_set_operations() {
+    let s = bedroom();
+    let c = ctx(&s);
+    let a = run(&c, "attach(wall0,up)");
+    let b = run(&c, "align(wall1)");
+    let and = run(&c, "and(attach(wall0,up),align(wall1))");
+    let or = run(&c, "or(attach(wall0,up),align(wall1))");
+    let mut expect_and = a.clone();
+    expect_and.and_assign(&b);
+    let mut expect_or = a.clone();
+    expect_or.or_assign(&b);
+    assert_eq!(and, expect_and);
+    assert_eq!(or, expect_or);
+    assert!(and.count() < a.count() && or.count() > b.count());
+}
+
+/// Validity as `docs/dsl.md` states it, one cell at a time.
+fn validity_by_cells(c: &ExecContext, vertices: &[[f64; 2]], config: ValidityConfig) -> Mask {
+    let mut valid = c.empty_mask();
+    let t = config.overlap_tolerance;
+    for k in 0..4 {
+        let (qx, qy) = c.half[k];
+        let (hx, hy) = (qx - config.floor_tolerance, qy - config.floor_tolerance);
+        for (i, &yc) in c.ys.iter().enumerate() {
+            for (j, &xc) in c.xs.iter().enumerate() {
+                let corners = [(xc - hx, yc - hy), (xc + hx, yc - hy)]
+                    .into_iter()
+                    .chain([(xc - hx, yc + hy), (xc + hx, yc + hy)]);
+                let mut ok = corners
+                    .clone()
+                    .all(|(px, py)| placer_scene::point_in_polygon(vertices, px, py));
+                ok &= !vertices
+                    .iter()
+                    .any(|&[vx, vy]| xc - hx < vx && vx < xc + hx && yc - hy < vy && vy < yc + hy);
+                ok &= !c.objects.iter().any(|o| {
+                    let b = o.bbox;
+                    (xc + qx).min(b.x1) - (xc - qx).max(b.x0) > t
+                        && (yc + qy).min(b.y1) - (yc - qy).max(b.y0) > t
+                });
+                valid.set(k, i, j, ok);
+            }
+        }
+    }
+    valid
+}
+
+fn scene_with_floor(floor: &str, objects: &str) -> Scene {
+    parse_scene(
+        &format!(r#"{{"floor":{floor},"objects":{objects}}}"#),
+        "test",
+    )
+    .unwrap()
+}
+
+#[test]
+fn validity_by_spans_agrees_with_cell_by_cell() {
+    let furniture = r#"[{"category":"double_bed","size":[1.6,2.0],"position":[2.0,2.0],"heading":180},
+        {"category":"nightstand","size":[0.5,0.4],"position":[3.1,2.8],"heading":97},
+        {"category":"door","size":[0.9,0.9],"position":[0.6,0.45],"heading":0}]"#;
+    let scenes = [
+        bedroom(),
+        long_room(15.0),
+        long_room(26.0),
+        // L-shaped, clockwise (reversed on load), vertices off the grid lines.
+        scene_with_floor(
+            "[[0,0],[0,3.013],[2.21,3.013],[2.21,1.5],[4.07,1.5],[4.07,0]]",
+            furniture,
+        ),
+        // Oblique edges, so crossings fall between cell centres.
+        scene_with_floor("[[0,0],[4,0.7],[4.6,3.1],[1.3,3.4],[-0.4,1.9]]", furniture),
+        // A vertex pointing into the room.
+        scene_with_floor("[[0,0],[4,0],[4,3],[2.03,1.52],[0,3]]", furniture),
+    ];
+    let configs = [
+        ValidityConfig::default(),
+        ValidityConfig {
+            overlap_tolerance: 0.0,
+            floor_tolerance: 0.0,
+        },
+        ValidityConfig {
+            overlap_tolerance: 0.15,
+            floor_tolerance: 0.3,
+        },
+        ValidityConfig {
+            overlap_tolerance: -0.01,
+            floor_tolerance: 0.01,
+        },
+    ];
+    // The smallest query makes 2 * qx close to the tolerance and hx < 0.
+    let sizes = [
+        [0.5, 0.4],
+        [0.04, 0.02],
+        [0.019, 0.021],
+        [1.2, 0.3],
+        [9.0, 9.0],
+    ];
+    for s in &scenes {
+        for config in configs {
+            for size in sizes {
+                let c =
+                    ExecContext::new(s, &CategoryTable::embedded(), size, 0.05, config).unwrap();
+                let expect = validity_by_cells(&c, s.floor().vertices(), config);
+                assert_eq!(c.validity(), &expect, "{size:?} {config:?}");
+            }
+        }
+    }
+}
+
+#[test]
+fn validity_by_spans_agrees_on_exact_ties() {
+    // Binary fractions throughout, so corners, vertices and object faces
+    // meet exactly: every `<` against `<=` choice is exercised.
+    let objects = r#"[{"category":"stool","size":[0.5,0.75],"position":[2.625,0.875],"heading":0},
+        {"category":"stool","size":[0.25,0.5],"position":[0.5,2.25],"heading":90}]"#;
+    let scenes = [
+        scene_with_floor(
+            "[[0,0],[4,0],[4,1.625],[1.625,1.625],[1.625,3],[0,3]]",
+            objects,
+        ),
+        // The vertices (2, 1.5) and (1.5, 1.5) point into the room: a
+        // footprint whose edge runs through one can have every corner inside.
+        scene_with_floor("[[0,0],[4,0],[4,3],[2,1.5],[0,3]]", objects),
+        scene_with_floor("[[0,0],[4,0],[4,3],[0,3],[0,2],[1.5,1.5],[0,1]]", objects),
+    ];
+    for s in &scenes {
+        for t in [0.0, 0.125, 0.25] {
+            let config = ValidityConfig {
+                overlap_tolerance: t,
+                floor_tolerance: t,
+            };
+            for size in [[0.5, 0.5], [0.5, 0.25], [0.75, 0.25], [0.25, 1.0]] {
+                for r in [0.25, 0.125] {
+                    let c =
+                        ExecContext::new(s, &CategoryTable::embedded(), size, r, config).unwrap();
+                    let expect = validity_by_cells(&c, s.floor().vertices(), config);
+                    assert_eq!(c.validity(), &expect, "{size:?} {config:?} {r}");
+                }
+            }
+        }
+    }
+}
+
+/// Per scene: id, scene, query size; per program: its scene's id and itself.
+type BenchSet = (Vec<(String, Scene, [f64; 2])>, Vec<(String, Program)>);
+
+/// The benchmark set, where the repository has it.
+fn bench_set() -> Option<BenchSet> {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/bench");
+    let scenes = std::fs::read_to_string(dir.join("scenes.jsonl")).ok()?;
+    let programs = std::fs::read_to_string(dir.join("programs.jsonl")).ok()?;
+    let scenes = scenes
+        .lines()
+        .map(|l| {
+            let v: serde_json::Value = serde_json::from_str(l).unwrap();
+            let id = v["id"].as_str().unwrap().to_string();
+            let size = [
+                v["size"][0].as_f64().unwrap(),
+                v["size"][1].as_f64().unwrap(),
+            ];
+            let scene = placer_scene::scene_from_value(v["scene"].clone(), &id).unwrap();
+            (id, scene, size)
+        })
+        .collect();
+    let programs = programs
+        .lines()
+        .map(|l| {
+            let v: serde_json::Value = serde_json::from_str(l).unwrap();
+            let p = parse_program(v["program"].as_str().unwrap()).unwrap();
+            (v["scene"].as_str().unwrap().to_string(), p)
+        })
+        .collect();
+    Some((scenes, programs))
+}
+
+#[test]
+fn bench_set_agrees_with_plain_evaluation_across_threads() {
+    fn shared<T: Send + Sync + Clone>(_: &T) {}
+    let Some((scenes, programs)) = bench_set() else {
+        return;
+    };
+    for (id, scene, size) in &scenes {
+        let config = ValidityConfig::default();
+        let c = ExecContext::new(scene, &CategoryTable::embedded(), *size, 0.05, config).unwrap();
+        shared(&c);
+        assert_eq!(
+            c.validity(),
+            &validity_by_cells(&c, scene.floor().vertices(), config),
+            "{id}"
+        );
+        let mine: Vec<&Program> = programs
+            .iter()
+            .filter(|(s, _)| s == id)
+            .map(|(_, p)| p)
+            .collect();
+        let expect: Vec<Mask> = mine
+            .iter()
+            .map(|p| {
+                c.check(p).unwrap();
+                let mut m = c.run_by_masks(p);
+                m.and_assign(c.validity());
+                m
+            })
+            .collect();
+        // Two threads fill the leaf tables of one context at once, in
+        // opposite orders.
+        std::thread::scope(|scope| {
+            for reverse in [false, true] {
+                let (c, mine, expect) = (&c, &mine, &expect);
+                scope.spawn(move || {
+                    let mut executor = c.executor();
+                    let mut order: Vec<usize> = (0..mine.len()).collect();
+                    if reverse {
+                        order.reverse();
+                    }
+                    for n in order {
+                        assert_eq!(executor.run_reused(mine[n]), &expect[n], "{}", mine[n]);
+                    }
+                });
+            }
+        });
+    }
+}

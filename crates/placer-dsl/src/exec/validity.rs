@@ -1,0 +1,263 @@
+//! The validity mask of `docs/dsl.md`: the query's footprint inside the
+//! floor and clear of every object.
+//!
+//! Cell centres grow with the column (and row) index, and so does every
+//! corner coordinate `xc ± h` computed from them (IEEE rounding is
+//! monotonic). A test of the form `corner < c` therefore holds on a prefix
+//! of the columns, whose end is estimated from the grid formula and then
+//! moved until the very comparisons the cell-by-cell test makes agree, so
+//! the result is bit-identical to testing each cell. That turns the crossing
+//! test into one prefix per crossing and the floor-vertex test into one
+//! rectangle per vertex. The object test (`min - max > t`) has no such order
+//! where the query is narrower than the object, so it is evaluated per
+//! column and per row and cleared word by word on the rows it flags; only
+//! the columns (rows) where it can hold are visited, bounded by two tests
+//! that do have an order (see `overlap_range`).
+
+use super::{ExecContext, ValidityConfig};
+use crate::mask::Mask;
+
+impl ExecContext {
+    pub(super) fn compute_validity(&self, vertices: &[[f64; 2]], config: ValidityConfig) -> Mask {
+        let (w, h) = (self.grid.width, self.grid.height);
+        let wpr = w.div_ceil(64);
+        let mut valid = self.empty_mask();
+        let mut plane = vec![0u64; h * wpr];
+        let mut done = [false; 4];
+        // The plane depends on the orientation only through the half-extents,
+        // which orientations k and k + 2 share.
+        for k in 0..4 {
+            if done[k] {
+                continue;
+            }
+            self.validity_plane(self.half[k], vertices, config, &mut plane);
+            for (kk, filled) in done.iter_mut().enumerate().skip(k) {
+                if self.half[kk] == self.half[k] {
+                    valid.rows_mut(kk, 0, h).copy_from_slice(&plane);
+                    *filled = true;
+                }
+            }
+        }
+        valid
+    }
+
+    /// One orientation's validity, as rows of words, for query half-extents
+    /// `(qx, qy)`.
+    fn validity_plane(
+        &self,
+        (qx, qy): (f64, f64),
+        vertices: &[[f64; 2]],
+        config: ValidityConfig,
+        plane: &mut [u64],
+    ) {
+        let wpr = self.grid.width.div_ceil(64);
+        let n = vertices.len();
+        let hx = qx - config.floor_tolerance;
+        let hy = qy - config.floor_tolerance;
+        let (xmin, ymin, r) = (self.grid.xmin, self.grid.ymin, self.grid.resolution);
+        let left: Vec<f64> = self.xs.iter().map(|&xc| xc - hx).collect();
+        let right: Vec<f64> = self.xs.iter().map(|&xc| xc + hx).collect();
+        let bottom: Vec<f64> = self.ys.iter().map(|&yc| yc - hy).collect();
+        let top: Vec<f64> = self.ys.iter().map(|&yc| yc + hy).collect();
+        let left = Axis::new(&left, xmin - hx, r);
+        let right = Axis::new(&right, xmin + hx, r);
+        let bottom = Axis::new(&bottom, ymin - hy, r);
+        let top = Axis::new(&top, ymin + hy, r);
+
+        // 1. Each corner passes the crossing test: an odd number of
+        // crossings `c` of its row with `px < c`. Per crossing the columns
+        // with `px < c` are a prefix, so the parity is the XOR of prefixes.
+        // Consecutive rows often cross the floor at the same abscissae
+        // (always, between two vertices, when the active edges are
+        // axis-aligned), so each corner row keeps its last crossings and
+        // pattern and recomputes only when they change.
+        let mut corner_rows = [CornerRow::new(n, wpr), CornerRow::new(n, wpr)];
+        for (i, row) in plane.chunks_exact_mut(wpr).enumerate() {
+            let [lower, upper] = &mut corner_rows;
+            lower.update(bottom.at[i], vertices, &left, &right);
+            upper.update(top.at[i], vertices, &left, &right);
+            for ((r, a), b) in row.iter_mut().zip(&lower.pattern).zip(&upper.pattern) {
+                *r = a & b;
+            }
+        }
+
+        // 2. No floor vertex strictly inside the shrunk footprint: the
+        // columns with `xc - hx < vx` are a prefix, those with `vx < xc + hx`
+        // a suffix, likewise for rows.
+        for &[vx, vy] in vertices {
+            let (j0, j1) = (right.at_most(vx), left.below(vx));
+            let (i0, i1) = (top.at_most(vy), bottom.below(vy));
+            if j0 < j1 {
+                for row in plane.chunks_exact_mut(wpr).take(i1).skip(i0) {
+                    clear_columns(row, j0, j1);
+                }
+            }
+        }
+
+        // 3. No penetration deeper than t into any object, on both axes.
+        let t = config.overlap_tolerance;
+        let mut cols = vec![0u64; wpr];
+        let x_axis = Axis::new(&self.xs, xmin, r);
+        let y_axis = Axis::new(&self.ys, ymin, r);
+        for o in &self.objects {
+            let b = o.bbox;
+            let (j0, j1) = x_axis.overlap_range(qx, b.x0, b.x1, t);
+            cols.fill(0);
+            let mut any = false;
+            for (j, &xc) in self.xs.iter().enumerate().take(j1).skip(j0) {
+                if (xc + qx).min(b.x1) - (xc - qx).max(b.x0) > t {
+                    cols[j / 64] |= 1 << (j % 64);
+                    any = true;
+                }
+            }
+            if !any {
+                continue;
+            }
+            let (i0, i1) = y_axis.overlap_range(qy, b.y0, b.y1, t);
+            for (row, &yc) in plane.chunks_exact_mut(wpr).zip(&self.ys).take(i1).skip(i0) {
+                if (yc + qy).min(b.y1) - (yc - qy).max(b.y0) > t {
+                    row.iter_mut().zip(&cols).for_each(|(r, c)| *r &= !c);
+                }
+            }
+        }
+    }
+}
+
+/// The crossing test at one corner height `py`, for the left and the right
+/// corner of every column.
+struct CornerRow {
+    /// Where the floor's edges cross the row last updated, in edge order.
+    crossings: Vec<f64>,
+    next: Vec<f64>,
+    /// Columns whose left and right corners are both inside.
+    pattern: Vec<u64>,
+    scratch: Vec<u64>,
+}
+
+impl CornerRow {
+    fn new(edges: usize, words: usize) -> CornerRow {
+        CornerRow {
+            // No crossings: the pattern's zeros are right for the start.
+            crossings: Vec::with_capacity(edges),
+            next: Vec::with_capacity(edges),
+            pattern: vec![0; words],
+            scratch: vec![0; words],
+        }
+    }
+
+    fn update(&mut self, py: f64, vertices: &[[f64; 2]], left: &Axis, right: &Axis) {
+        let n = vertices.len();
+        self.next.clear();
+        for e in 0..n {
+            let [xi, yi] = vertices[e];
+            let [xj, yj] = vertices[(e + 1) % n];
+            if (yi > py) != (yj > py) {
+                self.next.push((xj - xi) * (py - yi) / (yj - yi) + xi);
+            }
+        }
+        // Equal crossings (`==`, so 0.0 and -0.0 alike) give equal tests.
+        if self.next == self.crossings {
+            return;
+        }
+        std::mem::swap(&mut self.next, &mut self.crossings);
+        self.pattern.fill(u64::MAX);
+        for px in [left, right] {
+            self.scratch.fill(0);
+            for &c in &self.crossings {
+                xor_prefix(&mut self.scratch, px.below(c));
+            }
+            for (p, s) in self.pattern.iter_mut().zip(&self.scratch) {
+                *p &= s;
+            }
+        }
+    }
+}
+
+/// The first index where `holds` is false, for a `holds` that is true on a
+/// prefix of `0..n`, searched from `guess`: any guess gives the same index,
+/// a close one gives it after a step or two.
+fn prefix_end(n: usize, guess: usize, holds: impl Fn(usize) -> bool) -> usize {
+    let mut end = guess.min(n);
+    while end > 0 && !holds(end - 1) {
+        end -= 1;
+    }
+    while end < n && holds(end) {
+        end += 1;
+    }
+    end
+}
+
+/// Values of one axis that lie near `origin + (index + 0.5) * r` and do not
+/// decrease with the index.
+struct Axis<'a> {
+    at: &'a [f64],
+    origin: f64,
+    per_cell: f64,
+}
+
+impl<'a> Axis<'a> {
+    fn new(at: &'a [f64], origin: f64, r: f64) -> Axis<'a> {
+        Axis {
+            at,
+            origin,
+            per_cell: 1.0 / r,
+        }
+    }
+
+    /// An index near the first value above `v`: only a starting point for
+    /// [`prefix_end`], so it may be off by a cell or two.
+    fn guess(&self, v: f64) -> usize {
+        // `as` saturates: NaN and negatives give 0.
+        ((v - self.origin) * self.per_cell + 0.5) as usize
+    }
+
+    /// How many values are `< v`.
+    fn below(&self, v: f64) -> usize {
+        prefix_end(self.at.len(), self.guess(v), |j| self.at[j] < v)
+    }
+
+    /// How many values are `<= v`.
+    fn at_most(&self, v: f64) -> usize {
+        prefix_end(self.at.len(), self.guess(v), |j| self.at[j] <= v)
+    }
+
+    /// The indices outside which the object test
+    /// `min(c + q, x1) - max(c - q, x0) > t` cannot hold (`c` the centre at
+    /// the index). The left side is at most `(c + q) - x0` and the right at
+    /// most `x1 - (c - q)` (a min never exceeds, a max never undercuts, its
+    /// operands, and rounding keeps that order), and those two bounds do
+    /// grow, respectively shrink, with the centre.
+    fn overlap_range(&self, q: f64, x0: f64, x1: f64, t: f64) -> (usize, usize) {
+        let n = self.at.len();
+        let lo = prefix_end(n, self.guess(x0 + t - q), |j| (self.at[j] + q) - x0 <= t);
+        let hi = prefix_end(n, self.guess(x1 - t + q), |j| x1 - (self.at[j] - q) > t);
+        (lo, hi.max(lo))
+    }
+}
+
+/// Flips columns `0..n` of a row of words.
+fn xor_prefix(words: &mut [u64], n: usize) {
+    let full = n / 64;
+    words[..full].iter_mut().for_each(|w| *w ^= u64::MAX);
+    if !n.is_multiple_of(64) {
+        words[full] ^= (1u64 << (n % 64)) - 1;
+    }
+}
+
+/// Clears columns `j0..j1` (exclusive end) of a row of words.
+fn clear_columns(words: &mut [u64], j0: usize, j1: usize) {
+    for (w, word) in words
+        .iter_mut()
+        .enumerate()
+        .take(j1.div_ceil(64))
+        .skip(j0 / 64)
+    {
+        let lo = if w == j0 / 64 { j0 % 64 } else { 0 };
+        let hi = if w == (j1 - 1) / 64 {
+            (j1 - 1) % 64
+        } else {
+            63
+        };
+        *word &= !((u64::MAX >> (63 - hi)) & (u64::MAX << lo));
+    }
+}

@@ -1,0 +1,112 @@
+//! The teacher-forced training loss of the generator.
+
+use burn::prelude::*;
+
+use super::targets::targets;
+use super::{GeneratorConfig, GeneratorLoss, GeneratorModel};
+use crate::batch::*;
+use crate::features::SceneInput;
+use crate::program::*;
+
+impl GeneratorModel {
+    /// Teacher-forced loss `CE(structure) + CE(kind) + CE(pointer) + CE(direction)`.
+    pub fn loss(
+        &self,
+        c: &GeneratorConfig,
+        items: &[(&SceneInput, &ProgramTarget)],
+        device: &Device,
+        want_exact: bool,
+    ) -> crate::error::Result<GeneratorLoss> {
+        let scenes: Vec<&SceneInput> = items.iter().map(|i| i.0).collect();
+        let programs: Vec<&ProgramTarget> = items.iter().map(|i| i.1).collect();
+        for (s, p) in items {
+            s.validate(c.num_categories)?;
+            p.validate(s, c.max_structure_len)?;
+        }
+        let b = items.len();
+        let d = c.d_model;
+        let tg = targets(&programs);
+        let e = self.encode_objects(&scenes, device);
+        // Pair 1.
+        let memory1 = self.pair1_memory(c, &scenes, &e, device);
+        let s1 = tg.s + 1;
+        let pos1 = self
+            .pos1
+            .weight
+            .val()
+            .slice([0..s1, 0..d])
+            .unsqueeze_dim::<3>(0);
+        let h1 = self.dec1.forward(
+            self.struct_in
+                .forward(int_tensor(tg.struct_in.clone(), [b, s1], device))
+                + pos1,
+            &memory1,
+        );
+        let struct_logits = self.struct_head.forward(h1);
+        let l_struct = cross_entropy(struct_logits.clone(), &tg.struct_tgt, &tg.struct_w);
+        // Pair 2.
+        let (mem2, x2, bias2) = self.pair2(
+            c,
+            &scenes,
+            &e,
+            tg.struct_ids.clone(),
+            &tg.struct_pad,
+            tg.s,
+            device,
+        );
+        let lf = tg.lf;
+        let mut prev_kind = vec![NUM_KINDS as i64; b * lf];
+        let mut prev_dir = vec![NUM_DIRECTIONS as i64; b * lf];
+        let mut prev_ref = vec![0usize; b * lf];
+        let mut prev_valid = vec![0f32; b * lf];
+        for bi in 0..b {
+            for k in 1..lf {
+                prev_kind[bi * lf + k] = tg.kinds[bi * lf + k - 1] as i64;
+                prev_dir[bi * lf + k] = tg.dirs[bi * lf + k - 1] as i64;
+                prev_ref[bi * lf + k] = tg.refs[bi * lf + k - 1];
+                prev_valid[bi * lf + k] = 1.0;
+            }
+        }
+        let input = self.leaf_inputs(
+            mem2.clone(),
+            x2.clone(),
+            e.t,
+            &tg.leaf_pos,
+            prev_kind,
+            prev_dir,
+            &prev_ref,
+            prev_valid,
+            0,
+            lf,
+        );
+        let memory2 = self.dec2.memory(mem2, Some(bias2));
+        let h = self.dec2.forward(input, &memory2);
+        let kind_logits = self.kind_head.forward(h.clone());
+        let hk = self.with_kind(h, &tg.kinds, device);
+        let ref_logits = self.reference_logits(hk.clone(), x2.clone(), &scenes, &tg.kinds, device);
+        let dir_logits = self.direction_logits(hk, x2, &tg.kinds, &tg.refs, device);
+        let total = l_struct
+            + cross_entropy(kind_logits.clone(), &tg.kinds, &tg.leaf_w)
+            + cross_entropy(ref_logits.clone(), &tg.refs, &tg.leaf_w)
+            + cross_entropy(dir_logits.clone(), &tg.dirs, &tg.leaf_w);
+        let mut exact = 0;
+        if want_exact {
+            let sp = argmax_rows(&to_host(struct_logits)?, STRUCT_VOCAB);
+            let kp = argmax_rows(&to_host(kind_logits)?, NUM_KINDS);
+            let rp = argmax_rows(&to_host(ref_logits)?, e.t);
+            let dp = argmax_rows(&to_host(dir_logits)?, NUM_DIRECTIONS);
+            for bi in 0..b {
+                let s_ok = (0..s1).all(|k| {
+                    tg.struct_w[bi * s1 + k] == 0.0 || sp[bi * s1 + k] == tg.struct_tgt[bi * s1 + k]
+                });
+                let l_ok = (0..lf).all(|k| {
+                    let i = bi * lf + k;
+                    tg.leaf_w[i] == 0.0
+                        || (kp[i] == tg.kinds[i] && rp[i] == tg.refs[i] && dp[i] == tg.dirs[i])
+                });
+                exact += (s_ok && l_ok) as usize;
+            }
+        }
+        Ok(GeneratorLoss { total, exact })
+    }
+}

@@ -1,0 +1,148 @@
+//! Writing files so that a failure never leaves half of one behind: every
+//! output goes to a short temporary sibling first and is renamed into place
+//! only once it is complete. Also the one I/O error type of the project,
+//! which names the path it failed on.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use thiserror::Error;
+
+/// An I/O failure on a named path.
+#[derive(Debug, Error)]
+#[error("{path}: {source}")]
+pub struct PathError {
+    pub path: String,
+    pub source: std::io::Error,
+}
+
+/// `map_err(io_at(path))`: turns an `std::io::Error` into a [`PathError`]
+/// naming `path`.
+pub fn io_at(path: &Path) -> impl FnOnce(std::io::Error) -> PathError + '_ {
+    move |source| PathError {
+        path: path.display().to_string(),
+        source,
+    }
+}
+
+/// The temporary sibling a file is written to before it is renamed over
+/// `path`: the same folder (so the rename is atomic), and a short name that
+/// does not grow with the final one, so a final name near the file system's
+/// limit still has a temporary name that fits.
+pub fn temp_sibling(path: &Path) -> PathBuf {
+    static NEXT: AtomicU64 = AtomicU64::new(0);
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let n = NEXT.fetch_add(1, Ordering::Relaxed);
+    dir.join(format!(".placer-{}-{n}.tmp", std::process::id()))
+}
+
+/// Writes `bytes` to `path` atomically (temporary sibling, flushed, renamed).
+pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), PathError> {
+    write_all_or_nothing(&[(path, bytes)])
+}
+
+/// Writes every `(path, bytes)` or none: all go to temporary siblings first
+/// and are renamed into place only when every one was written, so a failure
+/// leaves no partial output behind and replaces nothing.
+pub fn write_all_or_nothing(files: &[(&Path, &[u8])]) -> Result<(), PathError> {
+    let mut temps: Vec<(PathBuf, &Path)> = Vec::new();
+    let result = (|| {
+        for (path, bytes) in files {
+            if path.file_name().is_none() {
+                return Err(PathError {
+                    path: path.display().to_string(),
+                    source: std::io::Error::other("not a file name"),
+                });
+            }
+            let tmp = temp_sibling(path);
+            let mut f = std::fs::File::create(&tmp).map_err(io_at(path))?;
+            temps.push((tmp, path));
+            f.write_all(bytes).map_err(io_at(path))?;
+            f.sync_all().map_err(io_at(path))?;
+        }
+        for (tmp, path) in &temps {
+            std::fs::rename(tmp, path).map_err(io_at(path))?;
+        }
+        Ok(())
+    })();
+    if result.is_err() {
+        for (tmp, _) in &temps {
+            let _ = std::fs::remove_file(tmp);
+        }
+    }
+    result
+}
+
+/// Replaces folder `to` with a copy of the files in folder `from` (not
+/// recursive): the copy is made beside `to` and renamed over it.
+pub fn replace_dir_with_copy(from: &Path, to: &Path) -> Result<(), PathError> {
+    let tmp = temp_sibling(to);
+    let result = (|| {
+        std::fs::create_dir_all(&tmp).map_err(io_at(&tmp))?;
+        for e in std::fs::read_dir(from).map_err(io_at(from))? {
+            let e = e.map_err(io_at(from))?;
+            std::fs::copy(e.path(), tmp.join(e.file_name())).map_err(io_at(&e.path()))?;
+        }
+        if to.exists() {
+            std::fs::remove_dir_all(to).map_err(io_at(to))?;
+        }
+        std::fs::rename(&tmp, to).map_err(io_at(to))
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_dir_all(&tmp);
+    }
+    result
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scratch(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("placer-files-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    #[test]
+    fn a_failed_write_leaves_nothing_and_replaces_nothing() {
+        let d = scratch("fail");
+        let a = d.join("a.txt");
+        std::fs::write(&a, b"old").unwrap();
+        let missing = d.join("no-such-folder").join("b.txt");
+        let err = write_all_or_nothing(&[(&a, b"new"), (&missing, b"x")]).unwrap_err();
+        assert!(err.to_string().contains("no-such-folder"), "{err}");
+        assert_eq!(std::fs::read(&a).unwrap(), b"old");
+        let left: Vec<_> = std::fs::read_dir(&d).unwrap().collect();
+        assert_eq!(left.len(), 1, "only a.txt remains");
+        write_all_or_nothing(&[(&a, b"new")]).unwrap();
+        assert_eq!(std::fs::read(&a).unwrap(), b"new");
+    }
+
+    #[test]
+    fn a_name_at_the_length_limit_still_gets_a_temporary_name() {
+        let d = scratch("long");
+        let long = d.join("n".repeat(250));
+        write_atomically(&long, b"ok").unwrap();
+        assert_eq!(std::fs::read(&long).unwrap(), b"ok");
+        assert!(temp_sibling(&long).file_name().unwrap().len() < 64);
+    }
+
+    #[test]
+    fn a_folder_is_replaced_by_a_copy() {
+        let d = scratch("dir");
+        let (from, to) = (d.join("from"), d.join("to"));
+        std::fs::create_dir_all(&from).unwrap();
+        std::fs::create_dir_all(&to).unwrap();
+        std::fs::write(from.join("x"), b"1").unwrap();
+        std::fs::write(to.join("stale"), b"0").unwrap();
+        replace_dir_with_copy(&from, &to).unwrap();
+        assert_eq!(std::fs::read(to.join("x")).unwrap(), b"1");
+        assert!(!to.join("stale").exists());
+    }
+}

@@ -1,0 +1,229 @@
+//! Every count and threshold of a bootstrap run, and how they scale with
+//! the size of the run.
+
+use std::path::Path;
+
+use placer_data::{Dataset, ExtractConfig, training_pairs};
+use placer_model::{ClassifierConfig, GeneratorConfig, TrainConfig};
+use serde::{Deserialize, Serialize};
+
+use crate::TrainError;
+use crate::classifier_data::ClassifierDataConfig;
+use crate::encode::Vocabulary;
+use crate::search::SearchConfig;
+
+/// Every count and threshold of a run (saved as `config.json`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BootstrapConfig {
+    pub seed: u64,
+    pub train_fraction: f64,
+    pub extract: ExtractConfigSer,
+    pub generator: GeneratorConfig,
+    /// Epochs of iteration 0 (from scratch), at most.
+    pub generator_epochs: usize,
+    /// Iteration 0 stops after this many epochs without a lower loss on
+    /// the val scenes' naive programs and keeps its best epoch (0: never).
+    /// Small runs need many epochs for enough optimiser steps, and then
+    /// overfit.
+    #[serde(default)]
+    pub generator_patience: usize,
+    /// Epochs of fine-tuning per later iteration.
+    pub finetune_epochs: usize,
+    pub generator_batch: usize,
+    pub learning_rate: f64,
+    pub classifier: ClassifierConfig,
+    pub classifier_epochs: usize,
+    pub classifier_batch: usize,
+    pub classifier_data: ClassifierDataConfig,
+    /// Fraction of training pairs searched per iteration.
+    #[serde(alias = "pairs_per_iteration")]
+    pub searched_fraction: f64,
+    pub search: SearchConfig,
+    /// Metric tolerance of the per-iteration evaluation.
+    pub eval_tolerance: f64,
+    /// Train both models on a random turn or mirror of each scene, drawn
+    /// afresh every epoch (`placer_model::Symmetry`); the generator then
+    /// votes over the eight frames when it predicts. Programs live in their
+    /// references' frames, so this is free data for a run that would
+    /// otherwise see its few scenes many times over (see
+    /// [`BootstrapConfig::scaled_for`]). Absent in older configs: off.
+    #[serde(default)]
+    pub augment: bool,
+}
+
+/// The extraction settings, in a serialisable form.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ExtractConfigSer {
+    pub resolution: f64,
+    pub overlap_tolerance: f64,
+    pub floor_tolerance: f64,
+    pub hit_tolerance: f64,
+    pub major_collision: f64,
+}
+
+impl From<ExtractConfigSer> for ExtractConfig {
+    fn from(e: ExtractConfigSer) -> Self {
+        ExtractConfig {
+            resolution: e.resolution,
+            validity: placer_dsl::ValidityConfig {
+                overlap_tolerance: e.overlap_tolerance,
+                floor_tolerance: e.floor_tolerance,
+            },
+            hit_tolerance: e.hit_tolerance,
+            major_collision: e.major_collision,
+        }
+    }
+}
+
+impl BootstrapConfig {
+    pub fn new(num_categories: usize, seed: u64, train_fraction: f64) -> BootstrapConfig {
+        let d = ExtractConfig::default();
+        BootstrapConfig {
+            seed,
+            train_fraction,
+            extract: ExtractConfigSer {
+                resolution: d.resolution,
+                overlap_tolerance: d.validity.overlap_tolerance,
+                floor_tolerance: d.validity.floor_tolerance,
+                hit_tolerance: d.hit_tolerance,
+                major_collision: d.major_collision,
+            },
+            generator: GeneratorConfig::new(num_categories),
+            generator_epochs: 8,
+            generator_patience: 3,
+            finetune_epochs: 2,
+            generator_batch: 64,
+            learning_rate: 1e-3,
+            classifier: ClassifierConfig::new(num_categories),
+            classifier_epochs: 4,
+            classifier_batch: 128,
+            classifier_data: ClassifierDataConfig::default(),
+            searched_fraction: SEARCHED_FRACTION,
+            search: SearchConfig::default(),
+            eval_tolerance: 0.10,
+            augment: false,
+        }
+    }
+}
+
+/// Optimiser steps the generator gets at least in iteration 0 and in each
+/// fine-tune, and the fewest epochs. A small run (the 5 % data-sparsity
+/// run: 874 pairs, 14 steps an epoch) needs many epochs to see as many
+/// steps as the embedded sample (2,268 pairs) in 8 + 2 epochs; a large one
+/// (full world-v1, 273 steps an epoch) already has them in 5 + 1, and
+/// fewer epochs keep its eight iterations short.
+pub const MIN_STEPS: (usize, usize) = (288, 72);
+pub const MIN_EPOCHS: (usize, usize) = (5, 1);
+/// Pairs searched per iteration: this fraction of them, but at least
+/// [`MIN_SEARCHED_PAIRS`] (all of a smaller run).
+pub const SEARCHED_FRACTION: f64 = 0.25;
+pub const MIN_SEARCHED_PAIRS: usize = 500;
+/// Positive classifier samples drawn at least, over all scenes. Each
+/// sample is a fresh random subset of a scene with a random query, so a
+/// run with few scenes draws more per scene instead of training its
+/// classifier on a handful of batches.
+pub const MIN_CLASSIFIER_POSITIVES: usize = 4_000;
+
+impl BootstrapConfig {
+    /// Epochs, searched fraction and classifier samples for a run of
+    /// `pairs` training pairs from `scenes` scenes.
+    pub fn scaled_for(mut self, pairs: usize, scenes: usize) -> BootstrapConfig {
+        let steps_per_epoch = pairs.div_ceil(self.generator_batch).max(1);
+        let epochs = |steps: usize, least: usize| steps.div_ceil(steps_per_epoch).max(least);
+        self.generator_epochs = epochs(MIN_STEPS.0, MIN_EPOCHS.0);
+        self.finetune_epochs = epochs(MIN_STEPS.1, MIN_EPOCHS.1);
+        let least = MIN_SEARCHED_PAIRS.min(pairs);
+        self.searched_fraction = if ((pairs as f64 * SEARCHED_FRACTION).ceil() as usize) < least {
+            least as f64 / pairs as f64
+        } else {
+            SEARCHED_FRACTION
+        };
+        // A run that must pass over its pairs more than the fewest epochs to
+        // get its steps trains on symmetries: they help the small runs on
+        // world-v1 val and not the full one (README, "Symmetries").
+        self.augment = steps_per_epoch * MIN_EPOCHS.0 < MIN_STEPS.0;
+        let per_scene = MIN_CLASSIFIER_POSITIVES.div_ceil(scenes.max(1));
+        self.classifier_data.samples_per_scene =
+            self.classifier_data.samples_per_scene.max(per_scene);
+        self
+    }
+}
+
+impl BootstrapConfig {
+    /// The settings of a run on `dataset`: read from `file` (the format of
+    /// a run's `config.json`) when given, else the defaults scaled for the
+    /// run's pairs and scenes; `seed` and `train_fraction` are the caller's
+    /// either way.
+    pub fn for_run(
+        dataset: &Dataset,
+        seed: u64,
+        train_fraction: f64,
+        file: Option<&Path>,
+    ) -> Result<BootstrapConfig, TrainError> {
+        let mut config: BootstrapConfig = match file {
+            Some(path) => {
+                let text = std::fs::read_to_string(path).map_err(placer_scene::io_at(path))?;
+                serde_json::from_str(&text).map_err(|e| {
+                    TrainError::Config(format!("{}: not a bootstrap config: {e}", path.display()))
+                })?
+            }
+            None => {
+                let vocab = Vocabulary::new(dataset.categories.clone());
+                let pairs = training_pairs(&dataset.train, train_fraction, seed);
+                let scenes: std::collections::BTreeSet<usize> =
+                    pairs.iter().map(|p| p.scene).collect();
+                BootstrapConfig::new(vocab.num_categories(), seed, train_fraction)
+                    .scaled_for(pairs.len(), scenes.len())
+            }
+        };
+        config.seed = seed;
+        config.train_fraction = train_fraction;
+        Ok(config)
+    }
+}
+
+/// The model crate's training settings for `epochs` epochs of `batch`.
+pub(super) fn train_config(config: &BootstrapConfig, epochs: usize, batch: usize) -> TrainConfig {
+    TrainConfig::new()
+        .with_epochs(epochs)
+        .with_batch_size(batch)
+        .with_learning_rate(config.learning_rate)
+        .with_seed(config.seed)
+        .with_augment(config.augment)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn epochs_and_search_scale_with_the_run() {
+        let full = BootstrapConfig::new(30, 0, 1.0).scaled_for(17_478, 3_100);
+        assert_eq!(
+            (
+                full.generator_epochs,
+                full.finetune_epochs,
+                full.searched_fraction
+            ),
+            (5, 1, 0.25)
+        );
+        assert_eq!(full.classifier_data.samples_per_scene, 4);
+        assert!(!full.augment);
+        let embedded = BootstrapConfig::new(30, 0, 1.0).scaled_for(2_268, 400);
+        assert_eq!(
+            (
+                embedded.generator_epochs,
+                embedded.finetune_epochs,
+                embedded.searched_fraction
+            ),
+            (8, 2, 0.25)
+        );
+        assert_eq!(embedded.classifier_data.samples_per_scene, 10);
+        assert!(embedded.augment);
+        let sparse = BootstrapConfig::new(30, 0, 0.05).scaled_for(874, 155);
+        assert_eq!((sparse.generator_epochs, sparse.finetune_epochs), (21, 6));
+        assert!((sparse.searched_fraction * 874.0 - 500.0).abs() < 1e-9);
+        assert_eq!(sparse.classifier_data.samples_per_scene, 26);
+        assert!(sparse.augment);
+    }
+}

@@ -1,0 +1,312 @@
+//! The self-training loop (paper §6): iteration 0 trains the generator on
+//! naive programs (and the classifier once, [`zero`]); each later iteration
+//! proposes candidates for a fraction of the training pairs, keeps what the
+//! classifier accepts, combines per orientation, and fine-tunes the
+//! generator on the new programs from where it stopped ([`iteration`]).
+//!
+//! The run folder is a [`ModelDir`]. Everything is written atomically, so a
+//! run killed at any point resumes from the last finished iteration and
+//! ends as an uninterrupted run with the same seed would.
+
+mod config;
+mod iteration;
+mod report;
+mod zero;
+
+pub use config::{
+    BootstrapConfig, ExtractConfigSer, MIN_CLASSIFIER_POSITIVES, MIN_EPOCHS, MIN_SEARCHED_PAIRS,
+    MIN_STEPS, SEARCHED_FRACTION,
+};
+pub use report::{
+    IterationRecord, Progress, Seconds, epoch_line, progress_bar, record_line, records_table,
+};
+
+use std::path::Path;
+
+use placer_data::{
+    Dataset, EvalPair, ExtractConfig, LooReport, PredictTask, Scores, TrainingPair, evaluate,
+    has_major_collision, leave_one_out, training_pairs,
+};
+use placer_dsl::{ExecContext, Program, parse_program};
+use placer_model::{Classifier, Generator, ProgramTarget, SceneInput};
+use placer_scene::replace_dir_with_copy;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::encode::{Vocabulary, program_target, scene_input};
+use crate::layout::ModelDir;
+use crate::predictor::ModelPredictor;
+use crate::{TrainError, write_json_atomic};
+
+/// What the loop evaluates on after every iteration.
+pub struct EvalSets<'a> {
+    pub pairs: &'a [EvalPair],
+    /// Real rooms for leave-one-out, when given.
+    pub real: Option<&'a [placer_scene::Scene]>,
+}
+
+/// `state.json`: where a run stands after its last finished iteration.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+struct State {
+    format: String,
+    iteration: usize,
+    /// Epochs the generator has been trained for in total.
+    generator_epochs: usize,
+    programs: Vec<Option<String>>,
+    records: Vec<IterationRecord>,
+}
+
+const STATE_FORMAT: &str = "placer-bootstrap/1";
+
+/// What every phase of a run reads: its settings, data and folder.
+struct Run<'a> {
+    config: &'a BootstrapConfig,
+    dataset: &'a Dataset,
+    vocab: Vocabulary,
+    pairs: Vec<TrainingPair>,
+    /// Each pair's executor context; `None` for pairs of scenes with a
+    /// major collision (or a grid too large), which are never searched.
+    contexts: Vec<Option<ExecContext>>,
+    dir: ModelDir,
+}
+
+/// Runs (or resumes) `iterations` self-training iterations into `out`.
+pub fn bootstrap(
+    config: &BootstrapConfig,
+    dataset: &Dataset,
+    sets: &EvalSets,
+    out: &Path,
+    iterations: usize,
+    resume: bool,
+    progress: Progress,
+) -> Result<Vec<IterationRecord>, TrainError> {
+    std::fs::create_dir_all(out).map_err(placer_scene::io_at(out))?;
+    let run = Run::new(config, dataset, ModelDir::new(out))?;
+    progress(&format!(
+        "{} training pairs from {} scenes",
+        run.pairs.len(),
+        dataset.train.len()
+    ));
+    let dir = &run.dir;
+    let mut state = if resume && dir.state().exists() {
+        let state = run.resumed_state()?;
+        progress(&format!("resuming after iteration {}", state.iteration));
+        state
+    } else {
+        write_json_atomic(&dir.config(), config)?;
+        dir.write_categories(&dataset.categories)?;
+        if !resume {
+            // A fresh run must not pick up checkpoints of an earlier one.
+            for d in [dir.work_generator(), dir.classifier(), dir.generator()] {
+                let _ = std::fs::remove_dir_all(d);
+            }
+        }
+        let (programs, record) = zero::iteration_zero(&run, sets, progress)?;
+        let mut state = State {
+            format: STATE_FORMAT.to_string(),
+            iteration: 0,
+            generator_epochs: config.generator_epochs,
+            programs: Vec::new(),
+            records: Vec::new(),
+        };
+        run.finish_iteration(&mut state, &programs, record)?;
+        state
+    };
+    let classifier = Classifier::load(dir.classifier())?;
+    let mut programs: Vec<Option<Program>> = state
+        .programs
+        .iter()
+        .map(|p| {
+            p.as_ref()
+                .map(|t| parse_program(t).expect("state holds printed programs"))
+        })
+        .collect();
+    for i in state.iteration + 1..=iterations {
+        // Start from the generator as of the last finished iteration.
+        replace_dir_with_copy(&dir.generator(), &dir.work_generator())?;
+        state.generator_epochs += config.finetune_epochs;
+        let record = iteration::run_iteration(
+            &run,
+            &classifier,
+            &mut programs,
+            iteration::Step {
+                iteration: i,
+                iterations,
+                generator_epochs: state.generator_epochs,
+            },
+            sets,
+            progress,
+        )?;
+        progress(&format!(
+            "{} {}",
+            progress_bar(i, iterations),
+            record_line(&record)
+        ));
+        state.iteration = i;
+        run.finish_iteration(&mut state, &programs, record)?;
+    }
+    Ok(state.records)
+}
+
+impl<'a> Run<'a> {
+    fn new(
+        config: &'a BootstrapConfig,
+        dataset: &'a Dataset,
+        dir: ModelDir,
+    ) -> Result<Run<'a>, TrainError> {
+        let vocab = Vocabulary::new(dataset.categories.clone());
+        if config.generator.num_categories != vocab.num_categories() {
+            return Err(TrainError::Config(format!(
+                "generator has {} categories, the table needs {}",
+                config.generator.num_categories,
+                vocab.num_categories()
+            )));
+        }
+        let extract: ExtractConfig = config.extract.into();
+        let pairs = training_pairs(&dataset.train, config.train_fraction, config.seed);
+        let collided: Vec<bool> = dataset
+            .train
+            .iter()
+            .map(|s| has_major_collision(s, extract.major_collision))
+            .collect();
+        let contexts: Vec<Option<ExecContext>> = pairs
+            .par_iter()
+            .map(|p| {
+                (!collided[p.scene])
+                    .then(|| {
+                        ExecContext::new(
+                            &p.partial,
+                            &dataset.categories,
+                            p.query.size,
+                            extract.resolution,
+                            extract.validity,
+                        )
+                        .ok()
+                    })
+                    .flatten()
+            })
+            .collect();
+        Ok(Run {
+            config,
+            dataset,
+            vocab,
+            pairs,
+            contexts,
+            dir,
+        })
+    }
+
+    /// The saved state of an interrupted run, checked against this one.
+    fn resumed_state(&self) -> Result<State, TrainError> {
+        let saved: BootstrapConfig = read_json(&self.dir.config())?;
+        if &saved != self.config {
+            return Err(TrainError::Config(format!(
+                "{}: this run was started with other settings (seed, data fraction or counts); resume with the same ones",
+                self.dir.config().display()
+            )));
+        }
+        let state: State = read_json(&self.dir.state())?;
+        if state.format != STATE_FORMAT || state.programs.len() != self.pairs.len() {
+            return Err(TrainError::Config(format!(
+                "{}: does not match this dataset",
+                self.dir.state().display()
+            )));
+        }
+        Ok(state)
+    }
+
+    /// Makes the trained generator the run's, then records the iteration:
+    /// after this a killed run resumes from here.
+    fn finish_iteration(
+        &self,
+        state: &mut State,
+        programs: &[Option<Program>],
+        record: IterationRecord,
+    ) -> Result<(), TrainError> {
+        replace_dir_with_copy(&self.dir.work_generator(), &self.dir.generator())?;
+        state.programs = programs
+            .iter()
+            .map(|p| p.as_ref().map(|p| p.to_string()))
+            .collect();
+        state.records.push(record);
+        write_json_atomic(&self.dir.state(), state)?;
+        report::write_metrics(&self.dir, &state.records)
+    }
+
+    /// Pair `i`'s context (only pairs with one are ever chosen).
+    fn context(&self, i: usize) -> &ExecContext {
+        self.contexts[i]
+            .as_ref()
+            .expect("chosen pairs have contexts")
+    }
+
+    /// The prediction task of pair `i`.
+    fn task(&self, i: usize) -> PredictTask<'_> {
+        let p = &self.pairs[i];
+        PredictTask {
+            scene: &p.partial,
+            query: &p.query,
+            ctx: self.context(i),
+            categories: &self.dataset.categories,
+            original: p.original,
+        }
+    }
+
+    /// The generator's training items: every pair that has a program.
+    fn generator_data(&self, programs: &[Option<Program>]) -> Vec<(SceneInput, ProgramTarget)> {
+        self.pairs
+            .iter()
+            .zip(programs)
+            .filter_map(|(p, prog)| {
+                prog.as_ref().map(|prog| {
+                    (
+                        scene_input(&p.partial, &self.vocab, &p.query, None),
+                        program_target(prog, &p.partial),
+                    )
+                })
+            })
+            .collect()
+    }
+
+    fn evaluate(
+        &self,
+        generator: &Generator,
+        sets: &EvalSets,
+    ) -> Result<(Scores, Option<LooReport>), TrainError> {
+        let predictor = ModelPredictor::new(generator, &self.vocab);
+        let extract: ExtractConfig = self.config.extract.into();
+        let table = evaluate(
+            sets.pairs,
+            &predictor,
+            &self.dataset.categories,
+            &extract,
+            self.config.eval_tolerance,
+        )?;
+        let loo = match sets.real {
+            Some(real) => Some(leave_one_out(
+                real,
+                &predictor,
+                &self.dataset.categories,
+                &extract,
+                self.config.eval_tolerance,
+            )?),
+            None => None,
+        };
+        Ok((table.all().scores, loo))
+    }
+
+    fn mean_cells(&self, programs: &[Option<Program>]) -> f64 {
+        let cells: Vec<usize> = self
+            .contexts
+            .par_iter()
+            .zip(programs)
+            .filter_map(|(c, p)| Some(c.as_ref()?.executor().run(p.as_ref()?).count()))
+            .collect();
+        cells.iter().sum::<usize>() as f64 / cells.len().max(1) as f64
+    }
+}
+
+fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, TrainError> {
+    let text = std::fs::read_to_string(path).map_err(placer_scene::io_at(path))?;
+    serde_json::from_str(&text).map_err(|e| TrainError::Config(format!("{}: {e}", path.display())))
+}

@@ -1,0 +1,194 @@
+//! Iteration 0: naive programs for every pair, the classifier (trained
+//! once, on the run's train scenes, judged on val scenes) and the generator
+//! trained from scratch on the naive programs, with early stopping.
+
+use std::time::Instant;
+
+use placer_data::{ExtractConfig, naive_program, training_pairs};
+use placer_dsl::{ExecContext, Program};
+use placer_model::{
+    Classifier, EpochReport, ProgramTarget, SceneInput, train_classifier, train_generator,
+};
+use rayon::prelude::*;
+
+use super::config::train_config;
+use super::report::{IterationRecord, Progress, Seconds, epoch_line, record_line};
+use super::{EvalSets, Run};
+use crate::TrainError;
+use crate::classifier_data::{ClassifierDataConfig, classifier_samples, roc_auc};
+use crate::encode::{program_target, scene_input};
+use crate::search::SearchCounts;
+
+/// Runs iteration 0; returns every pair's naive program and the record.
+/// The trained generator is left in `run.dir.work_generator()`, the
+/// classifier in `run.dir.classifier()`.
+pub(super) fn iteration_zero(
+    run: &Run,
+    sets: &EvalSets,
+    progress: Progress,
+) -> Result<(Vec<Option<Program>>, IterationRecord), TrainError> {
+    let config = run.config;
+    let start = Instant::now();
+    let extract: ExtractConfig = config.extract.into();
+    let programs: Vec<Option<Program>> = run
+        .pairs
+        .par_iter()
+        .zip(&run.contexts)
+        .map(|(p, ctx)| {
+            Some(naive_program(ctx.as_ref()?, &p.partial, p.original, &extract)?.program)
+        })
+        .collect();
+    progress(&format!(
+        "naive extraction: {} of {} pairs have a program",
+        programs.iter().filter(|p| p.is_some()).count(),
+        programs.len()
+    ));
+    let (accuracy, auc) = train_the_classifier(run, progress)?;
+    let t = Instant::now();
+    let data = run.generator_data(&programs);
+    let val_data = generator_val_data(run);
+    // With --resume this training continues from its last finished epoch.
+    let work = run.dir.work_generator();
+    std::fs::create_dir_all(&work).map_err(placer_scene::io_at(&work))?;
+    let (generator, history) = train_generator(
+        &config.generator,
+        &train_config(config, config.generator_epochs, config.generator_batch)
+            .with_patience(config.generator_patience),
+        &data,
+        &val_data,
+        Some(&work),
+        true,
+        &mut |r: &EpochReport| progress(&epoch_line("generator", r)),
+    )?;
+    if history.len() < config.generator_epochs
+        && let Some(best) = placer_model::best_epoch(&history)
+    {
+        progress(&format!(
+            "generator: stopped after epoch {}, keeping epoch {} (val loss {:.4})",
+            history.len(),
+            best.0,
+            best.1
+        ));
+    }
+    progress(&format!("generator: {} parameters", generator.num_params()));
+    let finetune = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let (val_scores, loo) = run.evaluate(&generator, sets)?;
+    let record = IterationRecord {
+        iteration: 0,
+        val: val_scores,
+        loo_hit: loo.as_ref().map(|l| l.hit),
+        loo_area: loo.as_ref().map(|l| l.area_fraction),
+        programs_changed: 0,
+        mean_mask_cells: run.mean_cells(&programs),
+        candidates: SearchCounts::default(),
+        seconds: Seconds {
+            finetune,
+            search: 0.0,
+            score: 0.0,
+            eval: t.elapsed().as_secs_f64(),
+            total: start.elapsed().as_secs_f64(),
+        },
+        classifier_accuracy: Some(accuracy),
+        classifier_auc: Some(auc),
+    };
+    progress(&record_line(&record));
+    Ok((programs, record))
+}
+
+/// Trains the classifier into `run.dir.classifier()` (resuming there with
+/// --resume) and returns its held-out accuracy and ROC-AUC.
+fn train_the_classifier(run: &Run, progress: Progress) -> Result<(f64, f64), TrainError> {
+    let config = run.config;
+    let extract: ExtractConfig = config.extract.into();
+    let t = Instant::now();
+    // Only the scenes of this run's pairs: a --train-fraction run sees that
+    // fraction of the data, for the classifier too.
+    let used: std::collections::BTreeSet<usize> = run.pairs.iter().map(|p| p.scene).collect();
+    let scenes: Vec<placer_scene::Scene> = used
+        .into_iter()
+        .map(|i| run.dataset.train[i].clone())
+        .collect();
+    let train = classifier_samples(
+        &scenes,
+        &run.vocab,
+        extract.validity,
+        extract.resolution,
+        &config.classifier_data,
+        config.seed,
+    );
+    let val_scenes = if run.dataset.val.is_empty() {
+        &run.dataset.train[..]
+    } else {
+        &run.dataset.val[..]
+    };
+    // The held-out set stays the same size whatever the run draws for
+    // training, so its figures compare across runs.
+    let held_out = ClassifierDataConfig {
+        samples_per_scene: ClassifierDataConfig::default().samples_per_scene,
+        ..config.classifier_data
+    };
+    let val = classifier_samples(
+        val_scenes,
+        &run.vocab,
+        extract.validity,
+        extract.resolution,
+        &held_out,
+        config.seed ^ 1,
+    );
+    progress(&format!(
+        "classifier: {} training samples, {} held out",
+        train.len(),
+        val.len()
+    ));
+    let (classifier, _): (Classifier, _) = train_classifier(
+        &config.classifier,
+        &train_config(config, config.classifier_epochs, config.classifier_batch),
+        &train,
+        &val,
+        Some(&run.dir.classifier()),
+        true,
+        &mut |r: &EpochReport| progress(&epoch_line("classifier", r)),
+    )?;
+    let inputs: Vec<SceneInput> = val.iter().map(|v| v.0.clone()).collect();
+    let labels: Vec<bool> = val.iter().map(|v| v.1).collect();
+    let probs = classifier.score(&inputs)?;
+    let accuracy = probs
+        .iter()
+        .zip(&labels)
+        .filter(|(p, l)| (**p >= 0.5) == **l)
+        .count() as f64
+        / labels.len().max(1) as f64;
+    let auc = roc_auc(&probs, &labels);
+    progress(&format!(
+        "classifier held-out accuracy {accuracy:.3}, ROC-AUC {auc:.3} ({:.0} s)",
+        t.elapsed().as_secs_f64()
+    ));
+    Ok((accuracy, auc))
+}
+
+/// Naive programs of (up to 512) val-scene pairs, for the generator's
+/// per-epoch validation figure.
+fn generator_val_data(run: &Run) -> Vec<(SceneInput, ProgramTarget)> {
+    let extract: ExtractConfig = run.config.extract.into();
+    let pairs = training_pairs(&run.dataset.val, 1.0, 0);
+    pairs
+        .par_iter()
+        .take(512)
+        .filter_map(|p| {
+            let ctx = ExecContext::new(
+                &p.partial,
+                &run.dataset.categories,
+                p.query.size,
+                extract.resolution,
+                extract.validity,
+            )
+            .ok()?;
+            let e = naive_program(&ctx, &p.partial, p.original, &extract)?;
+            Some((
+                scene_input(&p.partial, &run.vocab, &p.query, None),
+                program_target(&e.program, &p.partial),
+            ))
+        })
+        .collect()
+}

@@ -1,0 +1,109 @@
+//! Turning arguments into the crates' inputs, each checked once: category
+//! tables, validity settings, queries, programs, datasets, pairs and models.
+
+use std::path::Path;
+
+use anyhow::{Context, Result, bail};
+use placer_data::{
+    BadLines, Dataset, EvalPair, embedded_dataset, embedded_pairs, load_dataset, load_pairs,
+};
+use placer_dsl::{Program, ValidityConfig, parse_program};
+use placer_scene::{CategoryTable, Query, read_categories};
+use placer_train::model::{EmbeddedModel, TrainedModel};
+
+use crate::args::{BadLinesArg, DataArgs, GridArgs};
+
+include!(concat!(env!("OUT_DIR"), "/embedded_model.rs"));
+
+/// `--categories`, else the embedded world-v1 table.
+pub fn categories(grid: &GridArgs) -> Result<CategoryTable> {
+    Ok(match &grid.categories {
+        Some(path) => read_categories(path).context("--categories")?,
+        None => CategoryTable::embedded(),
+    })
+}
+
+/// Refuses `--categories` where the model's own table decides.
+pub fn no_categories_flag(grid: &GridArgs, command: &str) -> Result<()> {
+    if let Some(path) = &grid.categories {
+        bail!(
+            "--categories {}: `{command}` with a model uses the table the model was trained with (its categories.json); drop the flag",
+            path.display()
+        );
+    }
+    Ok(())
+}
+
+pub fn validity_config(grid: &GridArgs) -> Result<ValidityConfig> {
+    let t = grid.overlap_tolerance;
+    if !(t.is_finite() && t >= 0.0) {
+        bail!("--overlap-tolerance: must be a non-negative number, got {t}");
+    }
+    Ok(ValidityConfig {
+        overlap_tolerance: t,
+        ..ValidityConfig::default()
+    })
+}
+
+/// The query `--object` (with `--size W D`, else its category's mean size).
+pub fn query(table: &CategoryTable, object: &str, size: Option<&[f64]>) -> Result<Query> {
+    let size = match size {
+        None => None,
+        Some(&[w, d]) => Some([w, d]),
+        Some(s) => bail!("size: expected width and depth, got {} numbers", s.len()),
+    };
+    Ok(table.query(object, size)?)
+}
+
+/// Program text, or the contents of `@FILE`.
+pub fn program_arg(arg: &str) -> Result<Program> {
+    let (text, origin) = match arg.strip_prefix('@') {
+        Some(path) => (
+            std::fs::read_to_string(path)
+                .with_context(|| format!("cannot read program file {path}"))?,
+            path.to_string(),
+        ),
+        None => (arg.to_string(), "--program".to_string()),
+    };
+    parse_program(text.trim()).with_context(|| origin)
+}
+
+pub fn bad_lines(arg: BadLinesArg) -> BadLines {
+    match arg {
+        BadLinesArg::Stop => BadLines::Stop,
+        BadLinesArg::Skip => BadLines::Skip,
+    }
+}
+
+/// `--data DIR`, else the embedded sample; reports skipped lines.
+pub fn dataset(args: &DataArgs) -> Result<Dataset> {
+    let f = args.train_fraction;
+    if !(f > 0.0 && f <= 1.0) {
+        bail!("--train-fraction: must be in (0, 1], got {f}");
+    }
+    let d = match &args.data {
+        Some(dir) => load_dataset(dir, bad_lines(args.bad_lines))?,
+        None => embedded_dataset(),
+    };
+    if d.skipped_lines > 0 {
+        eprintln!(
+            "placer: skipped {} malformed lines in {}",
+            d.skipped_lines, d.origin
+        );
+    }
+    Ok(d)
+}
+
+/// `--pairs DIR`, else the embedded val pairs.
+pub fn eval_pairs(dir: Option<&Path>) -> Result<Vec<EvalPair>> {
+    Ok(match dir {
+        Some(d) => load_pairs(d)?,
+        None => embedded_pairs()?,
+    })
+}
+
+/// `--model DIR`, else a `placer-model/` folder beside the binary, else the
+/// model embedded at build time.
+pub fn model(path: Option<&Path>) -> Result<TrainedModel> {
+    Ok(TrainedModel::find(path, EMBEDDED_MODEL.as_ref())?)
+}

@@ -1,0 +1,51 @@
+//! `placer suggest`: the model's program for placing an object, executed.
+
+use anyhow::{Context, Result};
+use placer_dsl::ExecContext;
+use placer_scene::{Rng, read_scene};
+
+use crate::args::SuggestArgs;
+use crate::inputs::{model, no_categories_flag, query, validity_config};
+use crate::outputs::{mask_json, print_summary, write_outputs};
+
+pub fn suggest(args: SuggestArgs) -> Result<()> {
+    let place = &args.place;
+    no_categories_flag(&place.grid, "suggest")?;
+    let model = model(args.model.as_deref())?;
+    let table = &model.vocab.table;
+    let scene = read_scene(&place.scene)?;
+    let q = query(table, &place.object, place.size.as_deref())?;
+    let ctx = ExecContext::new(
+        &scene,
+        table,
+        q.size,
+        place.grid.resolution,
+        validity_config(&place.grid)?,
+    )
+    .with_context(|| place.scene.display().to_string())?;
+    let program = model.suggest(&scene, &q, &ctx, !args.single_frame)?;
+    let mask = ctx.executor().run(&program);
+    write_outputs(place, &scene, &ctx, &mask)?;
+    if place.json {
+        // A few example placements drawn from the mask, seeded.
+        let mut rng = Rng::new(args.seed);
+        let cells: Vec<_> = mask.cells().collect();
+        let samples: Vec<serde_json::Value> = (0..cells.len().min(5))
+            .map(|_| {
+                let (k, i, j) = cells[rng.below(cells.len())];
+                serde_json::json!({"position": [ctx.grid().x(j), ctx.grid().y(i)], "heading": 90.0 * k as f64})
+            })
+            .collect();
+        println!(
+            "{}",
+            mask_json(
+                &program,
+                &mask,
+                serde_json::json!({ "placements": samples })
+            )
+        );
+    } else {
+        print_summary(&program, &mask);
+    }
+    Ok(())
+}
