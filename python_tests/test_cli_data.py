@@ -123,3 +123,22 @@ def test_suggest_with_the_shipped_model(placer, tmp_path):
         j = int((pl["position"][0] - x0) / 0.05)
         i = int((pl["position"][1] - y0) / 0.05)
         assert mask[k, i, j] == 1
+
+
+@pytest.mark.parametrize("command", [
+    ["suggest", str(REPO / "fixtures/scenes/rect-bedroom.json"), "--object", "nightstand"],
+    ["eval", "--predictor", "model"],
+])
+def test_categories_flag_is_refused_where_the_model_decides(placer, tmp_path, command):
+    """A model brings its category table: `--categories` is refused, never
+    silently ignored (a missing file would otherwise pass unnoticed)."""
+    out = tmp_path / "mask.npy"
+    extra = ["--out", str(out)] if command[0] == "suggest" else []
+    p = run(placer, *command, *extra, "--categories", str(tmp_path / "no-such.json"))
+    assert_one_line_error(p, "--categories")
+    assert not out.exists()
+
+
+def test_eval_naive_reads_the_categories_flag(placer, tmp_path):
+    p = run(placer, "eval", "--predictor", "naive", "--categories", str(tmp_path / "no-such.json"))
+    assert_one_line_error(p, "no-such.json")

@@ -29,19 +29,32 @@ fn device() -> burn::prelude::Device {
 }
 
 #[test]
-fn default_generator_has_about_two_million_parameters() {
+fn default_models_have_the_documented_sizes() {
     let _serial = serial();
     let g = Generator::new(GeneratorConfig::new(32), &device());
     let c = Classifier::new(ClassifierConfig::new(32), &device());
-    eprintln!(
-        "generator parameters: {}, classifier parameters: {}",
-        g.num_params(),
-        c.num_params()
-    );
+    // The paper's scale: about two million generator parameters.
     assert!(
         (1_700_000..2_400_000).contains(&g.num_params()),
         "{}",
         g.num_params()
+    );
+    assert!(
+        (400_000..700_000).contains(&c.num_params()),
+        "{}",
+        c.num_params()
+    );
+    // Edge attention adds W_ek, W_ev per encoder layer (2 d² each) and the
+    // edge embedding W_e per encoder; nothing else.
+    let plain = Generator::new(
+        GeneratorConfig::new(32).with_edge_attention(false),
+        &device(),
+    );
+    let d = 128;
+    let edge_embed = (features::NUM_EDGE_FEATURES + 1) * d;
+    assert_eq!(
+        g.num_params() - plain.num_params(),
+        2 * (3 * 2 * d * d + edge_embed)
     );
 }
 

@@ -1,6 +1,7 @@
 //! The appendix's nightstand experiment as an automated test: with edge attention the
 //! generator must put the second nightstand on the bed's free side in >= 95% of samples at
-//! temperature 1; the figure without edge attention is measured and printed (paper: ~50%).
+//! temperature 1; without it, the same training must stay near chance (paper: ~50%), which
+//! is what shows that the edge term, not capacity, finds the free side.
 
 use std::time::Instant;
 
@@ -90,5 +91,10 @@ fn edge_attention_finds_the_free_side() {
         with >= 0.95,
         "with edge attention only {:.1}% correct",
         100.0 * with
+    );
+    assert!(
+        without <= 0.75,
+        "without edge attention {:.1}% correct: the toy no longer needs the edge term",
+        100.0 * without
     );
 }
