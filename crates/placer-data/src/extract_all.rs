@@ -3,6 +3,7 @@
 //! skipped (`placer extract`).
 
 use placer_dsl::ExecContext;
+use placer_scene::{CategoryTable, Scene};
 use rayon::prelude::*;
 
 use crate::dataset::Dataset;
@@ -19,6 +20,39 @@ pub struct Extracted {
     pub collision_skipped: usize,
 }
 
+/// Each pair's executor context: `None` for a pair of a scene with a major
+/// collision (never extracted nor searched), an error naming the pair where
+/// its grid cannot be built.
+pub fn pair_contexts(
+    train: &[Scene],
+    pairs: &[TrainingPair],
+    categories: &CategoryTable,
+    config: &ExtractConfig,
+) -> Vec<Option<Result<ExecContext, DataError>>> {
+    let collided: Vec<bool> = train
+        .iter()
+        .map(|s| has_major_collision(s, config.major_collision))
+        .collect();
+    pairs
+        .par_iter()
+        .map(|p| {
+            (!collided[p.scene]).then(|| {
+                ExecContext::new(
+                    &p.partial,
+                    categories,
+                    p.query.size,
+                    config.resolution,
+                    config.validity,
+                )
+                .map_err(|e| DataError::Pair {
+                    pair: p.id.clone(),
+                    message: e.to_string(),
+                })
+            })
+        })
+        .collect()
+}
+
 /// Extracts every training pair of `fraction` of the dataset's train
 /// scenes (seeded); a pair whose grid cannot be built is an error naming it.
 pub fn extract_all(
@@ -28,32 +62,16 @@ pub fn extract_all(
     config: &ExtractConfig,
 ) -> Result<Extracted, DataError> {
     let pairs = training_pairs(&d.train, fraction, seed);
-    let collided: Vec<bool> = d
-        .train
-        .iter()
-        .map(|s| has_major_collision(s, config.major_collision))
-        .collect();
+    let contexts = pair_contexts(&d.train, &pairs, &d.categories, config);
+    let collision_skipped = contexts.iter().filter(|c| c.is_none()).count();
     let programs: Vec<Option<Extraction>> = pairs
         .par_iter()
-        .map(|p| {
-            if collided[p.scene] {
-                return Ok(None);
-            }
-            let ctx = ExecContext::new(
-                &p.partial,
-                &d.categories,
-                p.query.size,
-                config.resolution,
-                config.validity,
-            )
-            .map_err(|e| DataError::Pair {
-                pair: p.id.clone(),
-                message: e.to_string(),
-            })?;
-            Ok(naive_program(&ctx, &p.partial, p.original, config))
+        .zip(contexts)
+        .map(|(p, ctx)| match ctx {
+            None => Ok(None),
+            Some(ctx) => Ok(naive_program(&ctx?, &p.partial, p.original, config)),
         })
         .collect::<Result<_, DataError>>()?;
-    let collision_skipped = pairs.iter().filter(|p| collided[p.scene]).count();
     Ok(Extracted {
         pairs,
         programs,

@@ -21,6 +21,6 @@ pub use eval::{
     leave_one_out,
 };
 pub use extract::{ExtractConfig, Extraction, has_major_collision, mask_hits, naive_program};
-pub use extract_all::{Extracted, extract_all};
+pub use extract_all::{Extracted, extract_all, pair_contexts};
 pub use metric::{Scores, score};
 pub use pairs::{TrainingPair, training_pairs};

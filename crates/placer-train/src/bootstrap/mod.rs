@@ -25,7 +25,7 @@ use std::path::Path;
 
 use placer_data::{
     Dataset, EvalPair, ExtractConfig, LooReport, PredictTask, Scores, TrainingPair, evaluate,
-    has_major_collision, leave_one_out, training_pairs,
+    leave_one_out, pair_contexts, training_pairs,
 };
 use placer_dsl::{ExecContext, Program, parse_program};
 use placer_model::{Classifier, Generator, ProgramTarget, SceneInput};
@@ -164,28 +164,13 @@ impl<'a> Run<'a> {
         }
         let extract: ExtractConfig = config.extract.into();
         let pairs = training_pairs(&dataset.train, config.train_fraction, config.seed);
-        let collided: Vec<bool> = dataset
-            .train
-            .iter()
-            .map(|s| has_major_collision(s, extract.major_collision))
-            .collect();
-        let contexts: Vec<Option<ExecContext>> = pairs
-            .par_iter()
-            .map(|p| {
-                (!collided[p.scene])
-                    .then(|| {
-                        ExecContext::new(
-                            &p.partial,
-                            &dataset.categories,
-                            p.query.size,
-                            extract.resolution,
-                            extract.validity,
-                        )
-                        .ok()
-                    })
-                    .flatten()
-            })
-            .collect();
+        // A pair whose grid cannot be built is never searched, like one of
+        // a scene with a major collision.
+        let contexts: Vec<Option<ExecContext>> =
+            pair_contexts(&dataset.train, &pairs, &dataset.categories, &extract)
+                .into_iter()
+                .map(|c| c.and_then(Result::ok))
+                .collect();
         Ok(Run {
             config,
             dataset,
