@@ -155,7 +155,7 @@ pub struct EvalArgs {
     #[arg(long)]
     pub single_frame: bool,
     /// Metric tolerance t, metres.
-    #[arg(long, default_value_t = 0.10)]
+    #[arg(long, default_value_t = 0.10, allow_negative_numbers = true)]
     pub tolerance: f64,
     #[command(flatten)]
     pub grid: GridArgs,
@@ -166,11 +166,11 @@ pub struct EvalArgs {
 /// What every command that builds masks shares.
 #[derive(Args, Clone)]
 pub struct GridArgs {
-    /// Mask resolution, metres per cell.
-    #[arg(long, default_value_t = 0.05)]
-    pub resolution: f64,
+    /// Mask resolution, metres per cell [default: 0.05; pairs carry their own].
+    #[arg(long, allow_negative_numbers = true)]
+    pub resolution: Option<f64>,
     /// Overlap tolerated between the query and other objects, metres.
-    #[arg(long, default_value_t = placer_dsl::DEFAULT_TOLERANCE)]
+    #[arg(long, default_value_t = placer_dsl::DEFAULT_TOLERANCE, allow_negative_numbers = true)]
     pub overlap_tolerance: f64,
     /// Category table (placer-categories/1); default: the embedded world-v1 table.
     #[arg(long)]

@@ -7,15 +7,19 @@ use placer_data::{
     BadLines, ExtractConfig, FreePredictor, NaivePredictor, Predictor, evaluate, extract_all,
     leave_one_out, read_scenes_jsonl,
 };
-use placer_scene::write_atomically;
+use placer_scene::{refuse_inputs_as_outputs, write_atomically};
 use placer_train::predictor::ModelPredictor;
 
 use crate::args::{EvalArgs, ExtractArgs, PredictorArg};
-use crate::inputs::{categories, dataset, eval_pairs, model, no_categories_flag, validity_config};
+use crate::inputs::{
+    categories, dataset, eval_pairs, model, no_categories_flag, resolution, validity_config,
+};
 
 pub fn extract(args: ExtractArgs) -> Result<()> {
     let start = Instant::now();
     let d = dataset(&args.data)?;
+    let inputs: Vec<&std::path::Path> = d.files.iter().map(|f| f.as_path()).collect();
+    refuse_inputs_as_outputs(&[&args.out], &inputs)?;
     let ex = extract_all(
         &d,
         args.data.train_fraction,
@@ -74,8 +78,13 @@ pub fn extract(args: ExtractArgs) -> Result<()> {
 }
 
 pub fn eval(args: EvalArgs) -> Result<()> {
+    if args.grid.resolution.is_some() && args.leave_one_out.is_none() {
+        bail!(
+            "--resolution: evaluation pairs carry their own resolution (each pair file's `resolution`); it applies to --leave-one-out only"
+        );
+    }
     let config = ExtractConfig {
-        resolution: args.grid.resolution,
+        resolution: resolution(&args.grid)?,
         validity: validity_config(&args.grid)?,
         ..ExtractConfig::default()
     };

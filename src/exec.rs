@@ -1,19 +1,23 @@
 //! `placer exec` and `placer exec-batch`: run given programs on scenes.
 
-use std::io::BufRead;
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use placer_dsl::{ExecContext, mask_to_npy_bytes, parse_program};
-use placer_scene::{Scene, read_scene, scene_from_value, write_atomically};
+use placer_scene::{
+    Scene, read_scene, refuse_inputs_as_outputs, scene_from_value, write_all_or_nothing,
+};
 use serde::Deserialize;
 
 use crate::args::{ExecArgs, ExecBatchArgs};
-use crate::inputs::{categories, program_arg, query, validity_config};
-use crate::outputs::{mask_json, print_summary, write_outputs};
+use crate::inputs::{categories, program_arg, query, resolution, validity_config};
+use crate::outputs::{mask_json, print_summary, refuse_overwriting_inputs, write_outputs};
 
 pub fn exec(args: ExecArgs) -> Result<()> {
     let place = &args.place;
+    let program_file = args.program.strip_prefix('@').map(Path::new);
+    refuse_overwriting_inputs(place, program_file)?;
     let table = categories(&place.grid)?;
     let scene = read_scene(&place.scene)?;
     let q = query(&table, &place.object, place.size.as_deref())?;
@@ -22,7 +26,7 @@ pub fn exec(args: ExecArgs) -> Result<()> {
         &scene,
         &table,
         q.size,
-        place.grid.resolution,
+        resolution(&place.grid)?,
         validity_config(&place.grid)?,
     )
     .with_context(|| place.scene.display().to_string())?;
@@ -46,45 +50,91 @@ struct Job {
     program: String,
 }
 
+/// Longest job id, in bytes (its file name adds `.npy`).
+const MAX_ID_BYTES: usize = 200;
+
+/// Why `id` cannot name an output file, if it cannot.
+fn bad_id(id: &str) -> Option<&'static str> {
+    if id.is_empty() {
+        Some("is empty")
+    } else if id.len() > MAX_ID_BYTES {
+        Some("is longer than 200 bytes")
+    } else if id.starts_with('.') {
+        Some("starts with a dot")
+    } else if id.chars().any(|c| c == '/' || c == '\\' || c.is_control()) {
+        Some("holds a path separator or a control character")
+    } else {
+        None
+    }
+}
+
 fn job_scene(value: serde_json::Value, base: &Path, origin: &str) -> Result<Scene> {
     Ok(match value {
-        serde_json::Value::String(path) => read_scene(&base.join(path))?,
+        serde_json::Value::String(path) => {
+            read_scene(&base.join(&path)).with_context(|| format!("{origin}: scene {path:?}"))?
+        }
         v => scene_from_value(v, origin)?,
     })
 }
 
+/// Every job is read, checked and executed before anything is written;
+/// then all masks are written or none.
 pub fn exec_batch(args: ExecBatchArgs) -> Result<()> {
     let table = categories(&args.grid)?;
     let config = validity_config(&args.grid)?;
-    let file = std::fs::File::open(&args.jobs)
+    let res = resolution(&args.grid)?;
+    let bytes = std::fs::read(&args.jobs)
         .with_context(|| format!("cannot read {}", args.jobs.display()))?;
-    std::fs::create_dir_all(&args.out_dir)
-        .with_context(|| format!("cannot create {}", args.out_dir.display()))?;
     let base = args.jobs.parent().unwrap_or(Path::new(".")).to_path_buf();
-    let mut done = 0usize;
-    for (n, line) in std::io::BufReader::new(file).lines().enumerate() {
+    let mut outputs: Vec<(PathBuf, Vec<u8>)> = Vec::new();
+    let mut lines_of: HashMap<String, usize> = HashMap::new();
+    for (n, line) in bytes.split(|&b| b == b'\n').enumerate() {
         let origin = format!("{}:{}", args.jobs.display(), n + 1);
-        let line = line.with_context(|| origin.clone())?;
+        let line = std::str::from_utf8(line)
+            .map_err(|e| anyhow::anyhow!("{origin}: not UTF-8 text ({e})"))?;
         if line.trim().is_empty() {
             continue;
         }
         let job: Job =
-            serde_json::from_str(&line).with_context(|| format!("{origin}: malformed job"))?;
-        if job.id.is_empty() || job.id.contains(['/', '\\']) || job.id.starts_with('.') {
-            bail!("{origin}: id '{}' is not a plain file name", job.id);
+            serde_json::from_str(line).with_context(|| format!("{origin}: malformed job"))?;
+        if let Some(why) = bad_id(&job.id) {
+            bail!(
+                "{origin}: id {:?} {why}; it must be a plain file name",
+                job.id
+            );
+        }
+        if let Some(first) = lines_of.insert(job.id.clone(), n + 1) {
+            bail!("{origin}: id {:?} is used by line {first} too", job.id);
         }
         let scene = job_scene(job.scene, &base, &origin)?;
         let q = query(&table, &job.object, job.size.as_deref()).with_context(|| origin.clone())?;
         let program = parse_program(job.program.trim()).with_context(|| origin.clone())?;
-        let ctx = ExecContext::new(&scene, &table, q.size, args.grid.resolution, config)
+        let ctx = ExecContext::new(&scene, &table, q.size, res, config)
             .with_context(|| origin.clone())?;
         let mask = ctx
             .execute(&program)
             .with_context(|| format!("{origin}: {program}"))?;
-        let path: PathBuf = args.out_dir.join(format!("{}.npy", job.id));
-        write_atomically(&path, &mask_to_npy_bytes(&mask))?;
-        done += 1;
+        outputs.push((
+            args.out_dir.join(format!("{}.npy", job.id)),
+            mask_to_npy_bytes(&mask),
+        ));
     }
-    println!("{done} masks written to {}", args.out_dir.display());
+    if args.out_dir.exists() && !args.out_dir.is_dir() {
+        bail!("--out-dir {}: not a folder", args.out_dir.display());
+    }
+    let targets: Vec<&Path> = outputs.iter().map(|(p, _)| p.as_path()).collect();
+    refuse_inputs_as_outputs(&targets, &[args.jobs.as_path()])?;
+    std::fs::create_dir_all(&args.out_dir)
+        .with_context(|| format!("cannot create {}", args.out_dir.display()))?;
+    let files: Vec<(&Path, &[u8])> = outputs
+        .iter()
+        .map(|(p, b)| (p.as_path(), b.as_slice()))
+        .collect();
+    write_all_or_nothing(&files)?;
+    println!(
+        "{} masks written to {}",
+        outputs.len(),
+        args.out_dir.display()
+    );
     Ok(())
 }

@@ -34,6 +34,18 @@ pub fn no_categories_flag(grid: &GridArgs, command: &str) -> Result<()> {
     Ok(())
 }
 
+/// The mask resolution used when `--resolution` is not given.
+pub const DEFAULT_RESOLUTION: f64 = 0.05;
+
+/// `--resolution`, checked, else [`DEFAULT_RESOLUTION`].
+pub fn resolution(grid: &GridArgs) -> Result<f64> {
+    match grid.resolution {
+        None => Ok(DEFAULT_RESOLUTION),
+        Some(r) if r.is_finite() && r > 0.0 => Ok(r),
+        Some(r) => bail!("--resolution: must be a positive number of metres, got {r}"),
+    }
+}
+
 pub fn validity_config(grid: &GridArgs) -> Result<ValidityConfig> {
     let t = grid.overlap_tolerance;
     if !(t.is_finite() && t >= 0.0) {

@@ -1,10 +1,28 @@
 //! What `exec` and `suggest` print and write.
 
+use std::path::Path;
+
 use anyhow::Result;
 use placer_dsl::{ExecContext, Mask, Program, mask_to_npy_bytes};
-use placer_scene::{Scene, write_all_or_nothing};
+use placer_scene::{Scene, refuse_inputs_as_outputs, write_all_or_nothing};
 
 use crate::args::PlacementArgs;
+
+/// Refuses `--out` / `--png` naming the scene, the category table or
+/// `extra` (a program file): checked before any work is done.
+pub fn refuse_overwriting_inputs(place: &PlacementArgs, extra: Option<&Path>) -> Result<()> {
+    let outputs: Vec<&Path> = place
+        .out
+        .iter()
+        .chain(&place.png)
+        .map(|p| p.as_path())
+        .collect();
+    let inputs: Vec<&Path> = std::iter::once(place.scene.as_path())
+        .chain(place.grid.categories.as_deref())
+        .chain(extra)
+        .collect();
+    Ok(refuse_inputs_as_outputs(&outputs, &inputs)?)
+}
 
 /// Writes the mask (`--out`) and picture (`--png`) together, all or nothing.
 pub fn write_outputs(
@@ -13,15 +31,14 @@ pub fn write_outputs(
     ctx: &ExecContext,
     mask: &Mask,
 ) -> Result<()> {
-    let mut files: Vec<(&std::path::Path, Vec<u8>)> = Vec::new();
+    let mut files: Vec<(&Path, Vec<u8>)> = Vec::new();
     if let Some(out) = &place.out {
         files.push((out, mask_to_npy_bytes(mask)));
     }
     if let Some(png) = &place.png {
         files.push((png, placer_viz::render_png(scene, ctx.grid(), Some(mask))));
     }
-    let refs: Vec<(&std::path::Path, &[u8])> =
-        files.iter().map(|(p, b)| (*p, b.as_slice())).collect();
+    let refs: Vec<(&Path, &[u8])> = files.iter().map(|(p, b)| (*p, b.as_slice())).collect();
     Ok(write_all_or_nothing(&refs)?)
 }
 

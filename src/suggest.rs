@@ -5,12 +5,13 @@ use placer_dsl::ExecContext;
 use placer_scene::{Rng, read_scene};
 
 use crate::args::SuggestArgs;
-use crate::inputs::{model, no_categories_flag, query, validity_config};
-use crate::outputs::{mask_json, print_summary, write_outputs};
+use crate::inputs::{model, no_categories_flag, query, resolution, validity_config};
+use crate::outputs::{mask_json, print_summary, refuse_overwriting_inputs, write_outputs};
 
 pub fn suggest(args: SuggestArgs) -> Result<()> {
     let place = &args.place;
     no_categories_flag(&place.grid, "suggest")?;
+    refuse_overwriting_inputs(place, None)?;
     let model = model(args.model.as_deref())?;
     let table = &model.vocab.table;
     let scene = read_scene(&place.scene)?;
@@ -19,7 +20,7 @@ pub fn suggest(args: SuggestArgs) -> Result<()> {
         &scene,
         table,
         q.size,
-        place.grid.resolution,
+        resolution(&place.grid)?,
         validity_config(&place.grid)?,
     )
     .with_context(|| place.scene.display().to_string())?;

@@ -31,7 +31,7 @@ def full_table(rs):
             f"| {r['iteration']} | {fmt(v['precision'])} | {fmt(v['recall'])} | {fmt(v['f1'])} "
             f"| {fmt(v['hit'])} | {fmt(v['oriented_f1'])} | {fmt(r['loo_hit'])} | {fmt(r['loo_area'])} "
             f"| {r['programs_changed']} | {r['mean_mask_cells']:.0f} "
-            f"| {c['proposed']} / {c['filtered']} / {c['accepted']} "
+            f"| {c['proposed']} / {c.get('kept', c.get('filtered'))} / {c['accepted']} "
             f"| {s['finetune']:.0f} / {s['search']:.0f} / {s['score']:.0f} | {s['total']:.0f} |"
         )
     return "\n".join(lines)

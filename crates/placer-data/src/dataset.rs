@@ -28,6 +28,9 @@ pub struct Dataset {
     pub pairs_dir: Option<PathBuf>,
     /// Lines skipped under [`BadLines::Skip`].
     pub skipped_lines: usize,
+    /// The files it was read from (none for the embedded sample), so that
+    /// no output is ever written over one of them.
+    pub files: Vec<PathBuf>,
 }
 
 /// A pair with its ground-truth mask.
@@ -46,25 +49,33 @@ pub(crate) fn parse_scenes_jsonl(
     origin: &str,
     bad: BadLines,
 ) -> Result<(Vec<Scene>, usize), DataError> {
+    parse_scene_lines(text.as_bytes(), origin, bad)
+}
+
+/// One scene per line of `bytes`; a line that is not UTF-8 or not a valid
+/// scene stops the read (naming its line) or is skipped and counted.
+fn parse_scene_lines(
+    bytes: &[u8],
+    origin: &str,
+    bad: BadLines,
+) -> Result<(Vec<Scene>, usize), DataError> {
     let mut scenes = Vec::new();
     let mut skipped = 0;
-    for (n, line) in text.lines().enumerate() {
-        if line.trim().is_empty() {
-            continue;
-        }
-        match parse_scene(line, &format!("{origin}:{}", n + 1)) {
+    for (n, line) in bytes.split(|&b| b == b'\n').enumerate() {
+        let at = format!("{origin}:{}", n + 1);
+        let parsed = match std::str::from_utf8(line) {
+            Ok(text) if text.trim().is_empty() => continue,
+            Ok(text) => parse_scene(text, &at).map_err(DataError::from),
+            Err(e) => Err(DataError::BadLine {
+                path: origin.to_string(),
+                line: n + 1,
+                message: format!("not UTF-8 text ({e})"),
+            }),
+        };
+        match parsed {
             Ok(s) => scenes.push(s),
-            Err(e) if bad == BadLines::Skip => {
-                let _ = e;
-                skipped += 1;
-            }
-            Err(e) => {
-                return Err(DataError::BadLine {
-                    path: origin.to_string(),
-                    line: n + 1,
-                    message: e.to_string(),
-                });
-            }
+            Err(_) if bad == BadLines::Skip => skipped += 1,
+            Err(e) => return Err(e),
         }
     }
     Ok((scenes, skipped))
@@ -72,8 +83,9 @@ pub(crate) fn parse_scenes_jsonl(
 
 /// Reads a JSON-lines scene file; returns the scenes and how many lines were skipped.
 pub fn read_scenes_jsonl(path: &Path, bad: BadLines) -> Result<(Vec<Scene>, usize), DataError> {
-    let text = std::fs::read_to_string(path).map_err(io(path))?;
-    parse_scenes_jsonl(&text, &path.display().to_string(), bad)
+    let bytes = std::fs::read(path).map_err(io(path))?;
+    let bytes = bytes.strip_prefix("\u{feff}".as_bytes()).unwrap_or(&bytes);
+    parse_scene_lines(bytes, &path.display().to_string(), bad)
 }
 
 fn require(path: PathBuf) -> Result<PathBuf, DataError> {
@@ -96,9 +108,13 @@ pub fn load_dataset(dir: &Path, bad: BadLines) -> Result<Dataset, DataError> {
         });
     }
     if dir.join("categories.json").exists() || dir.join("scenes").exists() {
-        let categories = read_categories(&require(dir.join("categories.json"))?)?;
-        let (train, s1) = read_scenes_jsonl(&require(dir.join("scenes/train.jsonl"))?, bad)?;
-        let (val, s2) = read_scenes_jsonl(&require(dir.join("scenes/val.jsonl"))?, bad)?;
+        let files = ["categories.json", "scenes/train.jsonl", "scenes/val.jsonl"]
+            .map(|f| require(dir.join(f)))
+            .into_iter()
+            .collect::<Result<Vec<_>, _>>()?;
+        let categories = read_categories(&files[0])?;
+        let (train, s1) = read_scenes_jsonl(&files[1], bad)?;
+        let (val, s2) = read_scenes_jsonl(&files[2], bad)?;
         let pairs = dir.join("pairs/val");
         return Ok(Dataset {
             origin: dir.display().to_string(),
@@ -107,6 +123,7 @@ pub fn load_dataset(dir: &Path, bad: BadLines) -> Result<Dataset, DataError> {
             val,
             pairs_dir: pairs.is_dir().then_some(pairs),
             skipped_lines: s1 + s2,
+            files,
         });
     }
     let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
@@ -127,13 +144,13 @@ pub fn load_dataset(dir: &Path, bad: BadLines) -> Result<Dataset, DataError> {
     }
     let mut train = Vec::new();
     let mut skipped = 0;
-    for f in files {
+    for f in &files {
         if f.extension().is_some_and(|e| e == "jsonl") {
-            let (s, k) = read_scenes_jsonl(&f, bad)?;
+            let (s, k) = read_scenes_jsonl(f, bad)?;
             train.extend(s);
             skipped += k;
         } else {
-            match read_scene(&f) {
+            match read_scene(f) {
                 Ok(s) => train.push(s),
                 Err(_) if bad == BadLines::Skip => skipped += 1,
                 Err(e) => return Err(e.into()),
@@ -147,6 +164,7 @@ pub fn load_dataset(dir: &Path, bad: BadLines) -> Result<Dataset, DataError> {
         val: Vec::new(),
         pairs_dir: None,
         skipped_lines: skipped,
+        files,
     })
 }
 

@@ -26,6 +26,7 @@ pub fn embedded_dataset() -> Dataset {
         val,
         pairs_dir: None,
         skipped_lines: 0,
+        files: Vec::new(),
     }
 }
 

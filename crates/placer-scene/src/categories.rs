@@ -7,6 +7,7 @@ use std::collections::HashMap;
 use serde::{Deserialize, Serialize};
 
 use crate::error::SceneError;
+use crate::limits::MAX_SIZE;
 use crate::scene::Query;
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -76,12 +77,18 @@ impl CategoryTable {
         let known = self.require(name)?;
         let size = match size {
             None => known.mean_size,
-            Some([w, d]) if w.is_finite() && d.is_finite() && w > 0.0 && d > 0.0 => [w, d],
+            Some([w, d])
+                if w.is_finite() && d.is_finite() && w > 0.0 && d > 0.0 && w.max(d) <= MAX_SIZE =>
+            {
+                [w, d]
+            }
             Some(s) => {
                 return Err(SceneError::invalid(
                     "query",
                     "size",
-                    format!("width and depth must be positive numbers, got {s:?}"),
+                    format!(
+                        "width and depth must be positive numbers of at most {MAX_SIZE} m, got {s:?}"
+                    ),
                 ));
             }
         };
@@ -125,7 +132,7 @@ mod tests {
             t.query("nightstand", Some([0.4, 0.5])).unwrap().size,
             [0.4, 0.5]
         );
-        for bad in [[0.0, 1.0], [f64::NAN, 1.0], [1.0, -2.0]] {
+        for bad in [[0.0, 1.0], [f64::NAN, 1.0], [1.0, -2.0], [1e308, 1e308]] {
             let e = t.query("nightstand", Some(bad)).unwrap_err().to_string();
             assert!(e.contains("size"), "{e}");
         }

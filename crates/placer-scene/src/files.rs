@@ -45,18 +45,21 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), PathError> {
     write_all_or_nothing(&[(path, bytes)])
 }
 
-/// Writes every `(path, bytes)` or none: all go to temporary siblings first
-/// and are renamed into place only when every one was written, so a failure
-/// leaves no partial output behind and replaces nothing.
+/// Writes every `(path, bytes)` or none. Every target is checked before
+/// anything is written: no two the same file, each in an existing folder,
+/// none a folder. Regular files go to temporary siblings first and are
+/// renamed into place only when every one was written, so a failure leaves
+/// no partial output behind and replaces nothing. A target that is a
+/// character device (`/dev/null`, a terminal) is written as it is, after
+/// the renames; other special files are refused, never renamed over.
 pub fn write_all_or_nothing(files: &[(&Path, &[u8])]) -> Result<(), PathError> {
+    let targets: Vec<&Path> = files.iter().map(|(p, _)| *p).collect();
+    let kinds = check_targets(&targets)?;
     let mut temps: Vec<(PathBuf, &Path)> = Vec::new();
     let result = (|| {
-        for (path, bytes) in files {
-            if path.file_name().is_none() {
-                return Err(PathError {
-                    path: path.display().to_string(),
-                    source: std::io::Error::other("not a file name"),
-                });
+        for ((path, bytes), kind) in files.iter().zip(&kinds) {
+            if *kind == Target::Device {
+                continue;
             }
             let tmp = temp_sibling(path);
             let mut f = std::fs::File::create(&tmp).map_err(io_at(path))?;
@@ -73,8 +76,89 @@ pub fn write_all_or_nothing(files: &[(&Path, &[u8])]) -> Result<(), PathError> {
         for (tmp, _) in &temps {
             let _ = std::fs::remove_file(tmp);
         }
+        return result;
     }
-    result
+    for ((path, bytes), kind) in files.iter().zip(&kinds) {
+        if *kind == Target::Device {
+            let mut f = std::fs::OpenOptions::new()
+                .write(true)
+                .open(path)
+                .map_err(io_at(path))?;
+            f.write_all(bytes).map_err(io_at(path))?;
+        }
+    }
+    Ok(())
+}
+
+/// What an output path is now.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Target {
+    /// Absent, or a regular file: written beside and renamed over.
+    File,
+    /// A character device: written in place.
+    Device,
+}
+
+fn refuse(path: &Path, why: &str) -> PathError {
+    PathError {
+        path: path.display().to_string(),
+        source: std::io::Error::other(why.to_string()),
+    }
+}
+
+/// The checks [`write_all_or_nothing`] makes before writing anything.
+fn check_targets(targets: &[&Path]) -> Result<Vec<Target>, PathError> {
+    use std::os::unix::fs::FileTypeExt;
+    let mut kinds = Vec::with_capacity(targets.len());
+    for (i, path) in targets.iter().enumerate() {
+        if path.file_name().is_none() {
+            return Err(refuse(path, "not a file name"));
+        }
+        if targets[..i].iter().any(|p| same_file(p, path)) {
+            return Err(refuse(path, "named for two outputs"));
+        }
+        let dir = path
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        if !dir.is_dir() {
+            return Err(refuse(path, "its folder does not exist"));
+        }
+        kinds.push(match std::fs::metadata(path) {
+            Err(_) => Target::File,
+            Ok(m) if m.is_file() => Target::File,
+            Ok(m) if m.is_dir() => return Err(refuse(path, "is a folder")),
+            Ok(m) if m.file_type().is_char_device() => Target::Device,
+            Ok(_) => return Err(refuse(path, "not a regular file")),
+        });
+    }
+    Ok(kinds)
+}
+
+/// Whether two paths name the same existing file (through links too), or
+/// are the same path.
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    if a == b {
+        return true;
+    }
+    match (std::fs::metadata(a), std::fs::metadata(b)) {
+        (Ok(x), Ok(y)) => x.dev() == y.dev() && x.ino() == y.ino(),
+        _ => false,
+    }
+}
+
+/// Refuses an output that would overwrite one of the command's inputs.
+pub fn refuse_inputs_as_outputs(outputs: &[&Path], inputs: &[&Path]) -> Result<(), PathError> {
+    for out in outputs {
+        if inputs.iter().any(|i| same_file(out, i)) {
+            return Err(refuse(
+                out,
+                "is an input of this command; choose another output",
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Replaces folder `to` with a copy of the files in folder `from` (not
@@ -144,5 +228,39 @@ mod tests {
         replace_dir_with_copy(&from, &to).unwrap();
         assert_eq!(std::fs::read(to.join("x")).unwrap(), b"1");
         assert!(!to.join("stale").exists());
+    }
+
+    #[test]
+    fn targets_are_all_checked_before_anything_is_written() {
+        let d = scratch("targets");
+        let (a, b) = (d.join("a.npy"), d.join("b.png"));
+        let e = write_all_or_nothing(&[(&a, b"1"), (&a, b"2")]).unwrap_err();
+        assert!(e.to_string().contains("two outputs"), "{e}");
+        let folder = d.join("existing");
+        std::fs::create_dir_all(&folder).unwrap();
+        let e = write_all_or_nothing(&[(&a, b"1"), (&folder, b"2")]).unwrap_err();
+        assert!(e.to_string().contains("folder"), "{e}");
+        assert!(!a.exists() && !b.exists());
+        let left: Vec<_> = std::fs::read_dir(&d).unwrap().collect();
+        assert_eq!(left.len(), 1, "only the folder");
+    }
+
+    #[test]
+    fn a_character_device_is_written_as_it_is() {
+        let null = Path::new("/dev/null");
+        write_all_or_nothing(&[(null, b"ignored")]).unwrap();
+        let m = std::fs::metadata(null).unwrap();
+        use std::os::unix::fs::FileTypeExt;
+        assert!(m.file_type().is_char_device());
+    }
+
+    #[test]
+    fn an_input_is_never_an_output() {
+        let d = scratch("inputs");
+        let input = d.join("scene.json");
+        std::fs::write(&input, b"{}").unwrap();
+        let via_dot = d.join(".").join("scene.json");
+        assert!(refuse_inputs_as_outputs(&[&via_dot], &[&input]).is_err());
+        assert!(refuse_inputs_as_outputs(&[&d.join("out.npy")], &[&input]).is_ok());
     }
 }

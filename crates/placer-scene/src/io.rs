@@ -11,6 +11,7 @@ use serde::de::DeserializeOwned;
 use crate::categories::{Category, CategoryTable};
 use crate::error::SceneError;
 use crate::geometry::Polygon;
+use crate::limits::{MAX_COORDINATE, MAX_FLOOR_VERTICES, MAX_HEADING, MAX_OBJECTS, MAX_SIZE};
 use crate::scene::{Pair, Placement, Query, Scene, SceneObject};
 
 #[derive(Deserialize)]
@@ -66,6 +67,8 @@ struct RawCategories {
 }
 
 fn from_json<T: DeserializeOwned>(text: &str, origin: &str) -> Result<T, SceneError> {
+    // Editors on some systems start UTF-8 files with a byte-order mark.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let de = &mut serde_json::Deserializer::from_str(text);
     let value: T = serde_path_to_error::deserialize(&mut *de).map_err(|e| {
         let path = e.path().to_string();
@@ -110,6 +113,19 @@ fn finite(origin: &str, field: &str, values: &[f64]) -> Result<(), SceneError> {
     }
 }
 
+/// Finite, and within `limit` in magnitude.
+fn bounded(origin: &str, field: &str, values: &[f64], limit: f64) -> Result<(), SceneError> {
+    finite(origin, field, values)?;
+    match values.iter().find(|v| v.abs() > limit) {
+        Some(v) => Err(SceneError::invalid(
+            origin,
+            field,
+            format!("{v:e} is beyond the limit of ±{limit}"),
+        )),
+        None => Ok(()),
+    }
+}
+
 pub(crate) fn positive_size(origin: &str, field: &str, size: [f64; 2]) -> Result<(), SceneError> {
     finite(origin, field, &size)?;
     if size[0] <= 0.0 || size[1] <= 0.0 {
@@ -119,13 +135,47 @@ pub(crate) fn positive_size(origin: &str, field: &str, size: [f64; 2]) -> Result
             format!("sizes must be positive, got [{}, {}]", size[0], size[1]),
         ));
     }
+    if size[0] > MAX_SIZE || size[1] > MAX_SIZE {
+        return Err(SceneError::invalid(
+            origin,
+            field,
+            format!(
+                "[{}, {}] is larger than the limit of {MAX_SIZE} m",
+                size[0], size[1]
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// At most `limit` items in `field`.
+fn at_most(origin: &str, field: &str, n: usize, limit: usize) -> Result<(), SceneError> {
+    if n > limit {
+        return Err(SceneError::invalid(
+            origin,
+            field,
+            format!("{n} entries, more than the limit of {limit}"),
+        ));
+    }
     Ok(())
 }
 
 fn scene_from_raw(raw: RawScene, origin: &str, prefix: &str) -> Result<Scene, SceneError> {
     check_format(&raw.format, "placer-scene/1", origin)?;
+    at_most(
+        origin,
+        &format!("{prefix}floor"),
+        raw.floor.len(),
+        MAX_FLOOR_VERTICES,
+    )?;
+    at_most(
+        origin,
+        &format!("{prefix}objects"),
+        raw.objects.len(),
+        MAX_OBJECTS,
+    )?;
     for (i, v) in raw.floor.iter().enumerate() {
-        finite(origin, &format!("{prefix}floor[{i}]"), v)?;
+        bounded(origin, &format!("{prefix}floor[{i}]"), v, MAX_COORDINATE)?;
     }
     let floor = Polygon::new(raw.floor)
         .map_err(|p| SceneError::invalid(origin, format!("{prefix}floor"), p.to_string()))?;
@@ -133,8 +183,8 @@ fn scene_from_raw(raw: RawScene, origin: &str, prefix: &str) -> Result<Scene, Sc
     for (i, o) in raw.objects.into_iter().enumerate() {
         let field = |f: &str| format!("{prefix}objects[{i}].{f}");
         positive_size(origin, &field("size"), o.size)?;
-        finite(origin, &field("position"), &o.position)?;
-        finite(origin, &field("heading"), &[o.heading])?;
+        bounded(origin, &field("position"), &o.position, MAX_COORDINATE)?;
+        bounded(origin, &field("heading"), &[o.heading], MAX_HEADING)?;
         if o.category.is_empty() {
             return Err(SceneError::invalid(
                 origin,
@@ -186,8 +236,25 @@ pub fn parse_pair(text: &str, origin: &str, dir: &Path) -> Result<Pair, SceneErr
     check_format(&raw.format, "placer-pair/1", origin)?;
     let scene = scene_from_raw(raw.scene, origin, "scene.")?;
     positive_size(origin, "query.size", raw.query.size)?;
-    finite(origin, "original.position", &raw.original.position)?;
-    finite(origin, "original.heading", &[raw.original.heading])?;
+    bounded(
+        origin,
+        "original.position",
+        &raw.original.position,
+        MAX_COORDINATE,
+    )?;
+    bounded(
+        origin,
+        "original.heading",
+        &[raw.original.heading],
+        MAX_HEADING,
+    )?;
+    if raw.query.category == "door" {
+        return Err(SceneError::invalid(
+            origin,
+            "query.category",
+            "doors are architecture, never the object to place",
+        ));
+    }
     if !(raw.resolution.is_finite() && raw.resolution > 0.0) {
         return Err(SceneError::invalid(
             origin,
@@ -316,6 +383,53 @@ mod tests {
                 .unwrap_err()
                 .to_string()
                 .contains("format")
+        );
+    }
+
+    #[test]
+    fn sizes_and_counts_beyond_the_limits_are_refused_by_name() {
+        let cases = [
+            (ROOM.replace("[0.9, 0.9]", "[0.5, 1e6]"), "objects[0].size"),
+            (ROOM.replace("[0.9, 0.9]", "[1e39, 1]"), "objects[0].size"),
+            (ROOM.replace("0.45]", "1e30]"), "objects[0].position"),
+            (
+                ROOM.replace("\"heading\": 0,", "\"heading\": 2e40,"),
+                "objects[0].heading",
+            ),
+            (ROOM.replace("[[0,0],[4,0]", "[[0,0],[4e155,0]"), "floor[1]"),
+        ];
+        for (text, field) in cases {
+            let e = parse_scene(&text, "room.json").unwrap_err().to_string();
+            assert!(e.contains(field) && e.contains("limit"), "{field}: {e}");
+        }
+        let circle: Vec<String> = (0..MAX_FLOOR_VERTICES + 1)
+            .map(|k| {
+                let a = k as f64 * std::f64::consts::TAU / (MAX_FLOOR_VERTICES + 1) as f64;
+                format!("[{},{}]", 5.0 + 4.0 * a.cos(), 5.0 + 4.0 * a.sin())
+            })
+            .collect();
+        let big = ROOM.replace(
+            "[[0,0],[4,0],[4,3],[0,3]]",
+            &format!("[{}]", circle.join(",")),
+        );
+        let e = parse_scene(&big, "room.json").unwrap_err().to_string();
+        assert!(e.contains("floor") && e.contains("limit of 256"), "{e}");
+        let chair =
+            r#"{"category": "chair", "size": [0.1, 0.1], "position": [1, 1], "heading": 0}"#;
+        let many = format!(
+            r#"{{"floor": [[0,0],[4,0],[4,3],[0,3]], "objects": [{}]}}"#,
+            vec![chair; MAX_OBJECTS + 1].join(",")
+        );
+        let e = parse_scene(&many, "room.json").unwrap_err().to_string();
+        assert!(e.contains("objects") && e.contains("limit"), "{e}");
+    }
+
+    #[test]
+    fn a_leading_byte_order_mark_is_accepted() {
+        let with_bom = format!("\u{feff}{ROOM}");
+        assert_eq!(
+            parse_scene(&with_bom, "room.json").unwrap().objects.len(),
+            parse_scene(ROOM, "room.json").unwrap().objects.len()
         );
     }
 }

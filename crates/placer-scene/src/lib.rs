@@ -13,13 +13,15 @@ mod files;
 mod geometry;
 mod grid;
 mod io;
+mod limits;
 mod rng;
 mod scene;
 
 pub use categories::{Category, CategoryTable};
 pub use error::SceneError;
 pub use files::{
-    PathError, io_at, replace_dir_with_copy, temp_sibling, write_all_or_nothing, write_atomically,
+    PathError, io_at, refuse_inputs_as_outputs, replace_dir_with_copy, same_file, temp_sibling,
+    write_all_or_nothing, write_atomically,
 };
 pub use geometry::{
     AxisBox, Polygon, half_extents, orientation_index, point_in_polygon, world_direction_vector,
@@ -29,5 +31,6 @@ pub use io::{
     parse_categories, parse_pair, parse_scene, read_categories, read_pair, read_scene,
     scene_from_value, scene_to_json,
 };
+pub use limits::{MAX_COORDINATE, MAX_FLOOR_VERTICES, MAX_HEADING, MAX_OBJECTS, MAX_SIZE};
 pub use rng::Rng;
 pub use scene::{Pair, Placement, Query, Scene, SceneObject, Wall};

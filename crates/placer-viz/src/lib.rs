@@ -9,9 +9,15 @@
 use placer_dsl::Mask;
 use placer_scene::{Grid, Scene};
 
-/// Pixels per mask cell.
+/// Pixels per mask cell, at most: a large grid gets fewer (down to one) so
+/// that its cells span at most [`MAX_GRID_PX`] pixels a side.
 const CELL_PX: usize = 8;
 const MARGIN_PX: usize = 16;
+/// The most pixels the cells of a picture span on a side (the grid's own
+/// limit of 4096 cells a side draws at one pixel a cell).
+pub const MAX_GRID_PX: usize = 4096;
+/// The longest side a picture gets: the cells and a margin either side.
+pub const MAX_SIDE_PX: usize = MAX_GRID_PX + 2 * MARGIN_PX;
 
 const OUTSIDE: [u8; 3] = [60, 60, 60];
 const FLOOR: [u8; 3] = [235, 232, 225];
@@ -36,7 +42,12 @@ impl Canvas {
         }
     }
 
-    fn line(&mut self, (x0, y0): (f64, f64), (x1, y1): (f64, f64), c: [u8; 3]) {
+    fn line(&mut self, a: (f64, f64), b: (f64, f64), c: [u8; 3]) {
+        // Only the part on the canvas is stepped along: an object far larger
+        // than the room costs no more than one that fits.
+        let Some(((x0, y0), (x1, y1))) = self.clip(a, b) else {
+            return;
+        };
         let steps = ((x1 - x0).abs().max((y1 - y0).abs()).ceil() as usize).max(1);
         for s in 0..=steps {
             let t = s as f64 / steps as f64;
@@ -47,45 +58,104 @@ impl Canvas {
     }
 }
 
+impl Canvas {
+    /// The segment `a`–`b` cut to the canvas (with a pixel of slack), or
+    /// `None` when it misses it (Liang–Barsky).
+    fn clip(&self, a: (f64, f64), b: (f64, f64)) -> Option<((f64, f64), (f64, f64))> {
+        let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+        let (w, h) = ((self.width + 1) as f64, (self.height + 1) as f64);
+        let (mut t0, mut t1) = (0.0f64, 1.0f64);
+        for (p, q) in [
+            (-dx, a.0 + 1.0),
+            (dx, w - a.0),
+            (-dy, a.1 + 1.0),
+            (dy, h - a.1),
+        ] {
+            if p == 0.0 {
+                if q < 0.0 {
+                    return None;
+                }
+            } else {
+                let r = q / p;
+                if p < 0.0 {
+                    t0 = t0.max(r);
+                } else {
+                    t1 = t1.min(r);
+                }
+            }
+        }
+        (t0 <= t1).then_some((
+            (a.0 + t0 * dx, a.1 + t0 * dy),
+            (a.0 + t1 * dx, a.1 + t1 * dy),
+        ))
+    }
+
+    /// Fills the pixels inside the floor polygon, row by row between its
+    /// edge crossings, and the rest with `outside`.
+    fn fill_floor(&mut self, vertices: &[[f64; 2]], to_px: impl Fn(f64, f64) -> (f64, f64)) {
+        let v: Vec<(f64, f64)> = vertices.iter().map(|p| to_px(p[0], p[1])).collect();
+        let mut crossings = Vec::new();
+        for py in 0..self.height {
+            let y = py as f64 + 0.5;
+            crossings.clear();
+            for i in 0..v.len() {
+                let (a, b) = (v[i], v[(i + 1) % v.len()]);
+                if (a.1 > y) != (b.1 > y) {
+                    crossings.push(a.0 + (y - a.1) * (b.0 - a.0) / (b.1 - a.1));
+                }
+            }
+            crossings.sort_by(f64::total_cmp);
+            let row = &mut self.pixels[3 * py * self.width..3 * (py + 1) * self.width];
+            for px in row.chunks_mut(3) {
+                px.copy_from_slice(&OUTSIDE);
+            }
+            for pair in crossings.chunks(2) {
+                let [x0, x1] = pair else { continue };
+                let from = (x0 - 0.5).ceil().max(0.0) as usize;
+                let to = ((x1 - 0.5).floor() + 1.0).clamp(0.0, self.width as f64) as usize;
+                for px in from..to.max(from) {
+                    row[3 * px..3 * px + 3].copy_from_slice(&FLOOR);
+                }
+            }
+        }
+    }
+}
+
+/// Pixels per cell for a grid: [`CELL_PX`], fewer for a large one.
+fn cell_px(grid: &Grid) -> usize {
+    let side = grid.width.max(grid.height).max(1);
+    (MAX_GRID_PX / side).clamp(1, CELL_PX)
+}
+
 /// Draws the scene and (optionally) a mask on the grid, as PNG bytes.
 pub fn render_png(scene: &Scene, grid: &Grid, mask: Option<&Mask>) -> Vec<u8> {
-    let width = grid.width * CELL_PX + 2 * MARGIN_PX;
-    let height = grid.height * CELL_PX + 2 * MARGIN_PX;
+    let cell = cell_px(grid);
+    let width = grid.width * cell + 2 * MARGIN_PX;
+    let height = grid.height * cell + 2 * MARGIN_PX;
     let mut canvas = Canvas {
         width,
         height,
         pixels: vec![0; 3 * width * height],
     };
-    let px_per_m = CELL_PX as f64 / grid.resolution;
+    let px_per_m = cell as f64 / grid.resolution;
     let to_px = |x: f64, y: f64| {
         (
             MARGIN_PX as f64 + (x - grid.xmin) * px_per_m,
             (height - MARGIN_PX) as f64 - (y - grid.ymin) * px_per_m,
         )
     };
-    for py in 0..height {
-        for px in 0..width {
-            let x = grid.xmin + (px as f64 + 0.5 - MARGIN_PX as f64) / px_per_m;
-            let y = grid.ymin + ((height - MARGIN_PX) as f64 - py as f64 - 0.5) / px_per_m;
-            let c = if scene.floor().contains(x, y) {
-                FLOOR
-            } else {
-                OUTSIDE
-            };
-            canvas.put(px as i64, py as i64, c);
-        }
-    }
+    canvas.fill_floor(scene.floor().vertices(), to_px);
     if let Some(mask) = mask {
         for (k, i, j) in mask.cells() {
-            let left = MARGIN_PX + j * CELL_PX;
-            let top = height - MARGIN_PX - (i + 1) * CELL_PX;
-            let bar = CELL_PX / 4;
-            for a in 0..CELL_PX {
+            let left = MARGIN_PX + j * cell;
+            let top = height - MARGIN_PX - (i + 1) * cell;
+            let bar = (cell / 4).max(1);
+            for a in 0..cell {
                 for b in 0..bar {
                     let (x, y) = match k {
                         0 => (left + a, top + b),
-                        1 => (left + CELL_PX - 1 - b, top + a),
-                        2 => (left + a, top + CELL_PX - 1 - b),
+                        1 => (left + cell - 1 - b, top + a),
+                        2 => (left + a, top + cell - 1 - b),
                         _ => (left + b, top + a),
                     };
                     canvas.put(x as i64, y as i64, ORIENTATION[k]);
@@ -198,7 +268,7 @@ pub fn plot_iterations(precision: &[f64], recall: &[f64], f1: &[f64]) -> Vec<u8>
 mod tests {
     use super::*;
     use placer_dsl::{ExecContext, ValidityConfig, parse_program};
-    use placer_scene::{CategoryTable, parse_scene};
+    use placer_scene::{CategoryTable, Grid, parse_scene};
 
     #[test]
     fn renders_a_decodable_png_with_mask_colours() {
@@ -225,5 +295,23 @@ mod tests {
         // The desk faces south: chairs facing it stand south, orientation N (green).
         let has = |c: [u8; 3]| buf.chunks(3).any(|p| p == c);
         assert!(has(ORIENTATION[0]) && has(FURNITURE) && has(ARROW));
+    }
+
+    #[test]
+    fn huge_objects_and_fine_grids_draw_in_bounded_time_and_size() {
+        let scene = parse_scene(
+            r#"{"floor":[[0,0],[4,0],[4,4],[0,4]],"objects":[{"category":"chair","size":[0.5,1000],"position":[2,2],"heading":30}]}"#,
+            "t",
+        )
+        .unwrap();
+        let grid = Grid::for_floor(scene.floor(), 0.001).unwrap();
+        let start = std::time::Instant::now();
+        let bytes = render_png(&scene, &grid, None);
+        assert!(start.elapsed().as_secs_f64() < 5.0);
+        let decoder = png::Decoder::new(std::io::Cursor::new(bytes));
+        let reader = decoder.read_info().unwrap();
+        let info = reader.info();
+        assert!(info.width as usize <= MAX_SIDE_PX && info.height as usize <= MAX_SIDE_PX);
+        assert_eq!(info.width as usize, grid.width + 2 * MARGIN_PX);
     }
 }

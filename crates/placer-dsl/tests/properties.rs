@@ -1,0 +1,124 @@
+//! Property tests of the library entry points with generated, often hostile
+//! input: parsing scenes and programs and executing them either works or
+//! returns an error (never a panic), within a time bound, and a program that
+//! parses prints back to itself.
+
+use std::time::{Duration, Instant};
+
+use placer_dsl::{ExecContext, ValidityConfig, parse_program};
+use placer_scene::{CategoryTable, parse_scene};
+use proptest::prelude::*;
+
+/// Numbers as a hostile file writes them: ordinary, tiny, huge, non-finite.
+fn number() -> impl Strategy<Value = String> {
+    prop_oneof![
+        6 => (-20.0f64..20.0).prop_map(|v| format!("{v}")),
+        1 => Just("0".to_string()),
+        1 => Just("1e308".to_string()),
+        1 => Just("-1e39".to_string()),
+        1 => Just("1e-300".to_string()),
+        1 => Just("NaN".to_string()),
+        1 => Just("1e999".to_string()),
+        1 => Just("\"7\"".to_string()),
+    ]
+}
+
+fn point() -> impl Strategy<Value = String> {
+    (number(), number()).prop_map(|(x, y)| format!("[{x},{y}]"))
+}
+
+fn object() -> impl Strategy<Value = String> {
+    let category = prop_oneof![
+        Just("door"),
+        Just("double_bed"),
+        Just("nightstand"),
+        Just("sofa"),
+        Just("spaceship"),
+        Just(""),
+    ];
+    (category, point(), point(), number()).prop_map(|(c, size, pos, h)| {
+        format!(r#"{{"category":"{c}","size":{size},"position":{pos},"heading":{h}}}"#)
+    })
+}
+
+fn scene_text() -> impl Strategy<Value = String> {
+    let floor = prop_oneof![
+        3 => Just("[[0,0],[4,0],[4,3],[0,3]]".to_string()),
+        2 => prop::collection::vec(point(), 0..9).prop_map(|v| format!("[{}]", v.join(","))),
+    ];
+    (floor, prop::collection::vec(object(), 0..8)).prop_map(|(f, o)| {
+        format!(
+            r#"{{"format":"placer-scene/1","floor":{f},"objects":[{}]}}"#,
+            o.join(",")
+        )
+    })
+}
+
+/// Program text from the grammar's words, well-formed or not.
+fn program_text() -> impl Strategy<Value = String> {
+    let leaf = (
+        prop_oneof![
+            Just("attach"),
+            Just("reachable_by_arm"),
+            Just("align"),
+            Just("face"),
+            Just("hover")
+        ],
+        prop_oneof![Just("wall"), Just("obj")],
+        0u32..12,
+        prop_oneof![
+            Just(",up"),
+            Just(",down"),
+            Just(",left"),
+            Just(",right"),
+            Just(",null"),
+            Just("")
+        ],
+    )
+        .prop_map(|(k, r, n, d)| format!("{k}({r}{n}{d})"));
+    leaf.prop_recursive(6, 32, 2, |inner| {
+        (
+            prop_oneof![Just("and"), Just("or"), Just("xor")],
+            inner.clone(),
+            inner,
+        )
+            .prop_map(|(op, a, b)| format!("{op}({a},{b})"))
+    })
+}
+
+const BOUND: Duration = Duration::from_secs(5);
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 200, failure_persistence: None, ..ProptestConfig::default() })]
+
+    #[test]
+    fn any_text_parses_to_a_program_or_an_error(text in "\\PC{0,80}") {
+        let _ = parse_program(&text);
+    }
+
+    #[test]
+    fn parsed_programs_print_back_to_themselves(text in program_text()) {
+        if let Ok(p) = parse_program(&text) {
+            prop_assert_eq!(parse_program(&p.to_string()).unwrap(), p);
+        }
+    }
+
+    #[test]
+    fn scenes_and_programs_execute_or_fail_cleanly(
+        scene in scene_text(),
+        program in program_text(),
+        w in 0.05f64..3.0,
+        d in 0.05f64..3.0,
+        resolution in prop_oneof![Just(0.05), Just(0.1), Just(0.013)],
+    ) {
+        let start = Instant::now();
+        let table = CategoryTable::embedded();
+        if let (Ok(scene), Ok(program)) = (parse_scene(&scene, "generated"), parse_program(&program))
+            && let Ok(ctx) = ExecContext::new(&scene, &table, [w, d], resolution, ValidityConfig::default())
+            && let Ok(mask) = ctx.execute(&program)
+        {
+            prop_assert!(mask.count() <= ctx.validity().count());
+        }
+        prop_assert!(start.elapsed() < BOUND, "took {:?}", start.elapsed());
+    }
+}
