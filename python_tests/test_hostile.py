@@ -298,3 +298,25 @@ def test_extract_names_or_skips_a_line_that_is_not_utf8(placer, tmp_path):
     p = run(placer, "extract", "--data", d, "--out", out, "--bad-lines", "skip", "--json")
     assert p.returncode == 0, p.stderr
     assert "skipped 1" in p.stderr.decode()
+
+
+@pytest.mark.parametrize("command", ["exec", "suggest"])
+def test_endless_or_oversized_scene_files_are_refused(placer, tmp_path, command):
+    big = tmp_path / "big.json"
+    big.write_bytes(b" " * (17 << 20) + json.dumps(BEDROOM).encode())
+    extra = ["--program", PROGRAM] if command == "exec" else []
+    for scene in [big, Path("/dev/zero")]:
+        p = run(placer, command, scene, "--object", "nightstand", *extra)
+        assert_refused(p, str(scene), "limit of 16 MiB")
+
+
+def test_a_bad_dataset_line_is_named_once(placer, tmp_path):
+    d = tmp_path / "ds"
+    (d / "scenes").mkdir(parents=True)
+    (d / "categories.json").write_text((REPO / "data/default/categories.json").read_text())
+    lines = (REPO / "data/default/scenes/train.jsonl").read_text().splitlines()[:3]
+    lines.insert(1, lines[0].replace('"floor"', '"flor"'))
+    (d / "scenes/train.jsonl").write_text("\n".join(lines) + "\n")
+    (d / "scenes/val.jsonl").write_text(lines[0] + "\n")
+    line = assert_refused(run(placer, "extract", "--data", d, "--out", tmp_path / "o.jsonl"), "train.jsonl:2", "floor")
+    assert line.count("train.jsonl:2") == 1, line

@@ -6,7 +6,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use placer_dsl::{ExecContext, mask_to_npy_bytes, parse_program};
 use placer_scene::{
-    Scene, read_scene, refuse_inputs_as_outputs, scene_from_value, write_all_or_nothing,
+    MAX_LINES_BYTES, Scene, read_limited, read_scene, refuse_inputs_as_outputs, scene_from_value,
+    write_all_or_nothing,
 };
 use serde::Deserialize;
 
@@ -83,8 +84,7 @@ pub fn exec_batch(args: ExecBatchArgs) -> Result<()> {
     let table = categories(&args.grid)?;
     let config = validity_config(&args.grid)?;
     let res = resolution(&args.grid)?;
-    let bytes = std::fs::read(&args.jobs)
-        .with_context(|| format!("cannot read {}", args.jobs.display()))?;
+    let bytes = read_limited(&args.jobs, MAX_LINES_BYTES)?;
     let base = args.jobs.parent().unwrap_or(Path::new(".")).to_path_buf();
     let mut outputs: Vec<(PathBuf, Vec<u8>)> = Vec::new();
     let mut lines_of: HashMap<String, usize> = HashMap::new();

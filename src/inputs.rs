@@ -71,8 +71,7 @@ pub fn query(table: &CategoryTable, object: &str, size: Option<&[f64]>) -> Resul
 pub fn program_arg(arg: &str) -> Result<Program> {
     let (text, origin) = match arg.strip_prefix('@') {
         Some(path) => (
-            std::fs::read_to_string(path)
-                .with_context(|| format!("cannot read program file {path}"))?,
+            placer_scene::read_document(Path::new(path)).context("program file")?,
             path.to_string(),
         ),
         None => (arg.to_string(), "--program".to_string()),

@@ -83,7 +83,7 @@ fn parse_scene_lines(
 
 /// Reads a JSON-lines scene file; returns the scenes and how many lines were skipped.
 pub fn read_scenes_jsonl(path: &Path, bad: BadLines) -> Result<(Vec<Scene>, usize), DataError> {
-    let bytes = std::fs::read(path).map_err(io(path))?;
+    let bytes = placer_scene::read_limited(path, placer_scene::MAX_LINES_BYTES)?;
     let bytes = bytes.strip_prefix("\u{feff}".as_bytes()).unwrap_or(&bytes);
     parse_scene_lines(bytes, &path.display().to_string(), bad)
 }

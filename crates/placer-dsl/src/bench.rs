@@ -72,32 +72,28 @@ pub struct ExecBench {
 
 #[derive(Debug, Error)]
 pub enum BenchError {
-    #[error("cannot read {}: {source}", path.display())]
+    #[error("cannot read {}: {error}", path.display())]
     Io {
         path: PathBuf,
-        #[source]
-        source: std::io::Error,
+        error: std::io::Error,
     },
-    #[error("{}:{line}: {source}", path.display())]
+    #[error("{}:{line}: {error}", path.display())]
     Json {
         path: PathBuf,
         line: usize,
-        #[source]
-        source: serde_json::Error,
+        error: serde_json::Error,
     },
-    #[error("{}:{line}: {source}", path.display())]
+    #[error("{}:{line}: {error}", path.display())]
     Parse {
         path: PathBuf,
         line: usize,
-        #[source]
-        source: ParseError,
+        error: ParseError,
     },
-    #[error("{}:{line}: {source}", path.display())]
+    #[error("{}:{line}: {error}", path.display())]
     Exec {
         path: PathBuf,
         line: usize,
-        #[source]
-        source: ExecError,
+        error: ExecError,
     },
     #[error("{}:{line}: program names unknown scene {scene:?}", path.display())]
     UnknownScene {
@@ -109,12 +105,8 @@ pub enum BenchError {
     Empty { path: PathBuf },
     #[error(transparent)]
     Scene(#[from] SceneError),
-    #[error("scene {scene}: {source}")]
-    Context {
-        scene: String,
-        #[source]
-        source: ExecError,
-    },
+    #[error("scene {scene}: {error}")]
+    Context { scene: String, error: ExecError },
 }
 
 #[derive(Deserialize)]
@@ -132,9 +124,9 @@ struct BenchProgram {
 
 /// Non-blank lines of a JSON-lines file, with their 1-based line numbers.
 fn read_lines<T: serde::de::DeserializeOwned>(path: &Path) -> Result<Vec<(usize, T)>, BenchError> {
-    let io = |source| BenchError::Io {
+    let io = |error| BenchError::Io {
         path: path.to_path_buf(),
-        source,
+        error,
     };
     let file = std::fs::File::open(path).map_err(io)?;
     let mut out = Vec::new();
@@ -143,10 +135,10 @@ fn read_lines<T: serde::de::DeserializeOwned>(path: &Path) -> Result<Vec<(usize,
         if line.trim().is_empty() {
             continue;
         }
-        let value = serde_json::from_str(&line).map_err(|source| BenchError::Json {
+        let value = serde_json::from_str(&line).map_err(|error| BenchError::Json {
             path: path.to_path_buf(),
             line: n + 1,
-            source,
+            error,
         })?;
         out.push((n + 1, value));
     }
@@ -171,9 +163,9 @@ impl Set {
     fn context(&self, scene: usize) -> Result<ExecContext, BenchError> {
         let (id, s, size) = &self.scenes[scene];
         ExecContext::new(s, &self.table, *size, RESOLUTION, ValidityConfig::default()).map_err(
-            |source| BenchError::Context {
+            |error| BenchError::Context {
                 scene: id.clone(),
-                source,
+                error,
             },
         )
     }
@@ -219,10 +211,10 @@ fn read_set(set: &Path) -> Result<Set, BenchError> {
                 scene: p.scene,
             });
         };
-        let program = parse_program(&p.program).map_err(|source| BenchError::Parse {
+        let program = parse_program(&p.program).map_err(|error| BenchError::Parse {
             path: program_path.clone(),
             line,
-            source,
+            error,
         })?;
         jobs.push((scene, line, program));
     }
@@ -238,10 +230,10 @@ fn read_set(set: &Path) -> Result<Set, BenchError> {
     let mut checked = Vec::with_capacity(jobs.len());
     let mut contexts: Vec<Option<ExecContext>> = (0..set.scenes.len()).map(|_| None).collect();
     for (scene, line, program) in jobs {
-        let exec = |source| BenchError::Exec {
+        let exec = |error| BenchError::Exec {
             path: program_path.clone(),
             line,
-            source,
+            error,
         };
         if contexts[scene].is_none() {
             contexts[scene] = Some(set.context(scene)?);

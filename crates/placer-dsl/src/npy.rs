@@ -44,7 +44,8 @@ pub fn write_mask_npy(path: &Path, mask: &Mask) -> Result<(), NpyError> {
 }
 
 pub fn read_mask_npy(path: &Path) -> Result<Mask, NpyError> {
-    let bytes = std::fs::read(path).map_err(placer_scene::io_at(path))?;
+    // The largest grid's mask (2^26 cells) and a generous header.
+    let bytes = placer_scene::read_limited(path, (1 << 26) + (1 << 16))?;
     read_mask_npy_bytes(&bytes, &path.display().to_string())
 }
 

@@ -86,7 +86,7 @@ pub(crate) fn read_config<C: DeserializeOwned>(
     if !path.exists() {
         return Err(ModelError::MissingFile { path });
     }
-    let text = std::fs::read_to_string(&path).map_err(io_at(&path))?;
+    let text = placer_scene::read_document(&path)?;
     parse_config(&text, &path, kind)
 }
 

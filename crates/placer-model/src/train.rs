@@ -175,7 +175,7 @@ pub(crate) fn fit<T: Task>(
                 message: format!("{e:?}"),
             })?;
             let ppath = dir.join(PROGRESS_FILE);
-            let text = std::fs::read_to_string(&ppath).map_err(placer_scene::io_at(&ppath))?;
+            let text = placer_scene::read_document(&ppath)?;
             let p: Progress = serde_json::from_str(&text).map_err(|e| ModelError::BadConfig {
                 path: ppath.clone(),
                 message: e.to_string(),

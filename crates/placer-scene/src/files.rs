@@ -11,19 +11,52 @@ use thiserror::Error;
 
 /// An I/O failure on a named path.
 #[derive(Debug, Error)]
-#[error("{path}: {source}")]
+#[error("{path}: {error}")]
 pub struct PathError {
     pub path: String,
-    pub source: std::io::Error,
+    /// Not a `source` (the message holds it already, and the CLI prints an
+    /// error's chain of sources).
+    pub error: std::io::Error,
 }
 
 /// `map_err(io_at(path))`: turns an `std::io::Error` into a [`PathError`]
 /// naming `path`.
 pub fn io_at(path: &Path) -> impl FnOnce(std::io::Error) -> PathError + '_ {
-    move |source| PathError {
+    move |error| PathError {
         path: path.display().to_string(),
-        source,
+        error,
     }
+}
+
+/// Largest single-document input (a scene, pair, category table or
+/// program file) read, in bytes.
+pub const MAX_DOCUMENT_BYTES: u64 = 16 << 20;
+/// Largest JSON-lines input (a dataset's scenes, real rooms, batch jobs).
+pub const MAX_LINES_BYTES: u64 = 256 << 20;
+
+/// Reads at most `limit` bytes of `path`; a longer input (or an endless
+/// one such as `/dev/zero`) is an error naming the limit, found without
+/// reading more than `limit + 1` bytes.
+pub fn read_limited(path: &Path, limit: u64) -> Result<Vec<u8>, PathError> {
+    use std::io::Read;
+    let file = std::fs::File::open(path).map_err(io_at(path))?;
+    let mut bytes = Vec::new();
+    file.take(limit + 1)
+        .read_to_end(&mut bytes)
+        .map_err(io_at(path))?;
+    if bytes.len() as u64 > limit {
+        return Err(refuse(
+            path,
+            &format!("larger than the limit of {} MiB", limit >> 20),
+        ));
+    }
+    Ok(bytes)
+}
+
+/// [`read_limited`] to [`MAX_DOCUMENT_BYTES`], as UTF-8 text.
+pub fn read_document(path: &Path) -> Result<String, PathError> {
+    String::from_utf8(read_limited(path, MAX_DOCUMENT_BYTES)?)
+        .map_err(|e| refuse(path, &format!("not UTF-8 text ({})", e.utf8_error())))
 }
 
 /// The temporary sibling a file is written to before it is renamed over
@@ -102,7 +135,7 @@ enum Target {
 fn refuse(path: &Path, why: &str) -> PathError {
     PathError {
         path: path.display().to_string(),
-        source: std::io::Error::other(why.to_string()),
+        error: std::io::Error::other(why.to_string()),
     }
 }
 
@@ -262,5 +295,17 @@ mod tests {
         let via_dot = d.join(".").join("scene.json");
         assert!(refuse_inputs_as_outputs(&[&via_dot], &[&input]).is_err());
         assert!(refuse_inputs_as_outputs(&[&d.join("out.npy")], &[&input]).is_ok());
+    }
+
+    #[test]
+    fn endless_and_oversized_inputs_are_refused_after_the_limit() {
+        let e = read_limited(Path::new("/dev/zero"), 1 << 20).unwrap_err();
+        assert!(e.to_string().contains("limit of 1 MiB"), "{e}");
+        let d = scratch("read");
+        let f = d.join("x.json");
+        std::fs::write(&f, b"{}").unwrap();
+        assert_eq!(read_document(&f).unwrap(), "{}");
+        std::fs::write(&f, b"\xff").unwrap();
+        assert!(read_document(&f).unwrap_err().to_string().contains("UTF-8"));
     }
 }

@@ -223,7 +223,7 @@ pub fn scene_from_value(value: serde_json::Value, origin: &str) -> Result<Scene,
 }
 
 fn read_text(path: &Path) -> Result<String, SceneError> {
-    Ok(std::fs::read_to_string(path).map_err(crate::files::io_at(path))?)
+    Ok(crate::files::read_document(path)?)
 }
 
 pub fn read_scene(path: &Path) -> Result<Scene, SceneError> {

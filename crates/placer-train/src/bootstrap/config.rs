@@ -162,7 +162,7 @@ impl BootstrapConfig {
     ) -> Result<BootstrapConfig, TrainError> {
         let mut config: BootstrapConfig = match file {
             Some(path) => {
-                let text = std::fs::read_to_string(path).map_err(placer_scene::io_at(path))?;
+                let text = placer_scene::read_document(path)?;
                 serde_json::from_str(&text).map_err(|e| {
                     TrainError::Config(format!("{}: not a bootstrap config: {e}", path.display()))
                 })?

@@ -292,6 +292,6 @@ impl<'a> Run<'a> {
 }
 
 fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, TrainError> {
-    let text = std::fs::read_to_string(path).map_err(placer_scene::io_at(path))?;
+    let text = placer_scene::read_document(path)?;
     serde_json::from_str(&text).map_err(|e| TrainError::Config(format!("{}: {e}", path.display())))
 }
