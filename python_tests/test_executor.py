@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import math
 import random
+import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -405,3 +406,21 @@ def test_exec_batch_bad_job_exits_2(placer, tmp_path):
     assert len(lines) == 1 and lines[0].strip(), r.stderr
     assert "panicked" not in r.stderr
     assert not (out_dir / "b.npy").exists()
+
+
+def test_reference_and_docs_speak_the_binary_grammar(placer, repo):
+    """The leaf vocabulary lives once, in placer-dsl; the NumPy reference and
+    docs/dsl.md are checked against what the binary says it is."""
+    g = json.loads(subprocess.run([str(placer), "grammar"], capture_output=True, text=True, check=True).stdout)
+    kinds = [k["name"] for k in g["kinds"]]
+    assert tuple(kinds) == R.LEAVES
+    sides = {d for d in g["directions"] if d != "null"}
+    assert sides == set(R.DIRS)
+    for k in g["kinds"]:
+        takes = {g["directions"][d] for d in k["directions"]}
+        assert takes in (sides, {"null"}), k
+        assert k["needs_human_reference"] == (k["name"] == "reachable_by_arm"), k
+    docs = (repo / "docs/dsl.md").read_text()
+    grammar_block = docs[docs.index("leaf    :="):docs.index("ref     :=")]
+    assert [w for w in kinds if f'"{w}"' in grammar_block] == kinds
+    assert all(f'"{d}"' in docs[docs.index("dir     :="):] for d in sides)

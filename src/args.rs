@@ -33,6 +33,8 @@ pub enum Command {
     Eval(EvalArgs),
     /// Print speed figures.
     Bench(BenchArgs),
+    /// Print the DSL's leaf grammar (kinds, their directions and references) as JSON.
+    Grammar,
 }
 
 /// Where training data comes from.

@@ -82,5 +82,12 @@ fn run(cli: args::Cli) -> anyhow::Result<()> {
         args::Command::Extract(a) => data::extract(a),
         args::Command::Eval(a) => data::eval(a),
         args::Command::Bench(a) => bench::bench(a),
+        args::Command::Grammar => {
+            println!(
+                "{}",
+                serde_json::to_string(&placer_dsl::LeafGrammar::paper())?
+            );
+            Ok(())
+        }
     }
 }

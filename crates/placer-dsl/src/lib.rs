@@ -9,6 +9,7 @@
 
 pub mod bench;
 mod exec;
+mod grammar;
 mod mask;
 mod npy;
 mod program;
@@ -17,6 +18,7 @@ mod text;
 pub use exec::{
     DEFAULT_TOLERANCE, ExecContext, ExecError, Executor, ValidityConfig, allowed_directions,
 };
+pub use grammar::{LeafGrammar, LeafKind};
 pub use mask::Mask;
 pub use npy::{NpyError, mask_to_npy_bytes, read_mask_npy, read_mask_npy_bytes, write_mask_npy};
 pub use program::{Constraint, ConstraintKind, Direction, Program, Reference};

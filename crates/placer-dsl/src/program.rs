@@ -40,6 +40,18 @@ impl ConstraintKind {
         self.takes_side() == (direction != Direction::Null)
     }
 
+    /// Whether the reference must hold humans (`reachable_by_arm`).
+    pub fn needs_human_reference(self) -> bool {
+        match self {
+            ConstraintKind::ReachableByArm => true,
+            ConstraintKind::Attach | ConstraintKind::Align | ConstraintKind::Face => false,
+        }
+    }
+
+    pub fn from_name(name: &str) -> Option<ConstraintKind> {
+        ConstraintKind::ALL.into_iter().find(|k| k.name() == name)
+    }
+
     pub fn index(self) -> usize {
         self as usize
     }
@@ -62,6 +74,26 @@ impl Direction {
         Direction::Left,
         Direction::Right,
     ];
+    pub const ALL: [Direction; 5] = [
+        Direction::Up,
+        Direction::Down,
+        Direction::Left,
+        Direction::Right,
+        Direction::Null,
+    ];
+
+    pub fn from_name(name: &str) -> Option<Direction> {
+        Direction::ALL.into_iter().find(|d| d.name() == name)
+    }
+
+    /// The same side in a mirrored room (left and right swap).
+    pub fn mirrored(self) -> Direction {
+        match self {
+            Direction::Left => Direction::Right,
+            Direction::Right => Direction::Left,
+            d @ (Direction::Up | Direction::Down | Direction::Null) => d,
+        }
+    }
 
     pub fn name(self) -> &'static str {
         match self {

@@ -89,19 +89,17 @@ impl Parser<'_> {
                     Program::or(a, b)
                 });
             }
-            "attach" => ConstraintKind::Attach,
-            "reachable_by_arm" => ConstraintKind::ReachableByArm,
-            "align" => ConstraintKind::Align,
-            "face" => ConstraintKind::Face,
             "" => {
-                return Err(
-                    self.error("expected a node (and, or, attach, reachable_by_arm, align, face)")
-                );
+                let kinds: Vec<&str> = ConstraintKind::ALL.iter().map(|k| k.name()).collect();
+                return Err(self.error(format!("expected a node (and, or, {})", kinds.join(", "))));
             }
-            other => {
-                self.pos = start;
-                return Err(self.error(format!("unknown node '{other}'")));
-            }
+            other => match ConstraintKind::from_name(other) {
+                Some(kind) => kind,
+                None => {
+                    self.pos = start;
+                    return Err(self.error(format!("unknown node '{other}'")));
+                }
+            },
         };
         self.expect('(')?;
         let reference = self.reference()?;
@@ -162,16 +160,11 @@ impl Parser<'_> {
     fn direction(&mut self) -> Result<Direction, ParseError> {
         self.skip_ws();
         let start = self.pos;
-        let d = match self.word() {
-            "up" => Direction::Up,
-            "down" => Direction::Down,
-            "left" => Direction::Left,
-            "right" => Direction::Right,
-            "null" => Direction::Null,
-            _ => {
-                self.pos = start;
-                return Err(self.error("expected a direction (up, down, left, right, null)"));
-            }
+        let word = self.word();
+        let Some(d) = Direction::from_name(word) else {
+            self.pos = start;
+            let words: Vec<&str> = Direction::ALL.iter().map(|d| d.name()).collect();
+            return Err(self.error(format!("expected a direction ({})", words.join(", "))));
         };
         Ok(d)
     }

@@ -39,9 +39,13 @@ impl Task for GenTask {
         let l = model.loss(config, &pairs, device, want)?;
         Ok((l.total, l.exact))
     }
-    fn transformed((scene, target): &Self::Item, s: Symmetry) -> Self::Item {
+    fn transformed(
+        config: &GeneratorConfig,
+        (scene, target): &Self::Item,
+        s: Symmetry,
+    ) -> Self::Item {
         let target = if s.mirror {
-            target.mirrored()
+            target.mirrored(&config.grammar)
         } else {
             target.clone()
         };
@@ -68,7 +72,7 @@ impl Task for ClsTask {
         let pairs: Vec<(&SceneInput, bool)> = items.iter().map(|i| (&i.0, i.1)).collect();
         model.loss(config, &pairs, device, want)
     }
-    fn transformed((scene, real): &Self::Item, s: Symmetry) -> Self::Item {
+    fn transformed(_: &ClassifierConfig, (scene, real): &Self::Item, s: Symmetry) -> Self::Item {
         (scene.transformed(s, true), *real)
     }
 }
@@ -85,6 +89,17 @@ fn load_checkpoint<T: Task>(
     let device = device.clone().without_autodiff();
     let model = load_weights(dir, T::init(&config, &device), &device)?;
     Ok((model, config, device, trained_on_symmetries(train.as_ref())))
+}
+
+/// Refuses a checkpoint whose leaf grammar this build would execute differently.
+fn check_grammar(config: &GeneratorConfig, path: &Path) -> Result<()> {
+    config
+        .grammar
+        .check()
+        .map_err(|message| ModelError::BadConfig {
+            path: path.to_path_buf(),
+            message,
+        })
 }
 
 /// `TrainConfig::augment` in a checkpoint's train section; absent means no.
@@ -133,6 +148,7 @@ impl Generator {
     /// Loads a checkpoint directory onto `device`.
     pub fn load_on(dir: impl AsRef<Path>, device: &Device) -> Result<Self> {
         let (model, config, device, augmented) = load_checkpoint::<GenTask>(dir.as_ref(), device)?;
+        check_grammar(&config, &dir.as_ref().join(CONFIG_FILE))?;
         Ok(Self {
             model,
             config,
@@ -149,6 +165,7 @@ impl Generator {
         })?;
         let (config, train): (GeneratorConfig, _) =
             parse_config(text, &origin.join(CONFIG_FILE), GENERATOR_KIND)?;
+        check_grammar(&config, &origin.join(CONFIG_FILE))?;
         let device = backend::inference_device().without_autodiff();
         let model = load_weights_bytes(
             weights,

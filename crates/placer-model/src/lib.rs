@@ -8,8 +8,11 @@
 //!   [`train_classifier`] — training with checkpoints.
 //! * [`toy`] — the nightstand toy set and random shapes; [`bench`] — throughput figures.
 //!
-//! This crate knows nothing about scenes or the DSL: the caller converts to [`SceneInput`] /
-//! [`ProgramTarget`].
+//! This crate knows nothing about scenes or the DSL's semantics: the caller converts to
+//! [`SceneInput`] / [`ProgramTarget`]. Only the DSL's leaf vocabulary comes in, as data
+//! ([`LeafGrammar`] from `placer-dsl`, recorded in `GeneratorConfig::grammar`), sizing the
+//! leaf heads and masking them; a checkpoint in a grammar this build does not execute is
+//! refused on load.
 
 mod api;
 pub mod backend;
@@ -35,5 +38,5 @@ pub use error::{ModelError, Result};
 pub use features::{ObjectToken, SceneInput, Symmetry};
 pub use generator::{DecodeMode, GeneratorConfig};
 pub use nn::EdgeForm;
-pub use program::{GeneratedProgram, LeafTarget, ProgramTarget, StructToken};
+pub use program::{GeneratedProgram, LeafGrammar, LeafTarget, ProgramTarget, StructToken};
 pub use train::{EpochReport, TrainConfig, best_epoch, stderr_progress};

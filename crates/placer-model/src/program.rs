@@ -1,7 +1,9 @@
 //! Program targets at token level: the tree structure in prefix order over `And` / `Or` /
 //! `Leaf`, plus the leaves' attributes in order of appearance, and the grammar rules shared by
-//! training (target validation, masks) and constrained decoding.
+//! training (target validation, masks) and constrained decoding. Leaf kinds and directions
+//! are ids of a [`LeafGrammar`] (the DSL's vocabulary as data, `GeneratorConfig::grammar`).
 
+pub use placer_dsl::LeafGrammar;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{ModelError, Result};
@@ -21,30 +23,6 @@ pub const STRUCT_OR: u32 = 4;
 pub const STRUCT_LEAF: u32 = 5;
 /// Size of the structure vocabulary.
 pub const STRUCT_VOCAB: usize = 6;
-
-/// Constraint kind `attach` (takes up/down/left/right).
-pub const KIND_ATTACH: u32 = 0;
-/// Constraint kind `reachable_by_arm` (up/down/left/right; reference must hold humans).
-pub const KIND_REACHABLE_BY_ARM: u32 = 1;
-/// Constraint kind `align` (direction null only).
-pub const KIND_ALIGN: u32 = 2;
-/// Constraint kind `face` (direction null only).
-pub const KIND_FACE: u32 = 3;
-/// Number of constraint kinds.
-pub const NUM_KINDS: usize = 4;
-
-/// Direction `up` (the reference's front side).
-pub const DIR_UP: u32 = 0;
-/// Direction `down` (the reference's back side).
-pub const DIR_DOWN: u32 = 1;
-/// Direction `left` (in the reference's frame).
-pub const DIR_LEFT: u32 = 2;
-/// Direction `right` (in the reference's frame).
-pub const DIR_RIGHT: u32 = 3;
-/// Direction `null` (for kinds without a direction).
-pub const DIR_NULL: u32 = 4;
-/// Number of directions.
-pub const NUM_DIRECTIONS: usize = 5;
 
 /// One node of the program tree in prefix order.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -80,11 +58,11 @@ impl StructToken {
 /// Attributes of one leaf constraint (the query object is implicit: always the scene's query).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub struct LeafTarget {
-    /// `KIND_*`.
+    /// Kind id in the grammar.
     pub kind: u32,
     /// Token index of the reference object.
     pub reference: usize,
-    /// `DIR_*`.
+    /// Direction id in the grammar.
     pub direction: u32,
 }
 
@@ -109,16 +87,11 @@ pub struct GeneratedProgram {
 }
 
 /// Leaves with `left` and `right` swapped (the program of a mirrored scene).
-fn mirrored_leaves(leaves: &[LeafTarget]) -> Vec<LeafTarget> {
-    let swap = |d: u32| match d {
-        DIR_LEFT => DIR_RIGHT,
-        DIR_RIGHT => DIR_LEFT,
-        d => d,
-    };
+fn mirrored_leaves(grammar: &LeafGrammar, leaves: &[LeafTarget]) -> Vec<LeafTarget> {
     leaves
         .iter()
         .map(|l| LeafTarget {
-            direction: swap(l.direction),
+            direction: grammar.mirrored_direction(l.direction as usize) as u32,
             ..*l
         })
         .collect()
@@ -126,35 +99,36 @@ fn mirrored_leaves(leaves: &[LeafTarget]) -> Vec<LeafTarget> {
 
 impl GeneratedProgram {
     /// What this program of a mirrored scene says in the scene itself.
-    pub fn mirrored(&self) -> GeneratedProgram {
+    pub fn mirrored(&self, grammar: &LeafGrammar) -> GeneratedProgram {
         GeneratedProgram {
-            leaves: mirrored_leaves(&self.leaves),
+            leaves: mirrored_leaves(grammar, &self.leaves),
             ..self.clone()
         }
     }
 }
 
 /// Whether `kind` accepts `direction`.
-pub fn direction_allowed(kind: u32, direction: u32) -> bool {
-    match kind {
-        KIND_ATTACH | KIND_REACHABLE_BY_ARM => direction <= DIR_RIGHT,
-        KIND_ALIGN | KIND_FACE => direction == DIR_NULL,
-        _ => false,
-    }
+pub fn direction_allowed(grammar: &LeafGrammar, kind: u32, direction: u32) -> bool {
+    grammar.allows(kind as usize, direction as usize)
 }
 
 /// Whether token `reference` of `scene` may be the reference of a `kind` leaf.
-pub fn reference_allowed(scene: &SceneInput, kind: u32, reference: usize) -> bool {
+pub fn reference_allowed(
+    grammar: &LeafGrammar,
+    scene: &SceneInput,
+    kind: u32,
+    reference: usize,
+) -> bool {
     reference < scene.tokens.len()
         && reference != scene.query
         && scene.referenceable[reference]
-        && (kind != KIND_REACHABLE_BY_ARM || scene.holds_humans_ref[reference])
+        && (!grammar.needs_human_reference(kind as usize) || scene.holds_humans_ref[reference])
 }
 
 /// Whether a scene offers at least one legal reference for `kind`.
-pub fn kind_possible(scene: &SceneInput, kind: u32) -> bool {
-    (kind as usize) < NUM_KINDS
-        && (0..scene.tokens.len()).any(|r| reference_allowed(scene, kind, r))
+pub fn kind_possible(grammar: &LeafGrammar, scene: &SceneInput, kind: u32) -> bool {
+    (kind as usize) < grammar.num_kinds()
+        && (0..scene.tokens.len()).any(|r| reference_allowed(grammar, scene, kind, r))
 }
 
 /// Largest leaf count a structure of at most `max_len` tokens can hold.
@@ -220,10 +194,10 @@ impl Grammar {
 impl ProgramTarget {
     /// The program of the mirrored scene: `left` and `right` swap, since
     /// a mirror turns every frame's right axis into its left.
-    pub fn mirrored(&self) -> ProgramTarget {
+    pub fn mirrored(&self, grammar: &LeafGrammar) -> ProgramTarget {
         ProgramTarget {
             structure: self.structure.clone(),
-            leaves: mirrored_leaves(&self.leaves),
+            leaves: mirrored_leaves(grammar, &self.leaves),
         }
     }
 
@@ -236,7 +210,12 @@ impl ProgramTarget {
     }
 
     /// Checks the program against the grammar, the length limit and the scene's reference rules.
-    pub fn validate(&self, scene: &SceneInput, max_len: usize) -> Result<()> {
+    pub fn validate(
+        &self,
+        scene: &SceneInput,
+        max_len: usize,
+        grammar: &LeafGrammar,
+    ) -> Result<()> {
         let mut g = Grammar::new(max_len);
         for t in &self.structure {
             if !g.allowed(t.id()) {
@@ -261,9 +240,8 @@ impl ProgramTarget {
             )));
         }
         for l in &self.leaves {
-            if l.kind as usize >= NUM_KINDS
-                || !direction_allowed(l.kind, l.direction)
-                || !reference_allowed(scene, l.kind, l.reference)
+            if !direction_allowed(grammar, l.kind, l.direction)
+                || !reference_allowed(grammar, scene, l.kind, l.reference)
             {
                 return Err(ModelError::InvalidInput(format!("illegal leaf {l:?}")));
             }
@@ -276,10 +254,21 @@ impl ProgramTarget {
 mod tests {
     use super::*;
     use StructToken::*;
+    use placer_dsl::{ConstraintKind, Direction};
+
+    /// The paper grammar's ids of a kind and a direction.
+    fn ids(k: ConstraintKind, d: Direction) -> (u32, u32) {
+        let g = LeafGrammar::paper();
+        (
+            g.kind_id(k).unwrap() as u32,
+            g.direction_id(d).unwrap() as u32,
+        )
+    }
 
     #[test]
     fn mirroring_swaps_left_and_right_only() {
-        let leaf = |kind, direction| LeafTarget {
+        let g = LeafGrammar::paper();
+        let leaf = |(kind, direction)| LeafTarget {
             kind,
             reference: 3,
             direction,
@@ -287,29 +276,33 @@ mod tests {
         let t = ProgramTarget {
             structure: vec![And, Leaf, Or, Leaf, Leaf],
             leaves: vec![
-                leaf(KIND_ATTACH, DIR_LEFT),
-                leaf(KIND_REACHABLE_BY_ARM, DIR_RIGHT),
-                leaf(KIND_FACE, DIR_NULL),
+                leaf(ids(ConstraintKind::Attach, Direction::Left)),
+                leaf(ids(ConstraintKind::ReachableByArm, Direction::Right)),
+                leaf(ids(ConstraintKind::Face, Direction::Null)),
             ],
         };
-        let m = t.mirrored();
+        let m = t.mirrored(&g);
         assert_eq!(m.structure, t.structure);
         let dirs: Vec<u32> = m.leaves.iter().map(|l| l.direction).collect();
-        assert_eq!(dirs, [DIR_RIGHT, DIR_LEFT, DIR_NULL]);
-        assert_eq!(m.mirrored(), t);
-        let g = GeneratedProgram {
+        let d = |x| g.direction_id(x).unwrap() as u32;
+        assert_eq!(
+            dirs,
+            [d(Direction::Right), d(Direction::Left), d(Direction::Null)]
+        );
+        assert_eq!(m.mirrored(&g), t);
+        let gp = GeneratedProgram {
             structure: t.structure.clone(),
             leaves: t.leaves.clone(),
             log_prob: -1.5,
         };
-        let gm = g.mirrored();
+        let gm = gp.mirrored(&g);
         assert_eq!((gm.leaves, gm.log_prob), (m.leaves, -1.5));
-        for d in [DIR_UP, DIR_DOWN] {
+        for dir in [Direction::Up, Direction::Down] {
             let one = ProgramTarget {
                 structure: vec![Leaf],
-                leaves: vec![leaf(KIND_ATTACH, d)],
+                leaves: vec![leaf(ids(ConstraintKind::Attach, dir))],
             };
-            assert_eq!(one.mirrored(), one);
+            assert_eq!(one.mirrored(&g), one);
         }
     }
 
@@ -355,11 +348,17 @@ mod tests {
     }
 
     #[test]
-    fn direction_rules() {
-        assert!(direction_allowed(KIND_ATTACH, DIR_LEFT));
-        assert!(!direction_allowed(KIND_ATTACH, DIR_NULL));
-        assert!(direction_allowed(KIND_FACE, DIR_NULL));
-        assert!(!direction_allowed(KIND_ALIGN, DIR_UP));
-        assert!(direction_allowed(KIND_REACHABLE_BY_ARM, DIR_DOWN));
+    fn direction_rules_come_from_the_grammar() {
+        let g = LeafGrammar::paper();
+        let allowed = |k, d| {
+            let (k, d) = ids(k, d);
+            direction_allowed(&g, k, d)
+        };
+        assert!(allowed(ConstraintKind::Attach, Direction::Left));
+        assert!(!allowed(ConstraintKind::Attach, Direction::Null));
+        assert!(allowed(ConstraintKind::Face, Direction::Null));
+        assert!(!allowed(ConstraintKind::Align, Direction::Up));
+        assert!(allowed(ConstraintKind::ReachableByArm, Direction::Down));
+        assert!(!direction_allowed(&g, 99, 0));
     }
 }

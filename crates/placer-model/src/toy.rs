@@ -5,9 +5,25 @@
 //! query. The target is `attach(bed, <free side>)` in the bed's frame — only geometry relative
 //! to the bed tells the sides apart, which is what edge attention is for.
 
+use placer_dsl::{ConstraintKind, Direction};
+use placer_scene::Rng;
+
 use crate::features::{ObjectToken, SceneInput};
 use crate::program::*;
-use placer_scene::Rng;
+
+/// The paper grammar's id of a direction (the toy programs are written in it).
+pub fn paper_direction(d: Direction) -> u32 {
+    LeafGrammar::paper()
+        .direction_id(d)
+        .expect("the paper grammar has every direction") as u32
+}
+
+/// The paper grammar's id of a leaf kind.
+pub fn paper_kind(k: ConstraintKind) -> u32 {
+    LeafGrammar::paper()
+        .kind_id(k)
+        .expect("the paper grammar has every kind") as u32
+}
 
 /// Toy category: wall.
 pub const TOY_WALL: u32 = 0;
@@ -90,11 +106,15 @@ pub fn nightstand_example(rng: &mut Rng) -> (SceneInput, ProgramTarget) {
         holds_humans_ref: (0..n).map(|i| i == TOY_BED_INDEX).collect(),
         tokens,
     };
-    let direction = if on_right { DIR_LEFT } else { DIR_RIGHT };
+    let direction = paper_direction(if on_right {
+        Direction::Left
+    } else {
+        Direction::Right
+    });
     let program = ProgramTarget {
         structure: vec![StructToken::Leaf],
         leaves: vec![LeafTarget {
-            kind: KIND_ATTACH,
+            kind: paper_kind(ConstraintKind::Attach),
             reference: TOY_BED_INDEX,
             direction,
         }],
@@ -147,19 +167,20 @@ fn random_tree(rng: &mut Rng, leaves: usize, out: &mut Vec<StructToken>) {
 
 /// A random valid program with `leaves` leaves for `scene`.
 pub fn random_program(rng: &mut Rng, scene: &SceneInput, leaves: usize) -> ProgramTarget {
+    let grammar = LeafGrammar::paper();
     let mut structure = Vec::new();
     random_tree(rng, leaves, &mut structure);
     let leaves = (0..leaves)
         .map(|_| {
-            let kind = rng.below(NUM_KINDS) as u32;
+            let kind = rng.below(grammar.num_kinds()) as u32;
             let refs: Vec<usize> = (0..scene.tokens.len())
-                .filter(|&r| reference_allowed(scene, kind, r))
+                .filter(|&r| reference_allowed(&grammar, scene, kind, r))
                 .collect();
             let reference = refs[rng.below(refs.len())];
-            let direction = if direction_allowed(kind, DIR_NULL) {
-                DIR_NULL
-            } else {
-                rng.below(4) as u32
+            let directions = &grammar.kinds[kind as usize].directions;
+            let direction = match directions[..] {
+                [only] => only as u32,
+                _ => directions[rng.below(directions.len())] as u32,
             };
             LeafTarget {
                 kind,
@@ -199,8 +220,8 @@ mod tests {
         let mut right = 0;
         for (s, p) in &data {
             s.validate(TOY_NUM_CATEGORIES).unwrap();
-            p.validate(s, 15).unwrap();
-            right += (p.leaves[0].direction == DIR_RIGHT) as usize;
+            p.validate(s, 15, &LeafGrammar::paper()).unwrap();
+            right += (p.leaves[0].direction == paper_direction(Direction::Right)) as usize;
         }
         assert!(
             (150..250).contains(&right),
@@ -208,7 +229,7 @@ mod tests {
         );
         for (s, p) in random_dataset(50, 10, 2) {
             s.validate(10).unwrap();
-            p.validate(&s, 15).unwrap();
+            p.validate(&s, 15, &LeafGrammar::paper()).unwrap();
         }
     }
 
@@ -219,7 +240,10 @@ mod tests {
             let (s, p) = nightstand_example(&mut rng);
             let e = crate::features::edge_features(&s.tokens[TOY_BED_INDEX], &s.tokens[5]);
             let existing_right = e[crate::features::EDGE_RIGHT] > 0.0;
-            assert_eq!(p.leaves[0].direction == DIR_LEFT, existing_right);
+            assert_eq!(
+                p.leaves[0].direction == paper_direction(Direction::Left),
+                existing_right
+            );
         }
     }
 }

@@ -95,7 +95,7 @@ pub(crate) trait Task {
         want_correct: bool,
     ) -> crate::error::Result<(Tensor<1>, usize)>;
     /// The item as it reads under symmetry `s` (input and target alike).
-    fn transformed(item: &Self::Item, s: Symmetry) -> Self::Item;
+    fn transformed(config: &Self::Config, item: &Self::Item, s: Symmetry) -> Self::Item;
 }
 
 fn scalar(t: Tensor<1>) -> crate::error::Result<f32> {
@@ -214,7 +214,9 @@ pub(crate) fn fit<T: Task>(
             // resumed run draws the same symmetries.
             let augmented: Vec<T::Item> = if tc.augment {
                 idx.iter()
-                    .map(|&i| T::transformed(&train[i], Symmetry::from_index(rng.next_u64())))
+                    .map(|&i| {
+                        T::transformed(config, &train[i], Symmetry::from_index(rng.next_u64()))
+                    })
                     .collect()
             } else {
                 Vec::new()

@@ -1,8 +1,11 @@
 //! Public-API tests: parameter count, grammar-valid decoding, determinism, batching,
 //! checkpoint save/load/resume and the errors for broken model files.
 
+use placer_dsl::{ConstraintKind, Direction};
 use placer_model::program::*;
-use placer_model::toy::{TOY_NUM_CATEGORIES, nightstand_dataset, random_dataset};
+use placer_model::toy::{
+    TOY_NUM_CATEGORIES, nightstand_dataset, paper_direction, paper_kind, random_dataset,
+};
 use placer_model::*;
 
 fn tiny(num_categories: usize) -> GeneratorConfig {
@@ -77,7 +80,8 @@ fn untrained_sampling_is_always_grammar_valid_and_deterministic() {
                 structure: p.structure.clone(),
                 leaves: p.leaves.clone(),
             };
-            t.validate(s, 15).unwrap_or_else(|e| panic!("{e}: {p:?}"));
+            t.validate(s, 15, &LeafGrammar::paper())
+                .unwrap_or_else(|e| panic!("{e}: {p:?}"));
             assert!(p.log_prob <= 0.0);
         }
     }
@@ -115,10 +119,10 @@ fn reachable_by_arm_only_points_at_holds_humans() {
     let mut seen = 0;
     for (p, s) in out.iter().zip(&scenes) {
         for l in &p.leaves {
-            if l.kind == KIND_REACHABLE_BY_ARM {
+            if l.kind == paper_kind(ConstraintKind::ReachableByArm) {
                 seen += 1;
                 assert!(s.holds_humans_ref[l.reference]);
-                assert!(l.direction <= DIR_RIGHT);
+                assert!(Direction::SIDES.map(paper_direction).contains(&l.direction));
             }
         }
     }
@@ -410,4 +414,37 @@ fn augmented_training_is_seeded_and_remembered_by_the_checkpoint() {
             .trained_on_symmetries()
     );
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_checkpoint_in_a_grammar_this_build_does_not_execute_is_refused() {
+    let _serial = serial();
+    let dir = std::env::temp_dir().join(format!("placer-model-grammar-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let g = Generator::new(tiny(10), &device());
+    g.save(&dir).unwrap();
+    assert_eq!(
+        Generator::load(&dir).unwrap().config().grammar,
+        LeafGrammar::paper()
+    );
+    let path = dir.join(CONFIG_FILE);
+    let mut config: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    // A checkpoint written before grammars were recorded reads as the paper's.
+    config["model"].as_object_mut().unwrap().remove("grammar");
+    std::fs::write(&path, config.to_string()).unwrap();
+    assert_eq!(
+        Generator::load(&dir).unwrap().config().grammar,
+        LeafGrammar::paper()
+    );
+    let mut v2 = serde_json::to_value(LeafGrammar::paper()).unwrap();
+    v2["kinds"][0]["name"] = "hover".into();
+    config["model"]["grammar"] = v2;
+    std::fs::write(&path, config.to_string()).unwrap();
+    let e = Generator::load(&dir).unwrap_err().to_string();
+    assert!(
+        e.contains("hover") && e.contains("unknown to this build"),
+        "{e}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
 }

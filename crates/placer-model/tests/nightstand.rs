@@ -5,8 +5,9 @@
 
 use std::time::Instant;
 
-use placer_model::program::{DIR_LEFT, DIR_RIGHT, KIND_ATTACH};
+use placer_dsl::{ConstraintKind, Direction};
 use placer_model::toy::{TOY_BED_INDEX, TOY_NUM_CATEGORIES, nightstand_dataset};
+use placer_model::toy::{paper_direction, paper_kind};
 use placer_model::{DecodeMode, GeneratorConfig, TrainConfig, train_generator_on};
 
 /// Trains a small generator and returns the fraction of sampled programs that are exactly
@@ -55,7 +56,7 @@ fn free_side_rate(edge_attention: bool) -> f32 {
         .zip(&test)
         .filter(|(p, (_, t))| {
             p.leaves.len() == 1
-                && p.leaves[0].kind == KIND_ATTACH
+                && p.leaves[0].kind == paper_kind(ConstraintKind::Attach)
                 && p.leaves[0].reference == TOY_BED_INDEX
                 && p.leaves[0].direction == t.leaves[0].direction
         })
@@ -63,9 +64,10 @@ fn free_side_rate(edge_attention: bool) -> f32 {
     let sides_only = programs
         .iter()
         .filter(|p| {
-            p.leaves
-                .iter()
-                .all(|l| l.direction == DIR_LEFT || l.direction == DIR_RIGHT)
+            p.leaves.iter().all(|l| {
+                l.direction == paper_direction(Direction::Left)
+                    || l.direction == paper_direction(Direction::Right)
+            })
         })
         .count();
     let rate = correct as f32 / test.len() as f32;

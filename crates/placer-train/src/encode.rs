@@ -7,21 +7,28 @@
 //! of the floor's bounding box; headings become the models' convention
 //! (radians counter-clockwise from +x to the front, i.e. `90° - heading`).
 
-use placer_dsl::{Constraint, ConstraintKind, Direction, Program, Reference};
+use placer_dsl::{LeafGrammar, Program, Reference};
 use placer_model::{
     GeneratedProgram, LeafTarget, ObjectToken, ProgramTarget, SceneInput, StructToken,
 };
 use placer_scene::{CategoryTable, Placement, Query, Scene};
 
-/// Category ids of the models for one category table.
+/// Category ids of the models for one category table, and the leaf
+/// grammar their programs are written in.
 #[derive(Clone, Debug)]
 pub struct Vocabulary {
     pub table: CategoryTable,
+    pub grammar: LeafGrammar,
 }
 
 impl Vocabulary {
+    /// The table with the paper's grammar.
     pub fn new(table: CategoryTable) -> Vocabulary {
-        Vocabulary { table }
+        Vocabulary::with_grammar(table, LeafGrammar::paper())
+    }
+
+    pub fn with_grammar(table: CategoryTable, grammar: LeafGrammar) -> Vocabulary {
+        Vocabulary { table, grammar }
     }
 
     pub fn wall(&self) -> u32 {
@@ -129,15 +136,23 @@ fn reference_of(scene: &Scene, token: usize) -> Option<Reference> {
 }
 
 /// A program as the generator's training target.
-pub fn program_target(program: &Program, scene: &Scene) -> ProgramTarget {
-    fn go(p: &Program, scene: &Scene, t: &mut ProgramTarget) {
+/// Leaf kinds and directions become `grammar`'s ids; the program must be
+/// one the grammar can say (every program of this build's DSL is).
+pub fn program_target(program: &Program, scene: &Scene, grammar: &LeafGrammar) -> ProgramTarget {
+    fn go(p: &Program, scene: &Scene, g: &LeafGrammar, t: &mut ProgramTarget) {
         match p {
             Program::Leaf(c) => {
                 t.structure.push(StructToken::Leaf);
                 t.leaves.push(LeafTarget {
-                    kind: c.kind.index() as u32,
+                    kind: g
+                        .kind_id(c.kind)
+                        .expect("the grammar has every kind of the DSL")
+                        as u32,
                     reference: token_of(scene, c.reference),
-                    direction: c.direction.index() as u32,
+                    direction: g
+                        .direction_id(c.direction)
+                        .expect("the grammar has every direction of the DSL")
+                        as u32,
                 });
             }
             Program::And(a, b) | Program::Or(a, b) => {
@@ -146,8 +161,8 @@ pub fn program_target(program: &Program, scene: &Scene) -> ProgramTarget {
                 } else {
                     StructToken::Or
                 });
-                go(a, scene, t);
-                go(b, scene, t);
+                go(a, scene, g, t);
+                go(b, scene, g, t);
             }
         }
     }
@@ -155,43 +170,40 @@ pub fn program_target(program: &Program, scene: &Scene) -> ProgramTarget {
         structure: Vec::new(),
         leaves: Vec::new(),
     };
-    go(program, scene, &mut t);
+    go(program, scene, grammar, &mut t);
     t
 }
 
 /// A decoded program back as a DSL program; `None` if it is not a complete
 /// tree or names something the scene lacks (grammar-constrained decoding
 /// makes both impossible, this is the check).
-pub fn program_from_generated(g: &GeneratedProgram, scene: &Scene) -> Option<Program> {
-    fn go(
-        structure: &[StructToken],
-        leaves: &[LeafTarget],
-        s: &mut usize,
-        l: &mut usize,
-        scene: &Scene,
-    ) -> Option<Program> {
+pub fn program_from_generated(
+    g: &GeneratedProgram,
+    scene: &Scene,
+    grammar: &LeafGrammar,
+) -> Option<Program> {
+    struct Reader<'a> {
+        structure: &'a [StructToken],
+        leaves: &'a [LeafTarget],
+        scene: &'a Scene,
+        grammar: &'a LeafGrammar,
+    }
+    fn go(r: &Reader, s: &mut usize, l: &mut usize) -> Option<Program> {
+        let (structure, leaves, scene) = (r.structure, r.leaves, r.scene);
         let token = *structure.get(*s)?;
         *s += 1;
         match token {
             StructToken::Leaf => {
                 let leaf = leaves.get(*l)?;
                 *l += 1;
-                let kind = *ConstraintKind::ALL.get(leaf.kind as usize)?;
-                let direction = [
-                    Direction::Up,
-                    Direction::Down,
-                    Direction::Left,
-                    Direction::Right,
-                    Direction::Null,
-                ]
-                .get(leaf.direction as usize)
-                .copied()?;
                 let reference = reference_of(scene, leaf.reference)?;
-                Some(Program::Leaf(Constraint::new(kind, reference, direction)))
+                r.grammar
+                    .constraint(leaf.kind as usize, reference, leaf.direction as usize)
+                    .map(Program::Leaf)
             }
             StructToken::And | StructToken::Or => {
-                let a = go(structure, leaves, s, l, scene)?;
-                let b = go(structure, leaves, s, l, scene)?;
+                let a = go(r, s, l)?;
+                let b = go(r, s, l)?;
                 Some(if token == StructToken::And {
                     Program::and(a, b)
                 } else {
@@ -201,7 +213,13 @@ pub fn program_from_generated(g: &GeneratedProgram, scene: &Scene) -> Option<Pro
         }
     }
     let (mut s, mut l) = (0, 0);
-    let p = go(&g.structure, &g.leaves, &mut s, &mut l, scene)?;
+    let reader = Reader {
+        structure: &g.structure,
+        leaves: &g.leaves,
+        scene,
+        grammar,
+    };
+    let p = go(&reader, &mut s, &mut l)?;
     (s == g.structure.len() && l == g.leaves.len()).then_some(p)
 }
 
@@ -239,13 +257,13 @@ mod tests {
             "or(and(attach(obj1,left),attach(wall2,up)),reachable_by_arm(obj1,right))",
         )
         .unwrap();
-        let t = program_target(&p, &scene);
+        let t = program_target(&p, &scene, &vocab.grammar);
         assert_eq!(t.leaves[0].reference, 5);
         let g = GeneratedProgram {
             structure: t.structure.clone(),
             leaves: t.leaves.clone(),
             log_prob: 0.0,
         };
-        assert_eq!(program_from_generated(&g, &scene), Some(p));
+        assert_eq!(program_from_generated(&g, &scene, &vocab.grammar), Some(p));
     }
 }

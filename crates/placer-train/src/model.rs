@@ -39,18 +39,20 @@ impl TrainedModel {
         }
         let table = dir.read_categories().map_err(origin)?;
         let generator = Generator::load(dir.generator()).map_err(|e| origin(e.into()))?;
+        let grammar = generator.config().grammar.clone();
         Ok(TrainedModel {
             generator,
-            vocab: Vocabulary::new(table),
+            vocab: Vocabulary::with_grammar(table, grammar),
         })
     }
 
     pub fn from_embedded(model: &EmbeddedModel) -> Result<TrainedModel, TrainError> {
         let origin = Path::new("<shipped model>/generator");
         let generator = Generator::from_bytes(model.config, model.weights, origin)?;
+        let grammar = generator.config().grammar.clone();
         Ok(TrainedModel {
             generator,
-            vocab: Vocabulary::new(embedded_categories(model.categories)?),
+            vocab: Vocabulary::with_grammar(embedded_categories(model.categories)?, grammar),
         })
     }
 

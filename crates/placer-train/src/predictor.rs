@@ -64,6 +64,8 @@ impl<'a> ModelPredictor<'a> {
         frames: &[Symmetry],
     ) -> Result<Vec<Option<Program>>, DataError> {
         let mut out = Vec::with_capacity(tasks.len());
+        // The model's own grammar: the one its ids were trained in.
+        let grammar = &self.generator.config().grammar;
         for chunk in tasks.chunks((DECODE_BATCH / frames.len()).max(1)) {
             let inputs: Vec<SceneInput> = chunk
                 .iter()
@@ -79,9 +81,13 @@ impl<'a> ModelPredictor<'a> {
             for (t, decoded) in chunk.iter().zip(generated.chunks(frames.len())) {
                 let mut votes: Vec<(Program, usize, f32)> = Vec::new();
                 for (g, s) in decoded.iter().zip(frames) {
-                    let g = if s.mirror { g.mirrored() } else { g.clone() };
-                    let Some(p) =
-                        program_from_generated(&g, t.scene).filter(|p| t.ctx.check(p).is_ok())
+                    let g = if s.mirror {
+                        g.mirrored(grammar)
+                    } else {
+                        g.clone()
+                    };
+                    let Some(p) = program_from_generated(&g, t.scene, grammar)
+                        .filter(|p| t.ctx.check(p).is_ok())
                     else {
                         continue;
                     };

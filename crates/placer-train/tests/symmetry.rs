@@ -234,7 +234,7 @@ fn token_transform_is_the_encoding_of_the_turned_scene() {
         heading: 90.0,
     };
     let program = placer_dsl::parse_program("and(attach(obj0,left),attach(wall5,up))").unwrap();
-    let target: ProgramTarget = program_target(&program, &scene);
+    let target: ProgramTarget = program_target(&program, &scene, &vocab.grammar);
     for index in 0..8 {
         let s = Symmetry::from_index(index);
         let turned = transformed_scene(&scene, s);
@@ -273,9 +273,13 @@ fn token_transform_is_the_encoding_of_the_turned_scene() {
             }
         }
         // The target: same structure, sides swapped by a mirror, walls renumbered.
-        let expected = program_target(&program_image(&program, &scene, &turned, s), &turned);
+        let expected = program_target(
+            &program_image(&program, &scene, &turned, s),
+            &turned,
+            &vocab.grammar,
+        );
         let got = if s.mirror {
-            target.mirrored()
+            target.mirrored(&vocab.grammar)
         } else {
             target.clone()
         };

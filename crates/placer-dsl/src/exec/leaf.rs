@@ -38,11 +38,14 @@ impl ExecContext {
             Reference::Wall(i) => i,
             Reference::Object(i) => self.walls.len() + i,
         };
-        let code = match (c.kind, c.direction.quarter_turns()) {
-            (ConstraintKind::Attach, Some(t)) => t,
-            (ConstraintKind::ReachableByArm, Some(t)) => 4 + t,
-            (ConstraintKind::Align, _) => 8,
-            _ => 9,
+        // Every kind has its own codes; sided kinds always carry a side
+        // once checked (`ConstraintKind::allows`).
+        let side = c.direction.quarter_turns().unwrap_or(0);
+        let code = match c.kind {
+            ConstraintKind::Attach => side,
+            ConstraintKind::ReachableByArm => 4 + side,
+            ConstraintKind::Align => 8,
+            ConstraintKind::Face => 9,
         };
         r * LEAVES_PER_REFERENCE + code
     }

@@ -147,10 +147,11 @@ fn row_runs_agree_on(s: &Scene) {
     };
     let mut executor = c.executor();
     let mut reused = c.executor();
+    let mut kinds_seen = std::collections::BTreeSet::new();
     for _ in 0..500 {
         fn random(next: &mut impl FnMut(usize) -> usize, depth: usize) -> Program {
             if depth == 1 || next(3) == 0 {
-                let kind = ConstraintKind::ALL[next(4)];
+                let kind = ConstraintKind::ALL[next(ConstraintKind::ALL.len())];
                 let reference = if kind == ConstraintKind::ReachableByArm {
                     Reference::Object(1)
                 } else if next(2) == 0 {
@@ -173,6 +174,9 @@ fn row_runs_agree_on(s: &Scene) {
             }
         }
         let p = random(&mut next, 4);
+        p.visit_leaves(&mut |l| {
+            kinds_seen.insert(l.kind);
+        });
         let mut expect = c.run_by_masks(&p);
         expect.and_assign(c.validity());
         assert_eq!(executor.run(&p), expect, "{p}");
@@ -183,6 +187,11 @@ fn row_runs_agree_on(s: &Scene) {
         executor.run_into(&p, &mut dirty);
         assert_eq!(dirty, expect, "{p}");
     }
+    assert_eq!(
+        kinds_seen.len(),
+        ConstraintKind::ALL.len(),
+        "every leaf kind drawn"
+    );
 }
 
 #[test]

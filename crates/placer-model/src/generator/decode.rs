@@ -25,7 +25,7 @@ impl GeneratorModel {
         }
         for s in scenes {
             s.validate(c.num_categories)?;
-            if !(0..NUM_KINDS as u32).any(|k| kind_possible(s, k)) {
+            if !(0..c.grammar.num_kinds() as u32).any(|k| kind_possible(&c.grammar, s, k)) {
                 return Err(ModelError::InvalidInput(
                     "scene has no referenceable token, no program exists".into(),
                 ));
@@ -144,6 +144,7 @@ impl GeneratorModel {
         device: &Device,
     ) -> crate::error::Result<Vec<Vec<LeafTarget>>> {
         let b = scenes.len();
+        let g = &c.grammar;
         let s = structures.iter().map(Vec::len).max().unwrap_or(1).max(1);
         let mut struct_ids = vec![STRUCT_PAD as i64; b * s];
         let mut struct_pad = vec![true; b * s];
@@ -163,8 +164,8 @@ impl GeneratorModel {
         let mut leaves: Vec<Vec<LeafTarget>> = vec![Vec::new(); b];
         let mut cache = KvCache::default();
         let (mut pk, mut pd, mut pr, mut pv) = (
-            vec![NUM_KINDS as i64; b],
-            vec![NUM_DIRECTIONS as i64; b],
+            vec![g.num_kinds() as i64; b],
+            vec![g.num_directions() as i64; b],
             vec![0usize; b],
             vec![0f32; b],
         );
@@ -203,16 +204,18 @@ impl GeneratorModel {
                         .collect::<Vec<usize>>()
                 };
             let kl = to_host(self.kind_head.forward(h.clone()))?;
-            let kinds = choose_all(kl, NUM_KINDS, &|bi, q| kind_possible(scenes[bi], q as u32));
+            let kinds = choose_all(kl, g.num_kinds(), &|bi, q| {
+                kind_possible(g, scenes[bi], q as u32)
+            });
             let hk = self.with_kind(h, &kinds, device);
             let rl =
-                to_host(self.reference_logits(hk.clone(), x2.clone(), scenes, &kinds, device))?;
+                to_host(self.reference_logits(g, hk.clone(), x2.clone(), scenes, &kinds, device))?;
             let refs_k = choose_all(rl, e.t, &|bi, r| {
-                reference_allowed(scenes[bi], kinds[bi] as u32, r)
+                reference_allowed(g, scenes[bi], kinds[bi] as u32, r)
             });
-            let dl = to_host(self.direction_logits(hk, x2.clone(), &kinds, &refs_k, device))?;
-            let dirs = choose_all(dl, NUM_DIRECTIONS, &|bi, q| {
-                direction_allowed(kinds[bi] as u32, q as u32)
+            let dl = to_host(self.direction_logits(g, hk, x2.clone(), &kinds, &refs_k, device))?;
+            let dirs = choose_all(dl, g.num_directions(), &|bi, q| {
+                direction_allowed(g, kinds[bi] as u32, q as u32)
             });
             for bi in (0..b).filter(|&bi| active[bi]) {
                 leaves[bi].push(LeafTarget {

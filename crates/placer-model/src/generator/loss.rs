@@ -21,11 +21,11 @@ impl GeneratorModel {
         let programs: Vec<&ProgramTarget> = items.iter().map(|i| i.1).collect();
         for (s, p) in items {
             s.validate(c.num_categories)?;
-            p.validate(s, c.max_structure_len)?;
+            p.validate(s, c.max_structure_len, &c.grammar)?;
         }
         let b = items.len();
         let d = c.d_model;
-        let tg = targets(&programs);
+        let tg = targets(&programs, &c.grammar);
         let e = self.encode_objects(&scenes, device);
         // Pair 1.
         let memory1 = self.pair1_memory(c, &scenes, &e, device);
@@ -55,8 +55,8 @@ impl GeneratorModel {
             device,
         );
         let lf = tg.lf;
-        let mut prev_kind = vec![NUM_KINDS as i64; b * lf];
-        let mut prev_dir = vec![NUM_DIRECTIONS as i64; b * lf];
+        let mut prev_kind = vec![c.grammar.num_kinds() as i64; b * lf];
+        let mut prev_dir = vec![c.grammar.num_directions() as i64; b * lf];
         let mut prev_ref = vec![0usize; b * lf];
         let mut prev_valid = vec![0f32; b * lf];
         for bi in 0..b {
@@ -83,8 +83,15 @@ impl GeneratorModel {
         let h = self.dec2.forward(input, &memory2);
         let kind_logits = self.kind_head.forward(h.clone());
         let hk = self.with_kind(h, &tg.kinds, device);
-        let ref_logits = self.reference_logits(hk.clone(), x2.clone(), &scenes, &tg.kinds, device);
-        let dir_logits = self.direction_logits(hk, x2, &tg.kinds, &tg.refs, device);
+        let ref_logits = self.reference_logits(
+            &c.grammar,
+            hk.clone(),
+            x2.clone(),
+            &scenes,
+            &tg.kinds,
+            device,
+        );
+        let dir_logits = self.direction_logits(&c.grammar, hk, x2, &tg.kinds, &tg.refs, device);
         let total = l_struct
             + cross_entropy(kind_logits.clone(), &tg.kinds, &tg.leaf_w)
             + cross_entropy(ref_logits.clone(), &tg.refs, &tg.leaf_w)
@@ -92,9 +99,9 @@ impl GeneratorModel {
         let mut exact = 0;
         if want_exact {
             let sp = argmax_rows(&to_host(struct_logits)?, STRUCT_VOCAB);
-            let kp = argmax_rows(&to_host(kind_logits)?, NUM_KINDS);
+            let kp = argmax_rows(&to_host(kind_logits)?, c.grammar.num_kinds());
             let rp = argmax_rows(&to_host(ref_logits)?, e.t);
-            let dp = argmax_rows(&to_host(dir_logits)?, NUM_DIRECTIONS);
+            let dp = argmax_rows(&to_host(dir_logits)?, c.grammar.num_directions());
             for bi in 0..b {
                 let s_ok = (0..s1).all(|k| {
                     tg.struct_w[bi * s1 + k] == 0.0 || sp[bi * s1 + k] == tg.struct_tgt[bi * s1 + k]

@@ -56,6 +56,10 @@ pub struct GeneratorConfig {
     /// Algebraic form of edge attention.
     #[config(default = "EdgeForm::Factored")]
     pub edge_form: EdgeForm,
+    /// The leaf vocabulary the heads are sized and masked by; absent in
+    /// checkpoints written before it was recorded, which used the paper's.
+    #[config(default = "LeafGrammar::paper()")]
+    pub grammar: LeafGrammar,
 }
 
 /// How to pick tokens while decoding.
@@ -117,6 +121,7 @@ impl GeneratorModel {
     /// Fresh parameters for `c` on `device`.
     pub fn new(c: &GeneratorConfig, device: &Device) -> Self {
         let d = c.d_model;
+        let g = &c.grammar;
         let ml = max_leaves(c.max_structure_len).max(1);
         let enc = || {
             Encoder::new(
@@ -140,16 +145,16 @@ impl GeneratorModel {
             pos2: EmbeddingConfig::new(c.max_structure_len + 1, d).init(device),
             enc2: enc(),
             leaf_in: LinearConfig::new(d, d).init(device),
-            kind_in: EmbeddingConfig::new(NUM_KINDS + 1, d).init(device),
-            dir_in: EmbeddingConfig::new(NUM_DIRECTIONS + 1, d).init(device),
+            kind_in: EmbeddingConfig::new(g.num_kinds() + 1, d).init(device),
+            dir_in: EmbeddingConfig::new(g.num_directions() + 1, d).init(device),
             ref_in: LinearConfig::new(d, d).init(device),
             leaf_pos: EmbeddingConfig::new(ml, d).init(device),
             dec2: dec(),
-            kind_head: LinearConfig::new(d, NUM_KINDS).init(device),
-            kind_cond: EmbeddingConfig::new(NUM_KINDS, d).init(device),
+            kind_head: LinearConfig::new(d, g.num_kinds()).init(device),
+            kind_cond: EmbeddingConfig::new(g.num_kinds(), d).init(device),
             pointer: Mlp::new(d, d, d, device),
             ref_cond: LinearConfig::new(d, d).init(device),
-            dir_head: Mlp::new(d, d, NUM_DIRECTIONS, device),
+            dir_head: Mlp::new(d, d, g.num_directions(), device),
         }
     }
 
@@ -262,6 +267,7 @@ impl GeneratorModel {
     /// Pointer logits over the `t` pair-2 object states, illegal references masked.
     fn reference_logits(
         &self,
+        grammar: &LeafGrammar,
         hk: Tensor<3>,
         x2: Tensor<3>,
         scenes: &[&SceneInput],
@@ -276,7 +282,11 @@ impl GeneratorModel {
             .matmul(x2.swap_dims(1, 2))
             .div_scalar((d as f32).sqrt());
         logits.mask_fill(
-            bool_tensor(reference_mask(scenes, kinds, l, t), [b, l, t], device),
+            bool_tensor(
+                reference_mask(grammar, scenes, kinds, l, t),
+                [b, l, t],
+                device,
+            ),
             MASK_BIAS,
         )
     }
@@ -284,6 +294,7 @@ impl GeneratorModel {
     /// Direction logits, conditioned on kind and reference, illegal directions masked.
     fn direction_logits(
         &self,
+        grammar: &LeafGrammar,
         hk: Tensor<3>,
         x2: Tensor<3>,
         kinds: &[usize],
@@ -293,7 +304,11 @@ impl GeneratorModel {
         let [b, l, _] = hk.dims();
         let hd = hk + self.ref_cond.forward(gather_rows(x2, refs, l));
         self.dir_head.forward(hd).mask_fill(
-            bool_tensor(direction_mask(kinds), [b, l, NUM_DIRECTIONS], device),
+            bool_tensor(
+                direction_mask(grammar, kinds),
+                [b, l, grammar.num_directions()],
+                device,
+            ),
             MASK_BIAS,
         )
     }

@@ -20,7 +20,12 @@ pub(super) struct Targets {
     pub(super) leaf_w: Vec<f32>,
 }
 
-pub(super) fn targets(programs: &[&ProgramTarget]) -> Targets {
+/// `grammar` gives the padding leaves' direction (its `null`, as the
+/// checkpoints were trained with).
+pub(super) fn targets(programs: &[&ProgramTarget], grammar: &LeafGrammar) -> Targets {
+    let padding_direction = grammar
+        .direction_id(placer_dsl::Direction::Null)
+        .unwrap_or(0);
     let b = programs.len();
     let s = programs
         .iter()
@@ -45,7 +50,7 @@ pub(super) fn targets(programs: &[&ProgramTarget]) -> Targets {
         leaf_pos: vec![0; b * lf],
         kinds: vec![0; b * lf],
         refs: vec![0; b * lf],
-        dirs: vec![DIR_NULL as usize; b * lf],
+        dirs: vec![padding_direction; b * lf],
         leaf_w: vec![0.0; b * lf],
     };
     for (bi, p) in programs.iter().enumerate() {
@@ -76,6 +81,7 @@ pub(super) fn targets(programs: &[&ProgramTarget]) -> Targets {
 
 /// Grammar mask rows: `true` where the reference is illegal for the kind.
 pub(super) fn reference_mask(
+    grammar: &LeafGrammar,
     scenes: &[&SceneInput],
     kinds: &[usize],
     lf: usize,
@@ -85,16 +91,20 @@ pub(super) fn reference_mask(
     for (bi, sc) in scenes.iter().enumerate() {
         for k in 0..lf {
             for r in 0..sc.tokens.len() {
-                m[(bi * lf + k) * t + r] = !reference_allowed(sc, kinds[bi * lf + k] as u32, r);
+                m[(bi * lf + k) * t + r] =
+                    !reference_allowed(grammar, sc, kinds[bi * lf + k] as u32, r);
             }
         }
     }
     m
 }
 
-pub(super) fn direction_mask(kinds: &[usize]) -> Vec<bool> {
+pub(super) fn direction_mask(grammar: &LeafGrammar, kinds: &[usize]) -> Vec<bool> {
     kinds
         .iter()
-        .flat_map(|&k| (0..NUM_DIRECTIONS as u32).map(move |d| !direction_allowed(k as u32, d)))
+        .flat_map(|&k| {
+            (0..grammar.num_directions() as u32)
+                .map(move |d| !direction_allowed(grammar, k as u32, d))
+        })
         .collect()
 }

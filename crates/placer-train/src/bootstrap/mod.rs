@@ -154,7 +154,8 @@ impl<'a> Run<'a> {
         dataset: &'a Dataset,
         dir: ModelDir,
     ) -> Result<Run<'a>, TrainError> {
-        let vocab = Vocabulary::new(dataset.categories.clone());
+        let vocab =
+            Vocabulary::with_grammar(dataset.categories.clone(), config.generator.grammar.clone());
         if config.generator.num_categories != vocab.num_categories() {
             return Err(TrainError::Config(format!(
                 "generator has {} categories, the table needs {}",
@@ -246,7 +247,7 @@ impl<'a> Run<'a> {
                 prog.as_ref().map(|prog| {
                     (
                         scene_input(&p.partial, &self.vocab, &p.query, None),
-                        program_target(prog, &p.partial),
+                        program_target(prog, &p.partial, &self.vocab.grammar),
                     )
                 })
             })

@@ -187,7 +187,7 @@ fn generator_val_data(run: &Run) -> Vec<(SceneInput, ProgramTarget)> {
             let e = naive_program(&ctx, &p.partial, p.original, &extract)?;
             Some((
                 scene_input(&p.partial, &run.vocab, &p.query, None),
-                program_target(&e.program, &p.partial),
+                program_target(&e.program, &p.partial, &run.vocab.grammar),
             ))
         })
         .collect()
