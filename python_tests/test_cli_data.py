@@ -142,3 +142,29 @@ def test_categories_flag_is_refused_where_the_model_decides(placer, tmp_path, co
 def test_eval_naive_reads_the_categories_flag(placer, tmp_path):
     p = run(placer, "eval", "--predictor", "naive", "--categories", str(tmp_path / "no-such.json"))
     assert_one_line_error(p, "no-such.json")
+
+
+def test_fit_finds_programs_whose_masks_score_what_it_reports(placer, tmp_path):
+    """`placer fit`: every pair gets a program; executing it with `exec`
+    and scoring it with the independent NumPy metric gives the F1 reported."""
+    import reference_metric as M
+
+    p = run(placer, "fit", "--json")
+    assert p.returncode == 0, p.stderr
+    report = json.loads(p.stdout)
+    assert report["grammar"] == "paper" and report["rows"][-1]["room_type"] == "all"
+    assert len(report["pairs"]) == 40
+    assert 0.5 < report["rows"][-1]["f1"] <= 1.0
+    pairs_dir = REPO / "data/default/pairs/val"
+    for found in report["pairs"][:6]:
+        pair = json.loads((pairs_dir / f"{found['pair']}.json").read_text())
+        scene = tmp_path / "scene.json"
+        scene.write_text(json.dumps(pair["scene"]))
+        out = tmp_path / "m.npy"
+        e = run(placer, "exec", str(scene), "--object", pair["query"]["category"], "--size",
+                *map(str, pair["query"]["size"]), "--resolution", str(pair["resolution"]),
+                "--program", found["program"], "--out", str(out))
+        assert e.returncode == 0, e.stderr
+        truth = np.load(pairs_dir / pair["mask"]).astype(bool)
+        s = M.score_pair(pair, np.load(out).astype(bool), truth)
+        assert abs(s.f1 - found["f1"]) < 1e-9, (found, s)

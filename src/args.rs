@@ -33,6 +33,8 @@ pub enum Command {
     Eval(EvalArgs),
     /// Print speed figures.
     Bench(BenchArgs),
+    /// The ceiling of the DSL: per annotated pair, the best program found with the answer known.
+    Fit(FitArgs),
     /// Print the DSL's leaf grammar (kinds, their directions and references) as JSON.
     Grammar,
 }
@@ -137,6 +139,40 @@ pub enum PredictorArg {
     Free,
     /// The naive program of the pair's own original placement.
     Naive,
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, PartialEq, Eq, Debug)]
+pub enum GrammarArg {
+    /// The paper's leaves: attach, reachable_by_arm, align, face.
+    Paper,
+}
+
+#[derive(Args)]
+pub struct FitArgs {
+    /// Folder of placer-pair/1 files; default: the embedded val pairs.
+    #[arg(long)]
+    pub pairs: Option<PathBuf>,
+    #[arg(long, value_enum, default_value_t = GrammarArg::Paper)]
+    pub grammar: GrammarArg,
+    /// Metric tolerance t, metres.
+    #[arg(long, default_value_t = 0.10, allow_negative_numbers = true)]
+    pub tolerance: f64,
+    /// Category table (placer-categories/1); default: the embedded world-v1 table.
+    #[arg(long)]
+    pub categories: Option<PathBuf>,
+    /// Search budget: leaves grown into terms each round.
+    #[arg(long, default_value_t = placer_data::FitConfig::default().starts)]
+    pub starts: usize,
+    /// Search budget: leaves in one and-term, at most.
+    #[arg(long, default_value_t = placer_data::FitConfig::default().term_leaves)]
+    pub term_leaves: usize,
+    /// Search budget: and-terms or-ed together, at most.
+    #[arg(long, default_value_t = placer_data::FitConfig::default().max_terms)]
+    pub max_terms: usize,
+    /// One JSON object: rows per room type (as `eval --json`), the search
+    /// settings, seconds and every pair's program.
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[derive(Args)]

@@ -10,7 +10,7 @@ use placer_data::{
 use placer_scene::{refuse_inputs_as_outputs, write_atomically};
 use placer_train::predictor::ModelPredictor;
 
-use crate::args::{EvalArgs, ExtractArgs, PredictorArg};
+use crate::args::{EvalArgs, ExtractArgs, FitArgs, PredictorArg};
 use crate::inputs::{
     categories, dataset, eval_pairs, model, no_categories_flag, resolution, validity_config,
 };
@@ -145,6 +145,46 @@ pub fn eval(args: EvalArgs) -> Result<()> {
             t.predictor,
             pairs.len(),
             t.tolerance,
+            t.render()
+        );
+    }
+    Ok(())
+}
+
+pub fn fit(args: FitArgs) -> Result<()> {
+    if !(args.tolerance.is_finite() && args.tolerance >= 0.0) {
+        bail!(
+            "--tolerance: must be a non-negative number, got {}",
+            args.tolerance
+        );
+    }
+    let table = match &args.categories {
+        Some(path) => placer_scene::read_categories(path)?,
+        None => placer_scene::CategoryTable::embedded(),
+    };
+    let pairs = eval_pairs(args.pairs.as_deref())?;
+    let config = placer_data::FitConfig {
+        tolerance: args.tolerance,
+        starts: args.starts.max(1),
+        term_leaves: args.term_leaves.max(1),
+        max_terms: args.max_terms.max(1),
+    };
+    let report = placer_data::fit(&pairs, &table, &ExtractConfig::default(), &config)?;
+    if args.json {
+        println!("{}", serde_json::to_string(&report)?);
+    } else {
+        let t = placer_data::EvalTable {
+            predictor: "fit".into(),
+            tolerance: config.tolerance,
+            rows: report.rows.clone(),
+            per_pair: Vec::new(),
+        };
+        print!(
+            "best programs of the {} grammar on {} pairs (t = {} m), {:.1} s\n{}",
+            report.grammar,
+            pairs.len(),
+            config.tolerance,
+            report.seconds,
             t.render()
         );
     }

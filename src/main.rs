@@ -82,6 +82,7 @@ fn run(cli: args::Cli) -> anyhow::Result<()> {
         args::Command::Extract(a) => data::extract(a),
         args::Command::Eval(a) => data::eval(a),
         args::Command::Bench(a) => bench::bench(a),
+        args::Command::Fit(a) => data::fit(a),
         args::Command::Grammar => {
             println!(
                 "{}",

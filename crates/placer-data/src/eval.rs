@@ -81,6 +81,39 @@ pub struct EvalTable {
 }
 
 impl EvalTable {
+    /// The table of per-pair `(id, room type, scores)`: one row per room
+    /// type (sorted), then `all`.
+    pub fn from_scores(
+        predictor: &str,
+        tolerance: f64,
+        per_pair: Vec<(String, String, Scores)>,
+    ) -> EvalTable {
+        let mut by_type: BTreeMap<String, Vec<Scores>> = BTreeMap::new();
+        for (_, t, s) in &per_pair {
+            by_type.entry(t.clone()).or_default().push(*s);
+        }
+        let mut rows: Vec<EvalRow> = by_type
+            .into_iter()
+            .map(|(room_type, s)| EvalRow {
+                room_type,
+                pairs: s.len(),
+                scores: Scores::mean(&s),
+            })
+            .collect();
+        let all: Vec<Scores> = per_pair.iter().map(|p| p.2).collect();
+        rows.push(EvalRow {
+            room_type: "all".into(),
+            pairs: all.len(),
+            scores: Scores::mean(&all),
+        });
+        EvalTable {
+            predictor: predictor.to_string(),
+            tolerance,
+            rows,
+            per_pair: per_pair.into_iter().map(|(id, _, s)| (id, s)).collect(),
+        }
+    }
+
     pub fn all(&self) -> &EvalRow {
         self.rows.last().expect("the table ends with the 'all' row")
     }
@@ -146,30 +179,11 @@ pub fn evaluate(
             (p.pair.id.clone(), p.pair.scene.room_type.clone(), s)
         })
         .collect();
-    let mut by_type: BTreeMap<String, Vec<Scores>> = BTreeMap::new();
-    for (_, t, s) in &per_pair {
-        by_type.entry(t.clone()).or_default().push(*s);
-    }
-    let mut rows: Vec<EvalRow> = by_type
-        .into_iter()
-        .map(|(room_type, s)| EvalRow {
-            room_type,
-            pairs: s.len(),
-            scores: Scores::mean(&s),
-        })
-        .collect();
-    let all: Vec<Scores> = per_pair.iter().map(|p| p.2).collect();
-    rows.push(EvalRow {
-        room_type: "all".into(),
-        pairs: all.len(),
-        scores: Scores::mean(&all),
-    });
-    Ok(EvalTable {
-        predictor: predictor.name().to_string(),
+    Ok(EvalTable::from_scores(
+        predictor.name(),
         tolerance,
-        rows,
-        per_pair: per_pair.into_iter().map(|(id, _, s)| (id, s)).collect(),
-    })
+        per_pair,
+    ))
 }
 
 #[derive(Clone, Debug, Serialize)]

@@ -10,6 +10,7 @@ mod error;
 mod eval;
 mod extract;
 mod extract_all;
+mod fit;
 mod metric;
 mod pairs;
 
@@ -22,5 +23,6 @@ pub use eval::{
 };
 pub use extract::{ExtractConfig, Extraction, has_major_collision, mask_hits, naive_program};
 pub use extract_all::{Extracted, extract_all, pair_contexts};
+pub use fit::{FitConfig, FitPair, FitReport, fit};
 pub use metric::{Scores, score};
 pub use pairs::{TrainingPair, training_pairs};

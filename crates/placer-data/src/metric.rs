@@ -104,6 +104,49 @@ fn plane(m: &Mask, k: usize) -> Vec<bool> {
     out
 }
 
+/// The collapsed F1 of many candidate masks against one ground truth: the
+/// truth's plane and its dilation are made once (what `placer fit` asks
+/// thousands of times per pair). Equal to [`score`]'s `f1`.
+pub(crate) struct F1Scorer {
+    width: usize,
+    height: usize,
+    offsets: Vec<(isize, isize)>,
+    truth: Vec<bool>,
+    dilated_truth: Vec<bool>,
+    truth_cells: usize,
+}
+
+impl F1Scorer {
+    pub(crate) fn new(truth: &Mask, grid: &Grid, tolerance: f64) -> F1Scorer {
+        let (width, height) = (grid.width, grid.height);
+        let offsets = disk(tolerance / grid.resolution);
+        let truth = truth.collapsed();
+        let dilated_truth = dilate(&truth, width, height, &offsets);
+        let truth_cells = truth.iter().filter(|&&x| x).count();
+        F1Scorer {
+            width,
+            height,
+            offsets,
+            truth,
+            dilated_truth,
+            truth_cells,
+        }
+    }
+
+    pub(crate) fn f1(&self, predicted: &Mask) -> f64 {
+        let p = predicted.collapsed();
+        let dp = dilate(&p, self.width, self.height, &self.offsets);
+        let both = |a: &[bool], b: &[bool]| a.iter().zip(b).filter(|(x, y)| **x && **y).count();
+        let c = [
+            both(&p, &self.dilated_truth),
+            p.iter().filter(|&&x| x).count(),
+            both(&self.truth, &dp),
+            self.truth_cells,
+        ];
+        prf(c).2
+    }
+}
+
 /// Scores a predicted mask against the ground truth of the same grid.
 pub fn score(
     predicted: &Mask,

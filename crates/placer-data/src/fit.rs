@@ -1,0 +1,242 @@
+//! The ceiling of a grammar (`placer fit`): for each annotated pair, search
+//! with the answer in hand for the program (an `or` of `and`-terms) whose
+//! mask best matches the ground truth, and score it with the metric. What
+//! the best program of a language reaches bounds what any generator
+//! writing in it can; the found programs are also supervised targets.
+//!
+//! The search is greedy and bounded: each round ranks every leaf by the F1
+//! of the program so far `or` that leaf, grows the best few starts into
+//! `and`-terms one leaf at a time while F1 rises, and keeps the best term;
+//! it stops when a round adds nothing or at `max_terms` terms.
+
+use std::time::Instant;
+
+use placer_dsl::{ConstraintKind, Direction, ExecContext, Mask, Program, Reference};
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::dataset::EvalPair;
+use crate::error::DataError;
+use crate::eval::EvalTable;
+use crate::extract::ExtractConfig;
+use crate::metric::{F1Scorer, score};
+use placer_scene::CategoryTable;
+
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct FitConfig {
+    /// Metric tolerance t, metres.
+    pub tolerance: f64,
+    /// Leaves grown into terms each round.
+    pub starts: usize,
+    /// Leaves in one `and`-term, at most.
+    pub term_leaves: usize,
+    /// `and`-terms `or`-ed together, at most.
+    pub max_terms: usize,
+}
+
+impl Default for FitConfig {
+    fn default() -> Self {
+        FitConfig {
+            tolerance: 0.10,
+            starts: 8,
+            term_leaves: 3,
+            max_terms: 4,
+        }
+    }
+}
+
+/// One pair's best program found.
+#[derive(Clone, Debug, Serialize)]
+pub struct FitPair {
+    pub pair: String,
+    pub room_type: String,
+    /// `None` when no leaf of the grammar covers any ground-truth cell.
+    pub program: Option<String>,
+    pub f1: f64,
+}
+
+/// What `placer fit` reports.
+#[derive(Clone, Debug, Serialize)]
+pub struct FitReport {
+    pub grammar: String,
+    pub config: FitConfig,
+    /// Per room type, then `all` (as `placer eval --json`).
+    pub rows: Vec<crate::eval::EvalRow>,
+    pub seconds: f64,
+    pub pairs: Vec<FitPair>,
+}
+
+/// Every leaf the scene admits, with its mask (validity applied).
+fn all_leaves(ctx: &ExecContext) -> Vec<(Program, Mask)> {
+    let references = (0..ctx.num_walls())
+        .map(Reference::Wall)
+        .chain((0..ctx.num_objects()).map(Reference::Object));
+    let mut out = Vec::new();
+    for r in references {
+        for kind in ConstraintKind::ALL {
+            for d in Direction::ALL.into_iter().filter(|&d| kind.allows(d)) {
+                let p = Program::leaf(kind, r, d);
+                if let Ok(mask) = ctx.execute(&p)
+                    && !mask.is_empty()
+                {
+                    out.push((p, mask));
+                }
+            }
+        }
+    }
+    out
+}
+
+fn union(a: &Mask, b: &Mask) -> Mask {
+    let mut m = a.clone();
+    m.or_assign(b);
+    m
+}
+
+fn intersection(a: &Mask, b: &Mask) -> Mask {
+    let mut m = a.clone();
+    m.and_assign(b);
+    m
+}
+
+/// The best program found for one pair, and its mask.
+fn fit_pair(ctx: &ExecContext, truth: &Mask, config: &FitConfig) -> Option<(Program, Mask)> {
+    let scorer = F1Scorer::new(truth, ctx.grid(), config.tolerance);
+    let leaves = all_leaves(ctx);
+    let mut best: Option<(Program, Mask, f64)> = None;
+    let empty = Mask::empty(truth.width(), truth.height());
+    for _ in 0..config.max_terms {
+        let base = best.as_ref().map_or(&empty, |b| &b.1);
+        let base_f1 = best.as_ref().map_or(0.0, |b| b.2);
+        let mut ranked: Vec<(usize, f64)> = leaves
+            .iter()
+            .enumerate()
+            .map(|(i, (_, m))| (i, scorer.f1(&union(base, m))))
+            .collect();
+        ranked.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+        let mut round: Option<(Program, Mask, f64)> = None;
+        for &(start, start_f1) in ranked.iter().take(config.starts) {
+            let (mut term, mut term_mask, mut f1) =
+                (leaves[start].0.clone(), leaves[start].1.clone(), start_f1);
+            for _ in 1..config.term_leaves {
+                let step = leaves
+                    .iter()
+                    .map(|(p, m)| {
+                        let narrowed = intersection(&term_mask, m);
+                        (p, scorer.f1(&union(base, &narrowed)), narrowed)
+                    })
+                    .max_by(|a, b| a.1.total_cmp(&b.1));
+                match step {
+                    Some((p, step_f1, narrowed)) if step_f1 > f1 + 1e-12 => {
+                        term = Program::and(term, p.clone());
+                        term_mask = narrowed;
+                        f1 = step_f1;
+                    }
+                    _ => break,
+                }
+            }
+            if round.as_ref().is_none_or(|r| f1 > r.2) {
+                round = Some((term, term_mask, f1));
+            }
+        }
+        match round {
+            Some((term, mask, f1)) if f1 > base_f1 + 1e-12 => {
+                best = Some(match best {
+                    None => (term, mask, f1),
+                    Some((p, m, _)) => (Program::or(p, term), union(&m, &mask), f1),
+                });
+            }
+            _ => break,
+        }
+    }
+    best.map(|(p, m, _)| (p, m))
+}
+
+/// Fits every pair (in parallel) and scores the programs found.
+pub fn fit(
+    pairs: &[EvalPair],
+    categories: &CategoryTable,
+    extract: &ExtractConfig,
+    config: &FitConfig,
+) -> Result<FitReport, DataError> {
+    let start = Instant::now();
+    let found: Vec<(FitPair, crate::metric::Scores)> = pairs
+        .par_iter()
+        .map(|p| {
+            let ctx = ExecContext::new(
+                &p.pair.scene,
+                categories,
+                p.pair.query.size,
+                p.pair.resolution,
+                extract.validity,
+            )?;
+            let best = fit_pair(&ctx, &p.truth, config);
+            let mask = best
+                .as_ref()
+                .map(|b| b.1.clone())
+                .unwrap_or_else(|| Mask::empty(p.truth.width(), p.truth.height()));
+            let s = score(
+                &mask,
+                &p.truth,
+                ctx.grid(),
+                &p.pair.original,
+                config.tolerance,
+            );
+            Ok((
+                FitPair {
+                    pair: p.pair.id.clone(),
+                    room_type: p.pair.scene.room_type.clone(),
+                    program: best.map(|b| b.0.to_string()),
+                    f1: s.f1,
+                },
+                s,
+            ))
+        })
+        .collect::<Result<_, DataError>>()?;
+    let table = EvalTable::from_scores(
+        "fit",
+        config.tolerance,
+        found
+            .iter()
+            .map(|(f, s)| (f.pair.clone(), f.room_type.clone(), *s))
+            .collect(),
+    );
+    Ok(FitReport {
+        grammar: "paper".to_string(),
+        config: *config,
+        rows: table.rows,
+        seconds: start.elapsed().as_secs_f64(),
+        pairs: found.into_iter().map(|(f, _)| f).collect(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use placer_dsl::{ValidityConfig, parse_program};
+    use placer_scene::parse_scene;
+
+    #[test]
+    fn a_truth_written_in_the_grammar_is_found_exactly() {
+        let scene = parse_scene(
+            r#"{"floor":[[0,0],[4,0],[4,3],[0,3]],"objects":[
+              {"category":"door","size":[0.9,0.9],"position":[0.6,0.45],"heading":0},
+              {"category":"double_bed","size":[1.6,2],"position":[2,1.9],"heading":180}]}"#,
+            "t",
+        )
+        .unwrap();
+        let table = CategoryTable::embedded();
+        let ctx =
+            ExecContext::new(&scene, &table, [0.5, 0.4], 0.05, ValidityConfig::default()).unwrap();
+        let answer = parse_program(
+            "or(and(attach(obj1,left),attach(wall2,up)),and(attach(obj1,right),attach(wall2,up)))",
+        )
+        .unwrap();
+        let truth = ctx.execute(&answer).unwrap();
+        assert!(!truth.is_empty());
+        let (program, mask) = fit_pair(&ctx, &truth, &FitConfig::default()).unwrap();
+        let scorer = F1Scorer::new(&truth, ctx.grid(), 0.10);
+        assert_eq!(scorer.f1(&mask), 1.0, "{program}");
+        assert_eq!(ctx.execute(&program).unwrap(), mask);
+    }
+}
