@@ -1,0 +1,87 @@
+//! Building blocks shared by the generator and the classifier: the object encoder, attention
+//! with the paper's edge term (literal and factored forms), pre-LayerNorm encoder and decoder
+//! stacks, and the decoder's key/value cache for incremental decoding.
+//!
+//! Edge attention (appendix "Edge Attention mechanism"):
+//! `Z_i = softmax(q_i K^T / √d_k) V + softmax((q_i K^T + q_i (W_ek E_i)^T) / √d_k) W_ev E_i`,
+//! where `E_i[j] = W_e [e_ij; 1]` is a linear embedding of the geometric edge features of
+//! object j in object i's frame (`features::edge_features`), shared by all layers of an encoder.
+//!
+//! *Literal* form: materialises `W_ek E_i` and `W_ev E_i` for every (i, j) as `[B,t,h,t,d_k]`.
+//! *Factored* form: because `E` is linear in the raw features, `q_i·(W_ek W_e ẽ_ij)` equals
+//! `((W_e W_ek)^T q_i)·ẽ_ij`, so each query is projected once into the 7-wide raw edge space and
+//! dotted with the raw features; on the value side `Σ_j a_ij (W_ev W_e ẽ_ij)` equals
+//! `(Σ_j a_ij ẽ_ij)(W_e W_ev)`. Nothing of size `[B,t,t,d]` is ever built.
+
+mod attention;
+mod stacks;
+
+pub use attention::{Attention, EdgeCtx, EdgeProj};
+pub use stacks::{Decoder, DecoderLayer, Encoder, EncoderLayer, KvCache, Memory};
+
+use burn::nn::{Embedding, EmbeddingConfig, Linear, LinearConfig};
+use burn::prelude::*;
+use burn::tensor::activation::gelu;
+use serde::{Deserialize, Serialize};
+
+use crate::features::NUM_FEATURES;
+
+/// Additive bias for masked attention keys / logits. Finite so fully masked rows stay NaN-free.
+pub(crate) const MASK_BIAS: f32 = -1.0e9;
+
+/// Which algebraic form of edge attention to run (they are mathematically identical).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum EdgeForm {
+    /// Materialise projected edge keys/values per (i, j). Slow; kept as the reference.
+    Literal,
+    /// Fold the projections into the raw edge features. Default: much faster.
+    Factored,
+}
+
+/// Two-layer perceptron with GELU.
+#[derive(Module, Debug)]
+pub struct Mlp {
+    l1: Linear,
+    l2: Linear,
+}
+
+impl Mlp {
+    /// `d_in → d_hidden → d_out`.
+    pub fn new(d_in: usize, d_hidden: usize, d_out: usize, device: &Device) -> Self {
+        Self {
+            l1: LinearConfig::new(d_in, d_hidden).init(device),
+            l2: LinearConfig::new(d_hidden, d_out).init(device),
+        }
+    }
+    /// Applies the MLP to the last dimension.
+    pub fn forward<const D: usize>(&self, x: Tensor<D>) -> Tensor<D> {
+        self.l2.forward(gelu(self.l1.forward(x)))
+    }
+}
+
+/// Paper §5 object encoder: category embedding ‖ raw features → MLP → `d_model`.
+#[derive(Module, Debug)]
+pub struct ObjectEncoder {
+    category: Embedding,
+    mlp: Mlp,
+}
+
+impl ObjectEncoder {
+    /// New encoder for `num_categories` ids.
+    pub fn new(
+        num_categories: usize,
+        category_dim: usize,
+        d_model: usize,
+        device: &Device,
+    ) -> Self {
+        Self {
+            category: EmbeddingConfig::new(num_categories, category_dim).init(device),
+            mlp: Mlp::new(category_dim + NUM_FEATURES, d_model, d_model, device),
+        }
+    }
+    /// `categories [B,t]`, `features [B,t,NUM_FEATURES]` → `[B,t,d]`.
+    pub fn forward(&self, categories: Tensor<2, Int>, features: Tensor<3>) -> Tensor<3> {
+        let emb = self.category.forward(categories);
+        self.mlp.forward(Tensor::cat(vec![emb, features], 2))
+    }
+}
