@@ -20,7 +20,7 @@ Public API:
 Trees are tuples:
     ("and", a, b) | ("or", a, b)
     ("attach", ref, dir) | ("reachable_by_arm", ref, dir)    dir in DIRS
-    ("align", ref) | ("face", ref)
+    ("align", ref) | ("face", ref) | ("centred", ref)
     ref = ("wall", n) | ("obj", n)
 """
 
@@ -44,7 +44,8 @@ MAX_CELLS = 1 << 26
 
 DIRS = ("up", "right", "down", "left")  # offset o = index: up 0, right 1, down 2, left 3
 DIR_OFFSET = {d: i for i, d in enumerate(DIRS)}
-LEAVES = ("attach", "reachable_by_arm", "align", "face")
+LEAVES = ("attach", "reachable_by_arm", "align", "face", "centred")
+CENTRED_C = 0.10
 
 
 class PlacerError(ValueError):
@@ -422,7 +423,7 @@ class _Parser:
                 raise ProgramParseError(f"unknown direction {d[1]!r}", d[2])
             self.expect(")", ")")
             return (name, r, d[1])
-        if name in ("align", "face"):
+        if name in ("align", "face", "centred"):
             self.expect("(", "(")
             r = self.ref()
             if self.peek()[0] == ",":
@@ -563,6 +564,12 @@ def eval_program(tree, scene: Scene, size, grid: Grid) -> np.ndarray:
         return out
     if op == "face":
         return _face_leaf(grid, b)
+    if op == "centred":
+        inf = math.inf
+        cx, cy = (b.x0 + b.x1) * 0.5, (b.y0 + b.y1) * 0.5
+        band = (_box_mask(grid, cx - CENTRED_C, cx + CENTRED_C, -inf, inf) if b.k % 2 == 0
+                else _box_mask(grid, -inf, inf, cy - CENTRED_C, cy + CENTRED_C))
+        return np.broadcast_to(band, (4, grid.H, grid.W)).copy()
     raise ValueError(f"bad node {op!r}")
 
 
@@ -607,7 +614,7 @@ def random_leaf(scene: Scene, rng: random.Random):
     human = [("obj", i) for i, o in enumerate(scene.objects) if o.holds_humans]
     op = rng.choice(LEAVES)
     if op == "reachable_by_arm" and not human:
-        op = rng.choice(("attach", "align", "face"))
+        op = rng.choice(("attach", "align", "face", "centred"))
     if op == "reachable_by_arm":
         return (op, rng.choice(human), rng.choice(DIRS))
     pools = [p for p in (walls, doors, furn) if p]

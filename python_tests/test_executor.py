@@ -411,7 +411,8 @@ def test_exec_batch_bad_job_exits_2(placer, tmp_path):
 def test_reference_and_docs_speak_the_binary_grammar(placer, repo):
     """The leaf vocabulary lives once, in placer-dsl; the NumPy reference and
     docs/dsl.md are checked against what the binary says it is."""
-    g = json.loads(subprocess.run([str(placer), "grammar"], capture_output=True, text=True, check=True).stdout)
+    g = json.loads(subprocess.run([str(placer), "grammar", "--grammar", "v2"], capture_output=True, text=True,
+                                  check=True).stdout)
     kinds = [k["name"] for k in g["kinds"]]
     assert tuple(kinds) == R.LEAVES
     sides = {d for d in g["directions"] if d != "null"}

@@ -35,8 +35,8 @@ pub enum Command {
     Bench(BenchArgs),
     /// The ceiling of the DSL: per annotated pair, the best program found with the answer known.
     Fit(FitArgs),
-    /// Print the DSL's leaf grammar (kinds, their directions and references) as JSON.
-    Grammar,
+    /// Print a leaf grammar of the DSL (kinds, their directions and references) as JSON.
+    Grammar(GrammarArgs),
 }
 
 /// Where training data comes from.
@@ -145,6 +145,23 @@ pub enum PredictorArg {
 pub enum GrammarArg {
     /// The paper's leaves: attach, reachable_by_arm, align, face.
     Paper,
+    /// Every leaf this build executes: the paper's and centred.
+    V2,
+}
+
+impl GrammarArg {
+    pub fn grammar(self) -> placer_dsl::LeafGrammar {
+        match self {
+            GrammarArg::Paper => placer_dsl::LeafGrammar::paper(),
+            GrammarArg::V2 => placer_dsl::LeafGrammar::v2(),
+        }
+    }
+}
+
+#[derive(Args)]
+pub struct GrammarArgs {
+    #[arg(long, value_enum, default_value_t = GrammarArg::V2)]
+    pub grammar: GrammarArg,
 }
 
 #[derive(Args)]

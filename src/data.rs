@@ -169,7 +169,8 @@ pub fn fit(args: FitArgs) -> Result<()> {
         term_leaves: args.term_leaves.max(1),
         max_terms: args.max_terms.max(1),
     };
-    let report = placer_data::fit(&pairs, &table, &ExtractConfig::default(), &config)?;
+    let grammar = args.grammar.grammar();
+    let report = placer_data::fit(&pairs, &table, &ExtractConfig::default(), &grammar, &config)?;
     if args.json {
         println!("{}", serde_json::to_string(&report)?);
     } else {

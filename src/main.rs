@@ -83,11 +83,8 @@ fn run(cli: args::Cli) -> anyhow::Result<()> {
         args::Command::Eval(a) => data::eval(a),
         args::Command::Bench(a) => bench::bench(a),
         args::Command::Fit(a) => data::fit(a),
-        args::Command::Grammar => {
-            println!(
-                "{}",
-                serde_json::to_string(&placer_dsl::LeafGrammar::paper())?
-            );
+        args::Command::Grammar(a) => {
+            println!("{}", serde_json::to_string(&a.grammar.grammar())?);
             Ok(())
         }
     }

@@ -11,7 +11,7 @@
 
 use std::time::Instant;
 
-use placer_dsl::{ConstraintKind, Direction, ExecContext, Mask, Program, Reference};
+use placer_dsl::{Direction, ExecContext, LeafGrammar, Mask, Program, Reference};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -66,14 +66,14 @@ pub struct FitReport {
     pub pairs: Vec<FitPair>,
 }
 
-/// Every leaf the scene admits, with its mask (validity applied).
-fn all_leaves(ctx: &ExecContext) -> Vec<(Program, Mask)> {
+/// Every leaf of `grammar` the scene admits, with its mask (validity applied).
+fn all_leaves(ctx: &ExecContext, grammar: &LeafGrammar) -> Vec<(Program, Mask)> {
     let references = (0..ctx.num_walls())
         .map(Reference::Wall)
         .chain((0..ctx.num_objects()).map(Reference::Object));
     let mut out = Vec::new();
     for r in references {
-        for kind in ConstraintKind::ALL {
+        for kind in (0..grammar.num_kinds()).filter_map(|k| grammar.kind(k)) {
             for d in Direction::ALL.into_iter().filter(|&d| kind.allows(d)) {
                 let p = Program::leaf(kind, r, d);
                 if let Ok(mask) = ctx.execute(&p)
@@ -100,9 +100,14 @@ fn intersection(a: &Mask, b: &Mask) -> Mask {
 }
 
 /// The best program found for one pair, and its mask.
-fn fit_pair(ctx: &ExecContext, truth: &Mask, config: &FitConfig) -> Option<(Program, Mask)> {
+fn fit_pair(
+    ctx: &ExecContext,
+    truth: &Mask,
+    grammar: &LeafGrammar,
+    config: &FitConfig,
+) -> Option<(Program, Mask)> {
     let scorer = F1Scorer::new(truth, ctx.grid(), config.tolerance);
-    let leaves = all_leaves(ctx);
+    let leaves = all_leaves(ctx, grammar);
     let mut best: Option<(Program, Mask, f64)> = None;
     let empty = Mask::empty(truth.width(), truth.height());
     for _ in 0..config.max_terms {
@@ -152,11 +157,12 @@ fn fit_pair(ctx: &ExecContext, truth: &Mask, config: &FitConfig) -> Option<(Prog
     best.map(|(p, m, _)| (p, m))
 }
 
-/// Fits every pair (in parallel) and scores the programs found.
+/// Fits every pair (in parallel) in `grammar` and scores the programs found.
 pub fn fit(
     pairs: &[EvalPair],
     categories: &CategoryTable,
     extract: &ExtractConfig,
+    grammar: &LeafGrammar,
     config: &FitConfig,
 ) -> Result<FitReport, DataError> {
     let start = Instant::now();
@@ -170,7 +176,7 @@ pub fn fit(
                 p.pair.resolution,
                 extract.validity,
             )?;
-            let best = fit_pair(&ctx, &p.truth, config);
+            let best = fit_pair(&ctx, &p.truth, grammar, config);
             let mask = best
                 .as_ref()
                 .map(|b| b.1.clone())
@@ -202,7 +208,7 @@ pub fn fit(
             .collect(),
     );
     Ok(FitReport {
-        grammar: "paper".to_string(),
+        grammar: grammar.name.clone(),
         config: *config,
         rows: table.rows,
         seconds: start.elapsed().as_secs_f64(),
@@ -234,7 +240,8 @@ mod tests {
         .unwrap();
         let truth = ctx.execute(&answer).unwrap();
         assert!(!truth.is_empty());
-        let (program, mask) = fit_pair(&ctx, &truth, &FitConfig::default()).unwrap();
+        let (program, mask) =
+            fit_pair(&ctx, &truth, &LeafGrammar::paper(), &FitConfig::default()).unwrap();
         let scorer = F1Scorer::new(&truth, ctx.grid(), 0.10);
         assert_eq!(scorer.f1(&mask), 1.0, "{program}");
         assert_eq!(ctx.execute(&program).unwrap(), mask);

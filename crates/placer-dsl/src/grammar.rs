@@ -55,10 +55,19 @@ impl<'de> Deserialize<'de> for LeafGrammar {
 impl LeafGrammar {
     /// The paper's DSL: attach, reachable_by_arm, align, face.
     pub fn paper() -> LeafGrammar {
+        LeafGrammar::of("paper", &ConstraintKind::PAPER)
+    }
+
+    /// Every leaf this build executes (the paper's and `centred`).
+    pub fn v2() -> LeafGrammar {
+        LeafGrammar::of("v2", &ConstraintKind::ALL)
+    }
+
+    fn of(name: &str, kinds: &[ConstraintKind]) -> LeafGrammar {
         let directions: Vec<Direction> = Direction::ALL.to_vec();
         LeafGrammar {
-            name: "paper".to_string(),
-            kinds: ConstraintKind::ALL
+            name: name.to_string(),
+            kinds: kinds
                 .iter()
                 .map(|&k| LeafKind {
                     name: k.name().to_string(),
@@ -170,9 +179,12 @@ mod tests {
     fn the_paper_grammar_names_every_kind_and_direction_once() {
         let g = LeafGrammar::paper();
         g.check().unwrap();
-        assert_eq!(g.num_kinds(), ConstraintKind::ALL.len());
+        assert_eq!(g.num_kinds(), ConstraintKind::PAPER.len());
         assert_eq!(g.num_directions(), Direction::ALL.len());
-        for k in ConstraintKind::ALL {
+        LeafGrammar::v2().check().unwrap();
+        assert_eq!(LeafGrammar::v2().num_kinds(), ConstraintKind::ALL.len());
+        assert_eq!(g.kind_id(ConstraintKind::Centred), None);
+        for k in ConstraintKind::PAPER {
             let id = g.kind_id(k).unwrap();
             assert_eq!(g.kind(id), Some(k));
             assert_eq!(g.needs_human_reference(id), k.needs_human_reference());

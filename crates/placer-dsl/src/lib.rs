@@ -31,3 +31,5 @@ pub const ATTACH_SINK: f64 = 0.15;
 /// Reach band of `reachable_by_arm`, metres from the named side.
 pub const REACH_MIN: f64 = 0.15;
 pub const REACH_MAX: f64 = 0.60;
+/// `centred`: the query's centre within this of the reference's centre line.
+pub const CENTRED_DISTANCE: f64 = 0.10;

@@ -9,10 +9,21 @@ pub enum ConstraintKind {
     ReachableByArm,
     Align,
     Face,
+    /// The query's centre on the reference's centre line (DSL v2).
+    Centred,
 }
 
 impl ConstraintKind {
-    pub const ALL: [ConstraintKind; 4] = [
+    /// Every leaf kind this build executes, in model-id order.
+    pub const ALL: [ConstraintKind; 5] = [
+        ConstraintKind::Attach,
+        ConstraintKind::ReachableByArm,
+        ConstraintKind::Align,
+        ConstraintKind::Face,
+        ConstraintKind::Centred,
+    ];
+    /// The paper's leaf kinds (the shipped model's grammar).
+    pub const PAPER: [ConstraintKind; 4] = [
         ConstraintKind::Attach,
         ConstraintKind::ReachableByArm,
         ConstraintKind::Align,
@@ -25,6 +36,7 @@ impl ConstraintKind {
             ConstraintKind::ReachableByArm => "reachable_by_arm",
             ConstraintKind::Align => "align",
             ConstraintKind::Face => "face",
+            ConstraintKind::Centred => "centred",
         }
     }
 
@@ -44,7 +56,10 @@ impl ConstraintKind {
     pub fn needs_human_reference(self) -> bool {
         match self {
             ConstraintKind::ReachableByArm => true,
-            ConstraintKind::Attach | ConstraintKind::Align | ConstraintKind::Face => false,
+            ConstraintKind::Attach
+            | ConstraintKind::Align
+            | ConstraintKind::Face
+            | ConstraintKind::Centred => false,
         }
     }
 

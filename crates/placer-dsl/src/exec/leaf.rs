@@ -9,10 +9,10 @@ use crate::mask::Mask;
 #[cfg(test)]
 use crate::program::Program;
 use crate::program::{Constraint, ConstraintKind, Reference};
-use crate::{ATTACH_DISTANCE, ATTACH_SINK, REACH_MAX, REACH_MIN};
+use crate::{ATTACH_DISTANCE, ATTACH_SINK, CENTRED_DISTANCE, REACH_MAX, REACH_MIN};
 
-/// attach × 4 sides, reachable_by_arm × 4 sides, align, face.
-pub(super) const LEAVES_PER_REFERENCE: usize = 10;
+/// attach × 4 sides, reachable_by_arm × 4 sides, align, face, centred.
+pub(super) const LEAVES_PER_REFERENCE: usize = 11;
 
 /// A leaf on the grid: per orientation its region is one rectangle (or
 /// none), given as its rows and columns (inclusive).
@@ -46,6 +46,7 @@ impl ExecContext {
             ConstraintKind::ReachableByArm => 4 + side,
             ConstraintKind::Align => 8,
             ConstraintKind::Face => 9,
+            ConstraintKind::Centred => 10,
         };
         r * LEAVES_PER_REFERENCE + code
     }
@@ -176,6 +177,24 @@ impl ExecContext {
                     hi: f64::INFINITY,
                 };
                 emit(r.orientation, all, all);
+            }
+            ConstraintKind::Centred => {
+                let all = Band {
+                    lo: f64::NEG_INFINITY,
+                    hi: f64::INFINITY,
+                };
+                let around = |c: f64| Band {
+                    lo: c - CENTRED_DISTANCE,
+                    hi: c + CENTRED_DISTANCE,
+                };
+                // The centre line runs along the reference's front axis.
+                for k in 0..4 {
+                    if r.orientation.is_multiple_of(2) {
+                        emit(k, around((b.x0 + b.x1) * 0.5), all);
+                    } else {
+                        emit(k, all, around((b.y0 + b.y1) * 0.5));
+                    }
+                }
             }
             ConstraintKind::Face => {
                 for k in 0..4 {

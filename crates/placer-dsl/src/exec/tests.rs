@@ -417,3 +417,22 @@ fn bench_set_agrees_with_plain_evaluation_across_threads() {
         });
     }
 }
+
+#[test]
+fn centred_keeps_the_query_on_the_reference_centre_line() {
+    let s = bedroom();
+    let c = ctx(&s);
+    // The bed faces south: its centre line is x = 2.0, in every orientation.
+    let m = run(&c, "centred(obj1)");
+    assert!(!m.is_empty());
+    for (_, _, j) in m.cells() {
+        assert!((c.grid().x(j) - 2.0).abs() <= 0.10 + 1e-12);
+    }
+    assert_eq!(m.orientations(), vec![0, 1, 2, 3]);
+    // The east wall (wall 1) faces west: its bisector is the line y = 1.5.
+    let w = run(&c, "centred(wall1)");
+    assert!(!w.is_empty());
+    for (_, i, _) in w.cells() {
+        assert!((c.grid().y(i) - 1.5).abs() <= 0.10 + 1e-12);
+    }
+}
