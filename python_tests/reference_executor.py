@@ -20,7 +20,7 @@ Public API:
 Trees are tuples:
     ("and", a, b) | ("or", a, b)
     ("attach", ref, dir) | ("reachable_by_arm", ref, dir)    dir in DIRS
-    ("align", ref) | ("face", ref) | ("centred", ref)
+    ("align", ref) | ("face", ref) | ("centred", ref) | ("near", ref) | ("far", ref)
     ref = ("wall", n) | ("obj", n)
 """
 
@@ -44,8 +44,9 @@ MAX_CELLS = 1 << 26
 
 DIRS = ("up", "right", "down", "left")  # offset o = index: up 0, right 1, down 2, left 3
 DIR_OFFSET = {d: i for i, d in enumerate(DIRS)}
-LEAVES = ("attach", "reachable_by_arm", "align", "face", "centred")
+LEAVES = ("attach", "reachable_by_arm", "align", "face", "centred", "near", "far")
 CENTRED_C = 0.10
+NEAR_MIN, NEAR_MAX = 0.15, 1.0
 
 
 class PlacerError(ValueError):
@@ -423,7 +424,7 @@ class _Parser:
                 raise ProgramParseError(f"unknown direction {d[1]!r}", d[2])
             self.expect(")", ")")
             return (name, r, d[1])
-        if name in ("align", "face", "centred"):
+        if name in ("align", "face", "centred", "near", "far"):
             self.expect("(", "(")
             r = self.ref()
             if self.peek()[0] == ",":
@@ -543,6 +544,34 @@ def _face_leaf(grid: Grid, b: RefBox) -> np.ndarray:
     return out
 
 
+def _gap_leaf(grid: Grid, b: RefBox, size, near: bool) -> np.ndarray:
+    """near / far: the L-infinity gap between the query's footprint and the
+    reference's box in (NEAR_MIN, NEAR_MAX], or over NEAR_MAX; a strict
+    bound is the closed bound at the next float."""
+    w, d = float(size[0]), float(size[1])
+    inf = math.inf
+    up = lambda v: math.nextafter(v, inf)  # noqa: E731
+    down = lambda v: math.nextafter(v, -inf)  # noqa: E731
+    out = np.zeros((4, grid.H, grid.W), dtype=bool)
+    for k in range(4):
+        qx, qy = half_extents(w, d, k)
+
+        def grown(g):
+            return (b.x0 - qx) - g, (b.x1 + qx) + g, (b.y0 - qy) - g, (b.y1 + qy) + g
+
+        ox0, ox1, oy0, oy1 = grown(NEAR_MAX)
+        if near:
+            ix0, ix1, iy0, iy1 = grown(NEAR_MIN)
+            boxes = [(ox0, ox1, up(iy1), oy1), (ox0, ox1, oy0, down(iy0)),
+                     (ox0, down(ix0), iy0, iy1), (up(ix1), ox1, iy0, iy1)]
+        else:
+            boxes = [(-inf, inf, up(oy1), inf), (-inf, inf, -inf, down(oy0)),
+                     (-inf, down(ox0), oy0, oy1), (up(ox1), inf, oy0, oy1)]
+        for box in boxes:
+            out[k] |= _box_mask(grid, *box)
+    return out
+
+
 def eval_program(tree, scene: Scene, size, grid: Grid) -> np.ndarray:
     op = tree[0]
     if op == "and":
@@ -570,6 +599,8 @@ def eval_program(tree, scene: Scene, size, grid: Grid) -> np.ndarray:
         band = (_box_mask(grid, cx - CENTRED_C, cx + CENTRED_C, -inf, inf) if b.k % 2 == 0
                 else _box_mask(grid, -inf, inf, cy - CENTRED_C, cy + CENTRED_C))
         return np.broadcast_to(band, (4, grid.H, grid.W)).copy()
+    if op in ("near", "far"):
+        return _gap_leaf(grid, b, size, op == "near")
     raise ValueError(f"bad node {op!r}")
 
 
@@ -614,7 +645,7 @@ def random_leaf(scene: Scene, rng: random.Random):
     human = [("obj", i) for i, o in enumerate(scene.objects) if o.holds_humans]
     op = rng.choice(LEAVES)
     if op == "reachable_by_arm" and not human:
-        op = rng.choice(("attach", "align", "face", "centred"))
+        op = rng.choice(("attach", "align", "face", "centred", "near", "far"))
     if op == "reachable_by_arm":
         return (op, rng.choice(human), rng.choice(DIRS))
     pools = [p for p in (walls, doors, furn) if p]

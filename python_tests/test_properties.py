@@ -110,7 +110,7 @@ def placement_args(folder, scene, program, obj, size, flags, png):
     return args
 
 
-@settings(max_examples=300, deadline=None, derandomize=True,
+@settings(max_examples=300, deadline=None, derandomize=True, database=None,
           suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 @given(scene=scenes, program=programs, obj=objects_to_place, size=sizes, flags=extra_flags, png=st.booleans())
 def test_exec_exits_0_or_2_and_leaves_nothing_behind(placer, scene, program, obj, size, flags, png):
@@ -119,7 +119,7 @@ def test_exec_exits_0_or_2_and_leaves_nothing_behind(placer, scene, program, obj
         call(placer, ["exec", *placement_args(folder, scene, program, obj, size, flags, png)], folder)
 
 
-@settings(max_examples=40, deadline=None, derandomize=True,
+@settings(max_examples=40, deadline=None, derandomize=True, database=None,
           suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 @given(scene=scenes, obj=objects_to_place, size=sizes, flags=extra_flags, png=st.booleans())
 def test_suggest_exits_0_or_2_and_leaves_nothing_behind(placer, scene, obj, size, flags, png):
@@ -135,7 +135,7 @@ jobs = st.lists(st.fixed_dictionaries({"id": ids, "scene": scenes, "object": obj
                                        "program": programs}), min_size=1, max_size=3)
 
 
-@settings(max_examples=100, deadline=None, derandomize=True,
+@settings(max_examples=100, deadline=None, derandomize=True, database=None,
           suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 @given(batch=jobs)
 def test_exec_batch_writes_all_masks_or_none(placer, batch):

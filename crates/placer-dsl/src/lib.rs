@@ -33,3 +33,7 @@ pub const REACH_MIN: f64 = 0.15;
 pub const REACH_MAX: f64 = 0.60;
 /// `centred`: the query's centre within this of the reference's centre line.
 pub const CENTRED_DISTANCE: f64 = 0.10;
+/// `near`: the gap to the reference is over this and at most [`NEAR_MAX`].
+pub const NEAR_MIN: f64 = 0.15;
+/// `near`'s largest gap, and `far`'s smallest (exclusive).
+pub const NEAR_MAX: f64 = 1.0;

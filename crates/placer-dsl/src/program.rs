@@ -11,16 +11,22 @@ pub enum ConstraintKind {
     Face,
     /// The query's centre on the reference's centre line (DSL v2).
     Centred,
+    /// A gap to the reference in (0.15, 1.0] m (DSL v2).
+    Near,
+    /// A gap to the reference over 1.0 m (DSL v2).
+    Far,
 }
 
 impl ConstraintKind {
     /// Every leaf kind this build executes, in model-id order.
-    pub const ALL: [ConstraintKind; 5] = [
+    pub const ALL: [ConstraintKind; 7] = [
         ConstraintKind::Attach,
         ConstraintKind::ReachableByArm,
         ConstraintKind::Align,
         ConstraintKind::Face,
         ConstraintKind::Centred,
+        ConstraintKind::Near,
+        ConstraintKind::Far,
     ];
     /// The paper's leaf kinds (the shipped model's grammar).
     pub const PAPER: [ConstraintKind; 4] = [
@@ -37,6 +43,8 @@ impl ConstraintKind {
             ConstraintKind::Align => "align",
             ConstraintKind::Face => "face",
             ConstraintKind::Centred => "centred",
+            ConstraintKind::Near => "near",
+            ConstraintKind::Far => "far",
         }
     }
 
@@ -59,7 +67,9 @@ impl ConstraintKind {
             ConstraintKind::Attach
             | ConstraintKind::Align
             | ConstraintKind::Face
-            | ConstraintKind::Centred => false,
+            | ConstraintKind::Centred
+            | ConstraintKind::Near
+            | ConstraintKind::Far => false,
         }
     }
 

@@ -9,10 +9,13 @@ use crate::mask::Mask;
 #[cfg(test)]
 use crate::program::Program;
 use crate::program::{Constraint, ConstraintKind, Reference};
-use crate::{ATTACH_DISTANCE, ATTACH_SINK, CENTRED_DISTANCE, REACH_MAX, REACH_MIN};
+use crate::{
+    ATTACH_DISTANCE, ATTACH_SINK, CENTRED_DISTANCE, NEAR_MAX, NEAR_MIN, REACH_MAX, REACH_MIN,
+};
 
-/// attach × 4 sides, reachable_by_arm × 4 sides, align, face, centred.
-pub(super) const LEAVES_PER_REFERENCE: usize = 11;
+/// attach × 4 sides, reachable_by_arm × 4 sides, align, face, centred,
+/// near × 4 parts, far × 4 parts.
+pub(super) const LEAVES_PER_REFERENCE: usize = 19;
 
 /// A leaf on the grid: per orientation its region is one rectangle (or
 /// none), given as its rows and columns (inclusive).
@@ -32,8 +35,21 @@ struct Band {
 }
 
 impl ExecContext {
-    /// Index of a (checked) constraint's slot in [`ExecContext::leaves`].
-    pub(super) fn leaf_slot(&self, c: &Constraint) -> usize {
+    /// How many rectangles (per orientation) a leaf's region is made of:
+    /// `near` and `far` are rings and complements of boxes, four parts each.
+    pub(super) fn leaf_parts(c: &Constraint) -> usize {
+        match c.kind {
+            ConstraintKind::Near | ConstraintKind::Far => 4,
+            ConstraintKind::Attach
+            | ConstraintKind::ReachableByArm
+            | ConstraintKind::Align
+            | ConstraintKind::Face
+            | ConstraintKind::Centred => 1,
+        }
+    }
+
+    /// Index of part `part` of a (checked) constraint's slots in [`ExecContext::leaves`].
+    pub(super) fn leaf_slot(&self, c: &Constraint, part: usize) -> usize {
         let r = match c.reference {
             Reference::Wall(i) => i,
             Reference::Object(i) => self.walls.len() + i,
@@ -47,14 +63,16 @@ impl ExecContext {
             ConstraintKind::Align => 8,
             ConstraintKind::Face => 9,
             ConstraintKind::Centred => 10,
+            ConstraintKind::Near => 11 + part,
+            ConstraintKind::Far => 15 + part,
         };
         r * LEAVES_PER_REFERENCE + code
     }
 
     /// The rectangles of leaf `c` (in slot `slot`), found on first use. The
     /// constraint must have been checked.
-    pub(super) fn leaf_rects(&self, slot: usize, c: &Constraint) -> &LeafRects {
-        self.leaves[slot].get_or_init(|| self.build_leaf_rects(c))
+    pub(super) fn leaf_rects(&self, slot: usize, c: &Constraint, part: usize) -> &LeafRects {
+        self.leaves[slot].get_or_init(|| self.build_leaf_rects(c, part))
     }
 
     /// How many leaf slots the scene has.
@@ -62,12 +80,20 @@ impl ExecContext {
         self.leaves.len()
     }
 
-    fn build_leaf_rects(&self, c: &Constraint) -> LeafRects {
+    /// The rectangle of part `part` of the leaf in each orientation (a
+    /// leaf region emits its parts in order, orientation by orientation).
+    fn build_leaf_rects(&self, c: &Constraint, part: usize) -> LeafRects {
         let mut rects = LeafRects {
             rows: [RowSpan::EMPTY; 4],
             cols: [(0, 0); 4],
         };
+        let mut seen = [0usize; 4];
         self.leaf_region(c, |k, x, y| {
+            let this = seen[k];
+            seen[k] += 1;
+            if this != part {
+                return;
+            }
             if let (Some(cols), Some((i0, i1))) = (self.column_span(x), self.row_span(y)) {
                 rects.rows[k] = RowSpan::new(i0, i1);
                 rects.cols[k] = cols;
@@ -147,6 +173,41 @@ impl ExecContext {
         }
     }
 
+    /// The four boxes (x band, y band) of centres in orientation `k` whose
+    /// footprint's L∞ gap to `b` is in `(NEAR_MIN, NEAR_MAX]` (`near`) or
+    /// over `NEAR_MAX` (`far`): top, bottom, left, right. A strict bound is
+    /// the closed bound at the next float.
+    fn gap_ring(&self, k: usize, b: &AxisBox, near: bool) -> [(Band, Band); 4] {
+        let (qx, qy) = self.half[k];
+        let grown = |g: f64| {
+            (
+                (b.x0 - qx) - g,
+                (b.x1 + qx) + g,
+                (b.y0 - qy) - g,
+                (b.y1 + qy) + g,
+            )
+        };
+        let band = |lo: f64, hi: f64| Band { lo, hi };
+        let (ox0, ox1, oy0, oy1) = grown(NEAR_MAX);
+        if near {
+            let (ix0, ix1, iy0, iy1) = grown(NEAR_MIN);
+            [
+                (band(ox0, ox1), band(iy1.next_up(), oy1)),
+                (band(ox0, ox1), band(oy0, iy0.next_down())),
+                (band(ox0, ix0.next_down()), band(iy0, iy1)),
+                (band(ix1.next_up(), ox1), band(iy0, iy1)),
+            ]
+        } else {
+            let (lo, hi) = (f64::NEG_INFINITY, f64::INFINITY);
+            [
+                (band(lo, hi), band(oy1.next_up(), hi)),
+                (band(lo, hi), band(lo, oy0.next_down())),
+                (band(lo, ox0.next_down()), band(oy0, oy1)),
+                (band(ox1.next_up(), hi), band(oy0, oy1)),
+            ]
+        }
+    }
+
     /// Calls `emit(k, x band, y band)` for each box of the leaf's region.
     /// The constraint must have been checked.
     fn leaf_region(&self, c: &Constraint, mut emit: impl FnMut(usize, Band, Band)) {
@@ -193,6 +254,13 @@ impl ExecContext {
                         emit(k, around((b.x0 + b.x1) * 0.5), all);
                     } else {
                         emit(k, all, around((b.y0 + b.y1) * 0.5));
+                    }
+                }
+            }
+            ConstraintKind::Near | ConstraintKind::Far => {
+                for k in 0..4 {
+                    for (x, y) in self.gap_ring(k, &b, c.kind == ConstraintKind::Near) {
+                        emit(k, x, y);
                     }
                 }
             }

@@ -4,7 +4,7 @@
 use super::ExecContext;
 use super::leaf::set_columns;
 use crate::mask::Mask;
-use crate::program::Program;
+use crate::program::{Constraint, Program};
 
 /// Executes programs on one context, reusing scratch buffers between calls.
 ///
@@ -184,29 +184,43 @@ impl<'a> Executor<'a> {
     /// Appends the program's leaves (in order) and postfix ops, adding
     /// leaves this executor has not met to its table; returns the stack
     /// height the evaluation needs.
+    /// Where part `part` of leaf `c` starts in the executor's table,
+    /// tabulating it on first use.
+    fn table_index(&mut self, c: &Constraint, part: usize) -> usize {
+        let slot = self.ctx.leaf_slot(c, part);
+        if self.known[slot] == u32::MAX {
+            let rects = self.ctx.leaf_rects(slot, c, part);
+            // At most 4 * LEAVES_PER_REFERENCE * (walls + objects) entries,
+            // far below u32::MAX.
+            self.known[slot] = self.rows.len() as u32;
+            self.rows.extend(rects.rows);
+            let stride = self.ctx.chunk_words * self.ctx.chunks;
+            for k in 0..4 {
+                let at = self.cols.len();
+                self.cols.resize(at + stride, 0);
+                if !rects.rows[k].is_empty() {
+                    let (j0, j1) = rects.cols[k];
+                    set_columns(&mut self.cols[at..], j0, j1);
+                }
+            }
+        }
+        self.known[slot] as usize
+    }
+
     fn postfix(&mut self, node: &Program) -> usize {
         match node {
             Program::Leaf(c) => {
-                let slot = self.ctx.leaf_slot(c);
-                if self.known[slot] == u32::MAX {
-                    let rects = self.ctx.leaf_rects(slot, c);
-                    // At most 4 * 10 * (walls + objects) entries, far below u32::MAX.
-                    self.known[slot] = self.rows.len() as u32;
-                    self.rows.extend(rects.rows);
-                    let stride = self.ctx.chunk_words * self.ctx.chunks;
-                    for k in 0..4 {
-                        let at = self.cols.len();
-                        self.cols.resize(at + stride, 0);
-                        if !rects.rows[k].is_empty() {
-                            let (j0, j1) = rects.cols[k];
-                            set_columns(&mut self.cols[at..], j0, j1);
-                        }
+                // A leaf of several rectangles is the `or` of its parts.
+                let parts = ExecContext::leaf_parts(c);
+                for part in 0..parts {
+                    let at = self.table_index(c, part);
+                    self.ops.push(Op::Leaf(at));
+                    self.leaves.push(at);
+                    if part > 0 {
+                        self.ops.push(Op::Or);
                     }
                 }
-                let at = self.known[slot] as usize;
-                self.ops.push(Op::Leaf(at));
-                self.leaves.push(at);
-                1
+                parts.min(2)
             }
             Program::And(a, b) | Program::Or(a, b) => {
                 let left = self.postfix(a);

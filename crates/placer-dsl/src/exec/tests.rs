@@ -436,3 +436,43 @@ fn centred_keeps_the_query_on_the_reference_centre_line() {
         assert!((c.grid().y(i) - 1.5).abs() <= 0.10 + 1e-12);
     }
 }
+
+#[test]
+fn near_and_far_split_the_room_by_the_gap_to_the_reference() {
+    let s = bedroom();
+    let c = ctx(&s);
+    // The nightstand: the room has space both near it and far from it.
+    let (b, _) = c.reference_box(Reference::Object(2)).unwrap();
+    let near = run(&c, "near(obj2)");
+    let far = run(&c, "far(obj2)");
+    assert!(!near.is_empty() && !far.is_empty());
+    for k in 0..4 {
+        let (qx, qy) = c.query_half_extents(k);
+        for i in 0..c.grid().height {
+            for j in 0..c.grid().width {
+                let (x, y) = (c.grid().x(j), c.grid().y(i));
+                // The L∞ gap between the footprint at (x, y) and the nightstand.
+                let dx = ((b.x0 - qx) - x).max(x - (b.x1 + qx));
+                let dy = ((b.y0 - qy) - y).max(y - (b.y1 + qy));
+                let gap = dx.max(dy);
+                let on_edge = [crate::NEAR_MIN, crate::NEAR_MAX]
+                    .iter()
+                    .any(|e| (gap - e).abs() < 1e-9);
+                if !c.validity().get(k, i, j) || on_edge {
+                    continue;
+                }
+                let want_near = gap > crate::NEAR_MIN && gap <= crate::NEAR_MAX;
+                assert_eq!(
+                    near.get(k, i, j),
+                    want_near,
+                    "near at {x} {y} k {k} gap {gap}"
+                );
+                assert_eq!(
+                    far.get(k, i, j),
+                    gap > crate::NEAR_MAX,
+                    "far at {x} {y} gap {gap}"
+                );
+            }
+        }
+    }
+}
