@@ -12,7 +12,8 @@ use placer_train::predictor::ModelPredictor;
 
 use crate::args::{EvalArgs, ExtractArgs, FitArgs, PredictorArg};
 use crate::inputs::{
-    categories, dataset, eval_pairs, model, no_categories_flag, resolution, validity_config,
+    categories, category_table, dataset, eval_pairs, model, no_categories_flag, resolution,
+    validity_config,
 };
 
 pub fn extract(args: ExtractArgs) -> Result<()> {
@@ -158,10 +159,7 @@ pub fn fit(args: FitArgs) -> Result<()> {
             args.tolerance
         );
     }
-    let table = match &args.categories {
-        Some(path) => placer_scene::read_categories(path)?,
-        None => placer_scene::CategoryTable::embedded(),
-    };
+    let table = category_table(args.categories.as_deref())?;
     let pairs = eval_pairs(args.pairs.as_deref())?;
     let config = placer_data::FitConfig {
         tolerance: args.tolerance,

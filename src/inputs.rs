@@ -17,7 +17,12 @@ include!(concat!(env!("OUT_DIR"), "/embedded_model.rs"));
 
 /// `--categories`, else the embedded world-v1 table.
 pub fn categories(grid: &GridArgs) -> Result<CategoryTable> {
-    Ok(match &grid.categories {
+    category_table(grid.categories.as_deref())
+}
+
+/// The table at `path`, else the embedded world-v1 table.
+pub fn category_table(path: Option<&Path>) -> Result<CategoryTable> {
+    Ok(match path {
         Some(path) => read_categories(path).context("--categories")?,
         None => CategoryTable::embedded(),
     })

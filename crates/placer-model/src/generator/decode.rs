@@ -31,22 +31,18 @@ impl GeneratorModel {
                 ));
             }
         }
-        let temperature = match mode {
-            DecodeMode::Greedy => None,
-            DecodeMode::Sample { temperature, .. }
+        let (temperature, seed) = match mode {
+            DecodeMode::Greedy => (None, 0),
+            DecodeMode::Sample { temperature, seed }
                 if temperature > 0.0 && temperature.is_finite() =>
             {
-                Some(temperature)
+                (Some(temperature), seed)
             }
             DecodeMode::Sample { temperature, .. } => {
                 return Err(ModelError::InvalidInput(format!(
                     "temperature {temperature} must be > 0"
                 )));
             }
-        };
-        let seed = match mode {
-            DecodeMode::Greedy => 0,
-            DecodeMode::Sample { seed, .. } => seed,
         };
         let mut picker = Picker {
             temperature,
