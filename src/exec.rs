@@ -26,7 +26,7 @@ pub fn exec(args: ExecArgs) -> Result<()> {
     let ctx = ExecContext::new(
         &scene,
         &table,
-        q.size,
+        &q,
         resolution(&place.grid)?,
         validity_config(&place.grid)?,
     )
@@ -109,8 +109,8 @@ pub fn exec_batch(args: ExecBatchArgs) -> Result<()> {
         let scene = job_scene(job.scene, &base, &origin)?;
         let q = query(&table, &job.object, job.size.as_deref()).with_context(|| origin.clone())?;
         let program = parse_program(job.program.trim()).with_context(|| origin.clone())?;
-        let ctx = ExecContext::new(&scene, &table, q.size, res, config)
-            .with_context(|| origin.clone())?;
+        let ctx =
+            ExecContext::new(&scene, &table, &q, res, config).with_context(|| origin.clone())?;
         let mask = ctx
             .execute(&program)
             .with_context(|| format!("{origin}: {program}"))?;

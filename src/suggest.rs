@@ -19,7 +19,7 @@ pub fn suggest(args: SuggestArgs) -> Result<()> {
     let ctx = ExecContext::new(
         &scene,
         table,
-        q.size,
+        &q,
         resolution(&place.grid)?,
         validity_config(&place.grid)?,
     )

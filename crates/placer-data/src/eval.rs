@@ -152,7 +152,7 @@ pub fn evaluate(
             ExecContext::new(
                 &p.pair.scene,
                 categories,
-                p.pair.query.size,
+                &p.pair.query,
                 p.pair.resolution,
                 config.validity,
             )
@@ -235,7 +235,7 @@ pub fn leave_one_out(
             let ctx = ExecContext::new(
                 &rest,
                 categories,
-                o.size,
+                &o.as_query(),
                 config.resolution,
                 config.validity,
             )?;

@@ -212,7 +212,7 @@ pub fn naive_program(
 mod tests {
     use super::*;
     use placer_dsl::parse_program;
-    use placer_scene::{CategoryTable, parse_scene};
+    use placer_scene::{CategoryTable, Query, parse_scene};
 
     #[test]
     fn nightstand_by_the_bed_gets_a_tight_program() {
@@ -226,7 +226,7 @@ mod tests {
         let ctx = ExecContext::new(
             &scene,
             &CategoryTable::embedded(),
-            [0.5, 0.4],
+            &Query::new("nightstand", [0.5, 0.4]),
             0.05,
             ValidityConfig::default(),
         )

@@ -40,7 +40,7 @@ pub fn pair_contexts(
                 ExecContext::new(
                     &p.partial,
                     categories,
-                    p.query.size,
+                    &p.query,
                     config.resolution,
                     config.validity,
                 )

@@ -172,7 +172,7 @@ pub fn fit(
             let ctx = ExecContext::new(
                 &p.pair.scene,
                 categories,
-                p.pair.query.size,
+                &p.pair.query,
                 p.pair.resolution,
                 extract.validity,
             )?;
@@ -220,7 +220,7 @@ pub fn fit(
 mod tests {
     use super::*;
     use placer_dsl::{ValidityConfig, parse_program};
-    use placer_scene::parse_scene;
+    use placer_scene::{Query, parse_scene};
 
     #[test]
     fn a_truth_written_in_the_grammar_is_found_exactly() {
@@ -232,8 +232,14 @@ mod tests {
         )
         .unwrap();
         let table = CategoryTable::embedded();
-        let ctx =
-            ExecContext::new(&scene, &table, [0.5, 0.4], 0.05, ValidityConfig::default()).unwrap();
+        let ctx = ExecContext::new(
+            &scene,
+            &table,
+            &Query::new("nightstand", [0.5, 0.4]),
+            0.05,
+            ValidityConfig::default(),
+        )
+        .unwrap();
         let answer = parse_program(
             "or(and(attach(obj1,left),attach(wall2,up)),and(attach(obj1,right),attach(wall2,up)))",
         )

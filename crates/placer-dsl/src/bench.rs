@@ -33,7 +33,7 @@ use std::io::BufRead;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use placer_scene::{CategoryTable, Scene, SceneError, scene_from_value};
+use placer_scene::{CategoryTable, Query, Scene, SceneError, scene_from_value};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -113,6 +113,7 @@ pub enum BenchError {
 struct BenchScene {
     id: String,
     scene: serde_json::Value,
+    object: String,
     size: [f64; 2],
 }
 
@@ -153,16 +154,16 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
 /// The parsed inputs: scenes with their query sizes, and per program the
 /// index of its scene.
 struct Set {
-    /// Per scene: its id, the scene and the query size.
-    scenes: Vec<(String, Scene, [f64; 2])>,
+    /// Per scene: its id, the scene and the query.
+    scenes: Vec<(String, Scene, Query)>,
     jobs: Vec<(usize, Program)>,
     table: CategoryTable,
 }
 
 impl Set {
     fn context(&self, scene: usize) -> Result<ExecContext, BenchError> {
-        let (id, s, size) = &self.scenes[scene];
-        ExecContext::new(s, &self.table, *size, RESOLUTION, ValidityConfig::default()).map_err(
+        let (id, s, query) = &self.scenes[scene];
+        ExecContext::new(s, &self.table, query, RESOLUTION, ValidityConfig::default()).map_err(
             |error| BenchError::Context {
                 scene: id.clone(),
                 error,
@@ -199,7 +200,7 @@ fn read_set(set: &Path) -> Result<Set, BenchError> {
     for (_, s) in read_lines::<BenchScene>(&scene_path)? {
         let scene = scene_from_value(s.scene, &s.id)?;
         ids.insert(s.id.clone(), scenes.len());
-        scenes.push((s.id, scene, s.size));
+        scenes.push((s.id, scene, Query::new(&s.object, s.size)));
     }
     let program_path = set.join("programs.jsonl");
     let mut jobs = Vec::new();

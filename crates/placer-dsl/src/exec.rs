@@ -2,7 +2,8 @@
 //!
 //! An [`ExecContext`] holds everything that depends on the scene and the query
 //! but not on the program — cell centres, snapped reference boxes, the
-//! validity mask (inside the floor, no overlap with other objects) and, built
+//! validity mask (inside the floor, no overlap with other objects' true
+//! footprints beyond tucking) and, built
 //! on first use, each leaf's rectangle per orientation — so the many programs
 //! self-training tries on one pair pay only for lookups and word-wise `and` /
 //! `or`. Every comparison is the one `docs/dsl.md` writes down.
@@ -19,7 +20,9 @@ mod validity;
 
 use std::sync::OnceLock;
 
-use placer_scene::{AxisBox, CategoryTable, Grid, Scene, SceneError, half_extents};
+use placer_scene::{
+    AxisBox, CategoryTable, Grid, OrientedBox, Query, Scene, SceneError, half_extents,
+};
 use thiserror::Error;
 
 use crate::mask::Mask;
@@ -37,6 +40,9 @@ pub struct ValidityConfig {
     pub overlap_tolerance: f64,
     /// The footprint, shrunk by this on each side, must lie inside the floor.
     pub floor_tolerance: f64,
+    /// Whether the query may stand partly under the objects its category
+    /// `tucks_under` (the category table's relation).
+    pub tuck: bool,
 }
 
 impl Default for ValidityConfig {
@@ -44,6 +50,7 @@ impl Default for ValidityConfig {
         ValidityConfig {
             overlap_tolerance: DEFAULT_TOLERANCE,
             floor_tolerance: DEFAULT_TOLERANCE,
+            tuck: false,
         }
     }
 }
@@ -75,6 +82,16 @@ struct ReferenceBox {
     category: String,
 }
 
+/// An object as validity sees it: its footprint's bounding box (the snapped
+/// box unless it is rotated off the axes), the footprint itself when it is,
+/// and how deep the query may tuck under it.
+#[derive(Clone, Debug)]
+struct Obstacle {
+    bbox: AxisBox,
+    oriented: Option<OrientedBox>,
+    tuck_depth: Option<f64>,
+}
+
 /// What every program on one (partial scene, query) pair shares.
 ///
 /// `Sync`: the leaf rectangles fill in through [`OnceLock`]s, so one context can
@@ -88,6 +105,7 @@ pub struct ExecContext {
     half: [(f64, f64); 4],
     walls: Vec<ReferenceBox>,
     objects: Vec<ReferenceBox>,
+    obstacles: Vec<Obstacle>,
     validity: Mask,
     /// One slot per possible leaf (see `leaf_slot`), filled the first time a
     /// program uses that leaf: a program touches a handful of the scene's
@@ -104,14 +122,14 @@ impl ExecContext {
     pub fn new(
         scene: &Scene,
         categories: &CategoryTable,
-        query_size: [f64; 2],
+        query: &Query,
         resolution: f64,
         config: ValidityConfig,
     ) -> Result<ExecContext, ExecError> {
         let grid = Grid::for_floor(scene.floor(), resolution)?;
         let xs: Vec<f64> = (0..grid.width).map(|j| grid.x(j)).collect();
         let ys: Vec<f64> = (0..grid.height).map(|i| grid.y(i)).collect();
-        let half = [0, 1, 2, 3].map(|k| half_extents(query_size, k));
+        let half = [0, 1, 2, 3].map(|k| half_extents(query.size, k));
         let walls: Vec<ReferenceBox> = scene
             .walls()
             .iter()
@@ -132,6 +150,22 @@ impl ExecContext {
                 category: o.category.clone(),
             })
             .collect();
+        let obstacles = scene
+            .objects
+            .iter()
+            .map(|o| {
+                let oriented = o.oriented_box();
+                Obstacle {
+                    bbox: oriented.map_or_else(|| o.snapped_box(), |b| b.bounds()),
+                    oriented,
+                    tuck_depth: if config.tuck {
+                        categories.tuck_depth(&query.category, &o.category)
+                    } else {
+                        None
+                    },
+                }
+            })
+            .collect();
         let wpr = grid.width.div_ceil(64);
         let (chunk_words, chunks) = if wpr <= 4 {
             (wpr, 1)
@@ -146,6 +180,7 @@ impl ExecContext {
             half,
             walls,
             objects,
+            obstacles,
             validity: Mask::empty(0, 0),
             leaves: (0..slots).map(|_| OnceLock::new()).collect(),
             chunk_words,

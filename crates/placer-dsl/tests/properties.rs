@@ -6,7 +6,7 @@
 use std::time::{Duration, Instant};
 
 use placer_dsl::{ExecContext, ValidityConfig, parse_program};
-use placer_scene::{CategoryTable, parse_scene};
+use placer_scene::{CategoryTable, Query, parse_scene};
 use proptest::prelude::*;
 
 /// Numbers as a hostile file writes them: ordinary, tiny, huge, non-finite.
@@ -114,7 +114,7 @@ proptest! {
         let start = Instant::now();
         let table = CategoryTable::embedded();
         if let (Ok(scene), Ok(program)) = (parse_scene(&scene, "generated"), parse_program(&program))
-            && let Ok(ctx) = ExecContext::new(&scene, &table, [w, d], resolution, ValidityConfig::default())
+            && let Ok(ctx) = ExecContext::new(&scene, &table, &Query::new("nightstand", [w, d]), resolution, ValidityConfig::default())
             && let Ok(mask) = ctx.execute(&program)
         {
             prop_assert!(mask.count() <= ctx.validity().count());

@@ -1,8 +1,10 @@
 //! The category table (`placer-categories/1`): which categories hold humans,
-//! their mean sizes and room types. The table of the embedded default dataset
-//! (world-v1's) ships inside the binary.
+//! their mean sizes and room types, and which may stand partly under which
+//! (`tucks_under`, an extension of the format). The table of the embedded
+//! default dataset (world-v1's, plus the tucking relation) ships inside the
+//! binary.
 
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
 
 use serde::{Deserialize, Serialize};
 
@@ -17,6 +19,11 @@ pub struct Category {
     #[serde(default)]
     pub room_types: Vec<String>,
     pub mean_size: [f64; 2],
+    /// Categories an object of this one may stand partly under, each with
+    /// how deep its front may reach under such an object, in metres (a chair
+    /// under a table). `None` is "not stated": see [`CategoryTable::new`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tucks_under: Option<BTreeMap<String, f64>>,
 }
 
 /// Categories in table order; the order gives the category ids the models use.
@@ -27,6 +34,7 @@ pub struct CategoryTable {
 }
 
 impl CategoryTable {
+    /// A table as given: a category without `tucks_under` tucks under nothing.
     pub fn new(categories: Vec<Category>) -> CategoryTable {
         let index = categories
             .iter()
@@ -97,6 +105,24 @@ impl CategoryTable {
             size,
             holds_humans: None,
         })
+    }
+
+    /// The same table where no category states `tucks_under` at all (world-v1's
+    /// own table, older model folders): every category takes the relation
+    /// of the same-named category of `defaults`.
+    pub fn with_tucks_from(mut self, defaults: &CategoryTable) -> CategoryTable {
+        if self.categories.iter().all(|c| c.tucks_under.is_none()) {
+            for c in &mut self.categories {
+                c.tucks_under = defaults.get(&c.name).and_then(|d| d.tucks_under.clone());
+            }
+        }
+        self
+    }
+
+    /// How deep an object of category `query` may stand under one of
+    /// category `under`, if at all.
+    pub fn tuck_depth(&self, query: &str, under: &str) -> Option<f64> {
+        self.get(query)?.tucks_under.as_ref()?.get(under).copied()
     }
 
     /// Whether objects of this category hold humans; unknown ones do not.

@@ -57,6 +57,69 @@ impl AxisBox {
     }
 }
 
+/// The true footprint of an object whose heading is off the axes, for the
+/// validity test of `docs/dsl.md` (leaves still use the snapped box). The
+/// float expressions are the ones the document prescribes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OrientedBox {
+    pub center: [f64; 2],
+    /// Cosine and sine of the heading (clockwise from north): the front is
+    /// `(sin, cos)`, the width axis `(cos, -sin)`.
+    pub cos: f64,
+    pub sin: f64,
+    /// Half the width (along the width axis) and half the depth (along the front).
+    pub half_width: f64,
+    pub half_depth: f64,
+}
+
+impl OrientedBox {
+    /// `None` when the heading is an exact multiple of 90°: then the snapped
+    /// box is the footprint, and masks stay what they were before rotated
+    /// footprints existed.
+    pub fn off_axis(center: [f64; 2], size: [f64; 2], heading_deg: f64) -> Option<OrientedBox> {
+        if heading_deg % 90.0 == 0.0 {
+            return None;
+        }
+        let a = heading_deg * (std::f64::consts::PI / 180.0);
+        Some(OrientedBox {
+            center,
+            cos: a.cos(),
+            sin: a.sin(),
+            half_width: size[0] * 0.5,
+            half_depth: size[1] * 0.5,
+        })
+    }
+
+    /// The smallest axis-aligned box holding the footprint.
+    pub fn bounds(&self) -> AxisBox {
+        let (c, s) = (self.cos.abs(), self.sin.abs());
+        let ex = self.half_width * c + self.half_depth * s;
+        let ey = self.half_width * s + self.half_depth * c;
+        let [ox, oy] = self.center;
+        AxisBox {
+            x0: ox - ex,
+            x1: ox + ex,
+            y0: oy - ey,
+            y1: oy + ey,
+        }
+    }
+
+    /// Whether an axis-aligned box centred at `(xc, yc)` with half-extents
+    /// `(qx, qy)` penetrates the footprint by more than `t` along both of the
+    /// footprint's own axes (the other two axes of the separating-axis test
+    /// are the world's, which [`OrientedBox::bounds`] answers).
+    pub fn overlaps_on_own_axes(&self, xc: f64, yc: f64, (qx, qy): (f64, f64), t: f64) -> bool {
+        let (dx, dy) = (xc - self.center[0], yc - self.center[1]);
+        let (c, s) = (self.cos.abs(), self.sin.abs());
+        let pu = dx * self.cos - dy * self.sin;
+        let qu = qx * c + qy * s;
+        let pf = dx * self.sin + dy * self.cos;
+        let qf = qx * s + qy * c;
+        (pu + qu).min(self.half_width) - (pu - qu).max(-self.half_width) > t
+            && (pf + qf).min(self.half_depth) - (pf - qf).max(-self.half_depth) > t
+    }
+}
+
 /// World half-extents `(ax, ay)` of `size = [w, d]` in orientation k.
 pub fn half_extents(size: [f64; 2], k: usize) -> (f64, f64) {
     if k.is_multiple_of(2) {

@@ -284,11 +284,26 @@ pub fn read_pair(path: &Path) -> Result<Pair, SceneError> {
     parse_pair(&read_text(path)?, &path.display().to_string(), dir)
 }
 
+/// A category table; one that states no `tucks_under` anywhere takes the
+/// embedded table's relation (see [`CategoryTable::with_tucks_from`]).
 pub fn parse_categories(text: &str, origin: &str) -> Result<CategoryTable, SceneError> {
+    Ok(parse_table(text, origin)?.with_tucks_from(&CategoryTable::embedded()))
+}
+
+fn parse_table(text: &str, origin: &str) -> Result<CategoryTable, SceneError> {
     let raw: RawCategories = from_json(text, origin)?;
     check_format(&raw.format, "placer-categories/1", origin)?;
     for (i, c) in raw.categories.iter().enumerate() {
         positive_size(origin, &format!("categories[{i}].mean_size"), c.mean_size)?;
+        for (under, &depth) in c.tucks_under.iter().flatten() {
+            if !(depth.is_finite() && depth >= 0.0 && depth <= MAX_SIZE) {
+                return Err(SceneError::invalid(
+                    origin,
+                    &format!("categories[{i}].tucks_under.{under}"),
+                    format!("must be a depth from 0 to {MAX_SIZE} m, got {depth}"),
+                ));
+            }
+        }
     }
     Ok(CategoryTable::new(raw.categories))
 }
@@ -296,9 +311,9 @@ pub fn parse_categories(text: &str, origin: &str) -> Result<CategoryTable, Scene
 const EMBEDDED_CATEGORIES: &str = include_str!("../../../data/default/categories.json");
 
 impl CategoryTable {
-    /// world-v1's table, compiled into the binary.
+    /// world-v1's table plus the tucking relation, compiled into the binary.
     pub fn embedded() -> CategoryTable {
-        parse_categories(EMBEDDED_CATEGORIES, "embedded categories.json")
+        parse_table(EMBEDDED_CATEGORIES, "embedded categories.json")
             .expect("the embedded category table is valid JSON checked by a test")
     }
 }

@@ -25,7 +25,8 @@ pub use files::{
     write_atomically,
 };
 pub use geometry::{
-    AxisBox, Polygon, half_extents, orientation_index, point_in_polygon, world_direction_vector,
+    AxisBox, OrientedBox, Polygon, half_extents, orientation_index, point_in_polygon,
+    world_direction_vector,
 };
 pub use grid::{Grid, MAX_GRID_CELLS, MAX_GRID_SIDE};
 pub use io::{

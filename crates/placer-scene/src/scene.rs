@@ -2,7 +2,7 @@
 //! placement order; and the evaluation pair built on it.
 
 use crate::categories::CategoryTable;
-use crate::geometry::{AxisBox, Polygon, orientation_index};
+use crate::geometry::{AxisBox, OrientedBox, Polygon, orientation_index};
 
 /// One piece of furniture or a door, as the scene file gives it.
 #[derive(Clone, Debug, PartialEq)]
@@ -30,6 +30,11 @@ impl SceneObject {
     /// The axis-aligned footprint at the snapped heading.
     pub fn snapped_box(&self) -> AxisBox {
         AxisBox::snapped(self.position, self.size, self.orientation())
+    }
+
+    /// The true footprint when the heading is off the axes.
+    pub fn oriented_box(&self) -> Option<OrientedBox> {
+        OrientedBox::off_axis(self.position, self.size, self.heading)
     }
 
     /// This object as the query of a placement (category, size, flag).
@@ -154,6 +159,17 @@ pub struct Query {
     pub category: String,
     pub size: [f64; 2],
     pub holds_humans: Option<bool>,
+}
+
+impl Query {
+    /// A query of `category` and `size` that takes its human flag from the table.
+    pub fn new(category: &str, size: [f64; 2]) -> Query {
+        Query {
+            category: category.to_string(),
+            size,
+            holds_humans: None,
+        }
+    }
 }
 
 /// Where an object stands: centre and raw heading.

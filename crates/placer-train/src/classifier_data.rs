@@ -75,7 +75,7 @@ pub fn classifier_samples(
                 let original = o.placement();
                 out.push((scene_input(&partial, vocab, &query, Some(original)), true));
                 let Ok(ctx) =
-                    ExecContext::new(&partial, &vocab.table, o.size, resolution, validity)
+                    ExecContext::new(&partial, &vocab.table, &o.as_query(), resolution, validity)
                 else {
                     continue;
                 };

@@ -327,7 +327,7 @@ mod tests {
         let ctx = ExecContext::new(
             &scene,
             &CategoryTable::embedded(),
-            [1.4, 0.6],
+            &placer_scene::Query::new("wardrobe", [1.4, 0.6]),
             0.05,
             ValidityConfig::default(),
         )

@@ -280,7 +280,7 @@ mod tests {
         let ctx = ExecContext::new(
             &scene,
             &CategoryTable::embedded(),
-            [0.5, 0.5],
+            &placer_scene::Query::new("nightstand", [0.5, 0.5]),
             0.05,
             ValidityConfig::default(),
         )

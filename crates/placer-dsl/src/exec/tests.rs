@@ -3,7 +3,7 @@
 
 use super::*;
 use crate::parse_program;
-use placer_scene::parse_scene;
+use placer_scene::{Query, parse_scene};
 
 fn bedroom() -> Scene {
     // 4 m x 3 m; a bed against the north wall (heading 180 = faces south),
@@ -23,7 +23,7 @@ fn ctx(scene: &Scene) -> ExecContext {
     ExecContext::new(
         scene,
         &CategoryTable::embedded(),
-        [0.5, 0.4],
+        &Query::new("nightstand", [0.5, 0.4]),
         0.05,
         ValidityConfig::default(),
     )
@@ -229,10 +229,25 @@ fn validity_by_cells(c: &ExecContext, vertices: &[[f64; 2]], config: ValidityCon
                 ok &= !vertices
                     .iter()
                     .any(|&[vx, vy]| xc - hx < vx && vx < xc + hx && yc - hy < vy && vy < yc + hy);
-                ok &= !c.objects.iter().any(|o| {
+                ok &= !c.obstacles.iter().any(|o| {
                     let b = o.bbox;
-                    (xc + qx).min(b.x1) - (xc - qx).max(b.x0) > t
-                        && (yc + qy).min(b.y1) - (yc - qy).max(b.y0) > t
+                    let hits_box = (xc + qx).min(b.x1) - (xc - qx).max(b.x0) > t
+                        && (yc + qy).min(b.y1) - (yc - qy).max(b.y0) > t;
+                    let hits_own_axes = o.oriented.is_none_or(|f| {
+                        let (dx, dy) = (xc - f.center[0], yc - f.center[1]);
+                        let (cs, sn) = (f.cos.abs(), f.sin.abs());
+                        let (pu, qu) = (dx * f.cos - dy * f.sin, qx * cs + qy * sn);
+                        let (pf, qf) = (dx * f.sin + dy * f.cos, qx * sn + qy * cs);
+                        (pu + qu).min(f.half_width) - (pu - qu).max(-f.half_width) > t
+                            && (pf + qf).min(f.half_depth) - (pf - qf).max(-f.half_depth) > t
+                    });
+                    let tucked = o.tuck_depth.is_some_and(|depth| match k {
+                        0 => yc - qy <= b.y0 && (yc + qy) - b.y0 <= depth,
+                        1 => xc - qx <= b.x0 && (xc + qx) - b.x0 <= depth,
+                        2 => b.y1 <= yc + qy && b.y1 - (yc - qy) <= depth,
+                        _ => b.x1 <= xc + qx && b.x1 - (xc - qx) <= depth,
+                    });
+                    hits_box && hits_own_axes && !tucked
                 });
                 valid.set(k, i, j, ok);
             }
@@ -273,14 +288,17 @@ fn validity_by_spans_agrees_with_cell_by_cell() {
         ValidityConfig {
             overlap_tolerance: 0.0,
             floor_tolerance: 0.0,
+            tuck: false,
         },
         ValidityConfig {
             overlap_tolerance: 0.15,
             floor_tolerance: 0.3,
+            tuck: false,
         },
         ValidityConfig {
             overlap_tolerance: -0.01,
             floor_tolerance: 0.01,
+            tuck: false,
         },
     ];
     // The smallest query makes 2 * qx close to the tolerance and hx < 0.
@@ -294,13 +312,131 @@ fn validity_by_spans_agrees_with_cell_by_cell() {
     for s in &scenes {
         for config in configs {
             for size in sizes {
-                let c =
-                    ExecContext::new(s, &CategoryTable::embedded(), size, 0.05, config).unwrap();
+                let c = ExecContext::new(
+                    s,
+                    &CategoryTable::embedded(),
+                    &Query::new("nightstand", size),
+                    0.05,
+                    config,
+                )
+                .unwrap();
                 let expect = validity_by_cells(&c, s.floor().vertices(), config);
                 assert_eq!(c.validity(), &expect, "{size:?} {config:?}");
             }
         }
     }
+}
+
+#[test]
+fn tucking_and_rotated_footprints_agree_with_cell_by_cell() {
+    // A table and a desk, one straight and one turned, and a turned chair:
+    // every rule of the object test meets a chair query facing each way.
+    let objects = r#"[{"category":"dining_table","size":[1.6,0.9],"position":[2.0,1.5],"heading":0},
+        {"category":"desk","size":[1.2,0.6],"position":[4.4,2.3],"heading":7.5},
+        {"category":"dining_chair","size":[0.45,0.5],"position":[1.1,0.4],"heading":-33.0}]"#;
+    let s = scene_with_floor("[[0,0],[5.3,0],[5.3,3.1],[0,3.1]]", objects);
+    let table = CategoryTable::embedded();
+    for tuck in [false, true] {
+        let config = ValidityConfig {
+            tuck,
+            ..ValidityConfig::default()
+        };
+        for (size, r) in [
+            ([0.45, 0.5], 0.05),
+            ([0.5, 0.45], 0.025),
+            ([0.3, 0.9], 0.05),
+        ] {
+            let c =
+                ExecContext::new(&s, &table, &Query::new("dining_chair", size), r, config).unwrap();
+            assert_eq!(c.obstacles.iter().any(|o| o.tuck_depth.is_some()), tuck);
+            let expect = validity_by_cells(&c, s.floor().vertices(), config);
+            assert_eq!(c.validity(), &expect, "{size:?} {config:?} {r}");
+        }
+    }
+}
+
+#[test]
+fn a_chair_tucks_under_a_table_facing_it_and_no_deeper() {
+    let s = scene_with_floor(
+        "[[0,0],[4,0],[4,3],[0,3]]",
+        r#"[{"category":"dining_table","size":[1.6,0.9],"position":[2.0,1.5],"heading":0}]"#,
+    );
+    let table = CategoryTable::embedded();
+    let depth = table.tuck_depth("dining_chair", "dining_table").unwrap();
+    let chair = Query::new("dining_chair", [0.45, 0.5]);
+    let at = |config: ValidityConfig, k: usize, y: f64| {
+        let c = ExecContext::new(&s, &table, &chair, 0.05, config).unwrap();
+        let g = c.grid().clone();
+        let i = ((y - g.ymin) / g.resolution) as usize;
+        let j = ((2.0 - g.xmin) / g.resolution) as usize;
+        c.validity().get(k, i, j)
+    };
+    let tuck = ValidityConfig {
+        tuck: true,
+        ..ValidityConfig::default()
+    };
+    // South of the table (its south face at y = 1.05), facing north: the
+    // chair's front (y + 0.25) reaches 0.20 m under it.
+    assert!(!at(ValidityConfig::default(), 0, 1.0));
+    assert!(at(tuck, 0, 1.0));
+    // Facing away, or deeper than the relation allows, it still collides.
+    assert!(!at(tuck, 2, 1.0));
+    assert!(!at(tuck, 0, 1.05 - 0.25 + depth + 0.05));
+    // A nightstand never tucks.
+    let c = ExecContext::new(
+        &s,
+        &table,
+        &Query::new("nightstand", [0.45, 0.5]),
+        0.05,
+        tuck,
+    )
+    .unwrap();
+    assert_eq!(
+        c.validity(),
+        ExecContext::new(
+            &s,
+            &table,
+            &Query::new("nightstand", [0.45, 0.5]),
+            0.05,
+            ValidityConfig::default()
+        )
+        .unwrap()
+        .validity()
+    );
+}
+
+#[test]
+fn a_rotated_object_blocks_its_footprint_not_its_snapped_box() {
+    // A long bench turned 45° (its length runs north-west to south-east):
+    // its snapped box (heading 90, so 0.4 m x 2 m) covers (2.0, 2.3), which
+    // its true footprint leaves free; its centre is blocked either way.
+    let s = scene_with_floor(
+        "[[0,0],[4,0],[4,3],[0,3]]",
+        r#"[{"category":"stool","size":[2.0,0.4],"position":[2.0,1.5],"heading":45}]"#,
+    );
+    let table = CategoryTable::embedded();
+    let c = ExecContext::new(
+        &s,
+        &table,
+        &Query::new("stool", [0.2, 0.2]),
+        0.05,
+        ValidityConfig::default(),
+    )
+    .unwrap();
+    let g = c.grid().clone();
+    let cell = |x: f64, y: f64| {
+        (
+            ((y - g.ymin) / g.resolution) as usize,
+            ((x - g.xmin) / g.resolution) as usize,
+        )
+    };
+    let (i, j) = cell(2.0, 2.3);
+    assert!(c.validity().get(0, i, j));
+    let (i, j) = cell(2.0, 1.5);
+    assert!(!c.validity().get(0, i, j));
+    // Along the bench's length, 0.7 m out to the south-east: blocked.
+    let (i, j) = cell(2.0 + 0.7 * 0.5f64.sqrt(), 1.5 - 0.7 * 0.5f64.sqrt());
+    assert!(!c.validity().get(0, i, j));
 }
 
 #[test]
@@ -324,11 +460,18 @@ fn validity_by_spans_agrees_on_exact_ties() {
             let config = ValidityConfig {
                 overlap_tolerance: t,
                 floor_tolerance: t,
+                tuck: false,
             };
             for size in [[0.5, 0.5], [0.5, 0.25], [0.75, 0.25], [0.25, 1.0]] {
                 for r in [0.25, 0.125] {
-                    let c =
-                        ExecContext::new(s, &CategoryTable::embedded(), size, r, config).unwrap();
+                    let c = ExecContext::new(
+                        s,
+                        &CategoryTable::embedded(),
+                        &Query::new("nightstand", size),
+                        r,
+                        config,
+                    )
+                    .unwrap();
                     let expect = validity_by_cells(&c, s.floor().vertices(), config);
                     assert_eq!(c.validity(), &expect, "{size:?} {config:?} {r}");
                 }
@@ -377,7 +520,14 @@ fn bench_set_agrees_with_plain_evaluation_across_threads() {
     };
     for (id, scene, size) in &scenes {
         let config = ValidityConfig::default();
-        let c = ExecContext::new(scene, &CategoryTable::embedded(), *size, 0.05, config).unwrap();
+        let c = ExecContext::new(
+            scene,
+            &CategoryTable::embedded(),
+            &Query::new("nightstand", *size),
+            0.05,
+            config,
+        )
+        .unwrap();
         shared(&c);
         assert_eq!(
             c.validity(),

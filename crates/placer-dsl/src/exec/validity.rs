@@ -1,5 +1,6 @@
 //! The validity mask of `docs/dsl.md`: the query's footprint inside the
-//! floor and clear of every object.
+//! floor and clear of every object (rotated ones by their true footprint),
+//! except where it tucks under one.
 //!
 //! Cell centres grow with the column (and row) index, and so does every
 //! corner coordinate `xc ± h` computed from them (IEEE rounding is
@@ -12,7 +13,11 @@
 //! where the query is narrower than the object, so it is evaluated per
 //! column and per row and cleared word by word on the rows it flags; only
 //! the columns (rows) where it can hold are visited, bounded by two tests
-//! that do have an order (see `overlap_range`).
+//! that do have an order (see `overlap_range`). A rotated object's own two
+//! axes depend on both coordinates, so they are tested per cell, and only
+//! on the cells its bounding box flagged.
+
+use placer_scene::AxisBox;
 
 use super::{ExecContext, ValidityConfig};
 use crate::mask::Mask;
@@ -24,15 +29,17 @@ impl ExecContext {
         let mut valid = self.empty_mask();
         let mut plane = vec![0u64; h * wpr];
         let mut done = [false; 4];
-        // The plane depends on the orientation only through the half-extents,
-        // which orientations k and k + 2 share.
+        // Without tucking the plane depends on the orientation only through
+        // the half-extents, which orientations k and k + 2 share; tucking
+        // depends on which way the query faces.
+        let tucks = self.obstacles.iter().any(|o| o.tuck_depth.is_some());
         for k in 0..4 {
             if done[k] {
                 continue;
             }
-            self.validity_plane(self.half[k], vertices, config, &mut plane);
+            self.validity_plane(k, vertices, config, &mut plane);
             for (kk, filled) in done.iter_mut().enumerate().skip(k) {
-                if self.half[kk] == self.half[k] {
+                if kk == k || (!tucks && self.half[kk] == self.half[k]) {
                     valid.rows_mut(kk, 0, h).copy_from_slice(&plane);
                     *filled = true;
                 }
@@ -41,15 +48,15 @@ impl ExecContext {
         valid
     }
 
-    /// One orientation's validity, as rows of words, for query half-extents
-    /// `(qx, qy)`.
+    /// One orientation's validity, as rows of words.
     fn validity_plane(
         &self,
-        (qx, qy): (f64, f64),
+        k: usize,
         vertices: &[[f64; 2]],
         config: ValidityConfig,
         plane: &mut [u64],
     ) {
+        let (qx, qy) = self.half[k];
         let wpr = self.grid.width.div_ceil(64);
         let n = vertices.len();
         let hx = qx - config.floor_tolerance;
@@ -94,18 +101,28 @@ impl ExecContext {
             }
         }
 
-        // 3. No penetration deeper than t into any object, on both axes.
+        // 3. No penetration deeper than t into any object, on both axes
+        // (all four, for a rotated one), unless the query tucks under it.
         let t = config.overlap_tolerance;
         let mut cols = vec![0u64; wpr];
         let x_axis = Axis::new(&self.xs, xmin, r);
         let y_axis = Axis::new(&self.ys, ymin, r);
-        for o in &self.objects {
+        for o in &self.obstacles {
             let b = o.bbox;
+            let tuck = o.tuck_depth.map(|depth| Tuck {
+                k,
+                depth,
+                b,
+                qx,
+                qy,
+            });
             let (j0, j1) = x_axis.overlap_range(qx, b.x0, b.x1, t);
             cols.fill(0);
             let mut any = false;
             for (j, &xc) in self.xs.iter().enumerate().take(j1).skip(j0) {
-                if (xc + qx).min(b.x1) - (xc - qx).max(b.x0) > t {
+                if (xc + qx).min(b.x1) - (xc - qx).max(b.x0) > t
+                    && !tuck.is_some_and(|u| u.waives_column(xc))
+                {
                     cols[j / 64] |= 1 << (j % 64);
                     any = true;
                 }
@@ -115,12 +132,72 @@ impl ExecContext {
             }
             let (i0, i1) = y_axis.overlap_range(qy, b.y0, b.y1, t);
             for (row, &yc) in plane.chunks_exact_mut(wpr).zip(&self.ys).take(i1).skip(i0) {
-                if (yc + qy).min(b.y1) - (yc - qy).max(b.y0) > t {
-                    row.iter_mut().zip(&cols).for_each(|(r, c)| *r &= !c);
+                if (yc + qy).min(b.y1) - (yc - qy).max(b.y0) <= t
+                    || tuck.is_some_and(|u| u.waives_row(yc))
+                {
+                    continue;
+                }
+                match &o.oriented {
+                    None => row.iter_mut().zip(&cols).for_each(|(r, c)| *r &= !c),
+                    Some(ob) => {
+                        for j in set_bits(&cols) {
+                            if ob.overlaps_on_own_axes(self.xs[j], yc, (qx, qy), t) {
+                                row[j / 64] &= !(1 << (j % 64));
+                            }
+                        }
+                    }
                 }
             }
         }
     }
+}
+
+/// The tucking rule of `docs/dsl.md` for a query in orientation `k` and an
+/// object with box `b` it may reach under by `depth`: the collision is
+/// waived where the query's front enters the box's extent along the way it
+/// faces by at most `depth` and its back stays out. It depends on one
+/// coordinate only: rows when facing north or south, columns otherwise.
+#[derive(Clone, Copy)]
+struct Tuck {
+    k: usize,
+    depth: f64,
+    b: AxisBox,
+    qx: f64,
+    qy: f64,
+}
+
+impl Tuck {
+    fn waives_row(&self, yc: f64) -> bool {
+        let (b, q) = (self.b, self.qy);
+        match self.k {
+            0 => yc - q <= b.y0 && (yc + q) - b.y0 <= self.depth,
+            2 => b.y1 <= yc + q && b.y1 - (yc - q) <= self.depth,
+            _ => false,
+        }
+    }
+
+    fn waives_column(&self, xc: f64) -> bool {
+        let (b, q) = (self.b, self.qx);
+        match self.k {
+            1 => xc - q <= b.x0 && (xc + q) - b.x0 <= self.depth,
+            3 => b.x1 <= xc + q && b.x1 - (xc - q) <= self.depth,
+            _ => false,
+        }
+    }
+}
+
+/// The indices of the set bits of a row of words, in order.
+fn set_bits(words: &[u64]) -> impl Iterator<Item = usize> + '_ {
+    words.iter().enumerate().flat_map(|(w, &word)| {
+        let mut rest = word;
+        std::iter::from_fn(move || {
+            (rest != 0).then(|| {
+                let bit = rest.trailing_zeros() as usize;
+                rest &= rest - 1;
+                w * 64 + bit
+            })
+        })
+    })
 }
 
 /// The crossing test at one corner height `py`, for the left and the right

@@ -57,6 +57,9 @@ pub struct ExtractConfigSer {
     pub resolution: f64,
     pub overlap_tolerance: f64,
     pub floor_tolerance: f64,
+    /// Older configs predate tucking, which was never on for them.
+    #[serde(default)]
+    pub tuck: bool,
     pub hit_tolerance: f64,
     pub major_collision: f64,
 }
@@ -68,6 +71,7 @@ impl From<ExtractConfigSer> for ExtractConfig {
             validity: placer_dsl::ValidityConfig {
                 overlap_tolerance: e.overlap_tolerance,
                 floor_tolerance: e.floor_tolerance,
+                tuck: e.tuck,
             },
             hit_tolerance: e.hit_tolerance,
             major_collision: e.major_collision,
@@ -85,6 +89,7 @@ impl BootstrapConfig {
                 resolution: d.resolution,
                 overlap_tolerance: d.validity.overlap_tolerance,
                 floor_tolerance: d.validity.floor_tolerance,
+                tuck: d.validity.tuck,
                 hit_tolerance: d.hit_tolerance,
                 major_collision: d.major_collision,
             },

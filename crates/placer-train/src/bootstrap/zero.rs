@@ -179,7 +179,7 @@ fn generator_val_data(run: &Run) -> Vec<(SceneInput, ProgramTarget)> {
             let ctx = ExecContext::new(
                 &p.partial,
                 &run.dataset.categories,
-                p.query.size,
+                &p.query,
                 extract.resolution,
                 extract.validity,
             )
