@@ -227,6 +227,11 @@ pub struct GridArgs {
     /// Overlap tolerated between the query and other objects, metres.
     #[arg(long, default_value_t = placer_dsl::DEFAULT_TOLERANCE, allow_negative_numbers = true)]
     pub overlap_tolerance: f64,
+    /// Forbid tucking: by default a query may stand partly under what its
+    /// category `tucks_under` in the category table, and the other way round
+    /// (chairs under tables; docs/dsl.md, Validity).
+    #[arg(long)]
+    pub no_tuck: bool,
     /// Category table (placer-categories/1); default: the embedded world-v1 table.
     #[arg(long)]
     pub categories: Option<PathBuf>,

@@ -130,8 +130,8 @@ pub fn eval(args: EvalArgs) -> Result<()> {
                 r.hit,
                 r.area_fraction
             );
-            for (t, (n, hit, area)) in &r.per_room_type {
-                println!("  {t:<12} {n:>4} objects  hit {hit:.3}  area {area:.3}");
+            for (t, (n, hit, area)) in r.per_room_type.iter().chain(&r.per_category) {
+                println!("  {t:<18} {n:>4} objects  hit {hit:.3}  area {area:.3}");
             }
         }
         return Ok(());

@@ -58,6 +58,7 @@ pub fn validity_config(grid: &GridArgs) -> Result<ValidityConfig> {
     }
     Ok(ValidityConfig {
         overlap_tolerance: t,
+        tuck: !grid.no_tuck,
         ..ValidityConfig::default()
     })
 }

@@ -195,7 +195,28 @@ pub struct LooReport {
     pub hit: f64,
     /// Mean predicted cells over collision-free cells (collapsed).
     pub area_fraction: f64,
+    /// Per room type: objects, hit, area.
     pub per_room_type: BTreeMap<String, (usize, f64, f64)>,
+    /// Per category of the removed object: objects, hit, area.
+    pub per_category: BTreeMap<String, (usize, f64, f64)>,
+}
+
+/// Objects, hit rate and mean area per group of `(group, hit, area)` rows.
+fn per_group<'a>(
+    rows: impl Iterator<Item = (&'a str, bool, f64)>,
+) -> BTreeMap<String, (usize, f64, f64)> {
+    let mut per: BTreeMap<String, (usize, f64, f64)> = BTreeMap::new();
+    for (group, hit, area) in rows {
+        let e = per.entry(group.to_string()).or_default();
+        e.0 += 1;
+        e.1 += hit as u8 as f64;
+        e.2 += area;
+    }
+    for e in per.values_mut() {
+        e.1 /= e.0 as f64;
+        e.2 /= e.0 as f64;
+    }
+    per
 }
 
 /// Removes each furniture object of a known category in turn, predicts it
@@ -258,7 +279,7 @@ pub fn leave_one_out(
         })
         .collect();
     let predicted = predictor.predict_batch(&predict_tasks)?;
-    let results: Vec<(String, bool, f64)> = removed
+    let results: Vec<(&str, &str, bool, f64)> = removed
         .par_iter()
         .zip(&predicted)
         .zip(&tasks)
@@ -271,27 +292,22 @@ pub fn leave_one_out(
             } else {
                 cells as f64 / free as f64
             };
-            (scenes[s].room_type.clone(), hit, area)
+            (
+                scenes[s].room_type.as_str(),
+                r.query.category.as_str(),
+                hit,
+                area,
+            )
         })
         .collect();
     let n = results.len().max(1) as f64;
-    let mut per: BTreeMap<String, (usize, f64, f64)> = BTreeMap::new();
-    for (t, hit, area) in &results {
-        let e = per.entry(t.clone()).or_default();
-        e.0 += 1;
-        e.1 += *hit as u8 as f64;
-        e.2 += area;
-    }
-    for e in per.values_mut() {
-        e.1 /= e.0 as f64;
-        e.2 /= e.0 as f64;
-    }
     Ok(LooReport {
         predictor: predictor.name().to_string(),
         scenes: scenes.len(),
         objects: results.len(),
-        hit: results.iter().filter(|r| r.1).count() as f64 / n,
-        area_fraction: results.iter().map(|r| r.2).sum::<f64>() / n,
-        per_room_type: per,
+        hit: results.iter().filter(|r| r.2).count() as f64 / n,
+        area_fraction: results.iter().map(|r| r.3).sum::<f64>() / n,
+        per_room_type: per_group(results.iter().map(|r| (r.0, r.2, r.3))),
+        per_category: per_group(results.iter().map(|r| (r.1, r.2, r.3))),
     })
 }

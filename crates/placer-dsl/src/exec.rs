@@ -21,7 +21,7 @@ mod validity;
 use std::sync::OnceLock;
 
 use placer_scene::{
-    AxisBox, CategoryTable, Grid, OrientedBox, Query, Scene, SceneError, half_extents,
+    AxisBox, CategoryTable, Grid, OrientedBox, Query, Scene, SceneError, SceneObject, half_extents,
 };
 use thiserror::Error;
 
@@ -41,7 +41,9 @@ pub struct ValidityConfig {
     /// The footprint, shrunk by this on each side, must lie inside the floor.
     pub floor_tolerance: f64,
     /// Whether the query may stand partly under the objects its category
-    /// `tucks_under` (the category table's relation).
+    /// `tucks_under` (the category table's relation), and they under it.
+    /// On by default: real rooms tuck chairs, and world-v1's masks, which do
+    /// not, lose nothing measurable (README, Validity).
     pub tuck: bool,
 }
 
@@ -50,7 +52,7 @@ impl Default for ValidityConfig {
         ValidityConfig {
             overlap_tolerance: DEFAULT_TOLERANCE,
             floor_tolerance: DEFAULT_TOLERANCE,
-            tuck: false,
+            tuck: true,
         }
     }
 }
@@ -84,12 +86,34 @@ struct ReferenceBox {
 
 /// An object as validity sees it: its footprint's bounding box (the snapped
 /// box unless it is rotated off the axes), the footprint itself when it is,
-/// and how deep the query may tuck under it.
+/// and whether the query may tuck under it or it under the query.
 #[derive(Clone, Debug)]
 struct Obstacle {
     bbox: AxisBox,
     oriented: Option<OrientedBox>,
-    tuck_depth: Option<f64>,
+    tuck: Option<TuckRule>,
+}
+
+/// Which of the query and an object stands partly under the other, how deep
+/// at most, and (for the object) which way it faces.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum TuckRule {
+    QueryUnder { depth: f64 },
+    ObjectUnder { depth: f64, facing: usize },
+}
+
+impl TuckRule {
+    fn between(categories: &CategoryTable, query: &Query, o: &SceneObject) -> Option<TuckRule> {
+        if let Some(depth) = categories.tuck_depth(&query.category, &o.category) {
+            return Some(TuckRule::QueryUnder { depth });
+        }
+        categories
+            .tuck_depth(&o.category, &query.category)
+            .map(|depth| TuckRule::ObjectUnder {
+                depth,
+                facing: o.orientation(),
+            })
+    }
 }
 
 /// What every program on one (partial scene, query) pair shares.
@@ -158,8 +182,8 @@ impl ExecContext {
                 Obstacle {
                     bbox: oriented.map_or_else(|| o.snapped_box(), |b| b.bounds()),
                     oriented,
-                    tuck_depth: if config.tuck {
-                        categories.tuck_depth(&query.category, &o.category)
+                    tuck: if config.tuck {
+                        TuckRule::between(categories, query, o)
                     } else {
                         None
                     },

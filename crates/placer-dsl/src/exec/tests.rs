@@ -241,11 +241,26 @@ fn validity_by_cells(c: &ExecContext, vertices: &[[f64; 2]], config: ValidityCon
                         (pu + qu).min(f.half_width) - (pu - qu).max(-f.half_width) > t
                             && (pf + qf).min(f.half_depth) - (pf - qf).max(-f.half_depth) > t
                     });
-                    let tucked = o.tuck_depth.is_some_and(|depth| match k {
-                        0 => yc - qy <= b.y0 && (yc + qy) - b.y0 <= depth,
-                        1 => xc - qx <= b.x0 && (xc + qx) - b.x0 <= depth,
-                        2 => b.y1 <= yc + qy && b.y1 - (yc - qy) <= depth,
-                        _ => b.x1 <= xc + qx && b.x1 - (xc - qx) <= depth,
+                    // The one that tucks (box `u`, facing `f`) and the other (`v`).
+                    let query_box = AxisBox {
+                        x0: xc - qx,
+                        x1: xc + qx,
+                        y0: yc - qy,
+                        y1: yc + qy,
+                    };
+                    let tucked = o.tuck.is_some_and(|rule| {
+                        let (u, v, f, depth) = match rule {
+                            TuckRule::QueryUnder { depth } => (query_box, b, k, depth),
+                            TuckRule::ObjectUnder { depth, facing } => {
+                                (b, query_box, facing, depth)
+                            }
+                        };
+                        match f {
+                            0 => u.y0 <= v.y0 && u.y1 - v.y0 <= depth,
+                            1 => u.x0 <= v.x0 && u.x1 - v.x0 <= depth,
+                            2 => v.y1 <= u.y1 && v.y1 - u.y0 <= depth,
+                            _ => v.x1 <= u.x1 && v.x1 - u.x0 <= depth,
+                        }
                     });
                     hits_box && hits_own_axes && !tucked
                 });
@@ -348,7 +363,7 @@ fn tucking_and_rotated_footprints_agree_with_cell_by_cell() {
         ] {
             let c =
                 ExecContext::new(&s, &table, &Query::new("dining_chair", size), r, config).unwrap();
-            assert_eq!(c.obstacles.iter().any(|o| o.tuck_depth.is_some()), tuck);
+            assert_eq!(c.obstacles.iter().any(|o| o.tuck.is_some()), tuck);
             let expect = validity_by_cells(&c, s.floor().vertices(), config);
             assert_eq!(c.validity(), &expect, "{size:?} {config:?} {r}");
         }
@@ -371,17 +386,39 @@ fn a_chair_tucks_under_a_table_facing_it_and_no_deeper() {
         let j = ((2.0 - g.xmin) / g.resolution) as usize;
         c.validity().get(k, i, j)
     };
-    let tuck = ValidityConfig {
-        tuck: true,
-        ..ValidityConfig::default()
+    let tuck = ValidityConfig::default();
+    let no_tuck = ValidityConfig {
+        tuck: false,
+        ..tuck
     };
     // South of the table (its south face at y = 1.05), facing north: the
     // chair's front (y + 0.25) reaches 0.20 m under it.
-    assert!(!at(ValidityConfig::default(), 0, 1.0));
+    assert!(!at(no_tuck, 0, 1.0));
     assert!(at(tuck, 0, 1.0));
     // Facing away, or deeper than the relation allows, it still collides.
     assert!(!at(tuck, 2, 1.0));
     assert!(!at(tuck, 0, 1.05 - 0.25 + depth + 0.05));
+    // The other way round: a table placed over a chair tucked under it.
+    let tucked = scene_with_floor(
+        "[[0,0],[4,0],[4,3],[0,3]]",
+        r#"[{"category":"dining_chair","size":[0.45,0.5],"position":[2.0,0.85],"heading":0}]"#,
+    );
+    let table_at = |config: ValidityConfig| {
+        let q = Query::new("dining_table", [1.6, 0.9]);
+        let c = ExecContext::new(&tucked, &table, &q, 0.05, config).unwrap();
+        let g = c.grid().clone();
+        let (i, j) = (
+            ((1.5 - g.ymin) / g.resolution) as usize,
+            ((2.0 - g.xmin) / g.resolution) as usize,
+        );
+        (0..4)
+            .map(|k| c.validity().get(k, i, j))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(table_at(no_tuck), [false; 4]);
+    // Turned east or west, the table reaches down to y = 0.7: the chair's
+    // front would stand 0.4 m under it.
+    assert_eq!(table_at(tuck), [true, false, true, false]);
     // A nightstand never tucks.
     let c = ExecContext::new(
         &s,
@@ -398,7 +435,7 @@ fn a_chair_tucks_under_a_table_facing_it_and_no_deeper() {
             &table,
             &Query::new("nightstand", [0.45, 0.5]),
             0.05,
-            ValidityConfig::default()
+            no_tuck
         )
         .unwrap()
         .validity()

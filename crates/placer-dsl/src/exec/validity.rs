@@ -19,7 +19,7 @@
 
 use placer_scene::AxisBox;
 
-use super::{ExecContext, ValidityConfig};
+use super::{ExecContext, TuckRule, ValidityConfig};
 use crate::mask::Mask;
 
 impl ExecContext {
@@ -32,7 +32,7 @@ impl ExecContext {
         // Without tucking the plane depends on the orientation only through
         // the half-extents, which orientations k and k + 2 share; tucking
         // depends on which way the query faces.
-        let tucks = self.obstacles.iter().any(|o| o.tuck_depth.is_some());
+        let tucks = self.obstacles.iter().any(|o| o.tuck.is_some());
         for k in 0..4 {
             if done[k] {
                 continue;
@@ -109,13 +109,7 @@ impl ExecContext {
         let y_axis = Axis::new(&self.ys, ymin, r);
         for o in &self.obstacles {
             let b = o.bbox;
-            let tuck = o.tuck_depth.map(|depth| Tuck {
-                k,
-                depth,
-                b,
-                qx,
-                qy,
-            });
+            let tuck = o.tuck.map(|rule| Tuck { rule, b, qx, qy, k });
             let (j0, j1) = x_axis.overlap_range(qx, b.x0, b.x1, t);
             cols.fill(0);
             let mut any = false;
@@ -152,36 +146,51 @@ impl ExecContext {
     }
 }
 
-/// The tucking rule of `docs/dsl.md` for a query in orientation `k` and an
-/// object with box `b` it may reach under by `depth`: the collision is
-/// waived where the query's front enters the box's extent along the way it
-/// faces by at most `depth` and its back stays out. It depends on one
-/// coordinate only: rows when facing north or south, columns otherwise.
+/// The tucking rule of `docs/dsl.md` between the query in orientation `k`
+/// (half-extents `qx`, `qy`) and one object (box `b`): the collision is
+/// waived where the one that tucks faces the other, its front enters the
+/// other's extent along the way it faces by at most `depth`, and its back
+/// stays out. It depends on one coordinate of the query only: rows when the
+/// one that tucks faces north or south, columns otherwise.
 #[derive(Clone, Copy)]
 struct Tuck {
-    k: usize,
-    depth: f64,
+    rule: TuckRule,
     b: AxisBox,
     qx: f64,
     qy: f64,
+    k: usize,
 }
 
 impl Tuck {
     fn waives_row(&self, yc: f64) -> bool {
         let (b, q) = (self.b, self.qy);
-        match self.k {
-            0 => yc - q <= b.y0 && (yc + q) - b.y0 <= self.depth,
-            2 => b.y1 <= yc + q && b.y1 - (yc - q) <= self.depth,
-            _ => false,
+        match self.rule {
+            TuckRule::QueryUnder { depth } => match self.k {
+                0 => yc - q <= b.y0 && (yc + q) - b.y0 <= depth,
+                2 => b.y1 <= yc + q && b.y1 - (yc - q) <= depth,
+                _ => false,
+            },
+            TuckRule::ObjectUnder { depth, facing } => match facing {
+                0 => b.y0 <= yc - q && b.y1 - (yc - q) <= depth,
+                2 => yc + q <= b.y1 && (yc + q) - b.y0 <= depth,
+                _ => false,
+            },
         }
     }
 
     fn waives_column(&self, xc: f64) -> bool {
         let (b, q) = (self.b, self.qx);
-        match self.k {
-            1 => xc - q <= b.x0 && (xc + q) - b.x0 <= self.depth,
-            3 => b.x1 <= xc + q && b.x1 - (xc - q) <= self.depth,
-            _ => false,
+        match self.rule {
+            TuckRule::QueryUnder { depth } => match self.k {
+                1 => xc - q <= b.x0 && (xc + q) - b.x0 <= depth,
+                3 => b.x1 <= xc + q && b.x1 - (xc - q) <= depth,
+                _ => false,
+            },
+            TuckRule::ObjectUnder { depth, facing } => match facing {
+                1 => b.x0 <= xc - q && b.x1 - (xc - q) <= depth,
+                3 => xc + q <= b.x1 && (xc + q) - b.x0 <= depth,
+                _ => false,
+            },
         }
     }
 }
