@@ -81,11 +81,11 @@ def cold_pass(scenes, jobs, validity_us):
     memos = [None] * len(scenes)
     t_all = clock()
     for si, tree in jobs:
-        sc, grid, size = scenes[si]
+        sc, grid, size, cat = scenes[si]
         memo = memos[si]
         if memo is None:
             t0 = clock()
-            memo = memos[si] = (R.validity(sc, size, grid), {})
+            memo = memos[si] = (R.validity(sc, size, grid, category=cat), {})
             validity_us.append((clock() - t0) / 1e3)
         eval_memo(tree, sc, size, grid, memo[1]) & memo[0]
     return (clock() - t_all) / 1e9, memos
@@ -111,7 +111,7 @@ def main(argv=None):
         e = json.loads(line)
         sc = R.load_scene(e["scene"], cats)
         index[e["id"]] = len(scenes)
-        scenes.append((sc, R.make_grid(sc), R.check_size(e["size"])))
+        scenes.append((sc, R.make_grid(sc), R.check_size(e["size"]), e["object"]))
     jobs = []
     for line in (a.bench / "programs.jsonl").read_text().splitlines():
         if not line.strip():
@@ -140,7 +140,7 @@ def main(argv=None):
     for r in range(repeats):
         checksum = 0
         for j, (si, tree) in enumerate(jobs):
-            sc, grid, size = scenes[si]
+            sc, grid, size, cat = scenes[si]
             valid, leaves = memos[si]
             t0 = clock()
             m = eval_memo(tree, sc, size, grid, leaves) & valid
@@ -149,14 +149,14 @@ def main(argv=None):
     warm_us = np.sort(warm) / 1e3
 
     # Unmemoised: validity cached before timing, leaves recomputed per program.
-    valid = [R.validity(sc, size, grid) for sc, grid, size in scenes]
+    valid = [R.validity(sc, size, grid, category=cat) for sc, grid, size, cat in scenes]
     for _ in range(a.warmup):
         for si, tree in jobs:
-            sc, grid, size = scenes[si]
+            sc, grid, size, cat = scenes[si]
             R.eval_program(tree, sc, size, grid) & valid[si]
     plain = np.empty(n, dtype=np.int64)
     for j, (si, tree) in enumerate(jobs):
-        sc, grid, size = scenes[si]
+        sc, grid, size, cat = scenes[si]
         t0 = clock()
         R.eval_program(tree, sc, size, grid) & valid[si]
         plain[j] = clock() - t0

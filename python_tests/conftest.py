@@ -44,7 +44,8 @@ def categories() -> dict:
     p = categories_path()
     if p is None or not p.exists():
         pytest.fail("category table not found: set PLACER_CATEGORIES or add data/default/categories.json")
-    return R.load_categories(p)
+    embedded = REPO / "data" / "default" / "categories.json"
+    return R.load_categories(p, R.load_tucks(embedded) if embedded.exists() else None)
 
 
 @pytest.fixture(scope="session")

@@ -6,10 +6,10 @@ be bit-identical to the Rust executor's.
 
 Public API:
 
-    load_categories(path)                  -> {name: holds_humans}
+    load_categories(path, default_tucks)   -> {name: holds_humans} with .tucks
     load_scene(scene_dict, categories)     -> Scene (floor made CCW, walls, snapped boxes)
     make_grid(scene, resolution=0.05)      -> Grid
-    validity(scene, size, grid, t=0.02)    -> bool [4, H, W]
+    validity(scene, size, grid, t=0.02, category=None, tuck=True) -> bool [4, H, W]
     parse_program(text)                    -> tree   (raises ProgramParseError)
     print_program(tree)                    -> canonical text, e.g. and(attach(wall0,up),face(obj2))
     check_program(tree, scene)             -> None   (raises ProgramCheckError)
@@ -34,6 +34,13 @@ import numpy as np
 
 # The program side (vocabulary, text form, random programs) is its own file;
 # it is re-exported here so `reference_executor` stays the one entry point.
+from reference_validity import (  # noqa: F401
+    DEFAULT_TOLERANCE,
+    footprint,
+    half_extents,
+    load_tucks,
+    validity,
+)
 from reference_program import (  # noqa: F401
     DIR_OFFSET,
     DIRS,
@@ -49,7 +56,6 @@ from reference_program import (  # noqa: F401
 )
 
 DEFAULT_RESOLUTION = 0.05
-DEFAULT_TOLERANCE = 0.02
 ATTACH_A = 0.15
 REACH_R0 = 0.15
 REACH_R1 = 0.60
@@ -72,11 +78,20 @@ class ProgramCheckError(PlacerError):
 # categories
 
 
-def load_categories(path) -> dict:
-    """placer-categories/1 file -> {name: holds_humans}."""
+class Categories(dict):
+    """{name: holds_humans}, and `tucks`: {(name, under): depth}."""
+
+    tucks: dict = {}
+
+
+def load_categories(path, default_tucks: dict | None = None) -> Categories:
+    """placer-categories/1 file -> Categories; a table that states no
+    `tucks_under` takes `default_tucks` for its categories (load_tucks)."""
     with open(path, "r", encoding="utf-8") as f:
         data = json.load(f)
-    return {c["name"]: bool(c.get("holds_humans", False)) for c in data["categories"]}
+    cats = Categories({c["name"]: bool(c.get("holds_humans", False)) for c in data["categories"]})
+    cats.tucks = load_tucks(path, default_tucks)
+    return cats
 
 
 # --------------------------------------------------------------------------
@@ -93,6 +108,7 @@ class RefBox:
     y1: float
     holds_humans: bool
     category: str = ""
+    footprint: tuple | None = None  # (cx, cy, cos, sin, w/2, d/2) when off the axes
 
 
 @dataclass
@@ -102,6 +118,7 @@ class Scene:
     objects: list  # RefBox per object of the partial scene (doors included)
     walls: list  # RefBox per wall (edge i: vertex i -> vertex i+1)
     raw: dict = field(default_factory=dict)
+    tucks: dict = field(default_factory=dict)  # {(category, under): depth}
 
 
 def _finite(v, what):
@@ -116,13 +133,6 @@ def _finite(v, what):
 def snap_k(heading: float) -> int:
     """k = floor(heading / 90 + 0.5) mod 4 (Euclidean)."""
     return int(math.floor(heading / 90.0 + 0.5)) % 4
-
-
-def half_extents(w: float, d: float, k: int):
-    """(ax, ay) = (w/2, d/2) for k even, else (d/2, w/2); w/2 is w * 0.5."""
-    if k % 2 == 0:
-        return (w * 0.5, d * 0.5)
-    return (d * 0.5, w * 0.5)
 
 
 def snapped_box(cx, cy, w, d, heading):
@@ -261,8 +271,9 @@ def load_scene(d: dict, categories: dict | None = None) -> Scene:
             raise SceneError(f"objects[{i}].size: sizes must be positive, got {[w, dd]}")
         k, x0, x1, y0, y1 = snapped_box(cx, cy, w, dd, h)
         kind = "door" if cat == "door" else "object"
-        objects.append(RefBox(kind, k, x0, x1, y0, y1, holds_humans_of(o, categories), cat))
-    return Scene(str(d.get("id", "")), pts, objects, walls, d)
+        objects.append(RefBox(kind, k, x0, x1, y0, y1, holds_humans_of(o, categories), cat,
+                              footprint(cx, cy, w, dd, h)))
+    return Scene(str(d.get("id", "")), pts, objects, walls, d, dict(getattr(categories, "tucks", {})))
 
 
 # --------------------------------------------------------------------------
@@ -304,54 +315,7 @@ def _box_mask(grid: Grid, xlo, xhi, ylo, yhi) -> np.ndarray:
 
 
 # --------------------------------------------------------------------------
-# validity
-
-
-def _floor_inside(floor, px: np.ndarray, py: np.ndarray) -> np.ndarray:
-    """Crossing test for the points (px[j], py[i]) -> [H, W] bool.
-    Edges are those of the stored CCW floor: vertex i -> vertex i+1."""
-    n = len(floor)
-    inside = np.zeros((py.shape[0], px.shape[0]), dtype=bool)
-    for e in range(n):
-        xi, yi = floor[e]
-        xj, yj = floor[(e + 1) % n]
-        cond = (yi > py) != (yj > py)  # [H]
-        if not cond.any():
-            continue
-        with np.errstate(divide="ignore", invalid="ignore"):
-            xint = (xj - xi) * (py - yi) / (yj - yi) + xi  # [H]
-        hit = cond[:, None] & (px[None, :] < xint[:, None])
-        inside ^= hit
-    return inside
-
-
-def validity(scene: Scene, size, grid: Grid, t: float = DEFAULT_TOLERANCE) -> np.ndarray:
-    w, d = float(size[0]), float(size[1])
-    out = np.zeros((4, grid.H, grid.W), dtype=bool)
-    xc, yc = grid.xc, grid.yc
-    for k in (0, 1):
-        qx, qy = half_extents(w, d, k)
-        hx = qx - t
-        hy = qy - t
-        xl = xc - hx
-        xr = xc + hx
-        yb = yc - hy
-        yt = yc + hy
-        ok = _floor_inside(scene.floor, xl, yb)
-        ok &= _floor_inside(scene.floor, xr, yb)
-        ok &= _floor_inside(scene.floor, xl, yt)
-        ok &= _floor_inside(scene.floor, xr, yt)
-        for vx, vy in scene.floor:
-            inx = (xl < vx) & (vx < xr)
-            iny = (yb < vy) & (vy < yt)
-            ok &= ~(iny[:, None] & inx[None, :])
-        for o in scene.objects:
-            cx_ = (np.minimum(xc + qx, o.x1) - np.maximum(xc - qx, o.x0)) > t
-            cy_ = (np.minimum(yc + qy, o.y1) - np.maximum(yc - qy, o.y0)) > t
-            ok &= ~(cy_[:, None] & cx_[None, :])
-        out[k] = ok
-        out[k + 2] = ok
-    return out
+# programs against a scene (validity: reference_validity.py)
 
 
 def resolve_ref(scene: Scene, ref) -> RefBox:
@@ -495,9 +459,11 @@ def check_size(size):
 
 
 def execute(scene, program, size, categories: dict | None = None, resolution: float = DEFAULT_RESOLUTION,
-            t: float = DEFAULT_TOLERANCE, category: str | None = None, valid: np.ndarray | None = None):
+            t: float = DEFAULT_TOLERANCE, category: str | None = None, valid: np.ndarray | None = None,
+            tuck: bool = True):
     """Program AND validity -> bool [4, H, W]. `scene` is a dict or Scene,
-    `program` text or tree. `valid` may pass a cached validity mask."""
+    `program` text or tree, `category` the query's (for tucking). `valid`
+    may pass a cached validity mask."""
     categories = categories or {}
     if category is not None and categories and category not in categories:
         raise PlacerError(f"--object: unknown category {category!r}")
@@ -507,5 +473,5 @@ def execute(scene, program, size, categories: dict | None = None, resolution: fl
     check_program(tree, sc)
     grid = make_grid(sc, resolution)
     if valid is None:
-        valid = validity(sc, size, grid, t)
+        valid = validity(sc, size, grid, t, category, tuck)
     return eval_program(tree, sc, size, grid) & valid

@@ -18,7 +18,7 @@ from conftest import load_mask, mask_diff, run_placer
 
 PROGRAMS_PER_VAL_PAIR = 12  # x 100 pairs = 1,200 programs
 PROGRAMS_PER_FIXTURE_QUERY = 40
-FIXTURE_QUERIES = (("nightstand", (0.5, 0.42)), ("desk", (1.2, 0.6)))
+FIXTURE_QUERIES = (("nightstand", (0.5, 0.42)), ("desk", (1.2, 0.6)), ("dining_chair", (0.45, 0.5)))
 MAX_REPORTED = 15
 
 
@@ -26,15 +26,15 @@ MAX_REPORTED = 15
 # helpers
 
 
-def reference_mask(scene_dict, size, program, categories, resolution=0.05, cache=None, key=None):
+def reference_mask(scene_dict, size, program, categories, category, resolution=0.05, cache=None, key=None):
     sc = R.load_scene(scene_dict, categories)
     grid = R.make_grid(sc, resolution)
     valid = None
     if cache is not None:
         if key not in cache:
-            cache[key] = R.validity(sc, R.check_size(size), grid)
+            cache[key] = R.validity(sc, R.check_size(size), grid, category=category)
         valid = cache[key]
-    return R.execute(sc, program, size, categories, resolution, valid=valid), grid
+    return R.execute(sc, program, size, categories, resolution, category=category, valid=valid), grid
 
 
 def describe(where, program, diff, grid=None, k_i_j=None):
@@ -94,7 +94,7 @@ def test_reference_validity_keeps_every_ground_truth_cell(val_pairs, categories)
         sc = R.load_scene(p["scene"], categories)
         grid = R.make_grid(sc, p["resolution"])
         assert gt.shape == (4, grid.H, grid.W), p["id"]
-        v = R.validity(sc, R.check_size(p["query"]["size"]), grid)
+        v = R.validity(sc, R.check_size(p["query"]["size"]), grid, category=p["query"]["category"])
         n = int((gt & ~v).sum())
         if n:
             missing.append(f"{p['id']}: {n}")
@@ -155,7 +155,8 @@ def test_exec_batch_val_pairs(placer, tmp_path, val_pairs, categories):
             size = p["query"]["size"]
             jobs.append({"id": jid, "scene": p["scene"], "object": p["query"]["category"], "size": size,
                          "program": text, "_where": f"{p['id']} ({p['scene'].get('id')})"})
-            expected[jid] = reference_mask(p["scene"], size, text, categories, cache=cache, key=p["id"])
+            expected[jid] = reference_mask(p["scene"], size, text, categories, p["query"]["category"], cache=cache,
+                                           key=p["id"])
     assert len(jobs) >= 1000
     masks = run_batch(placer, tmp_path, [{k: v for k, v in j.items() if k != "_where"} for j in jobs])
     compare_all(jobs, masks, expected)
@@ -173,7 +174,7 @@ def test_exec_batch_fixture_scenes(placer, tmp_path, fixture_scenes, categories)
                 # the scene as a path string here (the val test passes scene objects)
                 jobs.append({"id": jid, "scene": str(path), "object": cat, "size": list(size),
                              "program": text, "_where": f"{path.name} (query {cat} {list(size)})"})
-                expected[jid] = reference_mask(scene, size, text, categories, cache=cache, key=(path.name, cat))
+                expected[jid] = reference_mask(scene, size, text, categories, cat, cache=cache, key=(path.name, cat))
     masks = run_batch(placer, tmp_path, [{k: v for k, v in j.items() if k != "_where"} for j in jobs])
     compare_all(jobs, masks, expected)
 
@@ -219,8 +220,25 @@ SYNTHETIC_SCENES = {
             {"category": "wardrobe", "size": [1.4, 0.6], "position": [2.2, 0.3], "heading": 359.0},
         ],
     },
+    # Tucking both ways: chairs tucked under a straight table and a turned
+    # desk, one of them turned as ProcTHOR jitters them.
+    "tucked_dining": {
+        "format": "placer-scene/1", "id": "tucked_dining", "room_type": "diningroom",
+        "floor": [[0.0, 0.0], [7.0, 0.0], [7.0, 3.6], [0.0, 3.6]],
+        "objects": [
+            {"category": "door", "size": [0.9, 0.9], "position": [4.5, 0.45], "heading": 0.0},
+            {"category": "dining_table", "size": [1.6, 0.9], "position": [2.0, 1.8], "heading": 0.0},
+            {"category": "dining_chair", "size": [0.45, 0.5], "position": [2.0, 1.2], "heading": 0.0},
+            {"category": "dining_chair", "size": [0.45, 0.5], "position": [2.35, 2.43], "heading": 187.9},
+            {"category": "desk", "size": [1.2, 0.6], "position": [4.4, 3.1], "heading": 172.5},
+            {"category": "chair", "size": [0.5, 0.52], "position": [1.0, 1.7], "heading": 90.0},
+            {"category": "dining_chair", "size": [0.45, 0.5], "position": [6.0, 0.6], "heading": 0.0},
+            {"category": "dining_chair", "size": [0.45, 0.5], "position": [6.0, 2.0], "heading": 180.0},
+        ],
+    },
 }
-SYNTHETIC_QUERIES = (("chair", (0.5, 0.52)), ("wardrobe", (1.4, 0.6)))
+SYNTHETIC_QUERIES = (("chair", (0.5, 0.52)), ("wardrobe", (1.4, 0.6)), ("dining_chair", (0.45, 0.5)),
+                     ("dining_table", (1.6, 0.9)))
 
 
 def test_exec_batch_synthetic_scenes(placer, tmp_path, categories):
@@ -234,7 +252,7 @@ def test_exec_batch_synthetic_scenes(placer, tmp_path, categories):
                 jid = f"{name}-{cat}-{n:03d}"
                 jobs.append({"id": jid, "scene": scene, "object": cat, "size": list(size),
                              "program": text, "_where": f"synthetic {name} (query {cat} {list(size)})"})
-                expected[jid] = reference_mask(scene, size, text, categories, cache=cache, key=(name, cat))
+                expected[jid] = reference_mask(scene, size, text, categories, cat, cache=cache, key=(name, cat))
     masks = run_batch(placer, tmp_path, [{k: v for k, v in j.items() if k != "_where"} for j in jobs])
     compare_all(jobs, masks, expected)
 
@@ -290,7 +308,7 @@ def test_exec_single(placer, tmp_path, val_pairs, fixture_scenes, categories):
             if r.returncode != 0:
                 bad.append(f"scene {where}: program {text}: exit {r.returncode}: {r.stderr.strip()}")
                 continue
-            want, grid = reference_mask(scene, size, text, categories, resolution=res)
+            want, grid = reference_mask(scene, size, text, categories, cat, resolution=res)
             got = load_mask(out)
             d = mask_diff(got, want)
             if d:
@@ -383,7 +401,7 @@ def test_exec_good_base_case_succeeds(placer, tmp_path, categories):
     r = run_placer(placer, "exec", scene_file, "--object", "nightstand", "--size", "0.5", "0.42",
                    "--program", GOOD_PROGRAM, "--out", out)
     assert r.returncode == 0, r.stderr
-    want, grid = reference_mask(BASE_SCENE, (0.5, 0.42), GOOD_PROGRAM, categories)
+    want, grid = reference_mask(BASE_SCENE, (0.5, 0.42), GOOD_PROGRAM, categories, "nightstand")
     d = mask_diff(load_mask(out), want)
     assert d is None, describe("error-base", GOOD_PROGRAM, d)
     assert want.any()

@@ -223,7 +223,7 @@ def _free_data(d, categories):
         out = []
         for pair, truth in M.load_pairs(d):
             sc, grid = M.pair_grid(pair, categories)
-            free = R.validity(sc, R.check_size(pair["query"]["size"]), grid)
+            free = R.validity(sc, R.check_size(pair["query"]["size"]), grid, category=pair["query"]["category"])
             out.append((pair["scene"]["room_type"], pair, truth, free, grid))
         assert out, f"no pairs in {d}"
         _CACHE[key] = out
