@@ -66,6 +66,9 @@ pub struct ExtractArgs {
     /// Program cache (JSON lines: pair id and program text).
     #[arg(long, default_value = "runs/naive-programs.jsonl")]
     pub out: PathBuf,
+    /// The leaves naive programs are written in.
+    #[arg(long, value_enum, default_value_t = GrammarArg::Paper)]
+    pub grammar: GrammarArg,
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     #[arg(long)]
@@ -114,6 +117,10 @@ pub struct RunArgs {
     /// Generator epochs of iteration 0.
     #[arg(long)]
     pub epochs: Option<usize>,
+    /// The leaves programs are written in (extraction, search, the model's
+    /// heads); default: the config's, else the paper's.
+    #[arg(long, value_enum)]
+    pub grammar: Option<GrammarArg>,
 }
 
 #[derive(Args)]
@@ -202,6 +209,9 @@ pub struct EvalArgs {
     pub leave_one_out: Option<PathBuf>,
     #[arg(long, value_enum, default_value_t = PredictorArg::Model)]
     pub predictor: PredictorArg,
+    /// The leaves of `--predictor naive`.
+    #[arg(long, value_enum, default_value_t = GrammarArg::Paper)]
+    pub grammar: GrammarArg,
     /// Model folder for `--predictor model`; default: the shipped model.
     #[arg(long)]
     pub model: Option<PathBuf>,

@@ -26,6 +26,7 @@ pub fn extract(args: ExtractArgs) -> Result<()> {
         args.data.train_fraction,
         args.seed,
         &ExtractConfig::default(),
+        &args.grammar.grammar(),
     )?;
     let mut lines = String::new();
     let (mut ok, mut contains, mut cells, mut leaves) = (0usize, 0usize, 0usize, 0usize);
@@ -113,7 +114,7 @@ pub fn eval(args: EvalArgs) -> Result<()> {
             Box::new(p)
         }
         (None, PredictorArg::Free) => Box::new(FreePredictor),
-        (None, _) => Box::new(NaivePredictor(config)),
+        (None, _) => Box::new(NaivePredictor(config, args.grammar.grammar())),
     };
     if let Some(path) = &args.leave_one_out {
         let (scenes, _) = read_scenes_jsonl(path, BadLines::Stop)?;

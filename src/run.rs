@@ -23,6 +23,9 @@ fn run_iterations(run: &RunArgs, iterations: usize) -> Result<()> {
     if let Some(e) = run.epochs {
         config.generator_epochs = e;
     }
+    if let Some(g) = run.grammar {
+        config.generator.grammar = g.grammar();
+    }
     let pairs = eval_pairs(run.pairs.as_deref().or(d.pairs_dir.as_deref()))?;
     let real = match &run.real {
         Some(p) => Some(placer_data::read_scenes_jsonl(p, placer_data::BadLines::Stop)?.0),

@@ -3,7 +3,7 @@
 
 use std::collections::BTreeMap;
 
-use placer_dsl::{ExecContext, Mask};
+use placer_dsl::{ExecContext, LeafGrammar, Mask};
 use placer_scene::{CategoryTable, Placement, Query, Scene};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -47,8 +47,8 @@ impl Predictor for FreePredictor {
     }
 }
 
-/// The naive program of the pair's own original placement.
-pub struct NaivePredictor(pub ExtractConfig);
+/// The naive program of the pair's own original placement, in a grammar's leaves.
+pub struct NaivePredictor(pub ExtractConfig, pub LeafGrammar);
 
 impl Predictor for NaivePredictor {
     fn name(&self) -> &str {
@@ -56,9 +56,11 @@ impl Predictor for NaivePredictor {
     }
 
     fn predict(&self, task: &PredictTask) -> Result<Mask, DataError> {
-        Ok(naive_program(task.ctx, task.scene, task.original, &self.0)
-            .map(|e| e.mask)
-            .unwrap_or_else(|| Mask::empty(task.ctx.grid().width, task.ctx.grid().height)))
+        Ok(
+            naive_program(task.ctx, task.scene, task.original, &self.0, &self.1)
+                .map(|e| e.mask)
+                .unwrap_or_else(|| Mask::empty(task.ctx.grid().width, task.ctx.grid().height)),
+        )
     }
 }
 

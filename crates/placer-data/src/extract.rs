@@ -10,9 +10,17 @@
 //! reaches; `face` is also added for furniture at any distance when the two
 //! face each other head-on (a sofa and its TV stand); a query touching
 //! nothing faces the wall it looks at.
+//!
+//! In a grammar with the v2 leaves: `centred` on a reference the query
+//! touches, reaches or faces; `near` a piece of furniture it does not
+//! touch; and, for a query that touches nothing, `far` from every wall it
+//! is far from (a dining table in the middle of the room). `far` from
+//! furniture, or `near` a wall, would hold at almost every placement and
+//! say little.
 
 use placer_dsl::{
-    Constraint, ConstraintKind, Direction, ExecContext, Mask, Program, Reference, ValidityConfig,
+    Constraint, ConstraintKind, Direction, ExecContext, LeafGrammar, Mask, Program, Reference,
+    ValidityConfig,
 };
 use placer_scene::{Grid, Placement, Scene};
 
@@ -104,9 +112,12 @@ fn applicable_constraints(
     ctx: &ExecContext,
     scene: &Scene,
     original: Placement,
+    grammar: &LeafGrammar,
 ) -> Vec<Constraint> {
     let k = original.orientation();
     let p = original.position;
+    let speaks = |kind| grammar.kind_id(kind).is_some();
+    let leaf = |kind, r| Constraint::new(kind, r, Direction::Null);
     let mut refs: Vec<Reference> = (0..ctx.num_walls()).map(Reference::Wall).collect();
     refs.extend(
         scene
@@ -136,22 +147,44 @@ fn applicable_constraints(
                 }
             }
         }
-        let face = Constraint::new(ConstraintKind::Face, r, Direction::Null);
+        let face = leaf(ConstraintKind::Face, r);
+        let mut related = near;
         if near {
             if kr == k {
-                out.push(Constraint::new(ConstraintKind::Align, r, Direction::Null));
+                out.push(leaf(ConstraintKind::Align, r));
             } else if holds(ctx, &face, k, p) {
                 out.push(face);
             }
         } else if matches!(r, Reference::Object(_)) && kr == (k + 2) % 4 && holds(ctx, &face, k, p)
         {
             out.push(face);
+            related = true;
         }
+        let centred = leaf(ConstraintKind::Centred, r);
+        if related && speaks(ConstraintKind::Centred) && holds(ctx, &centred, k, p) {
+            out.push(centred);
+        }
+        let close = leaf(ConstraintKind::Near, r);
+        if !near
+            && matches!(r, Reference::Object(_))
+            && speaks(ConstraintKind::Near)
+            && holds(ctx, &close, k, p)
+        {
+            out.push(close);
+        }
+    }
+    let touches_nothing = !out.iter().any(|c| c.kind.takes_side());
+    if touches_nothing && speaks(ConstraintKind::Far) {
+        out.extend(
+            (0..ctx.num_walls())
+                .map(|w| leaf(ConstraintKind::Far, Reference::Wall(w)))
+                .filter(|c| holds(ctx, c, k, p)),
+        );
     }
     if out.is_empty() {
         out.extend(
             (0..ctx.num_walls())
-                .map(|w| Constraint::new(ConstraintKind::Face, Reference::Wall(w), Direction::Null))
+                .map(|w| leaf(ConstraintKind::Face, Reference::Wall(w)))
                 .filter(|c| holds(ctx, c, k, p))
                 .take(1),
         );
@@ -159,18 +192,20 @@ fn applicable_constraints(
     out
 }
 
-/// The naive program of one placement, or `None` when no subtree holds it.
+/// The naive program of one placement in `grammar`'s leaves, or `None` when
+/// no subtree holds it.
 pub fn naive_program(
     ctx: &ExecContext,
     scene: &Scene,
     original: Placement,
     config: &ExtractConfig,
+    grammar: &LeafGrammar,
 ) -> Option<Extraction> {
     let k = original.orientation();
     let grid = *ctx.grid();
     let hits = |m: &Mask| mask_hits(m, &grid, original.position, config.hit_tolerance, Some(k));
     let program = Program::all_of(
-        applicable_constraints(ctx, scene, original)
+        applicable_constraints(ctx, scene, original, grammar)
             .into_iter()
             .map(Program::Leaf),
     )?;
@@ -236,7 +271,14 @@ mod tests {
             position: [3.06, 2.79],
             heading: 180.0,
         };
-        let e = naive_program(&ctx, &scene, original, &ExtractConfig::default()).unwrap();
+        let e = naive_program(
+            &ctx,
+            &scene,
+            original,
+            &ExtractConfig::default(),
+            &LeafGrammar::paper(),
+        )
+        .unwrap();
         assert!(e.contains_original);
         let leaves = e.program.leaves();
         assert!(

@@ -2,7 +2,7 @@
 //! in parallel, with the pairs of scenes that have a major collision
 //! skipped (`placer extract`).
 
-use placer_dsl::ExecContext;
+use placer_dsl::{ExecContext, LeafGrammar};
 use placer_scene::{CategoryTable, Scene};
 use rayon::prelude::*;
 
@@ -54,12 +54,14 @@ pub fn pair_contexts(
 }
 
 /// Extracts every training pair of `fraction` of the dataset's train
-/// scenes (seeded); a pair whose grid cannot be built is an error naming it.
+/// scenes (seeded) in `grammar`'s leaves; a pair whose grid cannot be built
+/// is an error naming it.
 pub fn extract_all(
     d: &Dataset,
     fraction: f64,
     seed: u64,
     config: &ExtractConfig,
+    grammar: &LeafGrammar,
 ) -> Result<Extracted, DataError> {
     let pairs = training_pairs(&d.train, fraction, seed);
     let contexts = pair_contexts(&d.train, &pairs, &d.categories, config);
@@ -69,7 +71,9 @@ pub fn extract_all(
         .zip(contexts)
         .map(|(p, ctx)| match ctx {
             None => Ok(None),
-            Some(ctx) => Ok(naive_program(&ctx?, &p.partial, p.original, config)),
+            Some(ctx) => Ok(naive_program(
+                &ctx?, &p.partial, p.original, config, grammar,
+            )),
         })
         .collect::<Result<_, DataError>>()?;
     Ok(Extracted {

@@ -35,7 +35,16 @@ pub(super) fn iteration_zero(
         .par_iter()
         .zip(&run.contexts)
         .map(|(p, ctx)| {
-            Some(naive_program(ctx.as_ref()?, &p.partial, p.original, &extract)?.program)
+            Some(
+                naive_program(
+                    ctx.as_ref()?,
+                    &p.partial,
+                    p.original,
+                    &extract,
+                    &run.vocab.grammar,
+                )?
+                .program,
+            )
         })
         .collect();
     progress(&format!(
@@ -184,7 +193,7 @@ fn generator_val_data(run: &Run) -> Vec<(SceneInput, ProgramTarget)> {
                 extract.validity,
             )
             .ok()?;
-            let e = naive_program(&ctx, &p.partial, p.original, &extract)?;
+            let e = naive_program(&ctx, &p.partial, p.original, &extract, &run.vocab.grammar)?;
             Some((
                 scene_input(&p.partial, &run.vocab, &p.query, None),
                 program_target(&e.program, &p.partial, &run.vocab.grammar),
