@@ -307,6 +307,48 @@ mod tests {
     }
 
     #[test]
+    fn v2_programs_say_centred_and_far() {
+        // A sofa against the south wall facing north; a TV stand against the
+        // north wall, facing it, centred on it; a table in the middle.
+        let scene = parse_scene(
+            r#"{"floor":[[0,0],[5,0],[5,4],[0,4]],
+            "objects":[{"category":"multi_seat_sofa","size":[2.0,0.9],"position":[2.5,0.45],"heading":0}]}"#,
+            "t",
+        )
+        .unwrap();
+        let table = CategoryTable::embedded();
+        let leaves_of = |query: Query, original: Placement, grammar: &LeafGrammar| {
+            let ctx =
+                ExecContext::new(&scene, &table, &query, 0.05, ValidityConfig::default()).unwrap();
+            let e =
+                naive_program(&ctx, &scene, original, &ExtractConfig::default(), grammar).unwrap();
+            assert!(e.contains_original, "{}", e.program);
+            e.program
+                .leaves()
+                .into_iter()
+                .map(|c| c.kind)
+                .collect::<Vec<_>>()
+        };
+        let tv = (
+            Query::new("tv_stand", [1.2, 0.4]),
+            Placement {
+                position: [2.5, 3.8],
+                heading: 180.0,
+            },
+        );
+        let v2 = LeafGrammar::v2();
+        assert!(leaves_of(tv.0.clone(), tv.1, &v2).contains(&ConstraintKind::Centred));
+        assert!(!leaves_of(tv.0, tv.1, &LeafGrammar::paper()).contains(&ConstraintKind::Centred));
+        let middle = Placement {
+            position: [2.5, 2.4],
+            heading: 0.0,
+        };
+        let kinds = leaves_of(Query::new("coffee_table", [0.6, 0.6]), middle, &v2);
+        assert!(kinds.contains(&ConstraintKind::Far), "{kinds:?}");
+        assert!(!kinds.contains(&ConstraintKind::Attach), "{kinds:?}");
+    }
+
+    #[test]
     fn collisions_are_detected() {
         let scene = parse_scene(
             r#"{"floor":[[0,0],[4,0],[4,3],[0,3]],
