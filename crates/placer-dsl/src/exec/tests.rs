@@ -370,6 +370,14 @@ fn tucking_and_rotated_footprints_agree_with_cell_by_cell() {
     }
 }
 
+/// The (row, column) of the cell holding a point.
+fn cell_at(g: &Grid, x: f64, y: f64) -> (usize, usize) {
+    (
+        ((y - g.ymin) / g.resolution) as usize,
+        ((x - g.xmin) / g.resolution) as usize,
+    )
+}
+
 #[test]
 fn a_chair_tucks_under_a_table_facing_it_and_no_deeper() {
     let s = scene_with_floor(
@@ -381,9 +389,7 @@ fn a_chair_tucks_under_a_table_facing_it_and_no_deeper() {
     let chair = Query::new("dining_chair", [0.45, 0.5]);
     let at = |config: ValidityConfig, k: usize, y: f64| {
         let c = ExecContext::new(&s, &table, &chair, 0.05, config).unwrap();
-        let g = c.grid().clone();
-        let i = ((y - g.ymin) / g.resolution) as usize;
-        let j = ((2.0 - g.xmin) / g.resolution) as usize;
+        let (i, j) = cell_at(c.grid(), 2.0, y);
         c.validity().get(k, i, j)
     };
     let tuck = ValidityConfig::default();
@@ -406,11 +412,7 @@ fn a_chair_tucks_under_a_table_facing_it_and_no_deeper() {
     let table_at = |config: ValidityConfig| {
         let q = Query::new("dining_table", [1.6, 0.9]);
         let c = ExecContext::new(&tucked, &table, &q, 0.05, config).unwrap();
-        let g = c.grid().clone();
-        let (i, j) = (
-            ((1.5 - g.ymin) / g.resolution) as usize,
-            ((2.0 - g.xmin) / g.resolution) as usize,
-        );
+        let (i, j) = cell_at(c.grid(), 2.0, 1.5);
         (0..4)
             .map(|k| c.validity().get(k, i, j))
             .collect::<Vec<_>>()
@@ -460,13 +462,7 @@ fn a_rotated_object_blocks_its_footprint_not_its_snapped_box() {
         ValidityConfig::default(),
     )
     .unwrap();
-    let g = c.grid().clone();
-    let cell = |x: f64, y: f64| {
-        (
-            ((y - g.ymin) / g.resolution) as usize,
-            ((x - g.xmin) / g.resolution) as usize,
-        )
-    };
+    let cell = |x: f64, y: f64| cell_at(c.grid(), x, y);
     let (i, j) = cell(2.0, 2.3);
     assert!(c.validity().get(0, i, j));
     let (i, j) = cell(2.0, 1.5);

@@ -163,34 +163,26 @@ struct Tuck {
 
 impl Tuck {
     fn waives_row(&self, yc: f64) -> bool {
-        let (b, q) = (self.b, self.qy);
-        match self.rule {
-            TuckRule::QueryUnder { depth } => match self.k {
-                0 => yc - q <= b.y0 && (yc + q) - b.y0 <= depth,
-                2 => b.y1 <= yc + q && b.y1 - (yc - q) <= depth,
-                _ => false,
-            },
-            TuckRule::ObjectUnder { depth, facing } => match facing {
-                0 => b.y0 <= yc - q && b.y1 - (yc - q) <= depth,
-                2 => yc + q <= b.y1 && (yc + q) - b.y0 <= depth,
-                _ => false,
-            },
-        }
+        self.waives(true, (yc - self.qy, yc + self.qy), (self.b.y0, self.b.y1))
     }
 
     fn waives_column(&self, xc: f64) -> bool {
-        let (b, q) = (self.b, self.qx);
-        match self.rule {
-            TuckRule::QueryUnder { depth } => match self.k {
-                1 => xc - q <= b.x0 && (xc + q) - b.x0 <= depth,
-                3 => b.x1 <= xc + q && b.x1 - (xc - q) <= depth,
-                _ => false,
-            },
-            TuckRule::ObjectUnder { depth, facing } => match facing {
-                1 => b.x0 <= xc - q && b.x1 - (xc - q) <= depth,
-                3 => xc + q <= b.x1 && (xc + q) - b.x0 <= depth,
-                _ => false,
-            },
+        self.waives(false, (xc - self.qx, xc + self.qx), (self.b.x0, self.b.x1))
+    }
+
+    /// The rule on one axis, given the query's and the object's extents on it.
+    fn waives(&self, along_y: bool, query: (f64, f64), object: (f64, f64)) -> bool {
+        let (u, v, facing, depth) = match self.rule {
+            TuckRule::QueryUnder { depth } => (query, object, self.k, depth),
+            TuckRule::ObjectUnder { depth, facing } => (object, query, facing, depth),
+        };
+        if facing.is_multiple_of(2) != along_y {
+            return false;
+        }
+        if facing < 2 {
+            u.0 <= v.0 && u.1 - v.0 <= depth
+        } else {
+            v.1 <= u.1 && v.1 - u.0 <= depth
         }
     }
 }
