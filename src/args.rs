@@ -193,6 +193,9 @@ pub struct FitArgs {
     /// Search budget: and-terms or-ed together, at most.
     #[arg(long, default_value_t = placer_data::FitConfig::default().max_terms)]
     pub max_terms: usize,
+    /// Search budget: passes that search each term again with the others fixed.
+    #[arg(long, default_value_t = placer_data::FitConfig::default().refine_passes)]
+    pub refine_passes: usize,
     /// One JSON object: rows per room type (as `eval --json`), the search
     /// settings, seconds and every pair's program.
     #[arg(long)]

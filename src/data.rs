@@ -167,6 +167,7 @@ pub fn fit(args: FitArgs) -> Result<()> {
         starts: args.starts.max(1),
         term_leaves: args.term_leaves.max(1),
         max_terms: args.max_terms.max(1),
+        refine_passes: args.refine_passes,
     };
     let grammar = args.grammar.grammar();
     let report = placer_data::fit(&pairs, &table, &ExtractConfig::default(), &grammar, &config)?;

@@ -7,7 +7,8 @@
 //! The search is greedy and bounded: each round ranks every leaf by the F1
 //! of the program so far `or` that leaf, grows the best few starts into
 //! `and`-terms one leaf at a time while F1 rises, and keeps the best term;
-//! it stops when a round adds nothing or at `max_terms` terms.
+//! it stops when a round adds nothing or at `max_terms` terms. Refinement
+//! passes then search each term again with the others fixed.
 
 use std::time::Instant;
 
@@ -32,6 +33,9 @@ pub struct FitConfig {
     pub term_leaves: usize,
     /// `and`-terms `or`-ed together, at most.
     pub max_terms: usize,
+    /// Passes that search each term again with the others fixed.
+    #[serde(default)]
+    pub refine_passes: usize,
 }
 
 impl Default for FitConfig {
@@ -41,6 +45,7 @@ impl Default for FitConfig {
             starts: 8,
             term_leaves: 3,
             max_terms: 4,
+            refine_passes: 1,
         }
     }
 }
@@ -99,36 +104,39 @@ fn intersection(a: &Mask, b: &Mask) -> Mask {
     m
 }
 
-/// The best program found for one pair, and its mask.
-fn fit_pair(
-    ctx: &ExecContext,
-    truth: &Mask,
-    grammar: &LeafGrammar,
-    config: &FitConfig,
-) -> Option<(Program, Mask)> {
-    let scorer = F1Scorer::new(truth, ctx.grid(), config.tolerance);
-    let leaves = all_leaves(ctx, grammar);
-    let mut best: Option<(Program, Mask, f64)> = None;
-    let empty = Mask::empty(truth.width(), truth.height());
-    for _ in 0..config.max_terms {
-        let base = best.as_ref().map_or(&empty, |b| &b.1);
-        let base_f1 = best.as_ref().map_or(0.0, |b| b.2);
-        let mut ranked: Vec<(usize, f64)> = leaves
+/// One pair's search: the leaves, the scorer, and the budget.
+struct Search<'a> {
+    leaves: Vec<(Program, Mask)>,
+    empty: Mask,
+    scorer: F1Scorer,
+    config: &'a FitConfig,
+}
+
+impl Search<'_> {
+    /// The best `and`-term to `or` onto `base`: the best few leaves by the
+    /// F1 of `base` or the leaf, each grown one leaf at a time while F1 rises.
+    fn best_term(&self, base: &Mask) -> Option<(Program, Mask, f64)> {
+        let mut ranked: Vec<(usize, f64)> = self
+            .leaves
             .iter()
             .enumerate()
-            .map(|(i, (_, m))| (i, scorer.f1(&union(base, m))))
+            .map(|(i, (_, m))| (i, self.scorer.f1(&union(base, m))))
             .collect();
         ranked.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
         let mut round: Option<(Program, Mask, f64)> = None;
-        for &(start, start_f1) in ranked.iter().take(config.starts) {
-            let (mut term, mut term_mask, mut f1) =
-                (leaves[start].0.clone(), leaves[start].1.clone(), start_f1);
-            for _ in 1..config.term_leaves {
-                let step = leaves
+        for &(start, start_f1) in ranked.iter().take(self.config.starts) {
+            let (mut term, mut term_mask, mut f1) = (
+                self.leaves[start].0.clone(),
+                self.leaves[start].1.clone(),
+                start_f1,
+            );
+            for _ in 1..self.config.term_leaves {
+                let step = self
+                    .leaves
                     .iter()
                     .map(|(p, m)| {
                         let narrowed = intersection(&term_mask, m);
-                        (p, scorer.f1(&union(base, &narrowed)), narrowed)
+                        (p, self.scorer.f1(&union(base, &narrowed)), narrowed)
                     })
                     .max_by(|a, b| a.1.total_cmp(&b.1));
                 match step {
@@ -144,17 +152,66 @@ fn fit_pair(
                 round = Some((term, term_mask, f1));
             }
         }
-        match round {
-            Some((term, mask, f1)) if f1 > base_f1 + 1e-12 => {
-                best = Some(match best {
-                    None => (term, mask, f1),
-                    Some((p, m, _)) => (Program::or(p, term), union(&m, &mask), f1),
-                });
+        round
+    }
+
+    /// The union of the terms, leaving out term `skip`.
+    fn union_of(&self, terms: &[(Program, Mask)], skip: Option<usize>) -> Mask {
+        let mut m = self.empty.clone();
+        for (i, (_, t)) in terms.iter().enumerate() {
+            if Some(i) != skip {
+                m.or_assign(t);
+            }
+        }
+        m
+    }
+}
+
+/// The best program found for one pair, and its mask: terms added greedily,
+/// then each term in turn searched again with the others fixed (a term
+/// chosen early was chosen without knowing the later ones).
+fn fit_pair(
+    ctx: &ExecContext,
+    truth: &Mask,
+    grammar: &LeafGrammar,
+    config: &FitConfig,
+) -> Option<(Program, Mask)> {
+    let search = Search {
+        leaves: all_leaves(ctx, grammar),
+        empty: Mask::empty(truth.width(), truth.height()),
+        scorer: F1Scorer::new(truth, ctx.grid(), config.tolerance),
+        config,
+    };
+    let mut terms: Vec<(Program, Mask)> = Vec::new();
+    let mut f1 = 0.0;
+    while terms.len() < config.max_terms {
+        match search.best_term(&search.union_of(&terms, None)) {
+            Some((term, mask, term_f1)) if term_f1 > f1 + 1e-12 => {
+                terms.push((term, mask));
+                f1 = term_f1;
             }
             _ => break,
         }
     }
-    best.map(|(p, m, _)| (p, m))
+    for _ in 0..config.refine_passes {
+        let mut changed = false;
+        for i in 0..terms.len() {
+            let others = search.union_of(&terms, Some(i));
+            if let Some((term, mask, term_f1)) = search.best_term(&others)
+                && term_f1 > f1 + 1e-12
+            {
+                terms[i] = (term, mask);
+                f1 = term_f1;
+                changed = true;
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+    let mask = search.union_of(&terms, None);
+    let program = terms.into_iter().map(|t| t.0).reduce(Program::or)?;
+    Some((program, mask))
 }
 
 /// Fits every pair (in parallel) in `grammar` and scores the programs found.
