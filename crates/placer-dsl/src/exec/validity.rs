@@ -19,6 +19,9 @@
 
 use placer_scene::AxisBox;
 
+#[cfg(test)]
+pub(super) mod tests;
+
 use super::{ExecContext, TuckRule, ValidityConfig};
 use crate::mask::Mask;
 
