@@ -89,7 +89,10 @@ impl BootstrapConfig {
                 resolution: d.resolution,
                 overlap_tolerance: d.validity.overlap_tolerance,
                 floor_tolerance: d.validity.floor_tolerance,
-                tuck: d.validity.tuck,
+                // Training follows world-v1, whose scenes never tuck a chair:
+                // tucked cells would be judged by a classifier that never saw
+                // one (README, Validity, has the figures on dev).
+                tuck: false,
                 hit_tolerance: d.hit_tolerance,
                 major_collision: d.major_collision,
             },
