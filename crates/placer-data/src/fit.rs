@@ -309,4 +309,51 @@ mod tests {
         assert_eq!(scorer.f1(&mask), 1.0, "{program}");
         assert_eq!(ctx.execute(&program).unwrap(), mask);
     }
+
+    #[test]
+    fn refinement_never_loses_and_keeps_program_and_mask_together() {
+        // A truth no short program says exactly: a scatter of cells along
+        // two walls and around the bed, so greedy terms are compromises.
+        let scene = parse_scene(
+            r#"{"floor":[[0,0],[5,0],[5,4],[0,4]],"objects":[
+              {"category":"door","size":[0.9,0.9],"position":[0.6,0.45],"heading":0},
+              {"category":"double_bed","size":[1.6,2],"position":[2.5,2.9],"heading":180},
+              {"category":"wardrobe","size":[1.2,0.6],"position":[4.3,1.5],"heading":270}]}"#,
+            "t",
+        )
+        .unwrap();
+        let table = CategoryTable::embedded();
+        let ctx = ExecContext::new(
+            &scene,
+            &table,
+            &Query::new("nightstand", [0.5, 0.4]),
+            0.05,
+            ValidityConfig::default(),
+        )
+        .unwrap();
+        let mut truth = ctx.validity().clone();
+        let mut rng = placer_scene::Rng::new(3);
+        for k in 0..4 {
+            for i in 0..truth.height() {
+                for j in 0..truth.width() {
+                    if truth.get(k, i, j) && (rng.below(7) != 0 || (i + j) % 5 != 0) {
+                        truth.set(k, i, j, false);
+                    }
+                }
+            }
+        }
+        assert!(truth.count() > 20);
+        let scorer = F1Scorer::new(&truth, ctx.grid(), 0.10);
+        let f1_with = |refine_passes| {
+            let config = FitConfig {
+                refine_passes,
+                ..FitConfig::default()
+            };
+            let (program, mask) = fit_pair(&ctx, &truth, &LeafGrammar::v2(), &config).unwrap();
+            assert_eq!(ctx.execute(&program).unwrap(), mask, "{program}");
+            scorer.f1(&mask)
+        };
+        let (greedy, refined) = (f1_with(0), f1_with(2));
+        assert!(refined >= greedy, "{refined} < {greedy}");
+    }
 }
