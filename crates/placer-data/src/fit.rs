@@ -279,24 +279,26 @@ mod tests {
     use placer_dsl::{ValidityConfig, parse_program};
     use placer_scene::{Query, parse_scene};
 
-    #[test]
-    fn a_truth_written_in_the_grammar_is_found_exactly() {
-        let scene = parse_scene(
-            r#"{"floor":[[0,0],[4,0],[4,3],[0,3]],"objects":[
-              {"category":"door","size":[0.9,0.9],"position":[0.6,0.45],"heading":0},
-              {"category":"double_bed","size":[1.6,2],"position":[2,1.9],"heading":180}]}"#,
-            "t",
-        )
-        .unwrap();
-        let table = CategoryTable::embedded();
-        let ctx = ExecContext::new(
+    /// The context of placing a 0.5 m x 0.4 m nightstand in a scene.
+    fn nightstand_context(scene: &str) -> ExecContext {
+        let scene = parse_scene(scene, "t").unwrap();
+        ExecContext::new(
             &scene,
-            &table,
+            &CategoryTable::embedded(),
             &Query::new("nightstand", [0.5, 0.4]),
             0.05,
             ValidityConfig::default(),
         )
-        .unwrap();
+        .unwrap()
+    }
+
+    #[test]
+    fn a_truth_written_in_the_grammar_is_found_exactly() {
+        let ctx = nightstand_context(
+            r#"{"floor":[[0,0],[4,0],[4,3],[0,3]],"objects":[
+              {"category":"door","size":[0.9,0.9],"position":[0.6,0.45],"heading":0},
+              {"category":"double_bed","size":[1.6,2],"position":[2,1.9],"heading":180}]}"#,
+        );
         let answer = parse_program(
             "or(and(attach(obj1,left),attach(wall2,up)),and(attach(obj1,right),attach(wall2,up)))",
         )
@@ -314,23 +316,12 @@ mod tests {
     fn refinement_never_loses_and_keeps_program_and_mask_together() {
         // A truth no short program says exactly: a scatter of cells along
         // two walls and around the bed, so greedy terms are compromises.
-        let scene = parse_scene(
+        let ctx = nightstand_context(
             r#"{"floor":[[0,0],[5,0],[5,4],[0,4]],"objects":[
               {"category":"door","size":[0.9,0.9],"position":[0.6,0.45],"heading":0},
               {"category":"double_bed","size":[1.6,2],"position":[2.5,2.9],"heading":180},
               {"category":"wardrobe","size":[1.2,0.6],"position":[4.3,1.5],"heading":270}]}"#,
-            "t",
-        )
-        .unwrap();
-        let table = CategoryTable::embedded();
-        let ctx = ExecContext::new(
-            &scene,
-            &table,
-            &Query::new("nightstand", [0.5, 0.4]),
-            0.05,
-            ValidityConfig::default(),
-        )
-        .unwrap();
+        );
         let mut truth = ctx.validity().clone();
         let mut rng = placer_scene::Rng::new(3);
         for k in 0..4 {

@@ -296,10 +296,10 @@ fn parse_table(text: &str, origin: &str) -> Result<CategoryTable, SceneError> {
     for (i, c) in raw.categories.iter().enumerate() {
         positive_size(origin, &format!("categories[{i}].mean_size"), c.mean_size)?;
         for (under, &depth) in c.tucks_under.iter().flatten() {
-            if !(depth.is_finite() && depth >= 0.0 && depth <= MAX_SIZE) {
+            if !(0.0..=MAX_SIZE).contains(&depth) {
                 return Err(SceneError::invalid(
                     origin,
-                    &format!("categories[{i}].tucks_under.{under}"),
+                    format!("categories[{i}].tucks_under.{under}"),
                     format!("must be a depth from 0 to {MAX_SIZE} m, got {depth}"),
                 ));
             }

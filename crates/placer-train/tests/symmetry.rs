@@ -134,7 +134,7 @@ fn context(scene: &Scene, query: [f64; 2]) -> ExecContext {
     ExecContext::new(
         scene,
         &CategoryTable::embedded(),
-        &placer_scene::Query::new("nightstand", query),
+        &Query::new("nightstand", query),
         RESOLUTION,
         ValidityConfig::default(),
     )
