@@ -368,6 +368,30 @@ mod tests {
     }
 
     #[test]
+    fn tucking_is_stated_or_inherited_and_checked() {
+        let table = |tucks: &str| {
+            format!(
+                r#"{{"format": "placer-categories/1", "categories": [
+                {{"name": "chair", "holds_humans": true, "mean_size": [0.5, 0.5]{tucks}}},
+                {{"name": "desk", "holds_humans": false, "mean_size": [1.2, 0.6]}}]}}"#
+            )
+        };
+        // States nothing: the embedded relation for the names it shares.
+        let inherited = parse_categories(&table(""), "c.json").unwrap();
+        let embedded = CategoryTable::embedded().tuck_depth("chair", "desk");
+        assert!(embedded.is_some());
+        assert_eq!(inherited.tuck_depth("chair", "desk"), embedded);
+        // States its own: exactly that, and nothing for the others.
+        let own = parse_categories(&table(r#", "tucks_under": {"desk": 0.1}"#), "c.json").unwrap();
+        assert_eq!(own.tuck_depth("chair", "desk"), Some(0.1));
+        assert_eq!(own.tuck_depth("desk", "chair"), None);
+        let e = parse_categories(&table(r#", "tucks_under": {"desk": -1}"#), "c.json")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("categories[0].tucks_under.desk"), "{e}");
+    }
+
+    #[test]
     fn errors_name_the_field() {
         let bad_type = ROOM.replace("[0.9, 0.9]", "[0.9, \"wide\"]");
         let e = parse_scene(&bad_type, "room.json").unwrap_err().to_string();
