@@ -21,7 +21,8 @@ pub struct Category {
     pub mean_size: [f64; 2],
     /// Categories an object of this one may stand partly under, each with
     /// how deep its front may reach under such an object, in metres (a chair
-    /// under a table). `None` is "not stated": see [`CategoryTable::new`].
+    /// under a table). `None` is "not stated": see
+    /// [`CategoryTable::with_tucks_from`].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tucks_under: Option<BTreeMap<String, f64>>,
 }

@@ -313,8 +313,14 @@ const EMBEDDED_CATEGORIES: &str = include_str!("../../../data/default/categories
 impl CategoryTable {
     /// world-v1's table plus the tucking relation, compiled into the binary.
     pub fn embedded() -> CategoryTable {
-        parse_table(EMBEDDED_CATEGORIES, "embedded categories.json")
-            .expect("the embedded category table is valid JSON checked by a test")
+        // Parsed once: every other table that states no tucking reads it.
+        static TABLE: std::sync::OnceLock<CategoryTable> = std::sync::OnceLock::new();
+        TABLE
+            .get_or_init(|| {
+                parse_table(EMBEDDED_CATEGORIES, "embedded categories.json")
+                    .expect("the embedded category table is valid JSON checked by a test")
+            })
+            .clone()
     }
 }
 
