@@ -79,16 +79,33 @@ pub struct ExtractArgs {
 pub struct SuggestArgs {
     #[command(flatten)]
     pub place: PlacementArgs,
-    /// Model folder (from `placer train` / `placer bootstrap`); default: the shipped model.
-    #[arg(long)]
-    pub model: Option<PathBuf>,
+    #[command(flatten)]
+    pub model: ModelArgs,
     /// Seeds the sampled example placements.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+}
+
+/// Which trained model predicts, and how (shared by `suggest` and `eval`).
+#[derive(Args, Clone)]
+pub struct ModelArgs {
+    /// Model folder (from `placer train` / `placer bootstrap`); default: the shipped model.
+    #[arg(long)]
+    pub model: Option<PathBuf>,
     /// Decode the scene in its own frame only, not in its eight turned and
     /// mirrored frames with a vote (models trained on symmetries vote).
     #[arg(long)]
     pub single_frame: bool,
+    /// The greedy program alone: no search with the model's classifier
+    /// (a model without one never searches).
+    #[arg(long)]
+    pub no_search: bool,
+    /// Generator samples the search draws besides the greedy program.
+    #[arg(long)]
+    pub search_samples: Option<usize>,
+    /// Mean classifier score a searched candidate needs, 0–1.
+    #[arg(long)]
+    pub search_threshold: Option<f32>,
 }
 
 /// Settings shared by `train` and `bootstrap`.
@@ -215,13 +232,9 @@ pub struct EvalArgs {
     /// The leaves of `--predictor naive`.
     #[arg(long, value_enum, default_value_t = GrammarArg::Paper)]
     pub grammar: GrammarArg,
-    /// Model folder for `--predictor model`; default: the shipped model.
-    #[arg(long)]
-    pub model: Option<PathBuf>,
-    /// Decode the scene in its own frame only, not in its eight turned and
-    /// mirrored frames with a vote (models trained on symmetries vote).
-    #[arg(long)]
-    pub single_frame: bool,
+    /// The model of `--predictor model`.
+    #[command(flatten)]
+    pub model: ModelArgs,
     /// Metric tolerance t, metres.
     #[arg(long, default_value_t = 0.10, allow_negative_numbers = true)]
     pub tolerance: f64,

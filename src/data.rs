@@ -8,12 +8,11 @@ use placer_data::{
     leave_one_out, read_scenes_jsonl,
 };
 use placer_scene::{refuse_inputs_as_outputs, write_atomically};
-use placer_train::predictor::ModelPredictor;
 
 use crate::args::{EvalArgs, ExtractArgs, FitArgs, PredictorArg};
 use crate::inputs::{
-    categories, category_table, dataset, eval_pairs, model, no_categories_flag, resolution,
-    validity_config,
+    categories, category_table, dataset, eval_pairs, model, no_categories_flag, predict_options,
+    resolution, validity_config,
 };
 
 pub fn extract(args: ExtractArgs) -> Result<()> {
@@ -99,7 +98,7 @@ pub fn eval(args: EvalArgs) -> Result<()> {
     let trained = match args.predictor {
         PredictorArg::Model => {
             no_categories_flag(&args.grid, "eval --predictor model")?;
-            Some(model(args.model.as_deref())?)
+            Some(model(args.model.model.as_deref())?)
         }
         _ => None,
     };
@@ -108,11 +107,7 @@ pub fn eval(args: EvalArgs) -> Result<()> {
         None => categories(&args.grid)?,
     };
     let predictor: Box<dyn Predictor + '_> = match (&trained, args.predictor) {
-        (Some(m), _) => {
-            let mut p = ModelPredictor::new(&m.generator, &m.vocab);
-            p.vote_over_frames &= !args.single_frame;
-            Box::new(p)
-        }
+        (Some(m), _) => Box::new(m.predictor(predict_options(&args.model)?)),
         (None, PredictorArg::Free) => Box::new(FreePredictor),
         (None, _) => Box::new(NaivePredictor(config, args.grammar.grammar())),
     };
@@ -178,6 +173,7 @@ pub fn fit(args: FitArgs) -> Result<()> {
             predictor: "fit".into(),
             tolerance: config.tolerance,
             rows: report.rows.clone(),
+            per_category: report.per_category.clone(),
             per_pair: Vec::new(),
         };
         print!(

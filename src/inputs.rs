@@ -9,9 +9,10 @@ use placer_data::{
 };
 use placer_dsl::{Program, ValidityConfig, parse_program};
 use placer_scene::{CategoryTable, Query, read_categories};
-use placer_train::model::{EmbeddedModel, TrainedModel};
+use placer_train::model::{EmbeddedModel, PredictOptions, TrainedModel};
+use placer_train::suggest_search::SuggestSearch;
 
-use crate::args::{BadLinesArg, DataArgs, GridArgs};
+use crate::args::{BadLinesArg, DataArgs, GridArgs, ModelArgs};
 
 include!(concat!(env!("OUT_DIR"), "/embedded_model.rs"));
 
@@ -116,6 +117,25 @@ pub fn eval_pairs(dir: Option<&Path>) -> Result<Vec<EvalPair>> {
     Ok(match dir {
         Some(d) => load_pairs(d)?,
         None => embedded_pairs()?,
+    })
+}
+
+/// How `--single-frame`, `--no-search` and the search flags ask the model
+/// to predict.
+pub fn predict_options(args: &ModelArgs) -> Result<PredictOptions> {
+    let mut search = SuggestSearch::default();
+    if let Some(n) = args.search_samples {
+        search.samples = n;
+    }
+    if let Some(t) = args.search_threshold {
+        if !(0.0..=1.0).contains(&t) {
+            bail!("--search-threshold: must be between 0 and 1, got {t}");
+        }
+        search.threshold = t;
+    }
+    Ok(PredictOptions {
+        vote_over_frames: !args.single_frame,
+        search: (!args.no_search).then_some(search),
     })
 }
 

@@ -5,14 +5,17 @@ use placer_dsl::ExecContext;
 use placer_scene::{Rng, read_scene};
 
 use crate::args::SuggestArgs;
-use crate::inputs::{model, no_categories_flag, query, resolution, validity_config};
+use crate::inputs::{
+    model, no_categories_flag, predict_options, query, resolution, validity_config,
+};
 use crate::outputs::{mask_json, print_summary, refuse_overwriting_inputs, write_outputs};
 
 pub fn suggest(args: SuggestArgs) -> Result<()> {
     let place = &args.place;
     no_categories_flag(&place.grid, "suggest")?;
     refuse_overwriting_inputs(place, None)?;
-    let model = model(args.model.as_deref())?;
+    let options = predict_options(&args.model)?;
+    let model = model(args.model.model.as_deref())?;
     let table = &model.vocab.table;
     let scene = read_scene(&place.scene)?;
     let q = query(table, &place.object, place.size.as_deref())?;
@@ -24,7 +27,7 @@ pub fn suggest(args: SuggestArgs) -> Result<()> {
         validity_config(&place.grid)?,
     )
     .with_context(|| place.scene.display().to_string())?;
-    let program = model.suggest(&scene, &q, &ctx, !args.single_frame)?;
+    let program = model.suggest(&scene, &q, &ctx, options)?;
     let mask = ctx.executor().run(&program);
     write_outputs(place, &scene, &ctx, &mask)?;
     if place.json {

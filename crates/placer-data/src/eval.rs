@@ -16,6 +16,7 @@ use crate::metric::{Scores, score};
 /// What a predictor sees: the partial scene, the query and the executor
 /// context on the pair's grid. `original` is there only for the
 /// single-placement reference predictor.
+#[derive(Clone, Copy)]
 pub struct PredictTask<'a> {
     pub scene: &'a Scene,
     pub query: &'a Query,
@@ -72,47 +73,79 @@ pub struct EvalRow {
     pub scores: Scores,
 }
 
+/// The mean scores of the pairs placing one category.
+#[derive(Clone, Debug, Serialize)]
+pub struct CategoryRow {
+    pub category: String,
+    pub pairs: usize,
+    #[serde(flatten)]
+    pub scores: Scores,
+}
+
+/// One pair's scores with what they are grouped by.
+pub struct PairScores {
+    pub id: String,
+    pub room_type: String,
+    /// The query's category.
+    pub category: String,
+    pub scores: Scores,
+}
+
+/// `(key, pairs, mean scores)` per key, sorted by key.
+fn mean_by<'a>(items: impl Iterator<Item = (&'a str, Scores)>) -> Vec<(String, usize, Scores)> {
+    let mut by: BTreeMap<&str, Vec<Scores>> = BTreeMap::new();
+    for (k, s) in items {
+        by.entry(k).or_default().push(s);
+    }
+    by.into_iter()
+        .map(|(k, s)| (k.to_string(), s.len(), Scores::mean(&s)))
+        .collect()
+}
+
 #[derive(Clone, Debug, Serialize)]
 pub struct EvalTable {
     pub predictor: String,
     pub tolerance: f64,
     pub rows: Vec<EvalRow>,
+    /// Per query category (sorted), besides the room types of `rows`.
+    pub per_category: Vec<CategoryRow>,
     /// Per pair, in input order: (id, scores).
     #[serde(skip)]
     pub per_pair: Vec<(String, Scores)>,
 }
 
 impl EvalTable {
-    /// The table of per-pair `(id, room type, scores)`: one row per room
-    /// type (sorted), then `all`.
-    pub fn from_scores(
-        predictor: &str,
-        tolerance: f64,
-        per_pair: Vec<(String, String, Scores)>,
-    ) -> EvalTable {
-        let mut by_type: BTreeMap<String, Vec<Scores>> = BTreeMap::new();
-        for (_, t, s) in &per_pair {
-            by_type.entry(t.clone()).or_default().push(*s);
-        }
-        let mut rows: Vec<EvalRow> = by_type
+    /// The table of per-pair scores: one row per room type (sorted), then
+    /// `all`; and one row per query category.
+    pub fn from_scores(predictor: &str, tolerance: f64, per_pair: Vec<PairScores>) -> EvalTable {
+        let mut rows: Vec<EvalRow> = mean_by(per_pair.iter().map(|p| (&*p.room_type, p.scores)))
             .into_iter()
-            .map(|(room_type, s)| EvalRow {
+            .map(|(room_type, pairs, scores)| EvalRow {
                 room_type,
-                pairs: s.len(),
-                scores: Scores::mean(&s),
+                pairs,
+                scores,
             })
             .collect();
-        let all: Vec<Scores> = per_pair.iter().map(|p| p.2).collect();
+        let all: Vec<Scores> = per_pair.iter().map(|p| p.scores).collect();
         rows.push(EvalRow {
             room_type: "all".into(),
             pairs: all.len(),
             scores: Scores::mean(&all),
         });
+        let per_category = mean_by(per_pair.iter().map(|p| (&*p.category, p.scores)))
+            .into_iter()
+            .map(|(category, pairs, scores)| CategoryRow {
+                category,
+                pairs,
+                scores,
+            })
+            .collect();
         EvalTable {
             predictor: predictor.to_string(),
             tolerance,
             rows,
-            per_pair: per_pair.into_iter().map(|(id, _, s)| (id, s)).collect(),
+            per_category,
+            per_pair: per_pair.into_iter().map(|p| (p.id, p.scores)).collect(),
         }
     }
 
@@ -120,25 +153,37 @@ impl EvalTable {
         self.rows.last().expect("the table ends with the 'all' row")
     }
 
+    /// The room-type table, then (when there is one) the category table.
     pub fn render(&self) -> String {
-        let mut s = format!(
-            "{:<12} {:>5} {:>9} {:>7} {:>7} {:>6} {:>11}\n",
-            "room type", "pairs", "precision", "recall", "F1", "hit", "oriented F1"
-        );
-        for r in &self.rows {
-            s += &format!(
-                "{:<12} {:>5} {:>9.3} {:>7.3} {:>7.3} {:>6.3} {:>11.3}\n",
-                r.room_type,
-                r.pairs,
-                r.scores.precision,
-                r.scores.recall,
-                r.scores.f1,
-                r.scores.hit,
-                r.scores.oriented_f1
-            );
+        let rows = self
+            .rows
+            .iter()
+            .map(|r| (&*r.room_type, r.pairs, &r.scores));
+        let mut s = render_rows("room type", rows);
+        if !self.per_category.is_empty() {
+            let rows = self
+                .per_category
+                .iter()
+                .map(|r| (&*r.category, r.pairs, &r.scores));
+            s += "\n";
+            s += &render_rows("category", rows);
         }
         s
     }
+}
+
+fn render_rows<'a>(key: &str, rows: impl Iterator<Item = (&'a str, usize, &'a Scores)>) -> String {
+    let mut s = format!(
+        "{:<18} {:>5} {:>9} {:>7} {:>7} {:>6} {:>11}\n",
+        key, "pairs", "precision", "recall", "F1", "hit", "oriented F1"
+    );
+    for (name, pairs, r) in rows {
+        s += &format!(
+            "{:<18} {:>5} {:>9.3} {:>7.3} {:>7.3} {:>6.3} {:>11.3}\n",
+            name, pairs, r.precision, r.recall, r.f1, r.hit, r.oriented_f1
+        );
+    }
+    s
 }
 
 pub fn evaluate(
@@ -172,13 +217,15 @@ pub fn evaluate(
         })
         .collect();
     let predicted = predictor.predict_batch(&tasks)?;
-    let per_pair: Vec<(String, String, Scores)> = pairs
+    let per_pair: Vec<PairScores> = pairs
         .par_iter()
         .zip(&contexts)
         .zip(&predicted)
-        .map(|((p, ctx), m)| {
-            let s = score(m, &p.truth, ctx.grid(), &p.pair.original, tolerance);
-            (p.pair.id.clone(), p.pair.scene.room_type.clone(), s)
+        .map(|((p, ctx), m)| PairScores {
+            id: p.pair.id.clone(),
+            room_type: p.pair.scene.room_type.clone(),
+            category: p.pair.query.category.clone(),
+            scores: score(m, &p.truth, ctx.grid(), &p.pair.original, tolerance),
         })
         .collect();
     Ok(EvalTable::from_scores(

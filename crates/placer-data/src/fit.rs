@@ -18,7 +18,7 @@ use serde::Serialize;
 
 use crate::dataset::EvalPair;
 use crate::error::DataError;
-use crate::eval::EvalTable;
+use crate::eval::{CategoryRow, EvalTable, PairScores};
 use crate::extract::ExtractConfig;
 use crate::metric::{F1Scorer, score};
 use placer_scene::CategoryTable;
@@ -67,6 +67,8 @@ pub struct FitReport {
     pub config: FitConfig,
     /// Per room type, then `all` (as `placer eval --json`).
     pub rows: Vec<crate::eval::EvalRow>,
+    /// Per query category.
+    pub per_category: Vec<CategoryRow>,
     pub seconds: f64,
     pub pairs: Vec<FitPair>,
 }
@@ -261,13 +263,20 @@ pub fn fit(
         config.tolerance,
         found
             .iter()
-            .map(|(f, s)| (f.pair.clone(), f.room_type.clone(), *s))
+            .zip(pairs)
+            .map(|((f, s), p)| PairScores {
+                id: f.pair.clone(),
+                room_type: f.room_type.clone(),
+                category: p.pair.query.category.clone(),
+                scores: *s,
+            })
             .collect(),
     );
     Ok(FitReport {
         grammar: grammar.name.clone(),
         config: *config,
         rows: table.rows,
+        per_category: table.per_category,
         seconds: start.elapsed().as_secs_f64(),
         pairs: found.into_iter().map(|(f, _)| f).collect(),
     })

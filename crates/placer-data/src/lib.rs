@@ -18,11 +18,11 @@ pub use dataset::{BadLines, Dataset, EvalPair, load_dataset, load_pairs, read_sc
 pub use embedded::{embedded_dataset, embedded_pairs};
 pub use error::DataError;
 pub use eval::{
-    EvalRow, EvalTable, FreePredictor, LooReport, NaivePredictor, PredictTask, Predictor, evaluate,
-    leave_one_out,
+    CategoryRow, EvalRow, EvalTable, FreePredictor, LooReport, NaivePredictor, PairScores,
+    PredictTask, Predictor, evaluate, leave_one_out,
 };
 pub use extract::{ExtractConfig, Extraction, has_major_collision, mask_hits, naive_program};
 pub use extract_all::{Extracted, extract_all, pair_contexts};
 pub use fit::{FitConfig, FitPair, FitReport, fit};
 pub use metric::{Scores, score};
-pub use pairs::{TrainingPair, training_pairs};
+pub use pairs::{MIN_HELD_OUT_SCENES, SceneSplit, TrainingPair, split_scenes, training_pairs};

@@ -16,6 +16,43 @@ pub struct TrainingPair {
     pub original: Placement,
 }
 
+/// Scenes held out of training for validation losses and early stopping:
+/// a seeded `fraction` of them, at least [`MIN_HELD_OUT_SCENES`] (and never
+/// more than half); none at `fraction` 0.
+pub struct SceneSplit {
+    pub train: Vec<Scene>,
+    pub held_out: Vec<Scene>,
+}
+
+pub const MIN_HELD_OUT_SCENES: usize = 40;
+
+/// Splits `scenes` (the dataset's train scenes) into [`SceneSplit`]s. The
+/// split depends on the seed and the scene count only, so a
+/// `--train-fraction` run holds out the same scenes as the full run.
+pub fn split_scenes(scenes: &[Scene], fraction: f64, seed: u64) -> SceneSplit {
+    let n = scenes.len();
+    let held = if fraction <= 0.0 {
+        0
+    } else {
+        ((n as f64 * fraction).round() as usize)
+            .max(MIN_HELD_OUT_SCENES)
+            .min(n / 2)
+    };
+    let mut order: Vec<usize> = (0..n).collect();
+    // Its own stream, so the split and the fraction's draw are independent.
+    Rng::new(seed ^ 0x5eed_5917).shuffle(&mut order);
+    let mut is_held = vec![false; n];
+    for &i in &order[..held] {
+        is_held[i] = true;
+    }
+    let (held_out, train): (Vec<_>, Vec<_>) =
+        scenes.iter().cloned().zip(is_held).partition(|(_, h)| *h);
+    SceneSplit {
+        train: train.into_iter().map(|(s, _)| s).collect(),
+        held_out: held_out.into_iter().map(|(s, _)| s).collect(),
+    }
+}
+
 /// Pairs of a seeded `fraction` of the scenes (all of them at 1.0).
 pub fn training_pairs(scenes: &[Scene], fraction: f64, seed: u64) -> Vec<TrainingPair> {
     let mut chosen: Vec<usize> = (0..scenes.len()).collect();
@@ -73,5 +110,23 @@ mod tests {
             .map(|p| p.id)
             .collect();
         assert_eq!(again, few.iter().map(|p| p.id.clone()).collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn held_out_scenes_are_disjoint_seeded_and_bounded() {
+        let d = embedded_dataset();
+        let split = split_scenes(&d.train, 0.05, 3);
+        assert_eq!(split.held_out.len(), MIN_HELD_OUT_SCENES);
+        assert_eq!(split.train.len() + split.held_out.len(), d.train.len());
+        let held: std::collections::HashSet<&str> =
+            split.held_out.iter().map(|s| s.id.as_str()).collect();
+        assert!(split.train.iter().all(|s| !held.contains(s.id.as_str())));
+        let again = split_scenes(&d.train, 0.05, 3);
+        assert!(again.held_out.iter().all(|s| held.contains(s.id.as_str())));
+        let other = split_scenes(&d.train, 0.05, 4);
+        assert!(other.held_out.iter().any(|s| !held.contains(s.id.as_str())));
+        assert_eq!(split_scenes(&d.train, 0.2, 3).held_out.len(), 80);
+        assert!(split_scenes(&d.train, 0.0, 3).held_out.is_empty());
+        assert_eq!(split_scenes(&d.train[..10], 0.05, 3).held_out.len(), 5);
     }
 }

@@ -91,6 +91,24 @@ fn load_checkpoint<T: Task>(
     Ok((model, config, device, trained_on_symmetries(train.as_ref())))
 }
 
+/// [`load_checkpoint`] from the bytes of `config.json` and `model.bpk` (a
+/// model embedded in a binary), on the default inference device; `origin`
+/// names the folder in errors.
+fn checkpoint_from_bytes<T: Task>(
+    config: &[u8],
+    weights: &[u8],
+    origin: &Path,
+) -> Result<(T::Model, T::Config, Device, bool)> {
+    let text = std::str::from_utf8(config).map_err(|e| ModelError::BadConfig {
+        path: origin.join(CONFIG_FILE),
+        message: e.to_string(),
+    })?;
+    let (config, train): (T::Config, _) = parse_config(text, &origin.join(CONFIG_FILE), T::KIND)?;
+    let device = backend::inference_device().without_autodiff();
+    let model = load_weights_bytes(weights, &origin.join(MODEL_FILE), T::init(&config, &device))?;
+    Ok((model, config, device, trained_on_symmetries(train.as_ref())))
+}
+
 /// Refuses a checkpoint whose leaf grammar this build would execute differently.
 fn check_grammar(config: &GeneratorConfig, path: &Path) -> Result<()> {
     config
@@ -159,24 +177,14 @@ impl Generator {
     /// Loads a checkpoint from the bytes of its `config.json` and `model.bpk` (a model
     /// embedded in a binary), onto the default inference device; `origin` names it in errors.
     pub fn from_bytes(config: &[u8], weights: &[u8], origin: &Path) -> Result<Self> {
-        let text = std::str::from_utf8(config).map_err(|e| ModelError::BadConfig {
-            path: origin.join(CONFIG_FILE),
-            message: e.to_string(),
-        })?;
-        let (config, train): (GeneratorConfig, _) =
-            parse_config(text, &origin.join(CONFIG_FILE), GENERATOR_KIND)?;
+        let (model, config, device, augmented) =
+            checkpoint_from_bytes::<GenTask>(config, weights, origin)?;
         check_grammar(&config, &origin.join(CONFIG_FILE))?;
-        let device = backend::inference_device().without_autodiff();
-        let model = load_weights_bytes(
-            weights,
-            &origin.join(MODEL_FILE),
-            GeneratorModel::new(&config, &device),
-        )?;
         Ok(Self {
             model,
             config,
             device,
-            augmented: trained_on_symmetries(train.as_ref()),
+            augmented,
         })
     }
     /// Writes `config.json` and `model.bpk` into `dir`.
@@ -242,6 +250,16 @@ impl Classifier {
     /// Loads a checkpoint directory onto `device`.
     pub fn load_on(dir: impl AsRef<Path>, device: &Device) -> Result<Self> {
         let (model, config, device, _) = load_checkpoint::<ClsTask>(dir.as_ref(), device)?;
+        Ok(Self {
+            model,
+            config,
+            device,
+        })
+    }
+    /// Loads a checkpoint from the bytes of its `config.json` and
+    /// `model.bpk` (see [`Generator::from_bytes`]).
+    pub fn from_bytes(config: &[u8], weights: &[u8], origin: &Path) -> Result<Self> {
+        let (model, config, device, _) = checkpoint_from_bytes::<ClsTask>(config, weights, origin)?;
         Ok(Self {
             model,
             config,

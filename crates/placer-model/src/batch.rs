@@ -5,7 +5,8 @@ use burn::prelude::*;
 
 use crate::error::{ModelError, Result};
 use crate::features::{
-    EDGE_WIDTH, NUM_EDGE_FEATURES, NUM_FEATURES, SceneInput, edge_features, token_features,
+    EDGE_WIDTH, Frame, NUM_EDGE_FEATURES, NUM_FEATURES, SceneInput, edge_features_in,
+    token_features,
 };
 use crate::nn::MASK_BIAS;
 
@@ -19,7 +20,7 @@ pub(crate) struct SceneBatch {
 }
 
 /// Pads `scenes` to the longest one.
-pub(crate) fn scene_batch(scenes: &[&SceneInput], device: &Device) -> SceneBatch {
+pub(crate) fn scene_batch(scenes: &[&SceneInput], frame: Frame, device: &Device) -> SceneBatch {
     let b = scenes.len();
     let t = scenes
         .iter()
@@ -32,7 +33,7 @@ pub(crate) fn scene_batch(scenes: &[&SceneInput], device: &Device) -> SceneBatch
     for (bi, s) in scenes.iter().enumerate() {
         for (ti, tok) in s.tokens.iter().enumerate() {
             cats[bi * t + ti] = tok.category as i64;
-            let row = token_features(tok, ti == s.query);
+            let row = token_features(tok, ti == s.query, frame);
             feats[(bi * t + ti) * NUM_FEATURES..][..NUM_FEATURES].copy_from_slice(&row);
         }
     }
@@ -62,8 +63,15 @@ pub(crate) fn object_padding(batch: &SceneBatch) -> Vec<bool> {
 }
 
 /// Augmented edge tensor `[B,n,n,EDGE_WIDTH]`: real features between the first `len` object
-/// positions of each scene, zeros elsewhere, and the constant-1 column everywhere.
-pub(crate) fn edge_tensor(scenes: &[&SceneInput], n: usize, device: &Device) -> Tensor<4> {
+/// positions of each scene, zeros elsewhere, and the constant-1 column everywhere. With
+/// `query_unplaced` each scene's query has no placement of its own (the generator's).
+pub(crate) fn edge_tensor(
+    scenes: &[&SceneInput],
+    n: usize,
+    frame: Frame,
+    query_unplaced: bool,
+    device: &Device,
+) -> Tensor<4> {
     let b = scenes.len();
     let mut data = vec![0f32; b * n * n * EDGE_WIDTH];
     for (bi, s) in scenes.iter().enumerate() {
@@ -72,8 +80,14 @@ pub(crate) fn edge_tensor(scenes: &[&SceneInput], n: usize, device: &Device) -> 
                 let base = ((bi * n + i) * n + j) * EDGE_WIDTH;
                 data[base + NUM_EDGE_FEATURES] = 1.0;
                 if i < s.tokens.len() && j < s.tokens.len() {
-                    data[base..base + NUM_EDGE_FEATURES]
-                        .copy_from_slice(&edge_features(&s.tokens[i], &s.tokens[j]));
+                    let unplaced = |k: usize| query_unplaced && k == s.query;
+                    data[base..base + NUM_EDGE_FEATURES].copy_from_slice(&edge_features_in(
+                        &s.tokens[i],
+                        &s.tokens[j],
+                        frame,
+                        unplaced(i),
+                        unplaced(j),
+                    ));
                 }
             }
         }

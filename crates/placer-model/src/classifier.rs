@@ -9,7 +9,7 @@ use burn::tensor::Distribution;
 
 use crate::batch::*;
 
-use crate::features::SceneInput;
+use crate::features::{Frame, SceneInput};
 use crate::nn::{EdgeForm, Encoder, Mlp, ObjectEncoder};
 
 /// Architecture of the classifier (saved as JSON beside the weights).
@@ -38,6 +38,10 @@ pub struct ClassifierConfig {
     /// Algebraic form of edge attention.
     #[config(default = "EdgeForm::Factored")]
     pub edge_form: EdgeForm,
+    /// How token geometry enters the encoder; absent in older checkpoints,
+    /// which used the room's frame.
+    #[config(default = "Frame::Room")]
+    pub frame: Frame,
 }
 
 /// The classifier's parameters.
@@ -82,7 +86,7 @@ impl ClassifierModel {
         for s in scenes {
             s.validate(c.num_categories)?;
         }
-        let batch = scene_batch(scenes, device);
+        let batch = scene_batch(scenes, c.frame, device);
         let (b, t, d) = (batch.b, batch.t, c.d_model);
         let pad = object_padding(&batch);
         let bias = key_bias(&pad, b, t, device);
@@ -92,7 +96,9 @@ impl ClassifierModel {
         let x = self.objects.forward(batch.categories, batch.features)
             + float_tensor(query_onehot, [b, t, 1], device)
                 * self.query_embedding.val().reshape([1, 1, d]);
-        let edges = c.edge_attention.then(|| edge_tensor(scenes, t, device));
+        let edges = c
+            .edge_attention
+            .then(|| edge_tensor(scenes, t, c.frame, false, device));
         let h = self.encoder.forward(x, Some(bias), edges, c.edge_form);
         let valid: Vec<f32> = pad.iter().map(|&p| (!p) as u8 as f32).collect();
         let counts: Vec<f32> = batch.lens.iter().map(|&n| n as f32).collect();

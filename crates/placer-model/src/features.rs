@@ -53,6 +53,40 @@ pub const NUM_EDGE_FEATURES: usize = 6;
 /// form exact, see `nn::Attention`).
 pub const EDGE_WIDTH: usize = NUM_EDGE_FEATURES + 1;
 
+/// How token geometry enters the encoders (a model's config records it).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub enum Frame {
+    /// Room-centred position and heading (checkpoints written before the
+    /// choice was recorded).
+    #[default]
+    Room,
+    /// Each token in its own frame: instead of position and heading, the
+    /// room centre's offset along the token's front and right axes (the
+    /// heading columns are 0). Edges are already relative; those touching
+    /// an unplaced query (the generator's, which waits at the centre facing
+    /// +x) keep only what does not depend on that made-up pose. A turned
+    /// room then looks the same to the model.
+    Relative,
+}
+
+impl<'de> Deserialize<'de> for Frame {
+    fn deserialize<D: serde::Deserializer<'de>>(
+        deserializer: D,
+    ) -> std::result::Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        enum Record {
+            Room,
+            Relative,
+        }
+        // A missing field reaches an `Option` as `None`: a checkpoint
+        // written before the frame was recorded used the room's.
+        Ok(match Option::<Record>::deserialize(deserializer)? {
+            Some(Record::Relative) => Frame::Relative,
+            Some(Record::Room) | None => Frame::Room,
+        })
+    }
+}
+
 /// One object of a scene, at token level.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ObjectToken {
@@ -217,17 +251,50 @@ impl SceneInput {
 }
 
 /// The f32 feature row of one token, in the column order of the `FEAT_*` constants.
-pub fn token_features(token: &ObjectToken, is_query: bool) -> [f32; NUM_FEATURES] {
+pub fn token_features(token: &ObjectToken, is_query: bool, frame: Frame) -> [f32; NUM_FEATURES] {
     let mut f = [0.0; NUM_FEATURES];
     f[FEAT_SIZE_W] = token.size[0];
     f[FEAT_SIZE_D] = token.size[1];
-    f[FEAT_POS_X] = token.position[0];
-    f[FEAT_POS_Y] = token.position[1];
-    f[FEAT_HEADING_SIN] = token.heading_rad.sin();
-    f[FEAT_HEADING_COS] = token.heading_rad.cos();
+    match frame {
+        Frame::Room => {
+            f[FEAT_POS_X] = token.position[0];
+            f[FEAT_POS_Y] = token.position[1];
+            f[FEAT_HEADING_SIN] = token.heading_rad.sin();
+            f[FEAT_HEADING_COS] = token.heading_rad.cos();
+        }
+        Frame::Relative => {
+            let (s, c) = token.heading_rad.sin_cos();
+            let [x, y] = token.position;
+            // The centre (origin) seen from the token, as edge_features sees j from i.
+            f[FEAT_POS_X] = -(x * c + y * s);
+            f[FEAT_POS_Y] = -(x * s - y * c);
+        }
+    }
     f[FEAT_HOLDS_HUMANS] = token.holds_humans as u8 as f32;
     f[FEAT_IS_QUERY] = is_query as u8 as f32;
     f
+}
+
+/// [`edge_features`] under `frame`, where `i_unplaced` / `j_unplaced` say
+/// that end is a query without a placement: in [`Frame::Relative`] its
+/// made-up heading is left out, and so is its made-up frame when it is `i`.
+pub fn edge_features_in(
+    i: &ObjectToken,
+    j: &ObjectToken,
+    frame: Frame,
+    i_unplaced: bool,
+    j_unplaced: bool,
+) -> [f32; NUM_EDGE_FEATURES] {
+    let mut e = edge_features(i, j);
+    if frame == Frame::Relative && (i_unplaced || j_unplaced) {
+        e[EDGE_REL_SIN] = 0.0;
+        e[EDGE_REL_COS] = 0.0;
+        if i_unplaced {
+            e[EDGE_FRONT] = 0.0;
+            e[EDGE_RIGHT] = 0.0;
+        }
+    }
+    e
 }
 
 /// Edge features of object `j` seen from object `i`'s frame (`EDGE_*` column order).
@@ -288,7 +355,11 @@ mod tests {
 
     #[test]
     fn token_features_land_in_their_columns() {
-        let f = token_features(&tok(0.5, -0.25, std::f32::consts::FRAC_PI_2), true);
+        let f = token_features(
+            &tok(0.5, -0.25, std::f32::consts::FRAC_PI_2),
+            true,
+            Frame::Room,
+        );
         assert_eq!(f[FEAT_SIZE_W], 2.0);
         assert_eq!(f[FEAT_SIZE_D], 1.0);
         assert_eq!(f[FEAT_POS_X], 0.5);
@@ -298,7 +369,7 @@ mod tests {
         assert_eq!(f[FEAT_HOLDS_HUMANS], 1.0);
         assert_eq!(f[FEAT_IS_QUERY], 1.0);
         assert_eq!(
-            token_features(&tok(0.0, 0.0, 0.0), false)[FEAT_IS_QUERY],
+            token_features(&tok(0.0, 0.0, 0.0), false, Frame::Room)[FEAT_IS_QUERY],
             0.0
         );
     }
@@ -346,6 +417,53 @@ mod tests {
         assert_eq!(Symmetry::from_index(0), Symmetry::IDENTITY);
         let distinct: std::collections::HashSet<_> = (0..8).map(Symmetry::from_index).collect();
         assert_eq!(distinct.len(), 8);
+    }
+
+    #[test]
+    fn relative_features_do_not_see_a_turn_and_mirrors_flip_sides() {
+        let scene = SceneInput {
+            tokens: vec![tok(1.0, 0.5, 0.3), tok(-0.4, 0.9, 2.0), tok(0.0, 0.0, 0.0)],
+            query: 2,
+            referenceable: vec![true, true, false],
+            holds_humans_ref: vec![true, true, false],
+        };
+        let features = |s: &SceneInput| -> Vec<f32> {
+            let n = s.tokens.len();
+            let mut out = Vec::new();
+            for (i, t) in s.tokens.iter().enumerate() {
+                out.extend(token_features(t, i == s.query, Frame::Relative));
+                for j in 0..n {
+                    out.extend(edge_features_in(
+                        t,
+                        &s.tokens[j],
+                        Frame::Relative,
+                        i == s.query,
+                        j == s.query,
+                    ));
+                }
+            }
+            out
+        };
+        let base = features(&scene);
+        for i in 0..8 {
+            let sym = Symmetry::from_index(i);
+            let turned = features(&scene.transformed(sym, false));
+            for (a, b) in base.iter().zip(&turned) {
+                // A mirror flips the sign of the right-axis and sine columns.
+                assert!((a.abs() - b.abs()).abs() < 1e-5, "{sym:?}: {a} vs {b}");
+                if !sym.mirror {
+                    assert!((a - b).abs() < 1e-5, "{sym:?}: {a} vs {b}");
+                }
+            }
+        }
+        // The room frame does see the turn.
+        let room = token_features(&scene.tokens[0], false, Frame::Room);
+        let turned = token_features(
+            &Symmetry::from_index(1).apply_token(&scene.tokens[0]),
+            false,
+            Frame::Room,
+        );
+        assert_ne!(room, turned);
     }
 
     #[test]

@@ -35,7 +35,7 @@ pub use api::{
 pub use checkpoint::{CONFIG_FILE, FORMAT_VERSION, MODEL_FILE, OPTIMIZER_FILE, PROGRESS_FILE};
 pub use classifier::ClassifierConfig;
 pub use error::{ModelError, Result};
-pub use features::{ObjectToken, SceneInput, Symmetry};
+pub use features::{Frame, ObjectToken, SceneInput, Symmetry};
 pub use generator::{DecodeMode, GeneratorConfig};
 pub use nn::EdgeForm;
 pub use program::{GeneratedProgram, LeafGrammar, LeafTarget, ProgramTarget, StructToken};

@@ -430,13 +430,14 @@ fn a_checkpoint_in_a_grammar_this_build_does_not_execute_is_refused() {
     let path = dir.join(CONFIG_FILE);
     let mut config: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
-    // A checkpoint written before grammars were recorded reads as the paper's.
+    // A checkpoint written before grammars (and frames) were recorded reads
+    // as the paper's grammar in the room's frame.
     config["model"].as_object_mut().unwrap().remove("grammar");
+    config["model"].as_object_mut().unwrap().remove("frame");
     std::fs::write(&path, config.to_string()).unwrap();
-    assert_eq!(
-        Generator::load(&dir).unwrap().config().grammar,
-        LeafGrammar::paper()
-    );
+    let old = Generator::load(&dir).unwrap();
+    assert_eq!(old.config().grammar, LeafGrammar::paper());
+    assert_eq!(old.config().frame, placer_model::Frame::Room);
     let mut v2 = serde_json::to_value(LeafGrammar::paper()).unwrap();
     v2["kinds"][0]["name"] = "hover".into();
     config["model"]["grammar"] = v2;

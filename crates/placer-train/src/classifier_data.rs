@@ -4,6 +4,7 @@
 //! orientation (so the classifier learns arrangement, not collision, which
 //! the executor's validity pass already removes).
 
+use placer_data::naive_program;
 use placer_dsl::{ExecContext, ValidityConfig};
 use placer_model::SceneInput;
 use placer_scene::Rng;
@@ -18,6 +19,13 @@ pub struct ClassifierDataConfig {
     pub samples_per_scene: usize,
     /// A negative lies at least this far from the original, or faces another way.
     pub min_offset: f64,
+    /// Fraction of negatives drawn from a relaxation of the original's
+    /// naive program (one constraint deleted) instead of from every valid
+    /// cell: the spots search proposes, which look plausible (against the
+    /// same wall, facing the same way) but are not where the object stood.
+    /// Absent in older configs: none.
+    #[serde(default)]
+    pub hard_negatives: f64,
 }
 
 impl Default for ClassifierDataConfig {
@@ -25,6 +33,7 @@ impl Default for ClassifierDataConfig {
         ClassifierDataConfig {
             samples_per_scene: 4,
             min_offset: 0.3,
+            hard_negatives: 0.0,
         }
     }
 }
@@ -79,22 +88,30 @@ pub fn classifier_samples(
                 else {
                     continue;
                 };
-                let k0 = original.orientation();
-                let far: Vec<(usize, usize, usize)> = ctx
-                    .validity()
-                    .cells()
-                    .filter(|&(k, i, j)| {
-                        let (dx, dy) = (
-                            ctx.grid().x(j) - o.position[0],
-                            ctx.grid().y(i) - o.position[1],
-                        );
-                        k != k0 || (dx * dx + dy * dy).sqrt() >= config.min_offset
+                let far = |m: &placer_dsl::Mask| -> Vec<(usize, usize, usize)> {
+                    m.cells()
+                        .filter(|&(k, i, j)| {
+                            let (dx, dy) = (
+                                ctx.grid().x(j) - o.position[0],
+                                ctx.grid().y(i) - o.position[1],
+                            );
+                            k != original.orientation()
+                                || (dx * dx + dy * dy).sqrt() >= config.min_offset
+                        })
+                        .collect()
+                };
+                let hard = (config.hard_negatives > 0.0 && rng.next_f64() < config.hard_negatives)
+                    .then(|| {
+                        relaxed_naive_mask(&ctx, &partial, original, vocab, validity, &mut rng)
                     })
-                    .collect();
-                if far.is_empty() {
+                    .flatten()
+                    .map(|m| far(&m))
+                    .filter(|c| !c.is_empty());
+                let cells = hard.unwrap_or_else(|| far(ctx.validity()));
+                if cells.is_empty() {
                     continue;
                 }
-                let (k, i, j) = far[rng.below(far.len())];
+                let (k, i, j) = cells[rng.below(cells.len())];
                 out.push((
                     scene_input(&partial, vocab, &query, Some(cell_placement(&ctx, k, i, j))),
                     false,
@@ -103,6 +120,29 @@ pub fn classifier_samples(
             out.into_iter()
         })
         .collect()
+}
+
+/// The mask of the original's naive program with one random constraint
+/// deleted (`None` when it has fewer than two).
+fn relaxed_naive_mask(
+    ctx: &ExecContext,
+    partial: &Scene,
+    original: Placement,
+    vocab: &Vocabulary,
+    validity: ValidityConfig,
+    rng: &mut Rng,
+) -> Option<placer_dsl::Mask> {
+    let config = placer_data::ExtractConfig {
+        resolution: ctx.grid().resolution,
+        validity,
+        ..placer_data::ExtractConfig::default()
+    };
+    let program = naive_program(ctx, partial, original, &config, &vocab.grammar)?.program;
+    if program.num_leaves() < 2 {
+        return None;
+    }
+    let relaxed = program.without_leaf(rng.below(program.num_leaves()))?;
+    Some(ctx.executor().run(&relaxed))
 }
 
 /// Area under the ROC curve of scores for labels (ties count half).

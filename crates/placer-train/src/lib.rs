@@ -1,7 +1,8 @@
 //! Self-training of placement programs (the paper's §6, a PLAD instance):
 //! the bridge from scenes and programs to model tokens, the classifier's
 //! training data, candidate search and combination, the bootstrap loop with
-//! its checkpoints, and the model folder it writes.
+//! its checkpoints, the model folder it writes, and the same search run
+//! at suggestion time.
 
 pub mod bootstrap;
 pub mod classifier_data;
@@ -10,6 +11,7 @@ pub mod layout;
 pub mod model;
 pub mod predictor;
 pub mod search;
+pub mod suggest_search;
 
 use std::path::Path;
 

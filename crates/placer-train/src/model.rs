@@ -1,18 +1,20 @@
-//! A trained model ready to predict: the generator and the category table
-//! it was trained with, from a model folder or from the bytes a binary
+//! A trained model ready to predict: the generator, the classifier that
+//! judges its candidates at suggestion time, and the category table they
+//! were trained with, from a model folder or from the bytes a binary
 //! embeds (loaded in memory, never unpacked to disk).
 
 use std::path::Path;
 
-use placer_data::PredictTask;
-use placer_dsl::{ExecContext, Program};
-use placer_model::Generator;
+use placer_data::{DataError, PredictTask, Predictor};
+use placer_dsl::{ExecContext, Mask, Program};
+use placer_model::{Classifier, Generator};
 use placer_scene::{Placement, Query, Scene};
 
 use crate::TrainError;
 use crate::encode::Vocabulary;
 use crate::layout::{ModelDir, embedded_categories};
 use crate::predictor::ModelPredictor;
+use crate::suggest_search::{SearchPredictor, SuggestSearch};
 
 /// The files of a model folder's `generator/config.json`,
 /// `generator/model.bpk` and `categories.json`, as a binary embeds them.
@@ -20,11 +22,61 @@ pub struct EmbeddedModel {
     pub config: &'static [u8],
     pub weights: &'static [u8],
     pub categories: &'static str,
+    /// `classifier/config.json` and `classifier/model.bpk`, when shipped.
+    pub classifier: Option<(&'static [u8], &'static [u8])>,
 }
 
 pub struct TrainedModel {
     pub generator: Generator,
+    /// Absent in a folder without `classifier/`: then no search.
+    pub classifier: Option<Classifier>,
     pub vocab: Vocabulary,
+}
+
+/// How a trained model predicts.
+#[derive(Clone, Copy, Debug)]
+pub struct PredictOptions {
+    /// Vote over the eight frames (only a model trained on them does).
+    pub vote_over_frames: bool,
+    /// Search with the classifier ([`crate::suggest_search`]); `None`, or a
+    /// model without a classifier: the greedy program alone.
+    pub search: Option<SuggestSearch>,
+}
+
+/// The greedy predictor, or it refined by search.
+pub enum TrainedPredictor<'a> {
+    Greedy(ModelPredictor<'a>),
+    Search(SearchPredictor<'a>),
+}
+
+impl TrainedPredictor<'_> {
+    /// One program per task (`None` where nothing executable came out).
+    pub fn programs(&self, tasks: &[PredictTask]) -> Result<Vec<Option<Program>>, DataError> {
+        match self {
+            TrainedPredictor::Greedy(p) => p.greedy_programs(tasks),
+            TrainedPredictor::Search(p) => p.programs(tasks),
+        }
+    }
+}
+
+impl Predictor for TrainedPredictor<'_> {
+    fn name(&self) -> &str {
+        match self {
+            TrainedPredictor::Greedy(p) => p.name(),
+            TrainedPredictor::Search(p) => p.name(),
+        }
+    }
+
+    fn predict(&self, task: &PredictTask) -> Result<Mask, DataError> {
+        Ok(self.predict_batch(std::slice::from_ref(task))?.remove(0))
+    }
+
+    fn predict_batch(&self, tasks: &[PredictTask]) -> Result<Vec<Mask>, DataError> {
+        match self {
+            TrainedPredictor::Greedy(p) => p.predict_batch(tasks),
+            TrainedPredictor::Search(p) => p.predict_batch(tasks),
+        }
+    }
 }
 
 impl TrainedModel {
@@ -39,9 +91,15 @@ impl TrainedModel {
         }
         let table = dir.read_categories().map_err(origin)?;
         let generator = Generator::load(dir.generator()).map_err(|e| origin(e.into()))?;
+        let classifier = if dir.classifier().is_dir() {
+            Some(Classifier::load(dir.classifier()).map_err(|e| origin(e.into()))?)
+        } else {
+            None
+        };
         let grammar = generator.config().grammar.clone();
         Ok(TrainedModel {
             generator,
+            classifier,
             vocab: Vocabulary::with_grammar(table, grammar),
         })
     }
@@ -49,9 +107,18 @@ impl TrainedModel {
     pub fn from_embedded(model: &EmbeddedModel) -> Result<TrainedModel, TrainError> {
         let origin = Path::new("<shipped model>/generator");
         let generator = Generator::from_bytes(model.config, model.weights, origin)?;
+        let classifier = match model.classifier {
+            Some((config, weights)) => Some(Classifier::from_bytes(
+                config,
+                weights,
+                Path::new("<shipped model>/classifier"),
+            )?),
+            None => None,
+        };
         let grammar = generator.config().grammar.clone();
         Ok(TrainedModel {
             generator,
+            classifier,
             vocab: Vocabulary::with_grammar(embedded_categories(model.categories)?, grammar),
         })
     }
@@ -80,18 +147,30 @@ impl TrainedModel {
         }
     }
 
-    /// The greedy program for placing `query` in `scene` (`ctx` is its
-    /// executor context); with `vote_over_frames` false the scene is read
-    /// in its own frame only, even by a model trained on symmetries.
+    /// The predictor `options` ask for: search only where the model has a
+    /// classifier.
+    pub fn predictor(&self, options: PredictOptions) -> TrainedPredictor<'_> {
+        let mut greedy = ModelPredictor::new(&self.generator, &self.vocab);
+        greedy.vote_over_frames &= options.vote_over_frames;
+        match (options.search, &self.classifier) {
+            (Some(search), Some(classifier)) => TrainedPredictor::Search(SearchPredictor {
+                model: greedy,
+                classifier,
+                search,
+            }),
+            _ => TrainedPredictor::Greedy(greedy),
+        }
+    }
+
+    /// The program for placing `query` in `scene` (`ctx` is its executor
+    /// context).
     pub fn suggest(
         &self,
         scene: &Scene,
         query: &Query,
         ctx: &ExecContext,
-        vote_over_frames: bool,
+        options: PredictOptions,
     ) -> Result<Program, TrainError> {
-        let mut predictor = ModelPredictor::new(&self.generator, &self.vocab);
-        predictor.vote_over_frames &= vote_over_frames;
         let task = PredictTask {
             scene,
             query,
@@ -103,8 +182,8 @@ impl TrainedModel {
                 heading: 0.0,
             },
         };
-        predictor
-            .greedy_programs(std::slice::from_ref(&task))?
+        self.predictor(options)
+            .programs(std::slice::from_ref(&task))?
             .remove(0)
             .ok_or_else(|| {
                 TrainError::Config("the model produced no executable program for this scene".into())

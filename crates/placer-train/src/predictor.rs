@@ -121,14 +121,18 @@ impl Predictor for ModelPredictor<'_> {
     }
 
     fn predict_batch(&self, tasks: &[PredictTask]) -> Result<Vec<Mask>, DataError> {
-        let programs = self.greedy_programs(tasks)?;
-        Ok(tasks
-            .iter()
-            .zip(programs)
-            .map(|(t, p)| match p {
-                Some(p) => t.ctx.executor().run(&p),
-                None => Mask::empty(t.ctx.grid().width, t.ctx.grid().height),
-            })
-            .collect())
+        Ok(run_programs(tasks, self.greedy_programs(tasks)?))
     }
+}
+
+/// Each task's program executed on its grid (an empty mask for `None`).
+pub(crate) fn run_programs(tasks: &[PredictTask], programs: Vec<Option<Program>>) -> Vec<Mask> {
+    tasks
+        .iter()
+        .zip(programs)
+        .map(|(t, p)| match p {
+            Some(p) => t.ctx.executor().run(&p),
+            None => Mask::empty(t.ctx.grid().width, t.ctx.grid().height),
+        })
+        .collect()
 }

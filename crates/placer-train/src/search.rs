@@ -8,8 +8,11 @@ use std::collections::HashSet;
 
 use placer_data::mask_hits;
 use placer_dsl::{ExecContext, Executor, Mask, Program};
+use placer_model::{Classifier, SceneInput};
 use placer_scene::{Placement, Rng};
 use serde::{Deserialize, Serialize};
+
+use crate::TrainError;
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SearchConfig {
@@ -239,6 +242,33 @@ impl AcceptRule {
     pub fn accepts(&self, candidate: &Candidate, mean_score: f32) -> bool {
         candidate.carried || mean_score >= self.threshold
     }
+}
+
+/// The classifier's mean real-probability over each group of placements
+/// (1 for an empty group: a carried mode is not judged), batched over all
+/// groups.
+pub fn mean_scores(
+    classifier: &Classifier,
+    groups: &[Vec<SceneInput>],
+) -> Result<Vec<f32>, TrainError> {
+    let flat: Vec<SceneInput> = groups.iter().flatten().cloned().collect();
+    let mut probs = Vec::with_capacity(flat.len());
+    for chunk in flat.chunks(512) {
+        probs.extend(classifier.score(chunk)?);
+    }
+    let mut at = 0;
+    Ok(groups
+        .iter()
+        .map(|g| {
+            let n = g.len();
+            at += n;
+            if n == 0 {
+                1.0
+            } else {
+                probs[at - n..at].iter().sum::<f32>() / n as f32
+            }
+        })
+        .collect())
 }
 
 /// `n` cells drawn uniformly from the mask (with replacement).

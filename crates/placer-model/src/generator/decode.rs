@@ -49,7 +49,7 @@ impl GeneratorModel {
             rng: Rng::new(seed),
         };
         let refs: Vec<&SceneInput> = scenes.iter().collect();
-        let e = self.encode_objects(&refs, device);
+        let e = self.encode_objects(c, &refs, device);
         let mut log_probs = vec![0f32; scenes.len()];
         let structures =
             self.decode_structures(c, &refs, &e, &mut picker, &mut log_probs, device)?;

@@ -26,7 +26,7 @@ impl GeneratorModel {
         let b = items.len();
         let d = c.d_model;
         let tg = targets(&programs, &c.grammar);
-        let e = self.encode_objects(&scenes, device);
+        let e = self.encode_objects(c, &scenes, device);
         // Pair 1.
         let memory1 = self.pair1_memory(c, &scenes, &e, device);
         let s1 = tg.s + 1;

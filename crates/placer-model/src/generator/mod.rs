@@ -18,7 +18,7 @@ use burn::nn::{Embedding, EmbeddingConfig, Linear, LinearConfig};
 use burn::prelude::*;
 
 use crate::batch::*;
-use crate::features::SceneInput;
+use crate::features::{Frame, SceneInput};
 use crate::nn::{Decoder, EdgeForm, Encoder, MASK_BIAS, Mlp, ObjectEncoder};
 use crate::program::*;
 
@@ -60,6 +60,10 @@ pub struct GeneratorConfig {
     /// checkpoints written before it was recorded, which used the paper's.
     #[config(default = "LeafGrammar::paper()")]
     pub grammar: LeafGrammar,
+    /// How token geometry enters the encoders; absent in older
+    /// checkpoints, which used the room's frame.
+    #[config(default = "Frame::Room")]
+    pub frame: Frame,
 }
 
 /// How to pick tokens while decoding.
@@ -158,8 +162,13 @@ impl GeneratorModel {
         }
     }
 
-    fn encode_objects(&self, scenes: &[&SceneInput], device: &Device) -> Encoded {
-        let batch = scene_batch(scenes, device);
+    fn encode_objects(
+        &self,
+        c: &GeneratorConfig,
+        scenes: &[&SceneInput],
+        device: &Device,
+    ) -> Encoded {
+        let batch = scene_batch(scenes, c.frame, device);
         let obj_pad = object_padding(&batch);
         let obj_bias = key_bias(&obj_pad, batch.b, batch.t, device);
         let t = batch.t;
@@ -178,7 +187,9 @@ impl GeneratorModel {
         e: &Encoded,
         device: &Device,
     ) -> crate::nn::Memory {
-        let edges = c.edge_attention.then(|| edge_tensor(scenes, e.t, device));
+        let edges = c
+            .edge_attention
+            .then(|| edge_tensor(scenes, e.t, c.frame, true, device));
         let mem1 = self
             .enc1
             .forward(e.x0.clone(), Some(e.obj_bias.clone()), edges, c.edge_form);
@@ -214,7 +225,9 @@ impl GeneratorModel {
             hidden.extend_from_slice(&struct_pad[bi * s..(bi + 1) * s]);
         }
         let bias = key_bias(&hidden, b, n, device);
-        let edges = c.edge_attention.then(|| edge_tensor(scenes, n, device));
+        let edges = c
+            .edge_attention
+            .then(|| edge_tensor(scenes, n, c.frame, true, device));
         let mem2 = self.enc2.forward(
             Tensor::cat(vec![e.x0.clone(), xs], 1),
             Some(bias.clone()),

@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use placer_data::{Dataset, ExtractConfig, training_pairs};
+use placer_data::{Dataset, ExtractConfig, split_scenes, training_pairs};
 use placer_model::{ClassifierConfig, GeneratorConfig, TrainConfig};
 use serde::{Deserialize, Serialize};
 
@@ -22,11 +22,19 @@ pub struct BootstrapConfig {
     /// Epochs of iteration 0 (from scratch), at most.
     pub generator_epochs: usize,
     /// Iteration 0 stops after this many epochs without a lower loss on
-    /// the val scenes' naive programs and keeps its best epoch (0: never).
+    /// the held-out scenes' naive programs and keeps its best epoch (0:
+    /// never).
     /// Small runs need many epochs for enough optimiser steps, and then
     /// overfit.
     #[serde(default)]
     pub generator_patience: usize,
+    /// Fraction of the train scenes held out of training, for the
+    /// generator's validation loss (early stopping) and the classifier's
+    /// held-out figures ([`placer_data::split_scenes`]). Older configs have
+    /// none (0) and validated on the dataset's val scenes, which now hold
+    /// every dev and val pair.
+    #[serde(default)]
+    pub holdout_fraction: f64,
     /// Epochs of fine-tuning per later iteration.
     pub finetune_epochs: usize,
     pub generator_batch: usize,
@@ -99,6 +107,7 @@ impl BootstrapConfig {
             generator: GeneratorConfig::new(num_categories),
             generator_epochs: 8,
             generator_patience: 3,
+            holdout_fraction: HOLDOUT_FRACTION,
             finetune_epochs: 2,
             generator_batch: 64,
             learning_rate: 1e-3,
@@ -114,13 +123,16 @@ impl BootstrapConfig {
     }
 }
 
+/// Fraction of the train scenes a new run holds out for validation.
+pub const HOLDOUT_FRACTION: f64 = 0.05;
+
 /// Optimiser steps the generator gets at least in iteration 0 and in each
 /// fine-tune, and the fewest epochs. A small run (the 5 % data-sparsity
 /// run: 874 pairs, 14 steps an epoch) needs many epochs to see as many
-/// steps as the embedded sample (2,268 pairs) in 8 + 2 epochs; a large one
+/// steps as the embedded sample (about 2,000 pairs) in 9 + 2 epochs; a large one
 /// (full world-v1, 273 steps an epoch) already has them in 5 + 1, and
 /// fewer epochs keep its eight iterations short.
-pub const MIN_STEPS: (usize, usize) = (288, 72);
+pub const MIN_STEPS: (usize, usize) = (288, 64);
 pub const MIN_EPOCHS: (usize, usize) = (5, 1);
 /// Pairs searched per iteration: this fraction of them, but at least
 /// [`MIN_SEARCHED_PAIRS`] (all of a smaller run).
@@ -177,7 +189,8 @@ impl BootstrapConfig {
             }
             None => {
                 let vocab = Vocabulary::new(dataset.categories.clone());
-                let pairs = training_pairs(&dataset.train, train_fraction, seed);
+                let split = split_scenes(&dataset.train, HOLDOUT_FRACTION, seed);
+                let pairs = training_pairs(&split.train, train_fraction, seed);
                 let scenes: std::collections::BTreeSet<usize> =
                     pairs.iter().map(|p| p.scene).collect();
                 BootstrapConfig::new(vocab.num_categories(), seed, train_fraction)

@@ -16,7 +16,9 @@ use crate::TrainError;
 use crate::classifier_data::cell_placement;
 use crate::encode::scene_input;
 use crate::predictor::ModelPredictor;
-use crate::search::{Candidate, SearchCounts, carried_modes, combine, propose, split_candidates};
+use crate::search::{
+    Candidate, SearchCounts, carried_modes, combine, mean_scores, propose, split_candidates,
+};
 
 /// A searched pair's candidates (carried modes of its current program
 /// included) and how many programs were proposed for it.
@@ -203,29 +205,12 @@ fn score_candidates(
                 .collect()
         })
         .collect();
-    let flat: Vec<SceneInput> = inputs.iter().flatten().flatten().cloned().collect();
-    let mut probs = Vec::with_capacity(flat.len());
-    for chunk in flat.chunks(512) {
-        probs.extend(classifier.score(chunk)?);
-    }
-    let mut at = 0;
-    Ok(inputs
-        .iter()
-        .map(|candidates| {
-            candidates
-                .iter()
-                .map(|samples| {
-                    let n = samples.len();
-                    let mean = if n == 0 {
-                        1.0
-                    } else {
-                        probs[at..at + n].iter().sum::<f32>() / n as f32
-                    };
-                    at += n;
-                    mean
-                })
-                .collect()
-        })
+    let per_pair_counts: Vec<usize> = inputs.iter().map(Vec::len).collect();
+    let groups: Vec<Vec<SceneInput>> = inputs.into_iter().flatten().collect();
+    let mut means = mean_scores(classifier, &groups)?.into_iter();
+    Ok(per_pair_counts
+        .into_iter()
+        .map(|n| means.by_ref().take(n).collect())
         .collect())
 }
 

@@ -24,8 +24,8 @@ pub use report::{
 use std::path::Path;
 
 use placer_data::{
-    Dataset, EvalPair, ExtractConfig, LooReport, PredictTask, Scores, TrainingPair, evaluate,
-    leave_one_out, pair_contexts, training_pairs,
+    Dataset, EvalPair, ExtractConfig, LooReport, PredictTask, SceneSplit, Scores, TrainingPair,
+    evaluate, leave_one_out, pair_contexts, split_scenes, training_pairs,
 };
 use placer_dsl::{ExecContext, Program, parse_program};
 use placer_model::{Classifier, Generator, ProgramTarget, SceneInput};
@@ -63,6 +63,8 @@ struct Run<'a> {
     config: &'a BootstrapConfig,
     dataset: &'a Dataset,
     vocab: Vocabulary,
+    /// The train scenes the run learns from, and those it validates on.
+    split: SceneSplit,
     pairs: Vec<TrainingPair>,
     /// Each pair's executor context; `None` for pairs of scenes with a
     /// major collision (or a grid too large), which are never searched.
@@ -83,9 +85,10 @@ pub fn bootstrap(
     std::fs::create_dir_all(out).map_err(placer_scene::io_at(out))?;
     let run = Run::new(config, dataset, ModelDir::new(out))?;
     progress(&format!(
-        "{} training pairs from {} scenes",
+        "{} training pairs from {} scenes ({} held out for validation)",
         run.pairs.len(),
-        dataset.train.len()
+        run.split.train.len(),
+        run.split.held_out.len()
     ));
     let dir = &run.dir;
     let mut state = if resume && dir.state().exists() {
@@ -164,11 +167,12 @@ impl<'a> Run<'a> {
             )));
         }
         let extract: ExtractConfig = config.extract.into();
-        let pairs = training_pairs(&dataset.train, config.train_fraction, config.seed);
+        let split = split_scenes(&dataset.train, config.holdout_fraction, config.seed);
+        let pairs = training_pairs(&split.train, config.train_fraction, config.seed);
         // A pair whose grid cannot be built is never searched, like one of
         // a scene with a major collision.
         let contexts: Vec<Option<ExecContext>> =
-            pair_contexts(&dataset.train, &pairs, &dataset.categories, &extract)
+            pair_contexts(&split.train, &pairs, &dataset.categories, &extract)
                 .into_iter()
                 .map(|c| c.and_then(Result::ok))
                 .collect();
@@ -176,6 +180,7 @@ impl<'a> Run<'a> {
             config,
             dataset,
             vocab,
+            split,
             pairs,
             contexts,
             dir,
@@ -217,6 +222,19 @@ impl<'a> Run<'a> {
         state.records.push(record);
         write_json_atomic(&self.dir.state(), state)?;
         report::write_metrics(&self.dir, &state.records)
+    }
+
+    /// The scenes validation losses are measured on: the held-out train
+    /// scenes; for an older config without them, the dataset's val scenes
+    /// (or its train scenes when it has none).
+    fn validation_scenes(&self) -> &[placer_scene::Scene] {
+        if !self.split.held_out.is_empty() {
+            &self.split.held_out
+        } else if !self.dataset.val.is_empty() {
+            &self.dataset.val
+        } else {
+            &self.split.train
+        }
     }
 
     /// Pair `i`'s context (only pairs with one are ever chosen).

@@ -1,6 +1,7 @@
 //! Iteration 0: naive programs for every pair, the classifier (trained
-//! once, on the run's train scenes, judged on val scenes) and the generator
-//! trained from scratch on the naive programs, with early stopping.
+//! once, on the run's train scenes, judged on the held-out ones) and the
+//! generator trained from scratch on the naive programs, with early
+//! stopping on the held-out scenes.
 
 use std::time::Instant;
 
@@ -116,7 +117,7 @@ fn train_the_classifier(run: &Run, progress: Progress) -> Result<(f64, f64), Tra
     let used: std::collections::BTreeSet<usize> = run.pairs.iter().map(|p| p.scene).collect();
     let scenes: Vec<placer_scene::Scene> = used
         .into_iter()
-        .map(|i| run.dataset.train[i].clone())
+        .map(|i| run.split.train[i].clone())
         .collect();
     let train = classifier_samples(
         &scenes,
@@ -126,11 +127,7 @@ fn train_the_classifier(run: &Run, progress: Progress) -> Result<(f64, f64), Tra
         &config.classifier_data,
         config.seed,
     );
-    let val_scenes = if run.dataset.val.is_empty() {
-        &run.dataset.train[..]
-    } else {
-        &run.dataset.val[..]
-    };
+    let val_scenes = run.validation_scenes();
     // The held-out set stays the same size whatever the run draws for
     // training, so its figures compare across runs.
     let held_out = ClassifierDataConfig {
@@ -176,11 +173,11 @@ fn train_the_classifier(run: &Run, progress: Progress) -> Result<(f64, f64), Tra
     Ok((accuracy, auc))
 }
 
-/// Naive programs of (up to 512) val-scene pairs, for the generator's
-/// per-epoch validation figure.
+/// Naive programs of (up to 512) pairs of the validation scenes, for the
+/// generator's per-epoch validation figure.
 fn generator_val_data(run: &Run) -> Vec<(SceneInput, ProgramTarget)> {
     let extract: ExtractConfig = run.config.extract.into();
-    let pairs = training_pairs(&run.dataset.val, 1.0, 0);
+    let pairs = training_pairs(run.validation_scenes(), 1.0, 0);
     pairs
         .par_iter()
         .take(512)
