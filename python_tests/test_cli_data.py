@@ -168,3 +168,47 @@ def test_fit_finds_programs_whose_masks_score_what_it_reports(placer, tmp_path):
         truth = np.load(pairs_dir / pair["mask"]).astype(bool)
         s = M.score_pair(pair, np.load(out).astype(bool), truth)
         assert abs(s.f1 - found["f1"]) < 1e-9, (found, s)
+
+
+def test_search_with_the_shipped_classifier(placer, tmp_path):
+    """`--search` refines the shipped model's program with its classifier;
+    without it (the default) the greedy program is written; a model folder
+    without a classifier refuses `--search`; and the searched program
+    executes to the mask `suggest` reports."""
+    shipped = REPO / "models/default"
+    assert (shipped / "classifier/model.bpk").exists()
+    names = {}
+    for label, extra in [("default", []), ("search", ["--search"])]:
+        p = run(placer, "eval", "--json", *extra)
+        assert p.returncode == 0, p.stderr
+        table = json.loads(p.stdout)
+        names[label] = table["predictor"]
+        assert {r["category"] for r in table["per_category"]} >= {"bookshelf", "dining_chair", "double_bed"}
+        assert sum(r["pairs"] for r in table["per_category"]) == table["rows"][-1]["pairs"]
+    assert names == {"default": "model", "search": "model+search"}
+    scene = REPO / "fixtures/scenes/rect-bedroom.json"
+    bare = tmp_path / "bare"
+    shutil.copytree(shipped, bare, ignore=shutil.ignore_patterns("classifier"))
+    out = tmp_path / "s.npy"
+    p = run(placer, "suggest", str(scene), "--object", "nightstand", "--model", str(bare), "--search", "--out", str(out))
+    assert_one_line_error(p, "--search", "classifier")
+    assert not out.exists()
+    p = run(placer, "suggest", str(scene), "--object", "nightstand", "--search", "--out", str(out), "--json")
+    assert p.returncode == 0, p.stderr
+    again = tmp_path / "e.npy"
+    e = run(placer, "exec", str(scene), "--object", "nightstand", "--program", json.loads(p.stdout)["program"], "--out", str(again))
+    assert e.returncode == 0, e.stderr
+    assert (np.load(again) == np.load(out)).all()
+
+
+@pytest.mark.parametrize("flag", [
+    ["--search", "--search-threshold", "1.5"],
+    ["--search", "--search-threshold", "nan"],
+    ["--search-samples", "4"],
+])
+def test_bad_search_settings_are_refused(placer, tmp_path, flag):
+    scene = REPO / "fixtures/scenes/rect-bedroom.json"
+    out = tmp_path / "mask.npy"
+    p = run(placer, "suggest", str(scene), "--object", "nightstand", "--out", str(out), *flag)
+    assert_one_line_error(p, "--search")
+    assert not out.exists()

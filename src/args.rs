@@ -96,10 +96,10 @@ pub struct ModelArgs {
     /// mirrored frames with a vote (models trained on symmetries vote).
     #[arg(long)]
     pub single_frame: bool,
-    /// The greedy program alone: no search with the model's classifier
-    /// (a model without one never searches).
+    /// Refine the greedy program by search with the model's classifier
+    /// (README, "Search at suggestion time"); a model without one cannot.
     #[arg(long)]
-    pub no_search: bool,
+    pub search: bool,
     /// Generator samples the search draws besides the greedy program.
     #[arg(long)]
     pub search_samples: Option<usize>,

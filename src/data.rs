@@ -95,6 +95,9 @@ pub fn eval(args: EvalArgs) -> Result<()> {
             args.tolerance
         );
     }
+    if args.model.search && args.predictor != PredictorArg::Model {
+        bail!("--search: only --predictor model searches");
+    }
     let trained = match args.predictor {
         PredictorArg::Model => {
             no_categories_flag(&args.grid, "eval --predictor model")?;
@@ -107,7 +110,7 @@ pub fn eval(args: EvalArgs) -> Result<()> {
         None => categories(&args.grid)?,
     };
     let predictor: Box<dyn Predictor + '_> = match (&trained, args.predictor) {
-        (Some(m), _) => Box::new(m.predictor(predict_options(&args.model)?)),
+        (Some(m), _) => Box::new(m.predictor(predict_options(&args.model)?)?),
         (None, PredictorArg::Free) => Box::new(FreePredictor),
         (None, _) => Box::new(NaivePredictor(config, args.grammar.grammar())),
     };

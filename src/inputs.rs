@@ -120,9 +120,12 @@ pub fn eval_pairs(dir: Option<&Path>) -> Result<Vec<EvalPair>> {
     })
 }
 
-/// How `--single-frame`, `--no-search` and the search flags ask the model
-/// to predict.
+/// How `--single-frame`, `--search` and its settings ask the model to
+/// predict.
 pub fn predict_options(args: &ModelArgs) -> Result<PredictOptions> {
+    if !args.search && (args.search_samples.is_some() || args.search_threshold.is_some()) {
+        bail!("--search-samples and --search-threshold apply with --search only");
+    }
     let mut search = SuggestSearch::default();
     if let Some(n) = args.search_samples {
         search.samples = n;
@@ -135,7 +138,7 @@ pub fn predict_options(args: &ModelArgs) -> Result<PredictOptions> {
     }
     Ok(PredictOptions {
         vote_over_frames: !args.single_frame,
-        search: (!args.no_search).then_some(search),
+        search: args.search.then_some(search),
     })
 }
 

@@ -437,7 +437,7 @@ fn a_checkpoint_in_a_grammar_this_build_does_not_execute_is_refused() {
     std::fs::write(&path, config.to_string()).unwrap();
     let old = Generator::load(&dir).unwrap();
     assert_eq!(old.config().grammar, LeafGrammar::paper());
-    assert_eq!(old.config().frame, placer_model::Frame::Room);
+    assert_eq!(old.config().frame, Frame::Room);
     let mut v2 = serde_json::to_value(LeafGrammar::paper()).unwrap();
     v2["kinds"][0]["name"] = "hover".into();
     config["model"]["grammar"] = v2;
@@ -448,4 +448,62 @@ fn a_checkpoint_in_a_grammar_this_build_does_not_execute_is_refused() {
         "{e}"
     );
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_relative_frame_model_does_not_see_a_quarter_turn() {
+    let _serial = serial();
+    // The generator's query waits at the centre facing +x.
+    let scenes: Vec<SceneInput> = random_dataset(6, 10, 11)
+        .into_iter()
+        .map(|(mut s, _)| {
+            let q = s.query;
+            s.tokens[q].position = [0.0, 0.0];
+            s.tokens[q].heading_rad = 0.0;
+            s
+        })
+        .collect();
+    let turned: Vec<SceneInput> = scenes
+        .iter()
+        .map(|s| s.transformed(Symmetry::from_index(1), false))
+        .collect();
+    let relative = Generator::new(tiny(10).with_frame(Frame::Relative), &device());
+    let a = relative.generate(&scenes, DecodeMode::Greedy).unwrap();
+    let b = relative.generate(&turned, DecodeMode::Greedy).unwrap();
+    for (x, y) in a.iter().zip(&b) {
+        assert_eq!((&x.structure, &x.leaves), (&y.structure, &y.leaves));
+        assert!((x.log_prob - y.log_prob).abs() < 1e-3, "{x:?} {y:?}");
+    }
+    let c = Classifier::new(
+        ClassifierConfig::new(10)
+            .with_d_model(16)
+            .with_n_heads(2)
+            .with_d_ff(32)
+            .with_encoder_layers(1)
+            .with_category_dim(4)
+            .with_frame(Frame::Relative),
+        &device(),
+    );
+    // The classifier's query is placed, so it turns with the room.
+    let placed: Vec<SceneInput> = scenes
+        .iter()
+        .map(|s| s.transformed(Symmetry::from_index(3), true))
+        .collect();
+    for (p, q) in c
+        .score(&scenes)
+        .unwrap()
+        .iter()
+        .zip(c.score(&placed).unwrap())
+    {
+        assert!((p - q).abs() < 1e-4, "{p} vs {q}");
+    }
+    // The room frame sees the turn: some log-probability moves.
+    let room = Generator::new(tiny(10), &device());
+    let a = room.generate(&scenes, DecodeMode::Greedy).unwrap();
+    let b = room.generate(&turned, DecodeMode::Greedy).unwrap();
+    assert!(
+        a.iter()
+            .zip(&b)
+            .any(|(x, y)| (x.log_prob - y.log_prob).abs() > 1e-3)
+    );
 }

@@ -26,6 +26,13 @@ pub struct ClassifierDataConfig {
     /// Absent in older configs: none.
     #[serde(default)]
     pub hard_negatives: f64,
+    /// Show each sample the objects placed before the query (the partial
+    /// scene a training pair and `suggest` show), instead of a random subset
+    /// of all the others: a subset often drops the bed a nightstand stands
+    /// by, which teaches that a nightstand against any wall is real.
+    /// Absent in older configs: the subset.
+    #[serde(default)]
+    pub prefix_context: bool,
 }
 
 impl Default for ClassifierDataConfig {
@@ -34,6 +41,7 @@ impl Default for ClassifierDataConfig {
             samples_per_scene: 4,
             min_offset: 0.3,
             hard_negatives: 0.0,
+            prefix_context: false,
         }
     }
 }
@@ -70,15 +78,7 @@ pub fn classifier_samples(
             }
             for _ in 0..config.samples_per_scene {
                 let q = furniture[rng.below(furniture.len())];
-                let keep = 0.3 + 0.7 * rng.next_f64();
-                let mut partial = scene.clone();
-                partial.objects = scene
-                    .objects
-                    .iter()
-                    .enumerate()
-                    .filter(|(i, o)| *i != q && (o.is_door() || rng.next_f64() < keep))
-                    .map(|(_, o)| o.clone())
-                    .collect();
+                let partial = sample_context(scene, q, config, &mut rng);
                 let o = &scene.objects[q];
                 let query = o.as_query();
                 let original = o.placement();
@@ -120,6 +120,24 @@ pub fn classifier_samples(
             out.into_iter()
         })
         .collect()
+}
+
+/// The scene object `q` is judged in: the objects placed before it with
+/// `prefix_context`, else a random subset of the others (doors always kept).
+fn sample_context(scene: &Scene, q: usize, config: &ClassifierDataConfig, rng: &mut Rng) -> Scene {
+    if config.prefix_context {
+        return scene.prefix(q);
+    }
+    let keep = 0.3 + 0.7 * rng.next_f64();
+    let mut partial = scene.clone();
+    partial.objects = scene
+        .objects
+        .iter()
+        .enumerate()
+        .filter(|(i, o)| *i != q && (o.is_door() || rng.next_f64() < keep))
+        .map(|(_, o)| o.clone())
+        .collect();
+    partial
 }
 
 /// The mask of the original's naive program with one random constraint
@@ -214,5 +232,44 @@ mod tests {
         let pos = a.iter().filter(|s| s.1).count();
         assert_eq!(pos, 80);
         assert!(a.len() - pos >= 70, "negatives {}", a.len() - pos);
+        let hard = ClassifierDataConfig {
+            hard_negatives: 1.0,
+            prefix_context: true,
+            ..cfg
+        };
+        let h = classifier_samples(
+            &d.train[..20],
+            &vocab,
+            ValidityConfig::default(),
+            0.05,
+            &hard,
+            3,
+        );
+        assert_eq!(h.iter().filter(|s| s.1).count(), 80);
+        assert_ne!(h, a);
+    }
+
+    #[test]
+    fn a_prefix_context_is_what_was_placed_before() {
+        let d = embedded_dataset();
+        let scene = &d.train[0];
+        let q = scene.objects.len() - 1;
+        let mut rng = Rng::new(1);
+        let prefix = ClassifierDataConfig {
+            prefix_context: true,
+            ..ClassifierDataConfig::default()
+        };
+        assert_eq!(
+            sample_context(scene, q, &prefix, &mut rng).objects,
+            scene.objects[..q]
+        );
+        let subset = sample_context(scene, 0, &ClassifierDataConfig::default(), &mut rng);
+        assert!(subset.objects.len() < scene.objects.len());
+        assert!(
+            subset
+                .objects
+                .iter()
+                .all(|o| scene.objects[1..].contains(o))
+        );
     }
 }

@@ -38,8 +38,8 @@ pub struct TrainedModel {
 pub struct PredictOptions {
     /// Vote over the eight frames (only a model trained on them does).
     pub vote_over_frames: bool,
-    /// Search with the classifier ([`crate::suggest_search`]); `None`, or a
-    /// model without a classifier: the greedy program alone.
+    /// Search with the classifier ([`crate::suggest_search`]); `None`: the
+    /// greedy program alone.
     pub search: Option<SuggestSearch>,
 }
 
@@ -147,18 +147,20 @@ impl TrainedModel {
         }
     }
 
-    /// The predictor `options` ask for: search only where the model has a
-    /// classifier.
-    pub fn predictor(&self, options: PredictOptions) -> TrainedPredictor<'_> {
+    /// The predictor `options` ask for; search needs the model's classifier.
+    pub fn predictor(&self, options: PredictOptions) -> Result<TrainedPredictor<'_>, TrainError> {
         let mut greedy = ModelPredictor::new(&self.generator, &self.vocab);
         greedy.vote_over_frames &= options.vote_over_frames;
         match (options.search, &self.classifier) {
-            (Some(search), Some(classifier)) => TrainedPredictor::Search(SearchPredictor {
+            (Some(search), Some(classifier)) => Ok(TrainedPredictor::Search(SearchPredictor {
                 model: greedy,
                 classifier,
                 search,
-            }),
-            _ => TrainedPredictor::Greedy(greedy),
+            })),
+            (Some(_), None) => Err(TrainError::Config(
+                "--search: this model has no classifier/ to judge candidates with".into(),
+            )),
+            (None, _) => Ok(TrainedPredictor::Greedy(greedy)),
         }
     }
 
@@ -182,7 +184,7 @@ impl TrainedModel {
                 heading: 0.0,
             },
         };
-        self.predictor(options)
+        self.predictor(options)?
             .programs(std::slice::from_ref(&task))?
             .remove(0)
             .ok_or_else(|| {

@@ -219,7 +219,9 @@ mod tests {
 
     #[test]
     fn epochs_and_search_scale_with_the_run() {
-        let full = BootstrapConfig::new(30, 0, 1.0).scaled_for(17_478, 3_100);
+        // The pair and scene counts of world-v1's train scenes less the
+        // held-out ones: full, the embedded sample, and 5 %.
+        let full = BootstrapConfig::new(30, 0, 1.0).scaled_for(16_590, 2_945);
         assert_eq!(
             (
                 full.generator_epochs,
@@ -230,21 +232,22 @@ mod tests {
         );
         assert_eq!(full.classifier_data.samples_per_scene, 4);
         assert!(!full.augment);
-        let embedded = BootstrapConfig::new(30, 0, 1.0).scaled_for(2_268, 400);
+        let embedded = BootstrapConfig::new(30, 0, 1.0).scaled_for(2_058, 360);
         assert_eq!(
             (
                 embedded.generator_epochs,
                 embedded.finetune_epochs,
                 embedded.searched_fraction
             ),
-            (8, 2, 0.25)
+            (9, 2, 0.25)
         );
-        assert_eq!(embedded.classifier_data.samples_per_scene, 10);
+        assert_eq!(embedded.classifier_data.samples_per_scene, 12);
         assert!(embedded.augment);
-        let sparse = BootstrapConfig::new(30, 0, 0.05).scaled_for(874, 155);
-        assert_eq!((sparse.generator_epochs, sparse.finetune_epochs), (21, 6));
-        assert!((sparse.searched_fraction * 874.0 - 500.0).abs() < 1e-9);
-        assert_eq!(sparse.classifier_data.samples_per_scene, 26);
+        let sparse = BootstrapConfig::new(30, 0, 0.05).scaled_for(830, 147);
+        assert_eq!((sparse.generator_epochs, sparse.finetune_epochs), (23, 5));
+        assert!((sparse.searched_fraction * 830.0 - 500.0).abs() < 1e-9);
+        assert_eq!(sparse.classifier_data.samples_per_scene, 28);
         assert!(sparse.augment);
+        assert_eq!(full.holdout_fraction, HOLDOUT_FRACTION);
     }
 }
