@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Wall time of `placer suggest` per call, as a user runs it: a fresh
-process each time, so the model load counts. With and without search, over
+process each time, so the model load counts. Without and with `--search`, over
 the fixture scenes and a few objects each; prints the median and the 90th
 percentile in milliseconds (JSON with --json).
 
@@ -42,7 +42,7 @@ def main():
     a = ap.parse_args()
     model = ["--model", a.model] if a.model else []
     out = {}
-    for name, flags in [("search", []), ("no_search", ["--no-search"])]:
+    for name, flags in [("greedy", []), ("search", ["--search"])]:
         # One warm-up call so the binary is in the page cache for both.
         one_call(a.placer, CASES[0][0], CASES[0][1][0], model + flags)
         times = [

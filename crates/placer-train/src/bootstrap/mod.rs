@@ -84,10 +84,11 @@ pub fn bootstrap(
 ) -> Result<Vec<IterationRecord>, TrainError> {
     std::fs::create_dir_all(out).map_err(placer_scene::io_at(out))?;
     let run = Run::new(config, dataset, ModelDir::new(out))?;
+    let scenes: std::collections::BTreeSet<usize> = run.pairs.iter().map(|p| p.scene).collect();
     progress(&format!(
         "{} training pairs from {} scenes ({} held out for validation)",
         run.pairs.len(),
-        run.split.train.len(),
+        scenes.len(),
         run.split.held_out.len()
     ));
     let dir = &run.dir;
