@@ -33,6 +33,16 @@ pub struct SearchConfig {
     pub max_leaves: usize,
     /// The new program must hold the original within this distance.
     pub hit_tolerance: f64,
+    /// Accepted candidates or-ed per orientation (largest first, each
+    /// adding new cells): the left and the right of a bed face the same
+    /// way, and with one mode per orientation only the relaxation covering
+    /// the whole wall between them can hold both. Absent in older configs: 1.
+    #[serde(default = "one")]
+    pub modes_per_orientation: usize,
+}
+
+fn one() -> usize {
+    1
 }
 
 impl Default for SearchConfig {
@@ -50,6 +60,7 @@ impl Default for SearchConfig {
             },
             max_leaves: 8,
             hit_tolerance: 0.10,
+            modes_per_orientation: 1,
         }
     }
 }
@@ -331,13 +342,37 @@ pub fn combine(
         .collect();
     others.sort_by_key(|c| std::cmp::Reverse(c.cells));
     let mut leaves = main.num_leaves();
+    let mut covered = ctx.executor().run(&main);
     let mut program = main;
-    for c in others {
+    let mut add = |c: &Candidate, program: &mut Program, covered: &mut Mask| {
         if leaves + c.program.num_leaves() > config.max_leaves {
-            continue;
+            return;
         }
         leaves += c.program.num_leaves();
-        program = Program::or(program, c.program.clone());
+        covered.or_assign(&c.mask);
+        *program = Program::or(program.clone(), c.program.clone());
+    };
+    for c in others {
+        add(c, &mut program, &mut covered);
+    }
+    if config.modes_per_orientation > 1 {
+        // Further accepted candidates, largest first, where each still adds
+        // a tenth of its cells to what is covered.
+        let mut rest: Vec<&Candidate> = accepted.to_vec();
+        rest.sort_by_key(|c| std::cmp::Reverse(c.cells));
+        let mut per_k = [1usize; 4];
+        for c in rest {
+            if per_k[c.orientation] >= config.modes_per_orientation {
+                continue;
+            }
+            let mut new = c.mask.clone();
+            new.and_not_assign(&covered);
+            if new.count() * 10 < c.cells {
+                continue;
+            }
+            per_k[c.orientation] += 1;
+            add(c, &mut program, &mut covered);
+        }
     }
     program
 }
@@ -398,5 +433,39 @@ mod tests {
         assert!(m.orientations().len() >= 2, "{combined}");
         assert!(m.count() > ctx.execute(&current).unwrap().count());
         assert!(combined.num_leaves() <= config.max_leaves);
+    }
+
+    #[test]
+    fn several_modes_of_one_orientation_are_or_ed_when_asked() {
+        let (_, ctx) = room();
+        // The two ends of the north wall, facing the same way.
+        let ends = [
+            "and(and(attach(wall2,up),align(wall2)),attach(wall1,up))",
+            "and(and(attach(wall2,up),align(wall2)),attach(wall3,up))",
+        ]
+        .map(|p| parse_program(p).unwrap());
+        let mut ex = ctx.executor();
+        let candidates = split_candidates(&mut ex, &ends, &SearchConfig::default());
+        assert_eq!(candidates.len(), 2);
+        assert_eq!(candidates[0].orientation, candidates[1].orientation);
+        let refs: Vec<&Candidate> = candidates.iter().collect();
+        let original = Placement {
+            position: [3.2, 2.69],
+            heading: 180.0,
+        };
+        let one = combine(&ends[0], &refs, original, &ctx, &SearchConfig::default());
+        let two = combine(
+            &ends[0],
+            &refs,
+            original,
+            &ctx,
+            &SearchConfig {
+                modes_per_orientation: 2,
+                ..SearchConfig::default()
+            },
+        );
+        let (m1, m2) = (ctx.execute(&one).unwrap(), ctx.execute(&two).unwrap());
+        assert_eq!(m1.count(), candidates[0].cells.max(candidates[1].cells));
+        assert_eq!(m2.count(), candidates[0].cells + candidates[1].cells, "{two}");
     }
 }
