@@ -466,6 +466,10 @@ mod tests {
         );
         let (m1, m2) = (ctx.execute(&one).unwrap(), ctx.execute(&two).unwrap());
         assert_eq!(m1.count(), candidates[0].cells.max(candidates[1].cells));
-        assert_eq!(m2.count(), candidates[0].cells + candidates[1].cells, "{two}");
+        assert_eq!(
+            m2.count(),
+            candidates[0].cells + candidates[1].cells,
+            "{two}"
+        );
     }
 }
