@@ -260,18 +260,18 @@ impl AcceptRule {
 /// groups.
 pub fn mean_scores(
     classifier: &Classifier,
-    groups: &[Vec<SceneInput>],
+    groups: Vec<Vec<SceneInput>>,
 ) -> Result<Vec<f32>, TrainError> {
-    let flat: Vec<SceneInput> = groups.iter().flatten().cloned().collect();
+    let sizes: Vec<usize> = groups.iter().map(Vec::len).collect();
+    let flat: Vec<SceneInput> = groups.into_iter().flatten().collect();
     let mut probs = Vec::with_capacity(flat.len());
     for chunk in flat.chunks(512) {
         probs.extend(classifier.score(chunk)?);
     }
     let mut at = 0;
-    Ok(groups
-        .iter()
-        .map(|g| {
-            let n = g.len();
+    Ok(sizes
+        .into_iter()
+        .map(|n| {
             at += n;
             if n == 0 {
                 1.0
@@ -342,22 +342,21 @@ pub fn combine(
         .collect();
     others.sort_by_key(|c| std::cmp::Reverse(c.cells));
     let mut leaves = main.num_leaves();
-    let mut covered = ctx.executor().run(&main);
     let mut program = main;
-    let mut add = |c: &Candidate, program: &mut Program, covered: &mut Mask| {
+    let mut add = |program: Program, c: &Candidate| {
         if leaves + c.program.num_leaves() > config.max_leaves {
-            return;
+            return (program, false);
         }
         leaves += c.program.num_leaves();
-        covered.or_assign(&c.mask);
-        *program = Program::or(program.clone(), c.program.clone());
+        (Program::or(program, c.program.clone()), true)
     };
     for c in others {
-        add(c, &mut program, &mut covered);
+        program = add(program, c).0;
     }
     if config.modes_per_orientation > 1 {
         // Further accepted candidates, largest first, where each still adds
         // a tenth of its cells to what is covered.
+        let mut covered = ctx.executor().run(&program);
         let mut rest: Vec<&Candidate> = accepted.to_vec();
         rest.sort_by_key(|c| std::cmp::Reverse(c.cells));
         let mut per_k = [1usize; 4];
@@ -371,7 +370,11 @@ pub fn combine(
                 continue;
             }
             per_k[c.orientation] += 1;
-            add(c, &mut program, &mut covered);
+            let added;
+            (program, added) = add(program, c);
+            if added {
+                covered.or_assign(&c.mask);
+            }
         }
     }
     program

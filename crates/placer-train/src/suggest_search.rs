@@ -10,6 +10,8 @@
 //! (Keeping the largest accepted candidate, as training does, lost on dev:
 //! with no answer to hold, it trades too much precision for recall.)
 
+use std::borrow::Cow;
+
 use placer_data::{DataError, PredictTask, Predictor};
 use placer_dsl::{Mask, Program};
 use placer_model::{Classifier, DecodeMode, SceneInput};
@@ -160,32 +162,34 @@ impl SearchPredictor<'_> {
             threshold: self.search.threshold,
             added_area_only: true,
         };
-        let inputs =
-            |pick: &(dyn Fn(usize, &Candidate) -> Option<Mask> + Sync)| -> Vec<Vec<SceneInput>> {
-                tasks
-                    .par_iter()
-                    .zip(per_task)
-                    .enumerate()
-                    .flat_map_iter(|(i, (t, tc))| {
-                        let mut rng = Rng::new(self.search.seed ^ 0x5c0e).fork(i as u64);
-                        tc.candidates
-                            .iter()
-                            .map(|c| {
-                                let Some(cells) = pick(i, c) else {
-                                    return Vec::new();
-                                };
-                                sample_cells(&cells, n, &mut rng)
-                                    .into_iter()
-                                    .map(|(k, ci, cj)| {
-                                        let at = cell_placement(t.ctx, k, ci, cj);
-                                        scene_input(t.scene, self.model.vocab, t.query, Some(at))
-                                    })
-                                    .collect()
-                            })
-                            .collect::<Vec<_>>()
-                    })
-                    .collect()
-            };
+        let inputs = |pick: &(
+                           dyn for<'c> Fn(usize, &'c Candidate) -> Option<Cow<'c, Mask>> + Sync
+                       )|
+         -> Vec<Vec<SceneInput>> {
+            tasks
+                .par_iter()
+                .zip(per_task)
+                .enumerate()
+                .flat_map_iter(|(i, (t, tc))| {
+                    let mut rng = Rng::new(self.search.seed ^ 0x5c0e).fork(i as u64);
+                    tc.candidates
+                        .iter()
+                        .map(|c| {
+                            let Some(cells) = pick(i, c) else {
+                                return Vec::new();
+                            };
+                            sample_cells(&cells, n, &mut rng)
+                                .into_iter()
+                                .map(|(k, ci, cj)| {
+                                    let at = cell_placement(t.ctx, k, ci, cj);
+                                    scene_input(t.scene, self.model.vocab, t.query, Some(at))
+                                })
+                                .collect()
+                        })
+                        .collect::<Vec<_>>()
+                })
+                .collect()
+        };
         let flat_index: Vec<(usize, usize)> = per_task
             .iter()
             .enumerate()
@@ -197,7 +201,7 @@ impl SearchPredictor<'_> {
             .collect();
         let greedy_scores = mean_scores(
             self.classifier,
-            &inputs(&|_, c| c.carried.then(|| c.mask.clone())),
+            inputs(&|_, c| c.carried.then_some(Cow::Borrowed(&c.mask))),
         )?;
         for (&(i, j), s) in flat_index.iter().zip(&greedy_scores) {
             if per_task[i].candidates[j].carried {
@@ -218,7 +222,9 @@ impl SearchPredictor<'_> {
             .collect();
         let other_scores = mean_scores(
             self.classifier,
-            &inputs(&|i, c| (!c.carried).then(|| rule.judged_cells(c, &accepted_greedy[i]))),
+            inputs(&|i, c| {
+                (!c.carried).then(|| Cow::Owned(rule.judged_cells(c, &accepted_greedy[i])))
+            }),
         )?;
         for (&(i, j), s) in flat_index.iter().zip(&other_scores) {
             if !per_task[i].candidates[j].carried {

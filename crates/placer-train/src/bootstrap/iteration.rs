@@ -207,7 +207,7 @@ fn score_candidates(
         .collect();
     let per_pair_counts: Vec<usize> = inputs.iter().map(Vec::len).collect();
     let groups: Vec<Vec<SceneInput>> = inputs.into_iter().flatten().collect();
-    let mut means = mean_scores(classifier, &groups)?.into_iter();
+    let mut means = mean_scores(classifier, groups)?.into_iter();
     Ok(per_pair_counts
         .into_iter()
         .map(|n| means.by_ref().take(n).collect())

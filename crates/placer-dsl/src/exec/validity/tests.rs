@@ -220,26 +220,14 @@ fn a_chair_tucks_under_a_table_facing_it_and_no_deeper() {
     // front would stand 0.4 m under it.
     assert_eq!(table_at(tuck), [true, false, true, false]);
     // A nightstand never tucks.
-    let c = ExecContext::new(
-        &s,
-        &table,
-        &Query::new("nightstand", [0.45, 0.5]),
-        0.05,
-        tuck,
-    )
-    .unwrap();
-    assert_eq!(
-        c.validity(),
-        ExecContext::new(
-            &s,
-            &table,
-            &Query::new("nightstand", [0.45, 0.5]),
-            0.05,
-            no_tuck
-        )
-        .unwrap()
-        .validity()
-    );
+    let nightstand = |config: ValidityConfig| {
+        let q = Query::new("nightstand", [0.45, 0.5]);
+        ExecContext::new(&s, &table, &q, 0.05, config)
+            .unwrap()
+            .validity()
+            .clone()
+    };
+    assert_eq!(nightstand(tuck), nightstand(no_tuck));
 }
 
 #[test]
