@@ -176,6 +176,13 @@ fn cell_at(g: &Grid, x: f64, y: f64) -> (usize, usize) {
     )
 }
 
+/// Validity at the cell holding (x, y), per orientation.
+fn valid_at(s: &Scene, q: &Query, config: ValidityConfig, x: f64, y: f64) -> [bool; 4] {
+    let c = ExecContext::new(s, &CategoryTable::embedded(), q, 0.05, config).unwrap();
+    let (i, j) = cell_at(c.grid(), x, y);
+    [0, 1, 2, 3].map(|k| c.validity().get(k, i, j))
+}
+
 #[test]
 fn a_chair_tucks_under_a_table_facing_it_and_no_deeper() {
     let s = scene_with_floor(
@@ -185,11 +192,7 @@ fn a_chair_tucks_under_a_table_facing_it_and_no_deeper() {
     let table = CategoryTable::embedded();
     let depth = table.tuck_depth("dining_chair", "dining_table").unwrap();
     let chair = Query::new("dining_chair", [0.45, 0.5]);
-    let at = |config: ValidityConfig, k: usize, y: f64| {
-        let c = ExecContext::new(&s, &table, &chair, 0.05, config).unwrap();
-        let (i, j) = cell_at(c.grid(), 2.0, y);
-        c.validity().get(k, i, j)
-    };
+    let at = |config: ValidityConfig, k: usize, y: f64| valid_at(&s, &chair, config, 2.0, y)[k];
     let tuck = ValidityConfig::default();
     let no_tuck = ValidityConfig {
         tuck: false,
@@ -208,12 +211,13 @@ fn a_chair_tucks_under_a_table_facing_it_and_no_deeper() {
         r#"[{"category":"dining_chair","size":[0.45,0.5],"position":[2.0,0.85],"heading":0}]"#,
     );
     let table_at = |config: ValidityConfig| {
-        let q = Query::new("dining_table", [1.6, 0.9]);
-        let c = ExecContext::new(&tucked, &table, &q, 0.05, config).unwrap();
-        let (i, j) = cell_at(c.grid(), 2.0, 1.5);
-        (0..4)
-            .map(|k| c.validity().get(k, i, j))
-            .collect::<Vec<_>>()
+        valid_at(
+            &tucked,
+            &Query::new("dining_table", [1.6, 0.9]),
+            config,
+            2.0,
+            1.5,
+        )
     };
     assert_eq!(table_at(no_tuck), [false; 4]);
     // Turned east or west, the table reaches down to y = 0.7: the chair's
