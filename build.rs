@@ -1,44 +1,71 @@
 //! Embeds the shipped model (`models/default/`, written by `placer
-//! bootstrap` and copied there; its classifier too, when there) when it is
-//! present, so `placer suggest`
-//! works from the binary alone; a build without it still works and says so
-//! when a model is needed.
+//! bootstrap` and copied there; its classifier and its synthesis files too,
+//! when there) when it is present, so `placer suggest` and `placer
+//! synthesize` work from the binary alone; a build without it still works
+//! and says so when a model is needed.
 
 use std::path::Path;
+
+/// `Some((include_bytes!(a), include_bytes!(b)...))` of the files when all
+/// are present, else `None`; a file marked `true` is embedded as text.
+fn embedded_files(
+    dir: &Path,
+    files: &[(&str, bool)],
+    wrap: impl Fn(&[String]) -> String,
+) -> String {
+    if !files.iter().all(|(f, _)| dir.join(f).exists()) {
+        return "None".to_string();
+    }
+    let parts: Vec<String> = files
+        .iter()
+        .map(|(f, text)| {
+            let macro_name = if *text {
+                "include_str"
+            } else {
+                "include_bytes"
+            };
+            format!("{macro_name}!({:?})", dir.join(f).display())
+        })
+        .collect();
+    format!("Some({})", wrap(&parts))
+}
 
 fn main() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("models/default");
     println!("cargo:rerun-if-changed={}", dir.display());
-    let files = [
-        "generator/config.json",
-        "generator/model.bpk",
-        "categories.json",
+    let generator = [
+        ("generator/config.json", false),
+        ("generator/model.bpk", false),
+        ("categories.json", true),
     ];
-    let present = files.iter().all(|f| dir.join(f).exists());
-    let classifier = ["classifier/config.json", "classifier/model.bpk"];
-    let code = if present {
-        for f in files.iter().chain(&classifier) {
-            println!("cargo:rerun-if-changed={}", dir.join(f).display());
-        }
-        // A model folder without a classifier ships without search.
-        let embedded_classifier = if classifier.iter().all(|f| dir.join(f).exists()) {
-            format!(
-                "Some((include_bytes!({:?}), include_bytes!({:?})))",
-                dir.join(classifier[0]).display(),
-                dir.join(classifier[1]).display()
-            )
-        } else {
-            "None".to_string()
-        };
+    let classifier = [
+        ("classifier/config.json", false),
+        ("classifier/model.bpk", false),
+    ];
+    let synth = [
+        ("next-category/config.json", false),
+        ("next-category/model.bpk", false),
+        ("sizes.json", true),
+    ];
+    for (f, _) in generator.iter().chain(&classifier).chain(&synth) {
+        println!("cargo:rerun-if-changed={}", dir.join(f).display());
+    }
+    // A model folder without a classifier ships without search, and one
+    // without the synthesis files cannot furnish rooms.
+    let classifier = embedded_files(&dir, &classifier, |p| format!("({}, {})", p[0], p[1]));
+    let synth = embedded_files(&dir, &synth, |p| {
         format!(
-            "pub const EMBEDDED_MODEL: Option<EmbeddedModel> = Some(EmbeddedModel {{ config: include_bytes!({:?}), weights: include_bytes!({:?}), categories: include_str!({:?}), classifier: {embedded_classifier} }});\n",
-            dir.join(files[0]).display(),
-            dir.join(files[1]).display(),
-            dir.join(files[2]).display()
+            "EmbeddedSynth {{ config: {}, weights: {}, sizes: {} }}",
+            p[0], p[1], p[2]
         )
-    } else {
-        "pub const EMBEDDED_MODEL: Option<EmbeddedModel> = None;\n".to_string()
-    };
+    });
+    let model = embedded_files(&dir, &generator, |p| {
+        format!(
+            "EmbeddedModel {{ config: {}, weights: {}, categories: {}, classifier: {classifier}, synth: {synth} }}",
+            p[0], p[1], p[2]
+        )
+    });
+    let code = format!("pub const EMBEDDED_MODEL: Option<EmbeddedModel> = {model};\n");
     let out = Path::new(&std::env::var("OUT_DIR").unwrap()).join("embedded_model.rs");
     std::fs::write(out, code).unwrap();
 }

@@ -37,6 +37,12 @@ pub enum Command {
     Fit(FitArgs),
     /// Print a leaf grammar of the DSL (kinds, their directions and references) as JSON.
     Grammar(GrammarArgs),
+    /// Furnish a floor plan: scenes with furniture placed one piece at a time.
+    Synthesize(SynthesizeArgs),
+    /// Check synthesized rooms against real ones (category KL, furniture per room, collisions, a scene classifier).
+    EvalSynth(EvalSynthArgs),
+    /// Train what synthesis adds to a model folder: the next-category model and the size table.
+    TrainSynth(TrainSynthArgs),
 }
 
 /// Where training data comes from.
@@ -345,4 +351,68 @@ pub enum BenchWhat {
         #[arg(long)]
         json: bool,
     },
+}
+
+/// `placer synthesize` (README, "Scene synthesis").
+#[derive(Args)]
+pub struct SynthesizeArgs {
+    /// The floor plan: a placer-scene/1 scene (floor, doors, optionally some
+    /// furniture), or a JSON-lines file of them (each furnished in turn).
+    pub floor: PathBuf,
+    /// Room type to furnish as (bedroom, livingroom, diningroom, library);
+    /// default: the scene's.
+    #[arg(long)]
+    pub room_type: Option<String>,
+    /// Rooms furnished per floor.
+    #[arg(long, default_value_t = 1)]
+    pub count: usize,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// The most pieces added to one room.
+    #[arg(long, default_value_t = 12)]
+    pub max_objects: usize,
+    /// Remove the floor's furniture first (doors stay): furnish real rooms
+    /// afresh.
+    #[arg(long)]
+    pub clear_furniture: bool,
+    /// Model folder; default: the shipped model.
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    /// The furnished rooms, one placer-scene/1 a line.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Draw each furnished room as ID.png in this folder.
+    #[arg(long)]
+    pub png_dir: Option<PathBuf>,
+}
+
+#[derive(Args)]
+pub struct EvalSynthArgs {
+    /// Synthesized rooms (JSON lines).
+    pub scenes: PathBuf,
+    /// Real rooms to compare with (JSON lines), e.g. those the floors came from.
+    #[arg(long)]
+    pub against: PathBuf,
+    /// Seeds the scene classifier's split and training.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Category table; default: the embedded world-v1 table.
+    #[arg(long)]
+    pub categories: Option<PathBuf>,
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Args)]
+pub struct TrainSynthArgs {
+    #[command(flatten)]
+    pub data: DataArgs,
+    /// The model folder to add to (it must hold categories.json).
+    #[arg(long)]
+    pub out: PathBuf,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Continue an interrupted training from --out's work folder.
+    #[arg(long)]
+    pub resume: bool,
 }

@@ -9,11 +9,15 @@ use placer_data::{
 };
 use placer_dsl::{Program, ValidityConfig, parse_program};
 use placer_scene::{CategoryTable, Query, read_categories};
+// `EmbeddedSynth` is named by the generated code when the model ships it.
+#[allow(unused_imports)]
+use placer_train::model::EmbeddedSynth;
 use placer_train::model::{EmbeddedModel, PredictOptions, TrainedModel};
 use placer_train::suggest_search::SuggestSearch;
 
 use crate::args::{BadLinesArg, DataArgs, GridArgs, ModelArgs};
 
+// The shipped model, when the build found one (build.rs).
 include!(concat!(env!("OUT_DIR"), "/embedded_model.rs"));
 
 /// `--categories`, else the embedded world-v1 table.

@@ -10,6 +10,7 @@ mod inputs;
 mod outputs;
 mod run;
 mod suggest;
+mod synth;
 
 use std::process::ExitCode;
 
@@ -83,6 +84,9 @@ fn run(cli: args::Cli) -> anyhow::Result<()> {
         args::Command::Eval(a) => data::eval(a),
         args::Command::Bench(a) => bench::bench(a),
         args::Command::Fit(a) => data::fit(a),
+        args::Command::Synthesize(a) => synth::synthesize(a),
+        args::Command::EvalSynth(a) => synth::eval_synth(a),
+        args::Command::TrainSynth(a) => synth::train_synth(a),
         args::Command::Grammar(a) => {
             println!("{}", serde_json::to_string(&a.grammar.grammar())?);
             Ok(())

@@ -1,7 +1,10 @@
 //! `placer train` and `placer bootstrap`: a self-training run into `--out`.
 
 use anyhow::Result;
+use placer_data::Dataset;
+use placer_model::stderr_progress;
 use placer_scene::write_atomically;
+use placer_synth::SynthTraining;
 use placer_train::bootstrap::{BootstrapConfig, EvalSets, bootstrap, records_table};
 use placer_train::layout::ModelDir;
 
@@ -9,14 +12,39 @@ use crate::args::{BootstrapArgs, RunArgs, TrainArgs};
 use crate::inputs::{dataset, eval_pairs};
 
 pub fn train(args: TrainArgs) -> Result<()> {
-    run_iterations(&args.run, 0)
+    run_iterations(&args.run, 0).map(|_| ())
 }
 
+/// The self-training iterations, then what synthesis adds to the folder
+/// (skipped on `--resume` when it is there).
 pub fn bootstrap_command(args: BootstrapArgs) -> Result<()> {
-    run_iterations(&args.run, args.iters)
+    let d = run_iterations(&args.run, args.iters)?;
+    let dir = ModelDir::new(&args.run.out);
+    if args.run.resume && dir.next_category().is_dir() && dir.sizes().exists() {
+        return Ok(());
+    }
+    let options = SynthTraining {
+        seed: args.run.seed,
+        ..SynthTraining::default()
+    };
+    let start = std::time::Instant::now();
+    placer_synth::train_synth(
+        &d.train,
+        &dir,
+        &options,
+        args.run.resume,
+        &mut stderr_progress,
+    )?;
+    println!(
+        "next-category model and sizes in {} ({:.0} s)",
+        args.run.out.display(),
+        start.elapsed().as_secs_f64()
+    );
+    Ok(())
 }
 
-fn run_iterations(run: &RunArgs, iterations: usize) -> Result<()> {
+/// The run's iterations; returns the dataset they trained on.
+fn run_iterations(run: &RunArgs, iterations: usize) -> Result<Dataset> {
     let d = dataset(&run.data)?;
     let mut config =
         BootstrapConfig::for_run(&d, run.seed, run.data.train_fraction, run.config.as_deref())?;
@@ -62,5 +90,5 @@ fn run_iterations(run: &RunArgs, iterations: usize) -> Result<()> {
         plot.display(),
         start.elapsed().as_secs_f64()
     );
-    Ok(())
+    Ok(d)
 }

@@ -81,7 +81,7 @@ impl Task for ClsTask {
 /// without autodiff (what both `load_on`s share).
 /// Returns the weights, the model config, the device and whether the model
 /// was trained on random symmetries.
-fn load_checkpoint<T: Task>(
+pub(crate) fn load_checkpoint<T: Task>(
     dir: &Path,
     device: &Device,
 ) -> Result<(T::Model, T::Config, Device, bool)> {
@@ -94,7 +94,7 @@ fn load_checkpoint<T: Task>(
 /// [`load_checkpoint`] from the bytes of `config.json` and `model.bpk` (a
 /// model embedded in a binary), on the default inference device; `origin`
 /// names the folder in errors.
-fn checkpoint_from_bytes<T: Task>(
+pub(crate) fn checkpoint_from_bytes<T: Task>(
     config: &[u8],
     weights: &[u8],
     origin: &Path,
@@ -128,7 +128,7 @@ fn trained_on_symmetries(train: Option<&serde_json::Value>) -> bool {
 }
 
 /// Writes `config.json` and `model.bpk` of a model into `dir`.
-fn save_checkpoint<T: Task>(
+pub(crate) fn save_checkpoint<T: Task>(
     dir: &Path,
     model: &T::Model,
     config: &T::Config,

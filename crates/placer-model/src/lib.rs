@@ -4,6 +4,7 @@
 //! * [`features`] — object-token feature columns and edge features (defined once).
 //! * [`program`] — program targets (prefix structure + leaf attributes) and grammar rules.
 //! * [`nn`] — object encoder, edge attention (literal/factored), encoder/decoder stacks.
+//! * [`SceneModel`] — a whole scene and its room type → class logits (scene synthesis).
 //! * [`Generator`] / [`Classifier`] — inference, save/load; [`train_generator`] /
 //!   [`train_classifier`] — training with checkpoints.
 //! * [`toy`] — the nightstand toy set and random shapes; [`bench`] — throughput figures.
@@ -25,6 +26,7 @@ pub mod features;
 pub mod generator;
 pub mod nn;
 pub mod program;
+pub mod scene_model;
 pub mod toy;
 pub mod train;
 
@@ -39,4 +41,5 @@ pub use features::{Frame, ObjectToken, SceneInput, Symmetry};
 pub use generator::{DecodeMode, GeneratorConfig};
 pub use nn::EdgeForm;
 pub use program::{GeneratedProgram, LeafGrammar, LeafTarget, ProgramTarget, StructToken};
+pub use scene_model::{SceneItem, SceneModel, SceneModelConfig, train_scene_model};
 pub use train::{EpochReport, TrainConfig, best_epoch, stderr_progress};

@@ -6,15 +6,19 @@
 //! DIR/
 //!   generator/        the generator's checkpoint (config.json, model.bpk)
 //!   classifier/       the classifier's checkpoint (bootstrap runs)
+//!   next-category/    the next-category model of scene synthesis
+//!   sizes.json        the sizes synthesis gives new furniture
 //!   categories.json   the category table the models were trained with
 //!   config.json       the run's BootstrapConfig (every count and threshold)
 //!   state.json        iteration, every pair's program, the records
 //!   metrics.jsonl     one IterationRecord per iteration
 //!   metrics.png       precision, recall and F1 over the iterations
 //!   work/generator/   the generator while it trains (resumable)
+//!   work/next-category/  the next-category model while it trains
 //! ```
 //!
-//! A folder that only predicts needs `generator/` and `categories.json`.
+//! A folder that only predicts needs `generator/` and `categories.json`;
+//! one that synthesizes rooms also `next-category/` and `sizes.json`.
 
 use std::path::{Path, PathBuf};
 
@@ -45,6 +49,20 @@ impl ModelDir {
 
     pub fn classifier(&self) -> PathBuf {
         self.root.join("classifier")
+    }
+
+    pub fn next_category(&self) -> PathBuf {
+        self.root.join("next-category")
+    }
+
+    pub fn sizes(&self) -> PathBuf {
+        self.root.join("sizes.json")
+    }
+
+    /// The next-category model while it trains; copied to
+    /// [`Self::next_category`] when it has finished.
+    pub fn work_next_category(&self) -> PathBuf {
+        self.root.join("work").join("next-category")
     }
 
     pub fn categories(&self) -> PathBuf {

@@ -24,6 +24,48 @@ pub struct EmbeddedModel {
     pub categories: &'static str,
     /// `classifier/config.json` and `classifier/model.bpk`, when shipped.
     pub classifier: Option<(&'static [u8], &'static [u8])>,
+    /// What scene synthesis adds, when shipped.
+    pub synth: Option<EmbeddedSynth>,
+}
+
+/// `next-category/config.json`, `next-category/model.bpk` and `sizes.json`
+/// of a model folder, as a binary embeds them (read by `placer-synth`).
+pub struct EmbeddedSynth {
+    pub config: &'static [u8],
+    pub weights: &'static [u8],
+    pub sizes: &'static str,
+}
+
+/// Where a model is read from: a folder, or the bytes a binary embeds.
+pub enum ModelSource<'a> {
+    Dir(ModelDir),
+    Embedded(&'a EmbeddedModel),
+}
+
+impl<'a> ModelSource<'a> {
+    /// `path` when given; else a `placer-model/` folder beside the running
+    /// binary; else the model the binary embeds.
+    pub fn find(
+        path: Option<&Path>,
+        embedded: Option<&'a EmbeddedModel>,
+    ) -> Result<ModelSource<'a>, TrainError> {
+        if let Some(p) = path {
+            return Ok(ModelSource::Dir(ModelDir::new(p)));
+        }
+        let beside = std::env::current_exe()
+            .ok()
+            .and_then(|e| e.parent().map(|d| d.join("placer-model")));
+        if let Some(beside) = beside.filter(|b| b.is_dir()) {
+            return Ok(ModelSource::Dir(ModelDir::new(beside)));
+        }
+        match embedded {
+            Some(e) => Ok(ModelSource::Embedded(e)),
+            None => Err(TrainError::Config(
+                "this build ships no model: train one with `placer bootstrap` and pass --model DIR"
+                    .into(),
+            )),
+        }
+    }
 }
 
 pub struct TrainedModel {
@@ -123,27 +165,18 @@ impl TrainedModel {
         })
     }
 
-    /// `path` when given; else a `placer-model/` folder beside the running
-    /// binary; else the model the binary embeds.
+    /// The model [`ModelSource::find`] finds.
     pub fn find(
         path: Option<&Path>,
         embedded: Option<&EmbeddedModel>,
     ) -> Result<TrainedModel, TrainError> {
-        if let Some(p) = path {
-            return TrainedModel::load(&ModelDir::new(p));
-        }
-        let beside = std::env::current_exe()
-            .ok()
-            .and_then(|e| e.parent().map(|d| d.join("placer-model")));
-        if let Some(beside) = beside.filter(|b| b.is_dir()) {
-            return TrainedModel::load(&ModelDir::new(beside));
-        }
-        match embedded {
-            Some(e) => TrainedModel::from_embedded(e),
-            None => Err(TrainError::Config(
-                "this build ships no model: train one with `placer bootstrap` and pass --model DIR"
-                    .into(),
-            )),
+        TrainedModel::from_source(&ModelSource::find(path, embedded)?)
+    }
+
+    pub fn from_source(source: &ModelSource) -> Result<TrainedModel, TrainError> {
+        match source {
+            ModelSource::Dir(dir) => TrainedModel::load(dir),
+            ModelSource::Embedded(e) => TrainedModel::from_embedded(e),
         }
     }
 

@@ -1,0 +1,278 @@
+//! A room-level classifier: a whole scene's tokens and its room type in,
+//! logits over a fixed set of classes out. Scene synthesis asks it two
+//! questions: which category comes next (or stop), and, in its checks,
+//! whether a furnished room is real or synthesized.
+//!
+//! The architecture is the placement classifier's: the §5 object encoder,
+//! a transformer encoder (edge attention per config), masked mean pooling
+//! concatenated with one token's state, and an MLP. The token read out is
+//! the scene's query slot (see [`SceneInput::query`]), which carries a
+//! learned embedding of the room type: the slot asks the question.
+
+use std::path::Path;
+
+use burn::module::Module;
+use burn::nn::{Embedding, EmbeddingConfig};
+use burn::prelude::*;
+
+use crate::api::{checkpoint_from_bytes, load_checkpoint, save_checkpoint};
+use crate::backend;
+use crate::batch::*;
+use crate::error::ModelError;
+use crate::features::{Frame, SceneInput, Symmetry};
+use crate::nn::{EdgeForm, Encoder, Mlp, ObjectEncoder};
+use crate::train::{EpochReport, Task, TrainConfig, fit};
+
+/// Architecture of a scene model (saved as JSON beside the weights).
+#[derive(Config, Debug, PartialEq)]
+pub struct SceneModelConfig {
+    /// Number of category ids of the tokens.
+    pub num_categories: usize,
+    /// Number of room types the slot can carry.
+    pub num_room_types: usize,
+    /// Number of classes the head scores.
+    pub num_classes: usize,
+    /// Model width.
+    #[config(default = 64)]
+    pub d_model: usize,
+    /// Attention heads.
+    #[config(default = 4)]
+    pub n_heads: usize,
+    /// Feed-forward hidden width.
+    #[config(default = 128)]
+    pub d_ff: usize,
+    /// Encoder layers.
+    #[config(default = 2)]
+    pub encoder_layers: usize,
+    /// Width of the category embedding.
+    #[config(default = 32)]
+    pub category_dim: usize,
+    /// Edge attention in the encoder.
+    #[config(default = true)]
+    pub edge_attention: bool,
+    /// Algebraic form of edge attention.
+    #[config(default = "EdgeForm::Factored")]
+    pub edge_form: EdgeForm,
+}
+
+/// One training or scoring item: the scene (its query token is the slot),
+/// its room type and, for training, the class.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneItem {
+    pub scene: SceneInput,
+    pub room_type: usize,
+    pub class: usize,
+}
+
+/// The scene model's parameters.
+#[derive(Module, Debug)]
+pub struct SceneModelWeights {
+    objects: ObjectEncoder,
+    room_types: Embedding,
+    encoder: Encoder,
+    head: Mlp,
+}
+
+impl SceneModelWeights {
+    fn new(c: &SceneModelConfig, device: &Device) -> Self {
+        let d = c.d_model;
+        Self {
+            objects: ObjectEncoder::new(c.num_categories, c.category_dim, d, device),
+            room_types: EmbeddingConfig::new(c.num_room_types, d).init(device),
+            encoder: Encoder::new(
+                d,
+                c.n_heads,
+                c.d_ff,
+                c.encoder_layers,
+                c.edge_attention,
+                device,
+            ),
+            head: Mlp::new(2 * d, d, c.num_classes, device),
+        }
+    }
+
+    /// Logits `[B, num_classes]`.
+    fn logits(
+        &self,
+        c: &SceneModelConfig,
+        items: &[&SceneItem],
+        device: &Device,
+    ) -> crate::error::Result<Tensor<2>> {
+        for it in items {
+            it.scene.validate(c.num_categories)?;
+            if it.room_type >= c.num_room_types || it.class >= c.num_classes {
+                return Err(ModelError::InvalidInput(format!(
+                    "room type {} of {} / class {} of {}",
+                    it.room_type, c.num_room_types, it.class, c.num_classes
+                )));
+            }
+        }
+        let scenes: Vec<&SceneInput> = items.iter().map(|i| &i.scene).collect();
+        let batch = scene_batch(&scenes, Frame::Room, device);
+        let (b, t, d) = (batch.b, batch.t, c.d_model);
+        let pad = object_padding(&batch);
+        let bias = key_bias(&pad, b, t, device);
+        let slot: Vec<f32> = (0..b * t)
+            .map(|k| (k % t == scenes[k / t].query) as u8 as f32)
+            .collect();
+        let rooms = int_tensor(
+            items.iter().map(|i| i.room_type as i64).collect(),
+            [b, 1],
+            device,
+        );
+        let x = self.objects.forward(batch.categories, batch.features)
+            + float_tensor(slot, [b, t, 1], device) * self.room_types.forward(rooms);
+        let edges = c
+            .edge_attention
+            .then(|| edge_tensor(&scenes, t, Frame::Room, true, device));
+        let h = self.encoder.forward(x, Some(bias), edges, c.edge_form);
+        let valid: Vec<f32> = pad.iter().map(|&p| (!p) as u8 as f32).collect();
+        let counts: Vec<f32> = batch.lens.iter().map(|&n| n as f32).collect();
+        let pooled = (h.clone() * float_tensor(valid, [b, t, 1], device))
+            .sum_dim(1)
+            .reshape([b, d])
+            / float_tensor(counts, [b, 1], device);
+        let queries: Vec<usize> = scenes.iter().map(|s| s.query).collect();
+        let q = gather_rows(h, &queries, 1).reshape([b, d]);
+        Ok(self.head.forward(Tensor::cat(vec![pooled, q], 1)))
+    }
+}
+
+pub(crate) struct SceneTask;
+
+impl Task for SceneTask {
+    const KIND: &'static str = "scene-model";
+    type Config = SceneModelConfig;
+    type Model = SceneModelWeights;
+    type Item = SceneItem;
+    fn init(config: &SceneModelConfig, device: &Device) -> SceneModelWeights {
+        SceneModelWeights::new(config, device)
+    }
+    fn loss(
+        model: &SceneModelWeights,
+        config: &SceneModelConfig,
+        items: &[&SceneItem],
+        device: &Device,
+        want_correct: bool,
+    ) -> crate::error::Result<(Tensor<1>, usize)> {
+        let z = model.logits(config, items, device)?;
+        let [b, v] = z.dims();
+        let targets: Vec<usize> = items.iter().map(|i| i.class).collect();
+        let mut correct = 0;
+        if want_correct {
+            let zs = to_host(z.clone())?;
+            correct = argmax_rows(&zs, v)
+                .iter()
+                .zip(&targets)
+                .filter(|(a, t)| a == t)
+                .count();
+        }
+        let loss = cross_entropy(z.reshape([b, 1, v]), &targets, &vec![1.0; b]);
+        Ok((loss, correct))
+    }
+    fn transformed(_: &SceneModelConfig, item: &SceneItem, s: Symmetry) -> SceneItem {
+        // The slot has no pose of its own: it stays where it waits.
+        SceneItem {
+            scene: item.scene.transformed(s, false),
+            ..item.clone()
+        }
+    }
+}
+
+/// A scene model ready for inference.
+#[derive(Debug, Clone)]
+pub struct SceneModel {
+    model: SceneModelWeights,
+    config: SceneModelConfig,
+    device: Device,
+}
+
+impl SceneModel {
+    /// Freshly initialised (untrained) on `device`.
+    pub fn new(config: SceneModelConfig, device: &Device) -> Self {
+        let device = device.clone().without_autodiff();
+        Self {
+            model: SceneModelWeights::new(&config, &device),
+            config,
+            device,
+        }
+    }
+    /// Loads a checkpoint directory onto the default inference device.
+    pub fn load(dir: impl AsRef<Path>) -> crate::error::Result<Self> {
+        let (model, config, device, _) =
+            load_checkpoint::<SceneTask>(dir.as_ref(), &backend::inference_device())?;
+        Ok(Self {
+            model,
+            config,
+            device,
+        })
+    }
+    /// Loads a checkpoint from the bytes of its `config.json` and
+    /// `model.bpk` (a model embedded in a binary); `origin` names it in errors.
+    pub fn from_bytes(config: &[u8], weights: &[u8], origin: &Path) -> crate::error::Result<Self> {
+        let (model, config, device, _) =
+            checkpoint_from_bytes::<SceneTask>(config, weights, origin)?;
+        Ok(Self {
+            model,
+            config,
+            device,
+        })
+    }
+    /// Writes `config.json` and `model.bpk` into `dir`.
+    pub fn save(&self, dir: impl AsRef<Path>) -> crate::error::Result<()> {
+        save_checkpoint::<SceneTask>(dir.as_ref(), &self.model, &self.config, false)
+    }
+    /// The architecture.
+    pub fn config(&self) -> &SceneModelConfig {
+        &self.config
+    }
+    /// Per item, the probability of every class (items' `class` is ignored).
+    pub fn probabilities(&self, items: &[SceneItem]) -> crate::error::Result<Vec<Vec<f32>>> {
+        if items.is_empty() {
+            return Ok(Vec::new());
+        }
+        let v = self.config.num_classes;
+        let unlabelled: Vec<SceneItem> = items
+            .iter()
+            .map(|i| SceneItem {
+                class: 0,
+                ..i.clone()
+            })
+            .collect();
+        let refs: Vec<&SceneItem> = unlabelled.iter().collect();
+        let z = self.model.logits(&self.config, &refs, &self.device)?;
+        let p = to_host(burn::tensor::activation::softmax(z, 1))?;
+        Ok(p.chunks(v).map(<[f32]>::to_vec).collect())
+    }
+}
+
+/// Trains a scene model (checkpoint and resume as [`crate::train_generator`]).
+pub fn train_scene_model(
+    config: &SceneModelConfig,
+    train_config: &TrainConfig,
+    train: &[SceneItem],
+    val: &[SceneItem],
+    checkpoint: Option<&Path>,
+    resume: bool,
+    progress: &mut dyn FnMut(&EpochReport),
+) -> crate::error::Result<(SceneModel, Vec<EpochReport>)> {
+    let device = backend::training_device();
+    let (model, history) = fit::<SceneTask>(
+        config,
+        train_config,
+        train,
+        val,
+        checkpoint,
+        resume,
+        &device,
+        progress,
+    )?;
+    Ok((
+        SceneModel {
+            model: model.valid(),
+            config: config.clone(),
+            device: device.without_autodiff(),
+        },
+        history,
+    ))
+}

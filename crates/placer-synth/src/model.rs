@@ -1,0 +1,158 @@
+//! The synthesis model: the placement model (generator and classifier), the
+//! next-category model and the size table, read from a model folder or from
+//! the bytes a binary embeds, and the training of its own two parts.
+
+use std::path::Path;
+
+use placer_data::split_scenes;
+use placer_model::{EpochReport, SceneModel, SceneModelConfig, TrainConfig, train_scene_model};
+use placer_scene::{Scene, replace_dir_with_copy};
+use placer_train::encode::Vocabulary;
+use placer_train::layout::ModelDir;
+use placer_train::model::{EmbeddedModel, ModelSource, TrainedModel};
+
+use crate::SynthError;
+use crate::next::{Choices, ROOM_TYPES, training_items};
+use crate::sizes::SizeTable;
+
+pub struct SynthModel {
+    pub placement: TrainedModel,
+    pub next: SceneModel,
+    pub choices: Choices,
+    pub sizes: SizeTable,
+}
+
+impl SynthModel {
+    /// The model [`ModelSource::find`] finds; it must hold the synthesis
+    /// files.
+    pub fn find(
+        path: Option<&Path>,
+        embedded: Option<&EmbeddedModel>,
+    ) -> Result<SynthModel, SynthError> {
+        let source = ModelSource::find(path, embedded)?;
+        let placement = TrainedModel::from_source(&source)?;
+        let (next, sizes) = match &source {
+            ModelSource::Dir(dir) => {
+                let missing = |what: &str| {
+                    SynthError::Config(format!(
+                        "model {}: no {what}; train it with `placer train-synth --out {}`",
+                        dir.root().display(),
+                        dir.root().display()
+                    ))
+                };
+                if !dir.next_category().is_dir() {
+                    return Err(missing("next-category/"));
+                }
+                let sizes_text = std::fs::read_to_string(dir.sizes())
+                    .map_err(|_| missing("readable sizes.json"))?;
+                (
+                    SceneModel::load(dir.next_category())?,
+                    SizeTable::parse(&sizes_text, &dir.sizes().display().to_string())?,
+                )
+            }
+            ModelSource::Embedded(e) => {
+                let s = e.synth.as_ref().ok_or_else(|| {
+                    SynthError::Config(
+                        "the shipped model has no synthesis files: pass --model DIR".into(),
+                    )
+                })?;
+                (
+                    SceneModel::from_bytes(
+                        s.config,
+                        s.weights,
+                        Path::new("<shipped model>/next-category"),
+                    )?,
+                    SizeTable::parse(s.sizes, "<shipped model>/sizes.json")?,
+                )
+            }
+        };
+        let choices = Choices::new(&placement.vocab.table);
+        let c = next.config();
+        if c.num_classes != choices.len() || c.num_room_types != ROOM_TYPES.len() {
+            return Err(SynthError::Config(format!(
+                "next-category model: {} classes and {} room types, the category table needs {} and {}",
+                c.num_classes,
+                c.num_room_types,
+                choices.len(),
+                ROOM_TYPES.len()
+            )));
+        }
+        Ok(SynthModel {
+            placement,
+            next,
+            choices,
+            sizes,
+        })
+    }
+}
+
+/// How the next-category model trains.
+#[derive(Clone, Debug)]
+pub struct SynthTraining {
+    pub epochs: usize,
+    pub patience: usize,
+    pub seed: u64,
+    /// Train scenes held out for early stopping.
+    pub holdout_fraction: f64,
+}
+
+impl Default for SynthTraining {
+    fn default() -> Self {
+        SynthTraining {
+            epochs: 12,
+            patience: 3,
+            seed: 0,
+            holdout_fraction: 0.05,
+        }
+    }
+}
+
+/// Trains the next-category model on `scenes` and writes it with the size
+/// table into `dir` (beside the placement model, whose category table it
+/// uses). Resumes an interrupted training from `dir`'s work folder when
+/// `resume`.
+pub fn train_synth(
+    scenes: &[Scene],
+    dir: &ModelDir,
+    options: &SynthTraining,
+    resume: bool,
+    progress: &mut dyn FnMut(&EpochReport),
+) -> Result<Vec<EpochReport>, SynthError> {
+    let table = dir.read_categories()?;
+    let vocab = Vocabulary::new(table);
+    let choices = Choices::new(&vocab.table);
+    let split = split_scenes(scenes, options.holdout_fraction, options.seed);
+    let train = training_items(&split.train, &vocab, &choices);
+    let held_out = training_items(&split.held_out, &vocab, &choices);
+    if train.is_empty() {
+        return Err(SynthError::Config(format!(
+            "no training rooms of the types synthesis knows ({})",
+            ROOM_TYPES.join(", ")
+        )));
+    }
+    let config = SceneModelConfig::new(vocab.num_categories(), ROOM_TYPES.len(), choices.len());
+    let train_config = TrainConfig::new()
+        .with_epochs(options.epochs)
+        .with_patience(options.patience)
+        .with_seed(options.seed)
+        .with_augment(true);
+    let work = dir.work_next_category();
+    let (model, history) = train_scene_model(
+        &config,
+        &train_config,
+        &train,
+        &held_out,
+        Some(&work),
+        resume,
+        progress,
+    )?;
+    let sizes = SizeTable::from_scenes(&split.train);
+    let text = serde_json::to_string(&sizes).expect("plain data serialises");
+    placer_scene::write_atomically(&dir.sizes(), text.as_bytes())?;
+    // The finished model replaces the folder whole, as the generator's does.
+    let done = dir.root().join("work").join("next-category-final");
+    model.save(&done)?;
+    replace_dir_with_copy(&done, &dir.next_category())?;
+    std::fs::remove_dir_all(&done).ok();
+    Ok(history)
+}

@@ -1,0 +1,182 @@
+//! `placer synthesize`, `placer eval-synth` and `placer train-synth`: scene
+//! synthesis from a floor plan and its checks (the work is in
+//! `crates/placer-synth`).
+
+use std::path::Path;
+
+use anyhow::{Context, Result, bail};
+use placer_data::{BadLines, read_scenes_jsonl};
+use placer_scene::{
+    Grid, MAX_OBJECTS, Scene, read_scene, refuse_inputs_as_outputs, scene_to_json,
+    write_all_or_nothing,
+};
+use placer_synth::{
+    FurnishOptions, RESOLUTION, SynthChecks, SynthModel, SynthTraining, furnish, room_type_id,
+};
+use placer_train::layout::ModelDir;
+
+use crate::args::{EvalSynthArgs, SynthesizeArgs, TrainSynthArgs};
+use crate::inputs::{EMBEDDED_MODEL, category_table, dataset};
+
+/// The most rooms one call furnishes per floor.
+const MAX_COUNT: usize = 1000;
+
+/// A scene file, or every scene of a JSON-lines file.
+fn read_floors(path: &Path) -> Result<Vec<Scene>> {
+    if path.extension().is_some_and(|e| e == "jsonl") {
+        Ok(read_scenes_jsonl(path, BadLines::Stop)?.0)
+    } else {
+        Ok(vec![read_scene(path)?])
+    }
+}
+
+pub fn synthesize(args: SynthesizeArgs) -> Result<()> {
+    if !(1..=MAX_COUNT).contains(&args.count) {
+        bail!("--count: must be 1 to {MAX_COUNT}, got {}", args.count);
+    }
+    if args.max_objects > MAX_OBJECTS {
+        bail!(
+            "--max-objects: at most {MAX_OBJECTS}, got {}",
+            args.max_objects
+        );
+    }
+    if let Some(rt) = &args.room_type {
+        room_type_id(rt).context("--room-type")?;
+    }
+    refuse_inputs_as_outputs(&[&args.out], &[&args.floor])?;
+    let mut floors = read_floors(&args.floor)?;
+    for f in &mut floors {
+        if args.room_type.is_none() {
+            room_type_id(&f.room_type)
+                .with_context(|| format!("{}: scene {}", args.floor.display(), f.id))?;
+        }
+        if args.clear_furniture {
+            f.objects.retain(|o| o.is_door());
+        }
+        if f.objects.len() + args.max_objects > MAX_OBJECTS {
+            bail!(
+                "scene {}: {} objects and --max-objects {} pass the limit of {MAX_OBJECTS}",
+                f.id,
+                f.objects.len(),
+                args.max_objects
+            );
+        }
+    }
+    let model = SynthModel::find(args.model.as_deref(), EMBEDDED_MODEL.as_ref())?;
+    let options = FurnishOptions {
+        count: args.count,
+        seed: args.seed,
+        max_objects: args.max_objects,
+        ..FurnishOptions::default()
+    };
+    let start = std::time::Instant::now();
+    let mut lines = String::new();
+    let mut pictures: Vec<(std::path::PathBuf, Vec<u8>)> = Vec::new();
+    let (mut rooms, mut pieces) = (0, 0);
+    for floor in &floors {
+        for room in furnish(floor, args.room_type.as_deref(), &model, &options)? {
+            for note in &room.notes {
+                eprintln!("placer: note: {}: {note}", room.scene.id);
+            }
+            pieces += room.scene.objects.len() - floor.objects.len();
+            rooms += 1;
+            lines.push_str(&serde_json::to_string(&scene_to_json(&room.scene))?);
+            lines.push('\n');
+            if let Some(dir) = &args.png_dir {
+                let grid = Grid::for_floor(room.scene.floor(), RESOLUTION)?;
+                let name = format!("{}.png", room.scene.id.replace(['/', '\\'], "_"));
+                pictures.push((
+                    dir.join(name),
+                    placer_viz::render_png(&room.scene, &grid, None),
+                ));
+            }
+        }
+    }
+    if let Some(dir) = &args.png_dir {
+        std::fs::create_dir_all(dir).with_context(|| format!("--png-dir {}", dir.display()))?;
+    }
+    let mut files: Vec<(&Path, &[u8])> = vec![(args.out.as_path(), lines.as_bytes())];
+    files.extend(pictures.iter().map(|(p, b)| (p.as_path(), b.as_slice())));
+    write_all_or_nothing(&files)?;
+    println!(
+        "{rooms} rooms, {pieces} pieces placed, in {:.2} s: {}",
+        start.elapsed().as_secs_f64(),
+        args.out.display()
+    );
+    Ok(())
+}
+
+fn render_checks(c: &SynthChecks) -> String {
+    let mut out = format!(
+        "{:<12} {:>6} {:>6} {:>8} {:>9} {:>9} {:>10}\n",
+        "room type", "real", "synth", "cat KL", "obj real", "obj synth", "collisions"
+    );
+    for r in c.per_room_type.iter().chain(std::iter::once(&c.all)) {
+        out += &format!(
+            "{:<12} {:>6} {:>6} {:>8.4} {:>9.2} {:>9.2} {:>10.4}\n",
+            r.room_type,
+            r.reference_rooms,
+            r.synthesized_rooms,
+            r.category_kl,
+            r.reference_objects,
+            r.synthesized_objects,
+            r.collision_rate
+        );
+    }
+    match &c.scene_classifier {
+        Some(s) => {
+            out += &format!(
+                "scene classifier: accuracy {:.3} on {} test rooms ({} trained on; 0.5 is best)\n",
+                s.accuracy, s.test_rooms, s.train_rooms
+            )
+        }
+        None => {
+            out += "scene classifier: not run (fewer than 10 floors hold both a real and a synthesized room)\n"
+        }
+    }
+    out + &format!("FID: {}\n", c.fid)
+}
+
+pub fn eval_synth(args: EvalSynthArgs) -> Result<()> {
+    let table = category_table(args.categories.as_deref())?;
+    let synthesized = read_scenes_jsonl(&args.scenes, BadLines::Stop)?.0;
+    let reference = read_scenes_jsonl(&args.against, BadLines::Stop)?.0;
+    let checks = placer_synth::check(&reference, &synthesized, &table, args.seed, &mut |_| {})?;
+    if args.json {
+        println!("{}", serde_json::to_string(&checks)?);
+    } else {
+        print!("{}", render_checks(&checks));
+    }
+    Ok(())
+}
+
+pub fn train_synth(args: TrainSynthArgs) -> Result<()> {
+    let d = dataset(&args.data)?;
+    let dir = ModelDir::new(&args.out);
+    if !dir.categories().exists() {
+        std::fs::create_dir_all(dir.root()).with_context(|| args.out.display().to_string())?;
+        dir.write_categories(&d.categories)?;
+    }
+    let options = SynthTraining {
+        seed: args.seed,
+        ..SynthTraining::default()
+    };
+    let history = placer_synth::train_synth(
+        &d.train,
+        &dir,
+        &options,
+        args.resume,
+        &mut placer_model::stderr_progress,
+    )?;
+    let best = history
+        .iter()
+        .filter_map(|r| r.val_accuracy)
+        .fold(0.0f32, f32::max);
+    println!(
+        "next-category model and sizes in {} ({} epochs, best held-out accuracy {:.3})",
+        args.out.display(),
+        history.len(),
+        best
+    );
+    Ok(())
+}
