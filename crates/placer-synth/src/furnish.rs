@@ -70,10 +70,18 @@ pub fn furnish(
             let mut scene = floor.clone();
             scene.id = format!("{}-synth-{k}", floor.id);
             scene.room_type = room_type.clone();
-            let mut rng = Rng::new(options.seed).fork(k as u64);
+            let mut rng = Rng::new(options.seed ^ id_hash(&floor.id)).fork(k as u64);
             furnish_one(scene, room, model, options, &mut rng)
         })
         .collect()
+}
+
+/// FNV-1a of a floor's id: floors of one file draw their own streams, and a
+/// floor gets the same rooms wherever it is listed.
+fn id_hash(id: &str) -> u64 {
+    id.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+        (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
+    })
 }
 
 fn furnish_one(
@@ -250,13 +258,13 @@ fn place(
                 None => 0,
             };
             let p = placements[best];
-            // Cell centres to the datasets' 0.1 mm, without float noise; the
-            // cell holding the centre stays the same.
-            let round = |v: f64| (v * 1e4).round() / 1e4;
+            // Exactly the cell centre (not rounded): JSON keeps every bit,
+            // so a check of the room reads the very position validity
+            // was computed at.
             return Ok(Some(SceneObject {
                 category: category.to_string(),
                 size,
-                position: p.position.map(round),
+                position: p.position,
                 heading: p.heading,
                 holds_humans: None,
             }));
