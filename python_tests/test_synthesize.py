@@ -104,3 +104,28 @@ def test_bad_synthesis_input_is_refused_on_one_line(placer, tmp_path):
     p = run(placer, "synthesize", str(BEDROOM), "--model", str(bare), "--out", str(out))
     assert_one_line_error(p)
     assert not out.exists()
+
+
+def test_train_synth_adds_what_synthesis_needs_to_a_model_folder(placer, tmp_path):
+    from test_cli_data import make_dataset
+
+    data = make_dataset(tmp_path)
+    model = tmp_path / "model"
+    model.mkdir()
+    for part in ["generator", "classifier"]:
+        (model / part).mkdir()
+        for f in (REPO / "models/default" / part).iterdir():
+            (model / part / f.name).write_bytes(f.read_bytes())
+    (model / "categories.json").write_text((REPO / "models/default/categories.json").read_text())
+    p = run(placer, "synthesize", str(BEDROOM), "--model", str(model), "--out", str(tmp_path / "x.jsonl"))
+    assert_one_line_error(p, "next-category", "train-synth")
+    p = run(placer, "train-synth", "--data", str(data), "--out", str(model), "--epochs", "1", "--d-model", "16")
+    assert p.returncode == 0, p.stderr
+    config = json.loads((model / "next-category/config.json").read_text())
+    assert config["kind"] == "scene-model" and config["model"]["d_model"] == 16
+    sizes = json.loads((model / "sizes.json").read_text())
+    assert sizes["format"] == "placer-sizes/1"
+    rooms, _ = synthesize(placer, tmp_path, BEDROOM, "--model", str(model), "--clear-furniture")
+    assert len(rooms) == 1
+    p = run(placer, "train-synth", "--data", str(data), "--out", str(model), "--d-model", "6")
+    assert_one_line_error(p, "--d-model")

@@ -371,6 +371,9 @@ pub struct SynthesizeArgs {
     /// The most pieces added to one room.
     #[arg(long, default_value_t = 12)]
     pub max_objects: usize,
+    /// Softmax temperature of the next category (README, "Scene synthesis").
+    #[arg(long, default_value_t = 1.0)]
+    pub temperature: f32,
     /// Remove the floor's furniture first (doors stay): furnish real rooms
     /// afresh.
     #[arg(long)]
@@ -410,6 +413,15 @@ pub struct TrainSynthArgs {
     /// The model folder to add to (it must hold categories.json).
     #[arg(long)]
     pub out: PathBuf,
+    /// Epochs of the next-category model (it stops early on held-out rooms).
+    #[arg(long, default_value_t = 12)]
+    pub epochs: usize,
+    /// Width of the next-category model.
+    #[arg(long, default_value_t = 64)]
+    pub d_model: usize,
+    /// Encoder layers of the next-category model.
+    #[arg(long, default_value_t = 2)]
+    pub layers: usize,
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Continue an interrupted training from --out's work folder.

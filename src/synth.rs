@@ -40,6 +40,12 @@ pub fn synthesize(args: SynthesizeArgs) -> Result<()> {
             args.max_objects
         );
     }
+    if !(args.temperature > 0.0 && args.temperature <= 10.0) {
+        bail!(
+            "--temperature: must be in (0, 10], got {}",
+            args.temperature
+        );
+    }
     if let Some(rt) = &args.room_type {
         room_type_id(rt).context("--room-type")?;
     }
@@ -67,6 +73,7 @@ pub fn synthesize(args: SynthesizeArgs) -> Result<()> {
         count: args.count,
         seed: args.seed,
         max_objects: args.max_objects,
+        temperature: args.temperature,
         ..FurnishOptions::default()
     };
     let start = std::time::Instant::now();
@@ -157,8 +164,16 @@ pub fn train_synth(args: TrainSynthArgs) -> Result<()> {
         std::fs::create_dir_all(dir.root()).with_context(|| args.out.display().to_string())?;
         dir.write_categories(&d.categories)?;
     }
+    if args.epochs == 0 || args.layers == 0 || args.d_model == 0 || args.d_model % 4 != 0 {
+        bail!(
+            "--epochs and --layers must be positive, --d-model a positive multiple of 4 (the heads)"
+        );
+    }
     let options = SynthTraining {
         seed: args.seed,
+        epochs: args.epochs,
+        d_model: args.d_model,
+        encoder_layers: args.layers,
         ..SynthTraining::default()
     };
     let history = placer_synth::train_synth(

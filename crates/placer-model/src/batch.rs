@@ -46,6 +46,39 @@ pub(crate) fn scene_batch(scenes: &[&SceneInput], frame: Frame, device: &Device)
     }
 }
 
+/// `[B,t,1]`: 1 at each scene's query token, 0 elsewhere (to add a learned
+/// vector to that token alone).
+pub(crate) fn query_indicator(scenes: &[&SceneInput], t: usize, device: &Device) -> Tensor<3> {
+    let b = scenes.len();
+    let onehot: Vec<f32> = (0..b * t)
+        .map(|k| (k % t == scenes[k / t].query) as u8 as f32)
+        .collect();
+    float_tensor(onehot, [b, t, 1], device)
+}
+
+/// The encoder states `h [B,t,d]` read out as `[B, 2d]`: the mean over each
+/// scene's real tokens, then its query token's state.
+pub(crate) fn pooled_with_query(
+    h: Tensor<3>,
+    batch: &SceneBatch,
+    scenes: &[&SceneInput],
+    device: &Device,
+) -> Tensor<2> {
+    let [b, t, d] = h.dims();
+    let valid: Vec<f32> = object_padding(batch)
+        .iter()
+        .map(|&p| (!p) as u8 as f32)
+        .collect();
+    let counts: Vec<f32> = batch.lens.iter().map(|&n| n as f32).collect();
+    let pooled = (h.clone() * float_tensor(valid, [b, t, 1], device))
+        .sum_dim(1)
+        .reshape([b, d])
+        / float_tensor(counts, [b, 1], device);
+    let queries: Vec<usize> = scenes.iter().map(|s| s.query).collect();
+    let q = gather_rows(h, &queries, 1).reshape([b, d]);
+    Tensor::cat(vec![pooled, q], 1)
+}
+
 /// `[B,1,1,n]` additive key bias from a host padding mask (`true` = hidden).
 pub(crate) fn key_bias(hidden: &[bool], b: usize, n: usize, device: &Device) -> Tensor<4> {
     let data: Vec<f32> = hidden

@@ -109,32 +109,24 @@ impl SceneModelWeights {
         }
         let scenes: Vec<&SceneInput> = items.iter().map(|i| &i.scene).collect();
         let batch = scene_batch(&scenes, Frame::Room, device);
-        let (b, t, d) = (batch.b, batch.t, c.d_model);
-        let pad = object_padding(&batch);
-        let bias = key_bias(&pad, b, t, device);
-        let slot: Vec<f32> = (0..b * t)
-            .map(|k| (k % t == scenes[k / t].query) as u8 as f32)
-            .collect();
+        let (b, t) = (batch.b, batch.t);
+        let bias = key_bias(&object_padding(&batch), b, t, device);
         let rooms = int_tensor(
             items.iter().map(|i| i.room_type as i64).collect(),
             [b, 1],
             device,
         );
-        let x = self.objects.forward(batch.categories, batch.features)
-            + float_tensor(slot, [b, t, 1], device) * self.room_types.forward(rooms);
+        let x = self
+            .objects
+            .forward(batch.categories.clone(), batch.features.clone())
+            + query_indicator(&scenes, t, device) * self.room_types.forward(rooms);
         let edges = c
             .edge_attention
             .then(|| edge_tensor(&scenes, t, Frame::Room, true, device));
         let h = self.encoder.forward(x, Some(bias), edges, c.edge_form);
-        let valid: Vec<f32> = pad.iter().map(|&p| (!p) as u8 as f32).collect();
-        let counts: Vec<f32> = batch.lens.iter().map(|&n| n as f32).collect();
-        let pooled = (h.clone() * float_tensor(valid, [b, t, 1], device))
-            .sum_dim(1)
-            .reshape([b, d])
-            / float_tensor(counts, [b, 1], device);
-        let queries: Vec<usize> = scenes.iter().map(|s| s.query).collect();
-        let q = gather_rows(h, &queries, 1).reshape([b, d]);
-        Ok(self.head.forward(Tensor::cat(vec![pooled, q], 1)))
+        Ok(self
+            .head
+            .forward(pooled_with_query(h, &batch, &scenes, device)))
     }
 }
 

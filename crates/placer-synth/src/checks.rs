@@ -4,7 +4,7 @@
 //! - category KL per room type: KL(reference ‖ synthesized) of the
 //!   frequencies of furniture categories (doors are the floor plan's and
 //!   left out; a category the synthesized rooms never hold counts at
-//!   frequency [`KL_FLOOR`]);
+//!   frequency [`KL_FLOOR`]); over all rooms, the mean of the room types';
 //! - furniture per room, synthesized against reference;
 //! - the collision rate: pieces whose own cell, in their orientation, is
 //!   not valid for them among the rest of their room (`docs/dsl.md`,
@@ -175,12 +175,16 @@ pub fn check(
             per_room_type.push(room_check(rt, &r, &s, table)?);
         }
     }
-    let all = room_check(
+    let mut all = room_check(
         "all",
         &reference.iter().collect::<Vec<_>>(),
         &synthesized.iter().collect::<Vec<_>>(),
         table,
     )?;
+    // Pooled frequencies would mix room types in whatever proportions the
+    // two files hold them: the mean of the per-type figures says more.
+    let kls: Vec<f64> = per_room_type.iter().map(|r| r.category_kl).collect();
+    all.category_kl = kls.iter().sum::<f64>() / kls.len().max(1) as f64;
     Ok(SynthChecks {
         per_room_type,
         all,

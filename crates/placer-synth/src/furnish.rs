@@ -34,6 +34,9 @@ pub struct FurnishOptions {
     pub program_samples: usize,
     /// Cells of a mask the classifier ranks.
     pub candidates: usize,
+    /// Softmax temperature of the next category: below 1 favours the
+    /// categories the model finds likely.
+    pub temperature: f32,
 }
 
 impl Default for FurnishOptions {
@@ -44,6 +47,7 @@ impl Default for FurnishOptions {
             max_objects: 12,
             program_samples: 4,
             candidates: 16,
+            temperature: 1.0,
         }
     }
 }
@@ -97,7 +101,8 @@ fn furnish_one(
     let mut no_room: Vec<&str> = Vec::new();
     let mut added = 0;
     while added < options.max_objects {
-        let Some(class) = next_class(&scene, room, model, &set_aside, rng)? else {
+        let Some(class) = next_class(&scene, room, model, &set_aside, options.temperature, rng)?
+        else {
             break;
         };
         if class == model.choices.stop() {
@@ -137,14 +142,15 @@ fn furnish_one(
     Ok(Furnished { scene, notes })
 }
 
-/// The next class drawn from the model, among the categories the room
-/// type's training rooms hold and not set aside; `None` when none is left
-/// with any probability.
+/// The next class drawn from the model (at `temperature`), among *stop*
+/// and the categories the room type's training rooms hold that are not set
+/// aside; `None` when none of them has any probability.
 fn next_class(
     scene: &Scene,
     room: usize,
     model: &SynthModel,
     set_aside: &[usize],
+    temperature: f32,
     rng: &mut Rng,
 ) -> Result<Option<usize>, SynthError> {
     let item = SceneItem {
@@ -159,12 +165,14 @@ fn next_class(
             || model
                 .sizes
                 .knows(&scene.room_type, &model.choices.categories[c]);
-        if !known || set_aside.contains(&c) {
-            *v = 0.0;
-        }
+        *v = if !known || set_aside.contains(&c) {
+            0.0
+        } else {
+            v.powf(1.0 / temperature)
+        };
     }
     let total: f32 = p.iter().sum();
-    if total <= 0.0 || (p[stop] >= total && !set_aside.is_empty()) {
+    if total <= 0.0 {
         return Ok(None);
     }
     let mut pick = rng.next_f32() * total;

@@ -86,9 +86,16 @@ impl SynthModel {
     }
 }
 
+/// The ids of the train scenes the next-category model held out, one a
+/// line, in the work folder: floors to choose synthesis settings on.
+pub const HELD_OUT_FILE: &str = "next-category-held-out.txt";
+
 /// How the next-category model trains.
 #[derive(Clone, Debug)]
 pub struct SynthTraining {
+    /// Width and encoder layers of the next-category model.
+    pub d_model: usize,
+    pub encoder_layers: usize,
     pub epochs: usize,
     pub patience: usize,
     pub seed: u64,
@@ -99,6 +106,8 @@ pub struct SynthTraining {
 impl Default for SynthTraining {
     fn default() -> Self {
         SynthTraining {
+            d_model: 64,
+            encoder_layers: 2,
             epochs: 12,
             patience: 3,
             seed: 0,
@@ -130,7 +139,10 @@ pub fn train_synth(
             ROOM_TYPES.join(", ")
         )));
     }
-    let config = SceneModelConfig::new(vocab.num_categories(), ROOM_TYPES.len(), choices.len());
+    let mut config = SceneModelConfig::new(vocab.num_categories(), ROOM_TYPES.len(), choices.len());
+    config.d_model = options.d_model;
+    config.d_ff = 2 * options.d_model;
+    config.encoder_layers = options.encoder_layers;
     let train_config = TrainConfig::new()
         .with_epochs(options.epochs)
         .with_patience(options.patience)
@@ -145,6 +157,15 @@ pub fn train_synth(
         Some(&work),
         resume,
         progress,
+    )?;
+    let held_out_ids: String = split
+        .held_out
+        .iter()
+        .map(|s| format!("{}\n", s.id))
+        .collect();
+    placer_scene::write_atomically(
+        &dir.root().join("work").join(HELD_OUT_FILE),
+        held_out_ids.as_bytes(),
     )?;
     let sizes = SizeTable::from_scenes(&split.train);
     let text = serde_json::to_string(&sizes).expect("plain data serialises");

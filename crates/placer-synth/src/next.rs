@@ -64,11 +64,21 @@ impl Choices {
 }
 
 /// The scene's tokens and an empty slot: the query token has no category
-/// the table knows, no size and no place, and asks what comes next.
+/// the table knows and no place; in place of a size it carries the floor's
+/// area and the area its furniture leaves free, in tens of square metres,
+/// which say how much more a room can take (the walls say it only
+/// indirectly).
 pub fn slot_input(scene: &Scene, vocab: &Vocabulary) -> SceneInput {
+    let area = scene.floor().area();
+    let used: f64 = scene
+        .objects
+        .iter()
+        .filter(|o| !o.is_door())
+        .map(|o| o.size[0] * o.size[1])
+        .sum();
     let slot = Query {
         category: String::new(),
-        size: [0.0, 0.0],
+        size: [area / 10.0, (area - used).max(0.0) / 10.0],
         holds_humans: Some(false),
     };
     scene_input(scene, vocab, &slot, None)
