@@ -164,7 +164,8 @@ pub fn train_synth(args: TrainSynthArgs) -> Result<()> {
         std::fs::create_dir_all(dir.root()).with_context(|| args.out.display().to_string())?;
         dir.write_categories(&d.categories)?;
     }
-    if args.epochs == 0 || args.layers == 0 || args.d_model == 0 || args.d_model % 4 != 0 {
+    if args.epochs == 0 || args.layers == 0 || args.d_model == 0 || !args.d_model.is_multiple_of(4)
+    {
         bail!(
             "--epochs and --layers must be positive, --d-model a positive multiple of 4 (the heads)"
         );
