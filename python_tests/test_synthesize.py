@@ -98,6 +98,13 @@ def test_bad_synthesis_input_is_refused_on_one_line(placer, tmp_path):
     assert_one_line_error(p, "--count")
     p = run(placer, "synthesize", str(BEDROOM), "--out", str(BEDROOM))
     assert_one_line_error(p)
+    huge = tmp_path / "huge.json"
+    huge.write_text(json.dumps({
+        "format": "placer-scene/1", "id": "huge", "room_type": "bedroom",
+        "floor": [[0, 0], [900, 0], [900, 900], [0, 900]], "objects": [],
+    }))
+    p = run(placer, "synthesize", str(huge), "--out", str(out))
+    assert_one_line_error(p, "exceeds the limit")
     bare = tmp_path / "bare"
     bare.mkdir()
     (bare / "categories.json").write_text((REPO / "models/default/categories.json").read_text())

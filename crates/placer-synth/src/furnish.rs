@@ -8,7 +8,7 @@
 use placer_data::PredictTask;
 use placer_dsl::{ExecContext, Program, ValidityConfig};
 use placer_model::{DecodeMode, SceneItem};
-use placer_scene::{Placement, Query, Rng, Scene, SceneObject};
+use placer_scene::{Grid, Placement, Query, Rng, Scene, SceneObject};
 use placer_train::classifier_data::cell_placement;
 use placer_train::encode::scene_input;
 use placer_train::model::PredictOptions;
@@ -69,6 +69,9 @@ pub fn furnish(
 ) -> Result<Vec<Furnished>, SynthError> {
     let room_type = room_type.unwrap_or(&floor.room_type).to_string();
     let room = room_type_id(&room_type)?;
+    // A floor whose grid is over the limit cannot be furnished: say so
+    // once, not per piece.
+    Grid::for_floor(floor.floor(), RESOLUTION)?;
     (0..options.count)
         .map(|k| {
             let mut scene = floor.clone();
@@ -135,6 +138,8 @@ fn furnish_one(
         ));
     } else if !no_room.is_empty() {
         notes.push(format!("found no room for {}", no_room.join(", ")));
+    } else if added == 0 {
+        notes.push("the next-category model stopped before placing anything".to_string());
     }
     if added == options.max_objects {
         notes.push(format!("stopped at --max-objects {}", options.max_objects));

@@ -34,4 +34,6 @@ pub enum SynthError {
     Exec(#[from] placer_dsl::ExecError),
     #[error(transparent)]
     Io(#[from] placer_scene::PathError),
+    #[error(transparent)]
+    Scene(#[from] placer_scene::SceneError),
 }
