@@ -103,6 +103,18 @@ fn furnish_one(
     let mut set_aside: Vec<usize> = Vec::new();
     let mut no_room: Vec<&str> = Vec::new();
     let mut added = 0;
+    if !model
+        .choices
+        .categories
+        .iter()
+        .any(|c| model.sizes.allows(&scene, c))
+    {
+        let note = "nothing fits on this floor: it is smaller than every training room of its type";
+        return Ok(Furnished {
+            scene,
+            notes: vec![note.to_string()],
+        });
+    }
     while added < options.max_objects {
         let Some(class) = next_class(&scene, room, model, &set_aside, options.temperature, rng)?
         else {
@@ -148,8 +160,8 @@ fn furnish_one(
 }
 
 /// The next class drawn from the model (at `temperature`), among *stop*
-/// and the categories the room type's training rooms hold that are not set
-/// aside; `None` when none of them has any probability.
+/// and the categories the size table allows on this floor that are not
+/// set aside; `None` when none of them has any probability.
 fn next_class(
     scene: &Scene,
     room: usize,
@@ -166,10 +178,7 @@ fn next_class(
     let mut p = model.next.probabilities(&[item])?.remove(0);
     let stop = model.choices.stop();
     for (c, v) in p.iter_mut().enumerate() {
-        let known = c == stop
-            || model
-                .sizes
-                .knows(&scene.room_type, &model.choices.categories[c]);
+        let known = c == stop || model.sizes.allows(scene, &model.choices.categories[c]);
         *v = if !known || set_aside.contains(&c) {
             0.0
         } else {

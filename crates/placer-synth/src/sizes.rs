@@ -1,7 +1,10 @@
 //! The sizes synthesis gives new furniture: drawn from the sizes of that
 //! category in that room type in the training scenes, and, as the training
 //! rooms do, the size of a piece of the same category already in the room
-//! as often as they share one (a set of chairs is one size).
+//! as often as they share one (a set of chairs is one size). The table also
+//! keeps the smallest floor on which the training rooms hold each category,
+//! and synthesis draws no category for a smaller floor (world-v1 puts no
+//! dining table in a living room under 20 m²).
 
 use std::collections::BTreeMap;
 
@@ -25,6 +28,10 @@ pub struct SizeTable {
     /// How often a piece whose category is already in its room has the
     /// size of one of those earlier pieces.
     pub shared: f64,
+    /// Per room type, per category: the smallest floor area (m²) of a
+    /// training room holding it. Absent (older tables): no limit.
+    #[serde(default)]
+    pub smallest_floor: BTreeMap<String, BTreeMap<String, f64>>,
 }
 
 fn same_size(a: [f64; 2], b: [f64; 2]) -> bool {
@@ -35,8 +42,10 @@ impl SizeTable {
     /// The table of `scenes` (doors are architecture and are left out).
     pub fn from_scenes(scenes: &[Scene]) -> SizeTable {
         let mut sizes: BTreeMap<String, BTreeMap<String, SizeCounts>> = BTreeMap::new();
+        let mut smallest_floor: BTreeMap<String, BTreeMap<String, f64>> = BTreeMap::new();
         let (mut repeats, mut shared) = (0usize, 0usize);
         for scene in scenes {
+            let area = scene.floor().area();
             let mut seen: Vec<(&str, [f64; 2])> = Vec::new();
             for o in scene.objects.iter().filter(|o| !o.is_door()) {
                 let earlier: Vec<[f64; 2]> = seen
@@ -49,6 +58,12 @@ impl SizeTable {
                     shared += earlier.iter().any(|&s| same_size(s, o.size)) as usize;
                 }
                 seen.push((&o.category, o.size));
+                let smallest = smallest_floor
+                    .entry(scene.room_type.clone())
+                    .or_default()
+                    .entry(o.category.clone())
+                    .or_insert(area);
+                *smallest = smallest.min(area);
                 let list = sizes
                     .entry(scene.room_type.clone())
                     .or_default()
@@ -68,6 +83,7 @@ impl SizeTable {
             } else {
                 shared as f64 / repeats as f64
             },
+            smallest_floor,
         }
     }
 
@@ -94,11 +110,20 @@ impl SizeTable {
         Ok(table)
     }
 
-    /// Whether the training scenes of `room_type` hold `category`.
-    pub fn knows(&self, room_type: &str, category: &str) -> bool {
-        self.sizes
-            .get(room_type)
-            .is_some_and(|c| c.contains_key(category))
+    /// Whether synthesis may draw `category` for `scene`: the training rooms
+    /// of its type hold it, none of them on a larger floor than this one.
+    pub fn allows(&self, scene: &Scene, category: &str) -> bool {
+        let known = self
+            .sizes
+            .get(&scene.room_type)
+            .is_some_and(|c| c.contains_key(category));
+        let smallest = self
+            .smallest_floor
+            .get(&scene.room_type)
+            .and_then(|c| c.get(category))
+            .copied()
+            .unwrap_or(0.0);
+        known && scene.floor().area() >= smallest
     }
 
     /// A size for a new `category` piece in `scene`: an earlier piece's

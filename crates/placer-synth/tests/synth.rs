@@ -44,6 +44,12 @@ fn sizes_are_drawn_from_the_training_rooms_and_shared_as_there() {
         assert!(known.iter().any(|(k, _)| *k == s));
     }
     assert!(table.draw(&empty, "dining_table", &mut rng).is_none());
+    assert!(table.allows(&empty, "nightstand") && !table.allows(&empty, "dining_table"));
+    // No floor smaller than the smallest training room holding the category.
+    let smallest = table.smallest_floor["bedroom"]["double_bed"];
+    let side = (smallest * 0.9).sqrt();
+    assert!(!table.allows(&room(side, side, vec![]), "double_bed"));
+    assert!(table.allows(&room(side * 1.1, side * 1.1, vec![]), "double_bed"));
     // With `shared` at 1 a second piece takes the first's size.
     let always = SizeTable {
         shared: 1.0,
@@ -122,12 +128,22 @@ fn collisions_follow_the_validity_rule() {
     assert!(collides(&overlapping, 1, &table).unwrap());
 }
 
-/// Small untrained models: enough for the loop's contract.
+/// The Flex device has one random generator per process: tests that seed
+/// it and then initialise models hold this lock, so that parallel tests do
+/// not interleave their draws.
+fn serial() -> std::sync::MutexGuard<'static, ()> {
+    static LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    LOCK.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
+/// Small untrained models, seeded: enough for the loop's contract.
 fn untrained_model() -> SynthModel {
+    let _serial = serial();
     let d = embedded_dataset();
     let vocab = Vocabulary::new(d.categories.clone());
     let choices = Choices::new(&vocab.table);
     let device = backend::inference_device();
+    device.seed(3);
     let mut g = GeneratorConfig::new(vocab.num_categories());
     g.d_model = 32;
     g.d_ff = 64;
@@ -197,6 +213,19 @@ fn a_floor_too_small_for_anything_is_left_empty_with_a_note() {
     assert!(rooms[0].scene.objects.is_empty());
     assert!(
         rooms[0].notes.iter().any(|n| n.contains("nothing fits")),
+        "{:?}",
+        rooms[0].notes
+    );
+    // Large enough by area, too narrow for any piece: every category is
+    // tried and none finds room.
+    let corridor = room(30.0, 0.3, vec![]);
+    let rooms = furnish(&corridor, None, &model, &FurnishOptions::default()).unwrap();
+    assert!(rooms[0].scene.objects.is_empty());
+    assert!(
+        rooms[0]
+            .notes
+            .iter()
+            .any(|n| n.contains("nothing fits on this floor (tried")),
         "{:?}",
         rooms[0].notes
     );
