@@ -38,6 +38,15 @@ pub enum Command {
     /// Print a leaf grammar of the DSL (kinds, their directions and references) as JSON.
     Grammar(GrammarArgs),
     /// Furnish a floor plan: scenes with furniture placed one piece at a time.
+    #[command(
+        long_about = "Furnish a floor plan: scenes with furniture placed one piece at a time.\n\n\
+        Writes --count rooms per floor to --out, one placer-scene/1 a line: the floor's objects \
+        first, then the placed furniture in the order it was placed; ids are the floor's id plus \
+        -synth-K. Same seed, same rooms. Each piece's category comes from the next-category \
+        model, its size from the training rooms, its place from the generator's program and the \
+        placement classifier; none collides or leaves the floor. What did not fit is noted on \
+        stderr; a floor too small for anything gives an empty room and a note."
+    )]
     Synthesize(SynthesizeArgs),
     /// Check synthesized rooms against real ones (category KL, furniture per room, collisions, a scene classifier).
     EvalSynth(EvalSynthArgs),
