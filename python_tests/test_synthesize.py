@@ -63,6 +63,13 @@ def test_every_placed_piece_is_valid_by_the_reference(placer, tmp_path, categori
     assert placed >= 8, placed
 
 
+def test_png_dir_draws_every_room(placer, tmp_path):
+    pictures = tmp_path / "pictures"
+    rooms, _ = synthesize(placer, tmp_path, BEDROOM, "--count", "2", "--png-dir", str(pictures))
+    for r in rooms:
+        assert (pictures / f"{r['id']}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
 def test_a_floor_too_small_gets_an_empty_room_and_a_note(placer, tmp_path):
     closet = tmp_path / "closet.json"
     closet.write_text(json.dumps({
@@ -98,6 +105,8 @@ def test_bad_synthesis_input_is_refused_on_one_line(placer, tmp_path):
     assert_one_line_error(p, "--count")
     p = run(placer, "synthesize", str(BEDROOM), "--out", str(BEDROOM))
     assert_one_line_error(p)
+    p = run(placer, "synthesize", str(BEDROOM), "--out", str(out), "--png-dir", str(BEDROOM))
+    assert_one_line_error(p, "--png-dir", "not a folder")
     huge = tmp_path / "huge.json"
     huge.write_text(json.dumps({
         "format": "placer-scene/1", "id": "huge", "room_type": "bedroom",

@@ -50,6 +50,9 @@ pub fn synthesize(args: SynthesizeArgs) -> Result<()> {
         room_type_id(rt).context("--room-type")?;
     }
     refuse_inputs_as_outputs(&[&args.out], &[&args.floor])?;
+    if let Some(dir) = args.png_dir.as_ref().filter(|d| d.exists() && !d.is_dir()) {
+        bail!("--png-dir {}: not a folder", dir.display());
+    }
     let mut floors = read_floors(&args.floor)?;
     for f in &mut floors {
         if args.room_type.is_none() {
