@@ -86,10 +86,6 @@ impl SynthModel {
     }
 }
 
-/// The ids of the train scenes the next-category model held out, one a
-/// line, in the work folder: floors to choose synthesis settings on.
-pub const HELD_OUT_FILE: &str = "next-category-held-out.txt";
-
 /// How the next-category model trains.
 #[derive(Clone, Debug)]
 pub struct SynthTraining {
@@ -158,22 +154,21 @@ pub fn train_synth(
         resume,
         progress,
     )?;
+    // The finished model replaces the folder whole, as the generator's
+    // does; the size table follows it, so a folder never pairs a new table
+    // with an old model.
+    let done = dir.root().join("work").join("next-category-final");
+    model.save(&done)?;
+    replace_dir_with_copy(&done, &dir.next_category())?;
+    std::fs::remove_dir_all(&done).ok();
+    let sizes = SizeTable::from_scenes(&split.train);
+    let text = serde_json::to_string(&sizes).expect("plain data serialises");
+    placer_scene::write_atomically(&dir.sizes(), text.as_bytes())?;
     let held_out_ids: String = split
         .held_out
         .iter()
         .map(|s| format!("{}\n", s.id))
         .collect();
-    placer_scene::write_atomically(
-        &dir.root().join("work").join(HELD_OUT_FILE),
-        held_out_ids.as_bytes(),
-    )?;
-    let sizes = SizeTable::from_scenes(&split.train);
-    let text = serde_json::to_string(&sizes).expect("plain data serialises");
-    placer_scene::write_atomically(&dir.sizes(), text.as_bytes())?;
-    // The finished model replaces the folder whole, as the generator's does.
-    let done = dir.root().join("work").join("next-category-final");
-    model.save(&done)?;
-    replace_dir_with_copy(&done, &dir.next_category())?;
-    std::fs::remove_dir_all(&done).ok();
+    placer_scene::write_atomically(&dir.next_category_held_out(), held_out_ids.as_bytes())?;
     Ok(history)
 }

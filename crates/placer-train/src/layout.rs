@@ -15,6 +15,7 @@
 //!   metrics.png       precision, recall and F1 over the iterations
 //!   work/generator/   the generator while it trains (resumable)
 //!   work/next-category/  the next-category model while it trains
+//!   work/next-category-held-out.txt  the train scenes it held out, by id
 //! ```
 //!
 //! A folder that only predicts needs `generator/` and `categories.json`;
@@ -63,6 +64,12 @@ impl ModelDir {
     /// [`Self::next_category`] when it has finished.
     pub fn work_next_category(&self) -> PathBuf {
         self.root.join("work").join("next-category")
+    }
+
+    /// The ids of the train scenes the next-category model held out, one
+    /// a line: floors to choose synthesis settings on.
+    pub fn next_category_held_out(&self) -> PathBuf {
+        self.root.join("work").join("next-category-held-out.txt")
     }
 
     pub fn categories(&self) -> PathBuf {
