@@ -238,3 +238,28 @@ fn an_unknown_room_type_is_refused() {
     let e = furnish(&floor, Some("garage"), &model, &FurnishOptions::default()).unwrap_err();
     assert!(e.to_string().contains("garage"), "{e}");
 }
+
+#[test]
+fn the_checks_tell_rooms_of_stools_from_real_rooms() {
+    let _serial = serial();
+    let d = embedded_dataset();
+    let real: Vec<Scene> = d.val.clone();
+    let fake: Vec<Scene> = real
+        .iter()
+        .map(|r| {
+            let mut s = r.clone();
+            s.id = format!("{}-synth-0", r.id);
+            for o in s.objects.iter_mut().filter(|o| !o.is_door()) {
+                o.category = "stool".into();
+            }
+            s
+        })
+        .collect();
+    let checks = placer_synth::check(&real, &fake, &d.categories, 0, &mut |_| {}).unwrap();
+    assert!(checks.all.category_kl > 1.0, "{}", checks.all.category_kl);
+    let classifier = checks.scene_classifier.expect("enough floors");
+    assert!(classifier.accuracy > 0.8, "{classifier:?}");
+    // Real rooms against themselves: nothing to tell apart.
+    let same = placer_synth::check(&real, &real, &d.categories, 0, &mut |_| {}).unwrap();
+    assert!(same.all.category_kl.abs() < 1e-12);
+}
