@@ -7,7 +7,7 @@
 
 use placer_data::PredictTask;
 use placer_dsl::{ExecContext, Program, ValidityConfig};
-use placer_model::{DecodeMode, SceneItem};
+use placer_model::{DecodeMode, SceneItem, Symmetry};
 use placer_scene::{Grid, Placement, Query, Rng, Scene, SceneObject};
 use placer_train::classifier_data::cell_placement;
 use placer_train::encode::scene_input;
@@ -170,12 +170,20 @@ fn next_class(
     temperature: f32,
     rng: &mut Rng,
 ) -> Result<Option<usize>, SynthError> {
-    let item = SceneItem {
-        scene: slot_input(scene, &model.placement.vocab),
-        room_type: room,
-        class: 0,
-    };
-    let mut p = model.next.probabilities(&[item])?.remove(0);
+    // The model trained on every turn and mirror of its rooms: read the
+    // room in all eight frames and average, as the generator votes.
+    let input = slot_input(scene, &model.placement.vocab);
+    let frames: Vec<SceneItem> = (0..8)
+        .map(|i| SceneItem {
+            scene: input.transformed(Symmetry::from_index(i), false),
+            room_type: room,
+            class: 0,
+        })
+        .collect();
+    let per_frame = model.next.probabilities(&frames)?;
+    let mut p: Vec<f32> = (0..model.choices.len())
+        .map(|c| per_frame.iter().map(|f| f[c]).sum::<f32>() / 8.0)
+        .collect();
     let stop = model.choices.stop();
     for (c, v) in p.iter_mut().enumerate() {
         let known = c == stop || model.sizes.allows(scene, &model.choices.categories[c]);
