@@ -57,19 +57,18 @@ pub(crate) fn query_indicator(scenes: &[&SceneInput], t: usize, device: &Device)
 }
 
 /// The encoder states `h [B,t,d]` read out as `[B, 2d]`: the mean over each
-/// scene's real tokens, then its query token's state.
+/// scene's real tokens (`pad` as [`object_padding`] gives it, `lens` the
+/// token counts), then its query token's state.
 pub(crate) fn pooled_with_query(
     h: Tensor<3>,
-    batch: &SceneBatch,
+    pad: &[bool],
+    lens: &[usize],
     scenes: &[&SceneInput],
     device: &Device,
 ) -> Tensor<2> {
     let [b, t, d] = h.dims();
-    let valid: Vec<f32> = object_padding(batch)
-        .iter()
-        .map(|&p| (!p) as u8 as f32)
-        .collect();
-    let counts: Vec<f32> = batch.lens.iter().map(|&n| n as f32).collect();
+    let valid: Vec<f32> = pad.iter().map(|&p| (!p) as u8 as f32).collect();
+    let counts: Vec<f32> = lens.iter().map(|&n| n as f32).collect();
     let pooled = (h.clone() * float_tensor(valid, [b, t, 1], device))
         .sum_dim(1)
         .reshape([b, d])

@@ -88,10 +88,9 @@ impl ClassifierModel {
         }
         let batch = scene_batch(scenes, c.frame, device);
         let (b, t, d) = (batch.b, batch.t, c.d_model);
-        let bias = key_bias(&object_padding(&batch), b, t, device);
-        let x = self
-            .objects
-            .forward(batch.categories.clone(), batch.features.clone())
+        let pad = object_padding(&batch);
+        let bias = key_bias(&pad, b, t, device);
+        let x = self.objects.forward(batch.categories, batch.features)
             + query_indicator(scenes, t, device) * self.query_embedding.val().reshape([1, 1, d]);
         let edges = c
             .edge_attention
@@ -99,7 +98,7 @@ impl ClassifierModel {
         let h = self.encoder.forward(x, Some(bias), edges, c.edge_form);
         Ok(self
             .head
-            .forward(pooled_with_query(h, &batch, scenes, device))
+            .forward(pooled_with_query(h, &pad, &batch.lens, scenes, device))
             .reshape([b]))
     }
 

@@ -100,25 +100,24 @@ impl SceneModelWeights {
     ) -> crate::error::Result<Tensor<2>> {
         for it in items {
             it.scene.validate(c.num_categories)?;
-            if it.room_type >= c.num_room_types || it.class >= c.num_classes {
+            if it.room_type >= c.num_room_types {
                 return Err(ModelError::InvalidInput(format!(
-                    "room type {} of {} / class {} of {}",
-                    it.room_type, c.num_room_types, it.class, c.num_classes
+                    "room type {} of {}",
+                    it.room_type, c.num_room_types
                 )));
             }
         }
         let scenes: Vec<&SceneInput> = items.iter().map(|i| &i.scene).collect();
         let batch = scene_batch(&scenes, Frame::Room, device);
         let (b, t) = (batch.b, batch.t);
-        let bias = key_bias(&object_padding(&batch), b, t, device);
+        let pad = object_padding(&batch);
+        let bias = key_bias(&pad, b, t, device);
         let rooms = int_tensor(
             items.iter().map(|i| i.room_type as i64).collect(),
             [b, 1],
             device,
         );
-        let x = self
-            .objects
-            .forward(batch.categories.clone(), batch.features.clone())
+        let x = self.objects.forward(batch.categories, batch.features)
             + query_indicator(&scenes, t, device) * self.room_types.forward(rooms);
         let edges = c
             .edge_attention
@@ -126,7 +125,7 @@ impl SceneModelWeights {
         let h = self.encoder.forward(x, Some(bias), edges, c.edge_form);
         Ok(self
             .head
-            .forward(pooled_with_query(h, &batch, &scenes, device)))
+            .forward(pooled_with_query(h, &pad, &batch.lens, &scenes, device)))
     }
 }
 
@@ -147,6 +146,12 @@ impl Task for SceneTask {
         device: &Device,
         want_correct: bool,
     ) -> crate::error::Result<(Tensor<1>, usize)> {
+        if let Some(it) = items.iter().find(|i| i.class >= config.num_classes) {
+            return Err(ModelError::InvalidInput(format!(
+                "class {} of {}",
+                it.class, config.num_classes
+            )));
+        }
         let z = model.logits(config, items, device)?;
         let [b, v] = z.dims();
         let targets: Vec<usize> = items.iter().map(|i| i.class).collect();
@@ -224,14 +229,7 @@ impl SceneModel {
             return Ok(Vec::new());
         }
         let v = self.config.num_classes;
-        let unlabelled: Vec<SceneItem> = items
-            .iter()
-            .map(|i| SceneItem {
-                class: 0,
-                ..i.clone()
-            })
-            .collect();
-        let refs: Vec<&SceneItem> = unlabelled.iter().collect();
+        let refs: Vec<&SceneItem> = items.iter().collect();
         let z = self.model.logits(&self.config, &refs, &self.device)?;
         let p = to_host(burn::tensor::activation::softmax(z, 1))?;
         Ok(p.chunks(v).map(<[f32]>::to_vec).collect())

@@ -6,7 +6,7 @@ use std::path::Path;
 
 use placer_data::split_scenes;
 use placer_model::{EpochReport, SceneModel, SceneModelConfig, TrainConfig, train_scene_model};
-use placer_scene::{Scene, replace_dir_with_copy};
+use placer_scene::{Scene, read_document, replace_dir_with_copy};
 use placer_train::encode::Vocabulary;
 use placer_train::layout::ModelDir;
 use placer_train::model::{EmbeddedModel, ModelSource, TrainedModel};
@@ -43,8 +43,10 @@ impl SynthModel {
                 if !dir.next_category().is_dir() {
                     return Err(missing("next-category/"));
                 }
-                let sizes_text = std::fs::read_to_string(dir.sizes())
-                    .map_err(|_| missing("readable sizes.json"))?;
+                if !dir.sizes().is_file() {
+                    return Err(missing("sizes.json"));
+                }
+                let sizes_text = read_document(&dir.sizes())?;
                 (
                     SceneModel::load(dir.next_category())?,
                     SizeTable::parse(&sizes_text, &dir.sizes().display().to_string())?,
