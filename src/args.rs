@@ -52,6 +52,39 @@ pub enum Command {
     EvalSynth(EvalSynthArgs),
     /// Train what synthesis adds to a model folder: the next-category model and the size table.
     TrainSynth(TrainSynthArgs),
+    /// A local web app: see rooms, ask for and edit programs, annotate, furnish.
+    #[command(
+        long_about = "A local web app: see rooms, ask for and edit programs, annotate, furnish.\n\n\
+        Prints the URL and serves until Ctrl-C, on loopback unless --host says otherwise. The \
+        page lists the scenes of --data or --scenes (default: the embedded sample), draws a room \
+        to scale, shows the model's suggestion per orientation, executes a program as it is \
+        typed, saves drawn masks as evaluation pairs into --annotations, and furnishes a room \
+        one piece at a time. The JSON API is documented in docs/serve.md."
+    )]
+    Serve(ServeArgs),
+}
+
+#[derive(Args)]
+pub struct ServeArgs {
+    /// Port to listen on (0: any free port; the URL printed tells which).
+    #[arg(long, default_value_t = 8080)]
+    pub port: u16,
+    /// Address to listen on; anything but loopback lets other machines in.
+    #[arg(long, default_value = "127.0.0.1")]
+    pub host: String,
+    /// Dataset folder whose scenes are listed (val, then train).
+    #[arg(long, conflicts_with = "scenes")]
+    pub data: Option<PathBuf>,
+    /// A JSON-lines file of scenes to list.
+    #[arg(long)]
+    pub scenes: Option<PathBuf>,
+    /// Model folder; default: the shipped model.
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    /// Folder annotations are saved into (as placer-pair/1 files); without
+    /// it, saving is off.
+    #[arg(long)]
+    pub annotations: Option<PathBuf>,
 }
 
 /// Where training data comes from.

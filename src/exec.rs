@@ -6,8 +6,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use placer_dsl::{ExecContext, mask_to_npy_bytes, parse_program};
 use placer_scene::{
-    MAX_LINES_BYTES, Scene, read_limited, read_scene, refuse_inputs_as_outputs, scene_from_value,
-    write_all_or_nothing,
+    MAX_LINES_BYTES, Scene, bad_file_stem, read_limited, read_scene, refuse_inputs_as_outputs,
+    scene_from_value, write_all_or_nothing,
 };
 use serde::Deserialize;
 
@@ -51,24 +51,6 @@ struct Job {
     program: String,
 }
 
-/// Longest job id, in bytes (its file name adds `.npy`).
-const MAX_ID_BYTES: usize = 200;
-
-/// Why `id` cannot name an output file, if it cannot.
-fn bad_id(id: &str) -> Option<&'static str> {
-    if id.is_empty() {
-        Some("is empty")
-    } else if id.len() > MAX_ID_BYTES {
-        Some("is longer than 200 bytes")
-    } else if id.starts_with('.') {
-        Some("starts with a dot")
-    } else if id.chars().any(|c| c == '/' || c == '\\' || c.is_control()) {
-        Some("holds a path separator or a control character")
-    } else {
-        None
-    }
-}
-
 fn job_scene(value: serde_json::Value, base: &Path, origin: &str) -> Result<Scene> {
     Ok(match value {
         serde_json::Value::String(path) => {
@@ -97,7 +79,7 @@ pub fn exec_batch(args: ExecBatchArgs) -> Result<()> {
         }
         let job: Job =
             serde_json::from_str(line).with_context(|| format!("{origin}: malformed job"))?;
-        if let Some(why) = bad_id(&job.id) {
+        if let Some(why) = bad_file_stem(&job.id) {
             bail!(
                 "{origin}: id {:?} {why}; it must be a plain file name",
                 job.id

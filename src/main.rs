@@ -9,6 +9,7 @@ mod exec;
 mod inputs;
 mod outputs;
 mod run;
+mod serve;
 mod suggest;
 mod synth;
 
@@ -87,6 +88,7 @@ fn run(cli: args::Cli) -> anyhow::Result<()> {
         args::Command::Synthesize(a) => synth::synthesize(a),
         args::Command::EvalSynth(a) => synth::eval_synth(a),
         args::Command::TrainSynth(a) => synth::train_synth(a),
+        args::Command::Serve(a) => serve::serve(a),
         args::Command::Grammar(a) => {
             println!("{}", serde_json::to_string(&a.grammar.grammar())?);
             Ok(())

@@ -3,7 +3,7 @@
 use std::path::Path;
 
 use anyhow::Result;
-use placer_dsl::{ExecContext, Mask, Program, mask_to_npy_bytes};
+use placer_dsl::{ExecContext, Mask, Program, mask_to_npy_bytes, report};
 use placer_scene::{Scene, refuse_inputs_as_outputs, write_all_or_nothing};
 
 use crate::args::PlacementArgs;
@@ -44,16 +44,7 @@ pub fn write_outputs(
 
 /// The `--json` object of a program and its mask; `extra` adds fields.
 pub fn mask_json(program: &Program, mask: &Mask, extra: serde_json::Value) -> serde_json::Value {
-    let mut out = serde_json::json!({
-        "program": program.to_string(),
-        "shape": [4, mask.height(), mask.width()],
-        "counts": mask.orientation_counts(),
-        "total": mask.count(),
-    });
-    if let (Some(o), serde_json::Value::Object(e)) = (out.as_object_mut(), extra) {
-        o.extend(e);
-    }
-    out
+    report::with_fields(report::mask_summary(program, mask), extra)
 }
 
 /// The two summary lines without `--json`.

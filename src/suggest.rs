@@ -1,7 +1,7 @@
 //! `placer suggest`: the model's program for placing an object, executed.
 
 use anyhow::{Context, Result};
-use placer_dsl::ExecContext;
+use placer_dsl::{ExecContext, report};
 use placer_scene::{Rng, read_scene};
 
 use crate::args::SuggestArgs;
@@ -32,14 +32,7 @@ pub fn suggest(args: SuggestArgs) -> Result<()> {
     write_outputs(place, &scene, &ctx, &mask)?;
     if place.json {
         // A few example placements drawn from the mask, seeded.
-        let mut rng = Rng::new(args.seed);
-        let cells: Vec<_> = mask.cells().collect();
-        let samples: Vec<serde_json::Value> = (0..cells.len().min(5))
-            .map(|_| {
-                let (k, i, j) = cells[rng.below(cells.len())];
-                serde_json::json!({"position": [ctx.grid().x(j), ctx.grid().y(i)], "heading": 90.0 * k as f64})
-            })
-            .collect();
+        let samples = report::example_placements(ctx.grid(), &mask, 5, &mut Rng::new(args.seed));
         println!(
             "{}",
             mask_json(

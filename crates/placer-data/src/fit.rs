@@ -169,10 +169,11 @@ impl Search<'_> {
     }
 }
 
-/// The best program found for one pair, and its mask: terms added greedily,
-/// then each term in turn searched again with the others fixed (a term
-/// chosen early was chosen without knowing the later ones).
-fn fit_pair(
+/// The best program found for one ground-truth mask on `ctx`, and its
+/// mask: terms added greedily, then each term in turn searched again with
+/// the others fixed (a term chosen early was chosen without knowing the
+/// later ones). `None` when no leaf covers any cell of `truth`.
+pub fn fit_program(
     ctx: &ExecContext,
     truth: &Mask,
     grammar: &LeafGrammar,
@@ -235,7 +236,7 @@ pub fn fit(
                 p.pair.resolution,
                 extract.validity,
             )?;
-            let best = fit_pair(&ctx, &p.truth, grammar, config);
+            let best = fit_program(&ctx, &p.truth, grammar, config);
             let mask = best
                 .as_ref()
                 .map(|b| b.1.clone())
@@ -315,7 +316,7 @@ mod tests {
         let truth = ctx.execute(&answer).unwrap();
         assert!(!truth.is_empty());
         let (program, mask) =
-            fit_pair(&ctx, &truth, &LeafGrammar::paper(), &FitConfig::default()).unwrap();
+            fit_program(&ctx, &truth, &LeafGrammar::paper(), &FitConfig::default()).unwrap();
         let scorer = F1Scorer::new(&truth, ctx.grid(), 0.10);
         assert_eq!(scorer.f1(&mask), 1.0, "{program}");
         assert_eq!(ctx.execute(&program).unwrap(), mask);
@@ -349,7 +350,7 @@ mod tests {
                 refine_passes,
                 ..FitConfig::default()
             };
-            let (program, mask) = fit_pair(&ctx, &truth, &LeafGrammar::v2(), &config).unwrap();
+            let (program, mask) = fit_program(&ctx, &truth, &LeafGrammar::v2(), &config).unwrap();
             assert_eq!(ctx.execute(&program).unwrap(), mask, "{program}");
             scorer.f1(&mask)
         };

@@ -23,6 +23,6 @@ pub use eval::{
 };
 pub use extract::{ExtractConfig, Extraction, has_major_collision, mask_hits, naive_program};
 pub use extract_all::{Extracted, extract_all, pair_contexts};
-pub use fit::{FitConfig, FitPair, FitReport, fit};
+pub use fit::{FitConfig, FitPair, FitReport, fit, fit_program};
 pub use metric::{Scores, score};
 pub use pairs::{MIN_HELD_OUT_SCENES, SceneSplit, TrainingPair, split_scenes, training_pairs};

@@ -13,6 +13,7 @@ mod grammar;
 mod mask;
 mod npy;
 mod program;
+pub mod report;
 mod text;
 
 pub use exec::{

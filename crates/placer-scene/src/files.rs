@@ -19,6 +19,30 @@ pub struct PathError {
     pub error: std::io::Error,
 }
 
+/// Longest name [`bad_file_stem`] accepts, in bytes (a file adds its
+/// extension).
+pub const MAX_FILE_STEM_BYTES: usize = 200;
+
+/// Why `stem` (an id that will name `STEM.json`, `STEM.npy`) cannot name a
+/// file inside the folder it is meant for, if it cannot: no separators, no
+/// leading dot (so no `..`), no control characters.
+pub fn bad_file_stem(stem: &str) -> Option<&'static str> {
+    if stem.is_empty() {
+        Some("is empty")
+    } else if stem.len() > MAX_FILE_STEM_BYTES {
+        Some("is longer than 200 bytes")
+    } else if stem.starts_with('.') {
+        Some("starts with a dot")
+    } else if stem
+        .chars()
+        .any(|c| c == '/' || c == '\\' || c.is_control())
+    {
+        Some("holds a path separator or a control character")
+    } else {
+        None
+    }
+}
+
 /// `map_err(io_at(path))`: turns an `std::io::Error` into a [`PathError`]
 /// naming `path`.
 pub fn io_at(path: &Path) -> impl FnOnce(std::io::Error) -> PathError + '_ {

@@ -83,6 +83,36 @@ pub fn furnish(
         .collect()
 }
 
+/// One step of furnishing, for a caller that places pieces itself (the
+/// browser's furnishing loop): the next category drawn for `scene` of
+/// `room_type` and a size for it, leaving out `set_aside` categories;
+/// `None` when the model says stop or nothing it allows is left.
+pub fn next_piece(
+    scene: &Scene,
+    room_type: &str,
+    model: &SynthModel,
+    set_aside: &[String],
+    temperature: f32,
+    rng: &mut Rng,
+) -> Result<Option<(String, [f64; 2])>, SynthError> {
+    let room = room_type_id(room_type)?;
+    let set_aside: Vec<usize> = set_aside
+        .iter()
+        .filter_map(|c| model.choices.class(c))
+        .collect();
+    let Some(class) = next_class(scene, room, model, &set_aside, temperature, rng)? else {
+        return Ok(None);
+    };
+    if class == model.choices.stop() {
+        return Ok(None);
+    }
+    let category = &model.choices.categories[class];
+    Ok(model
+        .sizes
+        .draw(scene, category, rng)
+        .map(|size| (category.clone(), size)))
+}
+
 /// FNV-1a of a floor's id: floors of one file draw their own streams, and a
 /// floor gets the same rooms wherever it is listed.
 fn id_hash(id: &str) -> u64 {
@@ -125,7 +155,7 @@ fn furnish_one(
         }
         let category = model.choices.categories[class].as_str();
         let placed = match model.sizes.draw(&scene, category, rng) {
-            Some(size) => place(&scene, category, size, model, options, rng)?,
+            Some(size) => place_piece(&scene, category, size, model, options, rng)?,
             None => None,
         };
         match placed {
@@ -211,7 +241,7 @@ fn next_class(
 /// and `program_samples` sampled ones whose mask is not empty, at the cell
 /// the classifier likes best among `candidates` drawn from it. `None` when
 /// every mask is empty.
-fn place(
+pub fn place_piece(
     scene: &Scene,
     category: &str,
     size: [f64; 2],

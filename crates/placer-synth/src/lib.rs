@@ -15,8 +15,8 @@ use thiserror::Error;
 pub use checks::{
     ClassifierCheck, KL_FLOOR, RoomTypeCheck, SynthChecks, category_kl, check, collides,
 };
-pub use furnish::{FurnishOptions, Furnished, RESOLUTION, furnish};
-pub use model::{SynthModel, SynthTraining, train_synth};
+pub use furnish::{FurnishOptions, Furnished, RESOLUTION, furnish, next_piece, place_piece};
+pub use model::{LoadedModel, SynthModel, SynthTraining, train_synth};
 pub use next::{Choices, ROOM_TYPES, room_type_id, slot_input, training_items};
 pub use sizes::{SIZES_FORMAT, SizeTable};
 

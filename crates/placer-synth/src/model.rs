@@ -29,63 +29,117 @@ impl SynthModel {
         path: Option<&Path>,
         embedded: Option<&EmbeddedModel>,
     ) -> Result<SynthModel, SynthError> {
-        let source = ModelSource::find(path, embedded)?;
-        let placement = TrainedModel::from_source(&source)?;
-        let (next, sizes) = match &source {
-            ModelSource::Dir(dir) => {
-                let missing = |what: &str| {
-                    SynthError::Config(format!(
-                        "model {}: no {what}; train it with `placer train-synth --out {}`",
-                        dir.root().display(),
-                        dir.root().display()
-                    ))
-                };
-                if !dir.next_category().is_dir() {
-                    return Err(missing("next-category/"));
-                }
-                if !dir.sizes().is_file() {
-                    return Err(missing("sizes.json"));
-                }
-                let sizes_text = read_document(&dir.sizes())?;
-                (
-                    SceneModel::load(dir.next_category())?,
-                    SizeTable::parse(&sizes_text, &dir.sizes().display().to_string())?,
-                )
-            }
-            ModelSource::Embedded(e) => {
-                let s = e.synth.as_ref().ok_or_else(|| {
-                    SynthError::Config(
-                        "the shipped model has no synthesis files: pass --model DIR".into(),
-                    )
-                })?;
-                (
-                    SceneModel::from_bytes(
-                        s.config,
-                        s.weights,
-                        Path::new("<shipped model>/next-category"),
-                    )?,
-                    SizeTable::parse(s.sizes, "<shipped model>/sizes.json")?,
-                )
-            }
-        };
-        let choices = Choices::new(&placement.vocab.table);
-        let c = next.config();
-        if c.num_classes != choices.len() || c.num_room_types != ROOM_TYPES.len() {
-            return Err(SynthError::Config(format!(
-                "next-category model: {} classes and {} room types, the category table needs {} and {}",
-                c.num_classes,
-                c.num_room_types,
-                choices.len(),
-                ROOM_TYPES.len()
-            )));
+        match LoadedModel::from_source(&ModelSource::find(path, embedded)?)? {
+            LoadedModel::Synth(model) => Ok(*model),
+            LoadedModel::PlacementOnly { why, .. } => Err(why),
         }
-        Ok(SynthModel {
-            placement,
-            next,
-            choices,
-            sizes,
+    }
+}
+
+/// A model folder's placement model, with its synthesis parts when it has
+/// them: what a caller that can do without synthesis loads.
+pub enum LoadedModel {
+    Synth(Box<SynthModel>),
+    /// The synthesis files are missing or do not fit the placement model.
+    PlacementOnly {
+        placement: Box<TrainedModel>,
+        why: SynthError,
+    },
+}
+
+impl LoadedModel {
+    pub fn from_source(source: &ModelSource) -> Result<LoadedModel, SynthError> {
+        let placement = TrainedModel::from_source(source)?;
+        let parts = read_synth_parts(source).and_then(|(next, sizes)| {
+            let choices = fitting_choices(&placement, &next)?;
+            Ok((next, choices, sizes))
+        });
+        Ok(match parts {
+            Ok((next, choices, sizes)) => LoadedModel::Synth(Box::new(SynthModel {
+                placement,
+                next,
+                choices,
+                sizes,
+            })),
+            Err(why) => LoadedModel::PlacementOnly {
+                placement: Box::new(placement),
+                why,
+            },
         })
     }
+
+    pub fn placement(&self) -> &TrainedModel {
+        match self {
+            LoadedModel::Synth(m) => &m.placement,
+            LoadedModel::PlacementOnly { placement, .. } => placement,
+        }
+    }
+
+    /// The synthesis model, or why there is none.
+    pub fn synth(&self) -> Result<&SynthModel, &SynthError> {
+        match self {
+            LoadedModel::Synth(m) => Ok(m),
+            LoadedModel::PlacementOnly { why, .. } => Err(why),
+        }
+    }
+}
+
+/// The classes of the placement model's table, when the next-category
+/// model was trained on that many.
+fn fitting_choices(placement: &TrainedModel, next: &SceneModel) -> Result<Choices, SynthError> {
+    let choices = Choices::new(&placement.vocab.table);
+    let c = next.config();
+    if c.num_classes != choices.len() || c.num_room_types != ROOM_TYPES.len() {
+        return Err(SynthError::Config(format!(
+            "next-category model: {} classes and {} room types, the category table needs {} and {}",
+            c.num_classes,
+            c.num_room_types,
+            choices.len(),
+            ROOM_TYPES.len()
+        )));
+    }
+    Ok(choices)
+}
+
+/// The next-category model and the size table of `source`.
+fn read_synth_parts(source: &ModelSource) -> Result<(SceneModel, SizeTable), SynthError> {
+    Ok(match source {
+        ModelSource::Dir(dir) => {
+            let missing = |what: &str| {
+                SynthError::Config(format!(
+                    "model {}: no {what}; train it with `placer train-synth --out {}`",
+                    dir.root().display(),
+                    dir.root().display()
+                ))
+            };
+            if !dir.next_category().is_dir() {
+                return Err(missing("next-category/"));
+            }
+            if !dir.sizes().is_file() {
+                return Err(missing("sizes.json"));
+            }
+            let sizes_text = read_document(&dir.sizes())?;
+            (
+                SceneModel::load(dir.next_category())?,
+                SizeTable::parse(&sizes_text, &dir.sizes().display().to_string())?,
+            )
+        }
+        ModelSource::Embedded(e) => {
+            let s = e.synth.as_ref().ok_or_else(|| {
+                SynthError::Config(
+                    "the shipped model has no synthesis files: pass --model DIR".into(),
+                )
+            })?;
+            (
+                SceneModel::from_bytes(
+                    s.config,
+                    s.weights,
+                    Path::new("<shipped model>/next-category"),
+                )?,
+                SizeTable::parse(s.sizes, "<shipped model>/sizes.json")?,
+            )
+        }
+    })
 }
 
 /// How the next-category model trains.

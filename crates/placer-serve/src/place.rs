@@ -1,0 +1,154 @@
+//! `POST /api/suggest`, `/api/exec` and `/api/fit`: the model's program, a
+//! given program, and the best program for a drawn mask, each executed on
+//! the body's scene.
+
+use placer_data::{FitConfig, fit_program, score};
+use placer_dsl::report::{example_placements, mask_summary, with_fields};
+use placer_dsl::{ExecContext, LeafGrammar, Mask, Program, ValidityConfig, parse_program};
+use placer_scene::{Placement, Query, Rng, Scene};
+use placer_train::model::PredictOptions;
+use serde_json::{Value, json};
+
+use crate::api::Refusal;
+use crate::app::App;
+use crate::wire::{self, PlaceBody};
+
+/// Metres per mask cell when a body names none (the datasets' grid).
+pub const DEFAULT_RESOLUTION: f64 = 0.05;
+
+/// A body's scene and query, and the executor context on its grid.
+pub struct Placing {
+    pub scene: Scene,
+    pub query: Query,
+    pub ctx: ExecContext,
+    pub resolution: f64,
+}
+
+impl Placing {
+    pub fn read(app: &App, body: &PlaceBody) -> Result<Placing, Refusal> {
+        let table = &app.model.placement().vocab.table;
+        let scene = wire::scene(body.scene.clone())?;
+        let query = wire::query(table, &body.object, body.size.as_deref())?;
+        let resolution = body.resolution.unwrap_or(DEFAULT_RESOLUTION);
+        wire::grid(&scene, resolution)?;
+        let ctx = ExecContext::new(&scene, table, &query, resolution, ValidityConfig::default())
+            .map_err(|e| Refusal::bad(e.to_string()))?;
+        Ok(Placing {
+            scene,
+            query,
+            ctx,
+            resolution,
+        })
+    }
+}
+
+/// The fields every answer with a program carries: those of `placer exec
+/// --json`, the mask, its grid and the program's leaves.
+fn program_answer(ctx: &ExecContext, program: &Program, mask: &Mask, extra: Value) -> Value {
+    let answer = with_fields(
+        mask_summary(program, mask),
+        json!({
+            "mask": wire::mask_json(mask),
+            "grid": wire::grid_json(ctx.grid()),
+            "leaves": wire::leaves_json(program),
+        }),
+    );
+    with_fields(answer, extra)
+}
+
+pub fn suggest(app: &App, body: &[u8]) -> Result<Value, Refusal> {
+    let b: PlaceBody = wire::parse_body(body)?;
+    let p = Placing::read(app, &b)?;
+    let options = PredictOptions {
+        vote_over_frames: true,
+        search: None,
+    };
+    let program = app
+        .model
+        .placement()
+        .suggest(&p.scene, &p.query, &p.ctx, options)
+        .map_err(|e| Refusal::bad(e.to_string()))?;
+    let mask = p.ctx.executor().run(&program);
+    let mut rng = Rng::new(b.seed.unwrap_or(0));
+    let placements = example_placements(p.ctx.grid(), &mask, 5, &mut rng);
+    Ok(program_answer(
+        &p.ctx,
+        &program,
+        &mask,
+        json!({ "placements": placements }),
+    ))
+}
+
+pub fn exec(app: &App, body: &[u8]) -> Result<Value, Refusal> {
+    let b: PlaceBody = wire::parse_body(body)?;
+    let text = b
+        .program
+        .as_deref()
+        .ok_or_else(|| Refusal::bad("program: missing (the program text to execute)"))?;
+    let p = Placing::read(app, &b)?;
+    let program = parse_program(text.trim()).map_err(|e| Refusal::bad(format!("program: {e}")))?;
+    let mask = p
+        .ctx
+        .execute(&program)
+        .map_err(|e| Refusal::bad(format!("{program}: {e}")))?;
+    Ok(program_answer(&p.ctx, &program, &mask, json!({})))
+}
+
+/// The drawn mask of a body, on the body's grid.
+pub fn body_mask(b: &PlaceBody, p: &Placing) -> Result<Mask, Refusal> {
+    let m = b
+        .mask
+        .as_ref()
+        .ok_or_else(|| Refusal::bad("mask: missing (the annotated cells)"))?;
+    wire::mask(m, p.ctx.grid())
+}
+
+/// The body's `original`, else the first annotated cell.
+pub fn original(b: &PlaceBody, p: &Placing, mask: &Mask) -> Result<Placement, Refusal> {
+    if let Some(o) = b.original {
+        return Ok(Placement {
+            position: o.position,
+            heading: o.heading,
+        });
+    }
+    let (k, i, j) = mask
+        .cells()
+        .next()
+        .ok_or_else(|| Refusal::bad("mask: no cell is annotated"))?;
+    let g = p.ctx.grid();
+    Ok(Placement {
+        position: [g.x(j), g.y(i)],
+        heading: 90.0 * k as f64,
+    })
+}
+
+pub fn fit(app: &App, body: &[u8]) -> Result<Value, Refusal> {
+    let b: PlaceBody = wire::parse_body(body)?;
+    let grammar = match b.grammar.as_deref() {
+        None | Some("paper") => LeafGrammar::paper(),
+        Some("v2") => LeafGrammar::v2(),
+        Some(other) => {
+            return Err(Refusal::bad(format!(
+                "grammar: {other:?} is not one of paper, v2"
+            )));
+        }
+    };
+    let p = Placing::read(app, &b)?;
+    let truth = body_mask(&b, &p)?;
+    let original = original(&b, &p, &truth)?;
+    let config = FitConfig::default();
+    let Some((program, mask)) = fit_program(&p.ctx, &truth, &grammar, &config) else {
+        return Ok(json!({
+            "program": null,
+            "f1": 0.0,
+            "why": format!("no leaf of the {} grammar allows any annotated cell", grammar.name),
+        }));
+    };
+    let s = score(&mask, &truth, p.ctx.grid(), &original, config.tolerance);
+    Ok(program_answer(
+        &p.ctx,
+        &program,
+        &mask,
+        json!({"grammar": grammar.name, "precision": s.precision, "recall": s.recall, "f1": s.f1, "tolerance": config.tolerance}),
+    ))
+}
