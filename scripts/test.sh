@@ -13,6 +13,15 @@ cargo clippy --locked --workspace --all-targets -- -D warnings
 # No GPU here: compiling the wgpu backend is what keeps it from rotting.
 cargo check --locked -p placer-model --features wgpu
 
+# The browser test drives Debian's Chromium through its WebDriver.
+if ! command -v chromium >/dev/null || ! command -v chromedriver >/dev/null; then
+    sudo=""
+    if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi
+    export DEBIAN_FRONTEND=noninteractive
+    $sudo apt-get install -y -q chromium chromium-driver >/dev/null ||
+        { $sudo apt-get update -q >/dev/null && $sudo apt-get install -y -q chromium chromium-driver >/dev/null; }
+fi
+
 if [ ! -x .venv/bin/python ]; then
     python3 -m venv .venv
 fi

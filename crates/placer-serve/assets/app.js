@@ -119,8 +119,12 @@ function fillCategories() {
     list.forEach((c) => group.append(new Option(c.name, c.name)));
     select.append(group);
   }
+  // Keep the category across scenes; else the room type's smallest piece,
+  // which fits in the most places.
   const names = state.info.categories.map((c) => c.name);
-  select.value = names.includes(previous) ? previous : (here[0] || others[0]).name;
+  const area = (c) => c.mean_size[0] * c.mean_size[1];
+  const smallest = (here.length ? here : others).reduce((a, b) => (area(b) < area(a) ? b : a));
+  select.value = names.includes(previous) ? previous : smallest.name;
   setSize();
 }
 
@@ -201,7 +205,7 @@ function showLeaves() {
 function redraw() {
   if (!state.scene) return;
   drawRoom(ctx.room, state.view, state.scene, highlights());
-  const faint = state.mode === "annotate" ? 0.15 : 0.4;
+  const faint = state.mode === "annotate" ? 0.15 : 0.5;
   const painted = state.maskGrid ? drawMask(ctx.mask, state.view, state.maskGrid, state.mask, state.shown, faint) : 0;
   document.body.dataset.maskCells = painted;
   if (state.mode === "annotate") drawMask(ctx.annot, state.view, state.grid, state.annot, state.shown, 0.6);

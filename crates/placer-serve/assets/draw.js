@@ -70,13 +70,15 @@ function path(ctx, view, points) {
   ctx.closePath();
 }
 
-function label(ctx, text, x, y, size, colour) {
+function label(ctx, text, x, y, size, colour, halo = "rgba(255,255,255,0.85)") {
   ctx.font = `${size}px sans-serif`;
   ctx.textAlign = "center";
   ctx.textBaseline = "middle";
-  ctx.lineWidth = 3;
-  ctx.strokeStyle = "rgba(255,255,255,0.85)";
-  ctx.strokeText(text, x, y);
+  if (halo) {
+    ctx.lineWidth = 3;
+    ctx.strokeStyle = halo;
+    ctx.strokeText(text, x, y);
+  }
   ctx.fillStyle = colour;
   ctx.fillText(text, x, y);
 }
@@ -100,6 +102,8 @@ export function drawRoom(ctx, view, scene, highlight = {}) {
 }
 
 function drawWalls(ctx, view, floor, highlight) {
+  const centre = floor.reduce((c, p) => [c[0] + p[0] / floor.length, c[1] + p[1] / floor.length], [0, 0]);
+  const [mx, my] = view.px(centre[0], centre[1]);
   floor.forEach((a, i) => {
     const b = floor[(i + 1) % floor.length];
     const [ax, ay] = view.px(a[0], a[1]);
@@ -111,10 +115,12 @@ function drawWalls(ctx, view, floor, highlight) {
     ctx.moveTo(ax, ay);
     ctx.lineTo(bx, by);
     ctx.stroke();
-    // Outside the floor: the edge's right normal (floors are counter-clockwise).
+    // Just outside the floor: along the edge's normal, away from the centre.
     const len = Math.hypot(bx - ax, by - ay) || 1;
-    const [nx, ny] = [-(by - ay) / len, (bx - ax) / len];
-    label(ctx, `wall${i}`, (ax + bx) / 2 - 16 * nx, (ay + by) / 2 - 16 * ny, 12, lit || "#fff");
+    let [nx, ny] = [-(by - ay) / len, (bx - ax) / len];
+    const [cx, cy] = [(ax + bx) / 2, (ay + by) / 2];
+    if (nx * (cx - mx) + ny * (cy - my) < 0) [nx, ny] = [-nx, -ny];
+    label(ctx, `wall${i}`, cx + 14 * nx, cy + 14 * ny, 12, lit || "#fff", null);
   });
 }
 
@@ -189,8 +195,8 @@ function drawScale(ctx, view) {
   ctx.moveTo(x, y);
   ctx.lineTo(x + view.scale, y);
   ctx.stroke();
-  label(ctx, "1 m", x + view.scale / 2, y - 10, 12, "#fff");
-  label(ctx, "N \u2191", ctx.canvas.width - 24, 16, 14, "#fff");
+  label(ctx, "1 m", x + view.scale / 2, y - 10, 12, "#fff", null);
+  label(ctx, "N \u2191", ctx.canvas.width - 24, 16, 14, "#fff", null);
 }
 
 /**
