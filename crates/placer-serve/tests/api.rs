@@ -386,3 +386,83 @@ fn the_socket_refuses_large_foreign_and_cross_site_requests() {
     let (status, body) = raw(addr, get.as_bytes());
     assert_eq!(status, 200, "{body}");
 }
+
+#[test]
+fn hostile_bodies_get_one_line_refusals_not_panics() {
+    let _s = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let app = app(Some(temp("hostile")));
+    let scene = first_scene(&app);
+    let deep = format!("{}1{}", "[".repeat(100_000), "]".repeat(100_000));
+    let huge_floor = json!({"floor": [[0, 0], [1e9, 0], [1e9, 1e9]], "objects": []});
+    let many: Vec<Value> = (0..300)
+        .map(|_| json!({"category": "chair", "size": [0.5, 0.5], "position": [1, 1], "heading": 0}))
+        .collect();
+    let crowded = json!({"floor": [[0, 0], [4, 0], [4, 4], [0, 4]], "objects": many});
+    let bodies: Vec<Vec<u8>> = vec![
+        Vec::new(),
+        b"null".to_vec(),
+        b"[]".to_vec(),
+        b"\xff\xfe".to_vec(),
+        deep.into_bytes(),
+        json!({"scene": huge_floor, "object": "chair", "program": "align(wall0)"})
+            .to_string()
+            .into_bytes(),
+        json!({"scene": crowded, "object": "chair", "program": "align(wall0)"})
+            .to_string()
+            .into_bytes(),
+        json!({"scene": scene, "object": "chair", "size": [-1, 0.5], "program": "align(wall0)"})
+            .to_string()
+            .into_bytes(),
+        json!({"scene": scene, "object": "chair", "size": [1e300, 1], "program": "align(wall0)"})
+            .to_string()
+            .into_bytes(),
+        json!({"scene": scene, "room_type": 7})
+            .to_string()
+            .into_bytes(),
+    ];
+    // Bodies only some endpoints read a field of: refused where read.
+    let deep_program = json!({"scene": scene, "object": "chair", "program": "and(".repeat(10_000)});
+    let bad_masks = [
+        json!({"shape": [4, 1, 1], "base64": "!!"}),
+        json!({"shape": [4, 0, 0], "base64": ""}),
+        json!({"shape": [4, 80, 81], "base64": STANDARD.encode(vec![7u8; 4 * 80 * 81])}),
+    ];
+    let mut refused_where_read = vec![("/api/exec", deep_program)];
+    for m in bad_masks {
+        for endpoint in ["/api/fit", "/api/annotations"] {
+            let body = json!({"scene": scene, "object": "chair", "id": "x", "mask": m});
+            refused_where_read.push((endpoint, body));
+        }
+    }
+    for (endpoint, body) in &refused_where_read {
+        let r = handle(&app, "POST", endpoint, body.to_string().as_bytes());
+        assert_eq!(
+            r.status,
+            400,
+            "{endpoint}: {}",
+            String::from_utf8_lossy(&r.body)
+        );
+    }
+    for endpoint in [
+        "/api/suggest",
+        "/api/exec",
+        "/api/fit",
+        "/api/annotations",
+        "/api/next",
+        "/api/place",
+    ] {
+        for body in &bodies {
+            let r = handle(&app, "POST", endpoint, body);
+            let text = String::from_utf8(r.body).unwrap();
+            assert!(
+                (400..500).contains(&r.status),
+                "{endpoint}: {} {text}",
+                r.status
+            );
+            assert!(
+                text.starts_with("{\"error\":") && !text.contains('\n'),
+                "{text}"
+            );
+        }
+    }
+}
