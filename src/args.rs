@@ -62,6 +62,34 @@ pub enum Command {
         one piece at a time. The JSON API is documented in docs/serve.md."
     )]
     Serve(ServeArgs),
+    /// Rooms from ProcTHOR, 3D-FRONT or Sweet Home 3D files, one placer-scene/1 a line.
+    Import(ImportArgs),
+}
+
+#[derive(Args)]
+pub struct ImportArgs {
+    /// The source format.
+    #[arg(value_enum)]
+    pub format: ImportFormat,
+    /// The house file (a ProcTHOR or 3D-FRONT house JSON, a `.sh3d` file).
+    pub input: PathBuf,
+    /// ProcTHOR: the asset database (object sizes by asset id).
+    #[arg(long)]
+    pub assets: Option<PathBuf>,
+    /// 3D-FRONT: 3D-FUTURE's `model_info.json` (categories by model id).
+    #[arg(long)]
+    pub models: Option<PathBuf>,
+    /// Output JSON-lines file of scenes.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, PartialEq, Eq, Debug)]
+pub enum ImportFormat {
+    Procthor,
+    #[value(name = "3dfront")]
+    ThreeDFront,
+    Sh3d,
 }
 
 #[derive(Args)]

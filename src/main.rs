@@ -6,6 +6,7 @@ mod args;
 mod bench;
 mod data;
 mod exec;
+mod import;
 mod inputs;
 mod outputs;
 mod run;
@@ -89,6 +90,7 @@ fn run(cli: args::Cli) -> anyhow::Result<()> {
         args::Command::EvalSynth(a) => synth::eval_synth(a),
         args::Command::TrainSynth(a) => synth::train_synth(a),
         args::Command::Serve(a) => serve::serve(a),
+        args::Command::Import(a) => import::import(a),
         args::Command::Grammar(a) => {
             println!("{}", serde_json::to_string(&a.grammar.grammar())?);
             Ok(())

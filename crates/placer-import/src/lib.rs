@@ -1,0 +1,1 @@
+//! Rooms from other formats as placer-scene/1 scenes (`docs/import.md`).
