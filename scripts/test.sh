@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Every test of the project: formatting and lints, the Rust workspace, a
 # compile check of the GPU backend, then the Python checks that compare
-# `placer` against the independent NumPy reference. Installs the Python
+# `placer` against the independent NumPy reference, the Python package
+# against the binary, and the web app in a browser. Installs the Python
 # packages into .venv (made here) on first use.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -26,4 +27,7 @@ if [ ! -x .venv/bin/python ]; then
     python3 -m venv .venv
 fi
 .venv/bin/python -m pip install --quiet --disable-pip-version-check -r python_tests/requirements.txt
+# The Python package, built in this workspace's target folder (only the
+# PyO3 crates and the package itself compile here).
+VIRTUAL_ENV="$PWD/.venv" .venv/bin/maturin develop --quiet --release -m crates/placer-py/Cargo.toml
 PLACER_BIN="$PWD/target/release/placer" .venv/bin/python -m pytest -q python_tests

@@ -8,17 +8,13 @@ use placer_data::{
     BadLines, Dataset, EvalPair, embedded_dataset, embedded_pairs, load_dataset, load_pairs,
 };
 use placer_dsl::{Program, ValidityConfig, parse_program};
-use placer_scene::{CategoryTable, Query, read_categories};
-// `EmbeddedSynth` is named by the generated code when the model ships it.
-#[allow(unused_imports)]
-use placer_train::model::EmbeddedSynth;
-use placer_train::model::{EmbeddedModel, PredictOptions, TrainedModel};
+use placer_scene::{CategoryTable, DEFAULT_RESOLUTION, Query, read_categories};
+use placer_train::model::{PredictOptions, TrainedModel};
 use placer_train::suggest_search::SuggestSearch;
 
 use crate::args::{BadLinesArg, DataArgs, GridArgs, ModelArgs};
 
-// The shipped model, when the build found one (build.rs).
-include!(concat!(env!("OUT_DIR"), "/embedded_model.rs"));
+pub use placer_shipped::EMBEDDED_MODEL;
 
 /// `--categories`, else the embedded world-v1 table.
 pub fn categories(grid: &GridArgs) -> Result<CategoryTable> {
@@ -43,9 +39,6 @@ pub fn no_categories_flag(grid: &GridArgs, command: &str) -> Result<()> {
     }
     Ok(())
 }
-
-/// The mask resolution used when `--resolution` is not given.
-pub const DEFAULT_RESOLUTION: f64 = 0.05;
 
 /// `--resolution`, checked, else [`DEFAULT_RESOLUTION`].
 pub fn resolution(grid: &GridArgs) -> Result<f64> {

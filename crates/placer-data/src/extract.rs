@@ -37,7 +37,7 @@ pub struct ExtractConfig {
 impl Default for ExtractConfig {
     fn default() -> Self {
         ExtractConfig {
-            resolution: 0.05,
+            resolution: placer_scene::DEFAULT_RESOLUTION,
             validity: ValidityConfig::default(),
             hit_tolerance: 0.10,
             major_collision: 0.05,

@@ -216,8 +216,50 @@ impl Mask {
     }
 }
 
+/// The mask as an `ndarray` array `[4, H, W]` (orientation, row, column;
+/// row 0 the southmost), as the `.npy` files hold it.
+#[cfg(feature = "ndarray")]
+impl Mask {
+    pub fn to_ndarray(&self) -> ndarray::Array3<bool> {
+        ndarray::Array3::from_shape_fn((4, self.height, self.width), |(k, i, j)| self.get(k, i, j))
+    }
+
+    /// From an array `[4, H, W]`; `None` when its first axis is not 4.
+    pub fn from_ndarray(array: ndarray::ArrayView3<bool>) -> Option<Mask> {
+        let (four, height, width) = array.dim();
+        if four != 4 {
+            return None;
+        }
+        let mut m = Mask::empty(width, height);
+        for ((k, i, j), &set) in array.indexed_iter() {
+            if set {
+                m.set(k, i, j, true);
+            }
+        }
+        Some(m)
+    }
+}
+
 #[cfg(test)]
 mod tests {
+
+    #[cfg(feature = "ndarray")]
+    #[test]
+    fn the_ndarray_view_has_the_npy_layout_and_round_trips() {
+        let mut m = Mask::empty(70, 3);
+        m.set(2, 1, 65, true);
+        m.set(0, 0, 0, true);
+        let a = m.to_ndarray();
+        assert_eq!(a.dim(), (4, 3, 70));
+        let flat: Vec<u8> = a.iter().map(|&b| b as u8).collect();
+        assert_eq!(flat, m.to_bytes());
+        assert!(a[[2, 1, 65]] && !a[[2, 1, 64]]);
+        assert_eq!(Mask::from_ndarray(a.view()), Some(m));
+        assert_eq!(
+            Mask::from_ndarray(ndarray::Array3::from_elem((3, 1, 1), true).view()),
+            None
+        );
+    }
     use super::*;
 
     #[test]

@@ -4,6 +4,10 @@
 use crate::error::SceneError;
 use crate::geometry::Polygon;
 
+/// Metres per mask cell where none is asked for: the datasets' grid (the
+/// spec's default).
+pub const DEFAULT_RESOLUTION: f64 = 0.05;
+
 /// Largest number of rows or columns.
 pub const MAX_GRID_SIDE: usize = 4096;
 /// Largest `4 · H · W`: a 64 MiB byte mask, a 204 m room at 0.05 m.

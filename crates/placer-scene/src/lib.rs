@@ -28,7 +28,7 @@ pub use geometry::{
     AxisBox, OrientedBox, Polygon, half_extents, orientation_index, point_in_polygon,
     world_direction_vector,
 };
-pub use grid::{Grid, MAX_GRID_CELLS, MAX_GRID_SIDE};
+pub use grid::{DEFAULT_RESOLUTION, Grid, MAX_GRID_CELLS, MAX_GRID_SIDE};
 pub use io::{
     parse_categories, parse_pair, parse_scene, read_categories, read_pair, read_scene,
     scene_from_value, scene_to_json,

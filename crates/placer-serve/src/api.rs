@@ -165,7 +165,7 @@ fn info(app: &App) -> Value {
         "annotations": app.annotations.as_ref().map(|p| p.display().to_string()),
         "categories": categories,
         "room_types": ROOM_TYPES,
-        "resolution": place::DEFAULT_RESOLUTION,
+        "resolution": placer_scene::DEFAULT_RESOLUTION,
         "max_body_bytes": crate::MAX_BODY_BYTES,
     })
 }

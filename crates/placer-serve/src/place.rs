@@ -5,16 +5,13 @@
 use placer_data::{FitConfig, fit_program, score};
 use placer_dsl::report::{example_placements, mask_summary, with_fields};
 use placer_dsl::{ExecContext, LeafGrammar, Mask, Program, ValidityConfig, parse_program};
-use placer_scene::{Placement, Query, Rng, Scene};
+use placer_scene::{DEFAULT_RESOLUTION, Placement, Query, Rng, Scene};
 use placer_train::model::PredictOptions;
 use serde_json::{Value, json};
 
 use crate::api::Refusal;
 use crate::app::App;
 use crate::wire::{self, PlaceBody};
-
-/// Metres per mask cell when a body names none (the datasets' grid).
-pub const DEFAULT_RESOLUTION: f64 = 0.05;
 
 /// A body's scene and query, and the executor context on its grid.
 pub struct Placing {

@@ -20,7 +20,7 @@ use crate::model::SynthModel;
 use crate::next::{room_type_id, slot_input};
 
 /// The grid placements are drawn on, metres per cell (the datasets').
-pub const RESOLUTION: f64 = 0.05;
+pub const RESOLUTION: f64 = placer_scene::DEFAULT_RESOLUTION;
 
 #[derive(Clone, Debug)]
 pub struct FurnishOptions {

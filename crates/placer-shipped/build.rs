@@ -1,8 +1,5 @@
-//! Embeds the shipped model (`models/default/`, written by `placer
-//! bootstrap` and copied there; its classifier and its synthesis files too,
-//! when there) when it is present, so `placer suggest` and `placer
-//! synthesize` work from the binary alone; a build without it still works
-//! and says so when a model is needed.
+//! Embeds the shipped model (`models/default/` at the repository's root; its
+//! classifier and its synthesis files too, when there) when it is present.
 
 use std::path::Path;
 
@@ -31,7 +28,7 @@ fn embedded_files(
 }
 
 fn main() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("models/default");
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/default");
     println!("cargo:rerun-if-changed={}", dir.display());
     let generator = [
         ("generator/config.json", false),
@@ -65,7 +62,9 @@ fn main() {
             p[0], p[1], p[2]
         )
     });
-    let code = format!("pub const EMBEDDED_MODEL: Option<EmbeddedModel> = {model};\n");
+    let code = format!(
+        "/// The shipped model, when the build found one.\npub const EMBEDDED_MODEL: Option<EmbeddedModel> = {model};\n"
+    );
     let out = Path::new(&std::env::var("OUT_DIR").unwrap()).join("embedded_model.rs");
     std::fs::write(out, code).unwrap();
 }

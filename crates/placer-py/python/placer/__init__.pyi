@@ -1,0 +1,56 @@
+"""Type stubs of the compiled module (`placer._placer`)."""
+
+import os
+from typing import Any, Mapping, Optional, Tuple, Union
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+Scene = Union[Mapping[str, Any], str, "os.PathLike[str]"]
+"""A placer-scene/1 scene: a dict, JSON text, or a path to a scene file."""
+
+class PlacerError(ValueError):
+    """A bad scene, category, size, program or model; the message is the
+    command line's one line."""
+
+class Model:
+    """A trained model folder (from `placer bootstrap` or `placer train`)."""
+
+    @staticmethod
+    def load(path: Union[str, "os.PathLike[str]"]) -> "Model": ...
+
+class Placements:
+    """Where an object may go."""
+
+    program: str
+    """The program, in the DSL's text form (docs/dsl.md)."""
+    mask: npt.NDArray[np.bool_]
+    """[4, H, W]: orientation (N, E, S, W, the way the front faces), row
+    (0 the southmost), column: the layout of placer's .npy masks."""
+    placements: list[Tuple[float, float, float]]
+    """Every allowed (x, y, heading): cell centres in metres, heading in
+    degrees clockwise from north."""
+    grid: dict[str, float]
+    """xmin, ymin, resolution, width, height of the mask's grid."""
+
+    def __len__(self) -> int: ...
+
+def suggest(
+    scene: Scene,
+    category: str,
+    size: Optional[Tuple[float, float]] = None,
+    model: Optional[Model] = None,
+) -> Placements:
+    """The model's program for placing `category` in `scene`, executed.
+    `size` is (width, depth) in metres (default: the category's mean size);
+    `model` defaults to the shipped one."""
+
+def execute(
+    scene: Scene,
+    program: str,
+    category: str,
+    size: Optional[Tuple[float, float]] = None,
+) -> Placements:
+    """Executes a DSL program for `category` in `scene`."""

@@ -1,0 +1,233 @@
+//! placer for Python (`import placer`): the compiled half of the package,
+//! in-process, with the shipped model embedded as in the binary. Work runs
+//! with the interpreter released, so other Python threads go on; masks
+//! cross as NumPy arrays (`[4, H, W]` bool, as the `.npy` files). Errors
+//! are `placer.PlacerError`, a `ValueError` carrying the command line's
+//! one-line message.
+
+use std::path::PathBuf;
+use std::sync::OnceLock;
+
+use numpy::{IntoPyArray, PyArray3};
+use placer_dsl::{ExecContext, Mask, Program, ValidityConfig, parse_program};
+use placer_scene::{CategoryTable, DEFAULT_RESOLUTION, Query, Scene, parse_scene, read_scene};
+use placer_train::layout::ModelDir;
+use placer_train::model::{PredictOptions, TrainedModel};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyString};
+
+pyo3::create_exception!(
+    placer,
+    PlacerError,
+    PyValueError,
+    "A bad scene, category, size, program or model: the command line's one-line message."
+);
+
+fn error(message: impl std::fmt::Display) -> PyErr {
+    PlacerError::new_err(message.to_string().replace('\n', " "))
+}
+
+/// A trained model: the generator, its classifier and category table.
+#[pyclass(frozen, module = "placer")]
+pub struct Model {
+    inner: TrainedModel,
+    origin: String,
+}
+
+#[pymethods]
+impl Model {
+    /// Loads a model folder (from `placer bootstrap` or `placer train`).
+    #[staticmethod]
+    fn load(py: Python<'_>, path: PathBuf) -> PyResult<Model> {
+        let origin = path.display().to_string();
+        let inner = py
+            .detach(|| TrainedModel::load(&ModelDir::new(&path)))
+            .map_err(error)?;
+        Ok(Model { inner, origin })
+    }
+
+    fn __repr__(&self) -> String {
+        format!("placer.Model({:?})", self.origin)
+    }
+}
+
+/// The shipped model, loaded on first use.
+fn shipped() -> PyResult<&'static TrainedModel> {
+    static SHIPPED: OnceLock<Result<TrainedModel, String>> = OnceLock::new();
+    SHIPPED
+        .get_or_init(|| match placer_shipped::EMBEDDED_MODEL.as_ref() {
+            Some(e) => TrainedModel::from_embedded(e).map_err(|e| e.to_string()),
+            None => Err("this build ships no model: pass model=placer.Model.load(DIR)".into()),
+        })
+        .as_ref()
+        .map_err(error)
+}
+
+/// Where an object may go: the program, its mask and every placement the
+/// mask allows.
+#[pyclass(frozen, module = "placer")]
+pub struct Placements {
+    /// The program, in the DSL's text form.
+    #[pyo3(get)]
+    program: String,
+    /// `numpy.ndarray` of bool, `[4, H, W]`: orientation (N, E, S, W: the
+    /// way the object's front faces), row (0 the southmost), column.
+    #[pyo3(get)]
+    mask: Py<PyArray3<bool>>,
+    /// Every allowed `(x, y, heading)`: cell centres in metres, heading in
+    /// degrees clockwise from north.
+    #[pyo3(get)]
+    placements: Vec<(f64, f64, f64)>,
+    /// The mask's grid: `xmin`, `ymin`, `resolution`, `width`, `height`.
+    #[pyo3(get)]
+    grid: Py<PyDict>,
+}
+
+#[pymethods]
+impl Placements {
+    fn __repr__(&self) -> String {
+        format!(
+            "placer.Placements(program={:?}, placements={})",
+            self.program,
+            self.placements.len()
+        )
+    }
+
+    fn __len__(&self) -> usize {
+        self.placements.len()
+    }
+}
+
+/// A scene given as a dict, as JSON text, or as a path to a scene file.
+fn scene_arg(scene: &Bound<'_, PyAny>) -> PyResult<Scene> {
+    let py = scene.py();
+    if scene.is_instance_of::<PyDict>() {
+        let text: String = py
+            .import("json")?
+            .call_method1("dumps", (scene,))?
+            .extract()?;
+        return parse_scene(&text, "scene").map_err(error);
+    }
+    if let Ok(text) = scene.cast::<PyString>() {
+        let text = text.to_str()?;
+        if text.trim_start().starts_with('{') {
+            return parse_scene(text, "scene").map_err(error);
+        }
+    }
+    let path: PathBuf = py
+        .import("os")?
+        .call_method1("fspath", (scene,))
+        .and_then(|p| p.extract())
+        .map_err(|_| error("scene: expected a dict, JSON text or a path to a scene file"))?;
+    read_scene(&path).map_err(error)
+}
+
+fn query(table: &CategoryTable, category: &str, size: Option<(f64, f64)>) -> PyResult<Query> {
+    table
+        .query(category, size.map(|(w, d)| [w, d]))
+        .map_err(error)
+}
+
+fn context(scene: &Scene, table: &CategoryTable, query: &Query) -> PyResult<ExecContext> {
+    ExecContext::new(
+        scene,
+        table,
+        query,
+        DEFAULT_RESOLUTION,
+        ValidityConfig::default(),
+    )
+    .map_err(error)
+}
+
+fn placements(
+    py: Python<'_>,
+    ctx: &ExecContext,
+    program: &Program,
+    mask: Mask,
+) -> PyResult<Placements> {
+    let g = ctx.grid();
+    let cells: Vec<(f64, f64, f64)> = mask
+        .cells()
+        .map(|(k, i, j)| (g.x(j), g.y(i), 90.0 * k as f64))
+        .collect();
+    let grid = PyDict::new(py);
+    grid.set_item("xmin", g.xmin)?;
+    grid.set_item("ymin", g.ymin)?;
+    grid.set_item("resolution", g.resolution)?;
+    grid.set_item("width", g.width)?;
+    grid.set_item("height", g.height)?;
+    Ok(Placements {
+        program: program.to_string(),
+        mask: mask.to_ndarray().into_pyarray(py).unbind(),
+        placements: cells,
+        grid: grid.unbind(),
+    })
+}
+
+/// Where `category` can go in `scene`: the model's program, executed.
+///
+/// `scene` is a dict, JSON text or a path; `size` is `(width, depth)` in
+/// metres (default: the category's mean size); `model` a `placer.Model`
+/// (default: the shipped one).
+#[pyfunction]
+#[pyo3(signature = (scene, category, size=None, model=None))]
+fn suggest(
+    py: Python<'_>,
+    scene: &Bound<'_, PyAny>,
+    category: &str,
+    size: Option<(f64, f64)>,
+    model: Option<&Model>,
+) -> PyResult<Placements> {
+    let model = match model {
+        Some(m) => &m.inner,
+        None => shipped()?,
+    };
+    let scene = scene_arg(scene)?;
+    let q = query(&model.vocab.table, category, size)?;
+    let ctx = context(&scene, &model.vocab.table, &q)?;
+    let options = PredictOptions {
+        vote_over_frames: true,
+        search: None,
+    };
+    let (program, mask) = py
+        .detach(|| {
+            let program = model.suggest(&scene, &q, &ctx, options)?;
+            let mask = ctx.executor().run(&program);
+            Ok::<_, placer_train::TrainError>((program, mask))
+        })
+        .map_err(error)?;
+    placements(py, &ctx, &program, mask)
+}
+
+/// Executes `program` (DSL text) for `category` in `scene` (as `suggest`).
+#[pyfunction]
+#[pyo3(signature = (scene, program, category, size=None))]
+fn execute(
+    py: Python<'_>,
+    scene: &Bound<'_, PyAny>,
+    program: &str,
+    category: &str,
+    size: Option<(f64, f64)>,
+) -> PyResult<Placements> {
+    let table = CategoryTable::embedded();
+    let scene = scene_arg(scene)?;
+    let q = query(&table, category, size)?;
+    let program = parse_program(program.trim()).map_err(|e| error(format!("program: {e}")))?;
+    let ctx = context(&scene, &table, &q)?;
+    let mask = py
+        .detach(|| ctx.execute(&program))
+        .map_err(|e| error(format!("{program}: {e}")))?;
+    placements(py, &ctx, &program, mask)
+}
+
+#[pymodule]
+fn _placer(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<Model>()?;
+    m.add_class::<Placements>()?;
+    m.add_function(wrap_pyfunction!(suggest, m)?)?;
+    m.add_function(wrap_pyfunction!(execute, m)?)?;
+    m.add("PlacerError", m.py().get_type::<PlacerError>())?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}
