@@ -2,7 +2,9 @@
 //! marks mean, and a scale bar.
 
 use crate::canvas::{Canvas, Rgb, mix};
-use crate::room::{ARROW, DOOR, FLOOR, FURNITURE, LABEL_BG, ORIENTATION, TINT_ALPHA, WALL};
+use crate::room::{
+    ARROW, DOOR, FLOOR, FURNITURE, LABEL_BG, ORIENTATION, TINT_ALPHA, WALL, edge_bar,
+};
 use crate::text::GLYPH_PX;
 
 pub(crate) const BACKGROUND: Rgb = [248, 247, 243];
@@ -59,14 +61,7 @@ pub(crate) fn draw(canvas: &mut Canvas, top: usize, counts: Option<[usize; 4]>, 
 fn orientation_swatch(canvas: &mut Canvas, x: i64, y: i64, k: usize) {
     let s = SWATCH_PX;
     canvas.fill_rect(x, y, s, s, mix(FLOOR, ORIENTATION[k], TINT_ALPHA));
-    let bar = 3;
-    let (bx, by, bw, bh) = match k {
-        0 => (x, y, s, bar),
-        1 => (x + s - bar, y, bar, s),
-        2 => (x, y + s - bar, s, bar),
-        _ => (x, y, bar, s),
-    };
-    canvas.fill_rect(bx, by, bw, bh, ORIENTATION[k]);
+    edge_bar(canvas, k, x, y, s, 3);
 }
 
 fn furniture_swatch(canvas: &mut Canvas, x: i64, y: i64) {

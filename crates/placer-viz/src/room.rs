@@ -142,13 +142,7 @@ fn draw_mask(canvas: &mut Canvas, f: &Frame, mask: &Mask) {
     let bar = c / 4;
     for (k, i, j) in mask.cells() {
         let (x, y) = f.cell_px(i, j);
-        let (bx, by, bw, bh) = match k {
-            0 => (x, y, c, bar),
-            1 => (x + c - bar, y, bar, c),
-            2 => (x, y + c - bar, c, bar),
-            _ => (x, y, bar, c),
-        };
-        canvas.fill_rect(bx, by, bw, bh, ORIENTATION[k]);
+        edge_bar(canvas, k, x, y, c, bar);
     }
 }
 
@@ -290,4 +284,16 @@ fn label_walls(canvas: &mut Canvas, floor: &[(f64, f64)]) {
             Some(LABEL_BG),
         );
     }
+}
+
+/// Orientation `k`'s bar on the edge of a `side`-pixel square at (x, y)
+/// that the query's front would point to (N top, E right, S bottom, W left).
+pub(crate) fn edge_bar(canvas: &mut Canvas, k: usize, x: i64, y: i64, side: i64, bar: i64) {
+    let (bx, by, bw, bh) = match k {
+        0 => (x, y, side, bar),
+        1 => (x + side - bar, y, bar, side),
+        2 => (x, y + side - bar, side, bar),
+        _ => (x, y, bar, side),
+    };
+    canvas.fill_rect(bx, by, bw, bh, ORIENTATION[k]);
 }

@@ -1,0 +1,463 @@
+//! ProcTHOR house JSON (`rooms[]`, `walls[]`, `doors[]`, `objects[]`).
+//!
+//! Frame: ProcTHOR's floor is its x–z plane (y up); (x, z) becomes placer's
+//! (x, y). Unity turns clockwise seen from above and assets face their local
+//! +z, so the heading is `rotation.y` as it is.
+
+use std::collections::HashMap;
+
+use placer_scene::{AxisBox, orientation_index, point_in_polygon};
+
+use crate::json::{Node, parse};
+use crate::{Door, Import, ImportError, Object, Room, clean_floor, scene_id};
+
+/// How an objectType becomes a placer category.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Rule {
+    /// Always this category.
+    Category(&'static str),
+    /// `double_bed` if at least 1.25 m wide, else `single_bed`.
+    BedByWidth,
+    /// `l_shaped_sofa` if at least 1.4 m deep, `multi_seat_sofa` if at least
+    /// 1.75 m wide, else `loveseat_sofa`.
+    SofaBySize,
+    /// `nightstand` within 0.6 m of a bed, else `corner_side_table`.
+    SideTableByBed,
+    /// `dining_chair` when the nearest table within 0.5 m is a dining
+    /// table, else `chair`.
+    ChairByTable,
+    /// Not a floor obstacle (on a wall, or small and portable): left out.
+    Skip,
+}
+
+/// ProcTHOR objectType → placer category (matched ignoring case and `_`);
+/// any other type becomes `other`. The same table as real-v1's converter.
+pub const OBJECT_TYPES: &[(&str, Rule)] = &[
+    ("Bed", Rule::BedByWidth),
+    ("Sofa", Rule::SofaBySize),
+    ("SideTable", Rule::SideTableByBed),
+    ("Chair", Rule::ChairByTable),
+    ("Dresser", Rule::Category("cabinet")),
+    ("ShelvingUnit", Rule::Category("bookshelf")),
+    ("TVStand", Rule::Category("tv_stand")),
+    ("ArmChair", Rule::Category("armchair")),
+    ("DiningTable", Rule::Category("dining_table")),
+    ("Desk", Rule::Category("desk")),
+    ("CoffeeTable", Rule::Category("coffee_table")),
+    ("Stool", Rule::Category("stool")),
+    ("Ottoman", Rule::Category("stool")),
+    ("Painting", Rule::Skip),
+    ("Television", Rule::Skip),
+    ("FloorLamp", Rule::Skip),
+    ("DeskLamp", Rule::Skip),
+    ("Window", Rule::Skip),
+    ("Mirror", Rule::Skip),
+    ("LightSwitch", Rule::Skip),
+    ("Curtains", Rule::Skip),
+    ("Blinds", Rule::Skip),
+    ("Poster", Rule::Skip),
+    ("ShowerCurtain", Rule::Skip),
+    ("TowelHolder", Rule::Skip),
+    ("HandTowelHolder", Rule::Skip),
+    ("ToiletPaperHanger", Rule::Skip),
+    ("GarbageCan", Rule::Skip),
+    ("Box", Rule::Skip),
+    ("BasketBall", Rule::Skip),
+    ("BaseballBat", Rule::Skip),
+    ("TennisRacket", Rule::Skip),
+];
+
+/// ProcTHOR roomType → placer room type; any other becomes its lowercase
+/// name (`Kitchen` → `kitchen`).
+pub const ROOM_TYPES: &[(&str, &str)] = &[
+    ("Bedroom", "bedroom"),
+    ("LivingRoom", "livingroom"),
+    ("DiningRoom", "diningroom"),
+    ("Library", "library"),
+];
+
+/// Objects whose box bottom is higher than this above the floor hang on a
+/// wall and are left out, metres.
+pub const WALL_MOUNTED_ABOVE: f64 = 0.5;
+/// Objects whose largest side is under this are left out, metres.
+pub const SMALLEST_SIDE: f64 = 0.15;
+
+/// The rule of an objectType: the table's, else `other`.
+pub fn rule(object_type: &str) -> Rule {
+    let key: String = object_type.chars().filter(|&c| c != '_').collect();
+    OBJECT_TYPES
+        .iter()
+        .find(|(t, _)| t.eq_ignore_ascii_case(&key))
+        .map(|&(_, r)| r)
+        .unwrap_or(Rule::Category("other"))
+}
+
+/// The objectType an asset id implies: the id up to its first numeric
+/// `_`-part (`Dresser_210_1_1` → `Dresser`, `Dog_Bed_1_2` → `Dog_Bed`).
+pub fn type_from_asset_id(asset_id: &str) -> String {
+    asset_id
+        .split('_')
+        .take_while(|p| !p.chars().next().is_some_and(|c| c.is_ascii_digit()))
+        .collect::<Vec<_>>()
+        .join("_")
+}
+
+/// placer room type of a ProcTHOR roomType.
+pub fn room_type(t: &str) -> String {
+    ROOM_TYPES
+        .iter()
+        .find(|(s, _)| s.eq_ignore_ascii_case(t))
+        .map(|&(_, p)| p.to_string())
+        .unwrap_or_else(|| crate::id_part(t))
+}
+
+/// One asset of the database: its box (x, y, z sizes in metres, local
+/// axes: x = width, z = depth, y = height) and objectType.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Asset {
+    pub bbox: [f64; 3],
+    pub object_type: Option<String>,
+}
+
+/// `--assets`: asset id → asset.
+#[derive(Clone, Debug, Default)]
+pub struct AssetDb {
+    pub assets: HashMap<String, Asset>,
+}
+
+fn read_bbox(node: &Node) -> Result<[f64; 3], ImportError> {
+    let b = [
+        node.num_field("x")?,
+        node.num_field("y")?,
+        node.num_field("z")?,
+    ];
+    if b.iter().any(|&s| s < 0.0) {
+        return Err(node.err(format!("sizes must not be negative, got {b:?}")));
+    }
+    Ok(b)
+}
+
+fn read_asset(node: &Node) -> Result<Asset, ImportError> {
+    Ok(Asset {
+        bbox: read_bbox(&node.get("boundingBox")?)?,
+        object_type: node.opt_str("objectType")?.map(str::to_string),
+    })
+}
+
+impl AssetDb {
+    /// Accepts `{assetId: asset}`, `{objectType: [asset with assetId]}` (the
+    /// `procthor` package's `asset-database.json`) or `[asset with assetId]`.
+    pub fn parse(text: &str, origin: &str) -> Result<AssetDb, ImportError> {
+        let v = parse(text, origin)?;
+        let root = Node::root(&v, origin);
+        let mut assets = HashMap::new();
+        fn add_list(list: &Node, assets: &mut HashMap<String, Asset>) -> Result<(), ImportError> {
+            for a in list.items()? {
+                let id = a.str_field("assetId")?.to_string();
+                assets.insert(id, read_asset(&a)?);
+            }
+            Ok(())
+        }
+        if v.is_array() {
+            add_list(&root, &mut assets)?;
+        } else {
+            for key in root.object()?.keys() {
+                let entry = root.get(key)?;
+                if entry.v.is_array() {
+                    add_list(&entry, &mut assets)?;
+                } else {
+                    let a = read_asset(&entry)?;
+                    assets.insert(key.clone(), a);
+                }
+            }
+        }
+        Ok(AssetDb { assets })
+    }
+}
+
+/// (x, z) of a `{x, y, z}` point.
+fn xz(node: &Node) -> Result<[f64; 2], ImportError> {
+    Ok([node.num_field("x")?, node.num_field("z")?])
+}
+
+struct Found {
+    rule: Rule,
+    object: Object,
+}
+
+fn gap(a: &Object, b: &Object) -> f64 {
+    let ba = AxisBox::snapped(a.position, a.size, orientation_index(a.heading));
+    let bb = AxisBox::snapped(b.position, b.size, orientation_index(b.heading));
+    let dx = (ba.x0 - bb.x1).max(bb.x0 - ba.x1).max(0.0);
+    let dy = (ba.y0 - bb.y1).max(bb.y0 - ba.y1).max(0.0);
+    dx.hypot(dy)
+}
+
+/// The categories of one room's objects, with the rules that look at the
+/// neighbours (beds for side tables, tables for chairs).
+fn categorize(found: Vec<Found>) -> Vec<Object> {
+    let resolved: Vec<Option<&'static str>> = found
+        .iter()
+        .map(|f| {
+            let [w, d] = f.object.size;
+            match f.rule {
+                Rule::Category(c) => Some(c),
+                Rule::BedByWidth => Some(if w >= 1.25 {
+                    "double_bed"
+                } else {
+                    "single_bed"
+                }),
+                Rule::SofaBySize => Some(if d >= 1.4 {
+                    "l_shaped_sofa"
+                } else if w >= 1.75 {
+                    "multi_seat_sofa"
+                } else {
+                    "loveseat_sofa"
+                }),
+                _ => None,
+            }
+        })
+        .collect();
+    let mut out = Vec::with_capacity(found.len());
+    for (i, f) in found.iter().enumerate() {
+        let category = match (f.rule, resolved[i]) {
+            (_, Some(c)) => c,
+            (Rule::SideTableByBed, _) => {
+                let near_bed = found
+                    .iter()
+                    .any(|g| g.rule == Rule::BedByWidth && gap(&f.object, &g.object) <= 0.6);
+                if near_bed {
+                    "nightstand"
+                } else {
+                    "corner_side_table"
+                }
+            }
+            _ => {
+                let is_table = |g: &Found| {
+                    matches!(
+                        g.rule,
+                        Rule::Category("dining_table" | "desk" | "coffee_table")
+                            | Rule::SideTableByBed
+                    )
+                };
+                let nearest = found
+                    .iter()
+                    .filter(|g| is_table(g))
+                    .map(|g| (gap(&f.object, &g.object), g))
+                    .filter(|(d, _)| *d <= 0.5)
+                    .min_by(|a, b| a.0.total_cmp(&b.0));
+                match nearest {
+                    Some((_, g)) if g.rule == Rule::Category("dining_table") => "dining_chair",
+                    _ => "chair",
+                }
+            }
+        };
+        out.push(Object {
+            category: category.to_string(),
+            ..f.object.clone()
+        });
+    }
+    out
+}
+
+/// Where wall `id` starts and ends on the floor: from `walls[]` (its
+/// polygon's first point and the point farthest from it), else from the id
+/// `wall|<room>|x0|z0|x1|z1`.
+fn wall_line(
+    id: &str,
+    walls: &HashMap<String, Node>,
+    field: &Node,
+) -> Result<([f64; 2], [f64; 2]), ImportError> {
+    if let Some(w) = walls.get(id) {
+        let points = w.get("polygon")?.items()?;
+        if points.len() < 2 {
+            return Err(w.err("polygon: expected at least 2 points"));
+        }
+        let start = xz(&points[0])?;
+        let mut end = start;
+        for p in &points[1..] {
+            let q = xz(p)?;
+            if (q[0] - start[0]).hypot(q[1] - start[1])
+                > (end[0] - start[0]).hypot(end[1] - start[1])
+            {
+                end = q;
+            }
+        }
+        return Ok((start, end));
+    }
+    let parts: Vec<&str> = id.split('|').collect();
+    let numbers: Option<Vec<f64>> = (parts.len() >= 6)
+        .then(|| {
+            parts[parts.len() - 4..]
+                .iter()
+                .map(|p| p.parse().ok())
+                .collect()
+        })
+        .flatten();
+    match numbers {
+        Some(n) if n.iter().all(|v: &f64| v.is_finite()) => Ok(([n[0], n[1]], [n[2], n[3]])),
+        _ => Err(field.err(format!(
+            "no wall '{id}' in walls[], and the id is not wall|room|x0|z0|x1|z1"
+        ))),
+    }
+}
+
+/// Converts a ProcTHOR house. `db` gives object boxes and types by asset
+/// id; an object's own `boundingBox` (same shape) wins over it.
+pub fn import(
+    text: &str,
+    origin: &str,
+    stem: &str,
+    db: Option<&AssetDb>,
+) -> Result<Import, ImportError> {
+    let v = parse(text, origin)?;
+    let root = Node::root(&v, origin);
+    root.object()?;
+    let file = std::path::Path::new(origin)
+        .file_name()
+        .map(|f| f.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let mut rooms: Vec<Room> = Vec::new();
+    let mut clean: Vec<Option<Vec<[f64; 2]>>> = Vec::new();
+    let mut index: HashMap<String, usize> = HashMap::new();
+    for (i, r) in root.get("rooms")?.items()?.into_iter().enumerate() {
+        let id = r.str_field("id")?;
+        let kind = r.str_field("roomType")?;
+        let poly = r.get("floorPolygon")?;
+        let points = poly.items()?;
+        if points.len() < 3 {
+            return Err(poly.err(format!("expected at least 3 points, got {}", points.len())));
+        }
+        let floor = points.iter().map(xz).collect::<Result<Vec<_>, _>>()?;
+        let room_part = if id.is_empty() {
+            format!("room{i}")
+        } else {
+            id.to_string()
+        };
+        index.insert(id.to_string(), i);
+        clean.push(clean_floor(&floor).ok());
+        rooms.push(Room {
+            id: scene_id(stem, &room_part),
+            room_type: room_type(kind),
+            source: format!("{file}, {id} ({kind})"),
+            floor,
+            ..Room::default()
+        });
+    }
+    let mut notes = Vec::new();
+    let mut walls: HashMap<String, Node> = HashMap::new();
+    if let Some(ws) = root.opt("walls")? {
+        for w in ws.items()? {
+            walls.insert(w.str_field("id")?.to_string(), w);
+        }
+    }
+    if let Some(ds) = root.opt("doors")? {
+        for d in ds.items()? {
+            let id = d.str_field("id")?;
+            let orig = d.opt_str("assetId")?.unwrap_or(id).to_string();
+            let wall = d.get("wall0")?;
+            let (a, b) = wall_line(wall.str()?, &walls, &wall)?;
+            let hole = d.get("holePolygon")?;
+            let corners = hole.items()?;
+            if corners.len() < 2 {
+                return Err(hole.err(format!(
+                    "expected 2 points (min and max corner), got {}",
+                    corners.len()
+                )));
+            }
+            let (h0, h1) = (corners[0].num_field("x")?, corners[1].num_field("x")?);
+            let len = (b[0] - a[0]).hypot(b[1] - a[1]);
+            if len == 0.0 {
+                return Err(wall.err("the wall has no length"));
+            }
+            let t = 0.5 * (h0 + h1) / len;
+            let center = [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])];
+            let width = (h1 - h0).abs();
+            if width <= 0.0 {
+                return Err(hole.err("the hole has no width"));
+            }
+            let mut sides = vec![d.str_field("room0")?];
+            if let Some(r1) = d.opt_str("room1")?
+                && r1 != sides[0]
+            {
+                sides.push(r1);
+            }
+            for side in sides {
+                if let Some(&k) = index.get(side) {
+                    rooms[k].doors.push(Door {
+                        center,
+                        width,
+                        orig: orig.clone(),
+                        reach: 0.3,
+                    });
+                }
+            }
+        }
+    }
+    let mut found: Vec<Vec<Found>> = (0..rooms.len()).map(|_| Vec::new()).collect();
+    if let Some(os) = root.opt("objects")? {
+        for o in os.items()? {
+            let asset_id = o.str_field("assetId")?;
+            let name = o.opt_str("id")?.unwrap_or(asset_id);
+            let pos = o.get("position")?;
+            let (px, py, pz) = (
+                pos.num_field("x")?,
+                pos.num_field("y")?,
+                pos.num_field("z")?,
+            );
+            let yaw = match o.opt("rotation")? {
+                Some(r) => r.num_field("y")?,
+                None => 0.0,
+            };
+            let asset = db.and_then(|db| db.assets.get(asset_id));
+            let bbox = match o.opt("boundingBox")? {
+                Some(b) => Some(read_bbox(&b)?),
+                None => asset.map(|a| a.bbox),
+            };
+            let object_type = asset
+                .and_then(|a| a.object_type.clone())
+                .unwrap_or_else(|| type_from_asset_id(asset_id));
+            let rule = rule(&object_type);
+            if rule == Rule::Skip {
+                continue;
+            }
+            let Some([bx, by, bz]) = bbox else {
+                notes.push(format!(
+                    "{origin}: skipped object {name}: no size (no boundingBox, and asset {asset_id} is not in --assets)"
+                ));
+                continue;
+            };
+            if bx.max(bz) < SMALLEST_SIDE || py - 0.5 * by > WALL_MOUNTED_ABOVE {
+                continue;
+            }
+            let home = clean
+                .iter()
+                .position(|f| f.as_ref().is_some_and(|f| point_in_polygon(f, px, pz)));
+            let Some(k) = home else {
+                notes.push(format!(
+                    "{origin}: skipped object {name}: its centre is in no room"
+                ));
+                continue;
+            };
+            found[k].push(Found {
+                rule,
+                object: Object {
+                    category: String::new(),
+                    size: [bx, bz],
+                    position: [px, pz],
+                    heading: yaw,
+                    orig: asset_id.to_string(),
+                },
+            });
+        }
+    }
+    let mut out = Import {
+        scenes: Vec::new(),
+        notes,
+    };
+    for (mut room, f) in rooms.into_iter().zip(found) {
+        room.furniture = categorize(f);
+        out.add(room);
+    }
+    out.done(origin)
+}

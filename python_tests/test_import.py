@@ -1,0 +1,131 @@
+"""`placer import` on the hand-written fixtures of fixtures/import, as a user
+runs it: every format gives placer-scene/1 rooms that the other commands
+read (suggest, eval --leave-one-out, extract on a folder of them), and bad
+input is refused on one line without an output file."""
+
+from __future__ import annotations
+
+import json
+import zipfile
+from pathlib import Path
+
+import pytest
+
+from _paths import REPO
+from test_cli_data import assert_one_line_error, run
+
+FIXTURES = REPO / "fixtures" / "import"
+
+
+def make_sh3d(tmp_path: Path, xml: str | None = None, name: str = "home.sh3d") -> Path:
+    p = tmp_path / name
+    with zipfile.ZipFile(p, "w", zipfile.ZIP_DEFLATED) as z:
+        z.writestr("Home", b"java serialized")
+        if xml is not None:
+            z.writestr("Home.xml", xml)
+    return p
+
+
+def imports(tmp_path: Path) -> dict[str, list[str]]:
+    """(format, input, extra args, expected room count) of every fixture."""
+    return {
+        "procthor": ["procthor", str(FIXTURES / "procthor-house.json"), "--assets", str(FIXTURES / "procthor-assets.json")],
+        "3dfront": ["3dfront", str(FIXTURES / "3dfront-house.json"), "--models", str(FIXTURES / "3dfront-model-info.json")],
+        "sh3d": ["sh3d", str(make_sh3d(tmp_path, (FIXTURES / "sh3d-home.xml").read_text()))],
+    }
+
+
+ROOMS = {"procthor": 3, "3dfront": 1, "sh3d": 2}
+
+
+def read_rooms(path: Path) -> list[dict]:
+    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+
+
+def do_import(placer, tmp_path, fmt: str) -> tuple[Path, list[dict], str]:
+    out = tmp_path / f"{fmt}.jsonl"
+    p = run(placer, "import", *imports(tmp_path)[fmt], "--out", str(out))
+    assert p.returncode == 0, p.stderr
+    assert "panicked" not in p.stderr
+    return out, read_rooms(out), p.stderr
+
+
+@pytest.mark.parametrize("fmt", ["procthor", "3dfront", "sh3d"])
+def test_import_feeds_suggest_and_leave_one_out(placer, tmp_path, fmt):
+    out, rooms, _ = do_import(placer, tmp_path, fmt)
+    assert len(rooms) == ROOMS[fmt]
+    for r in rooms:
+        assert r["format"] == "placer-scene/1"
+        assert r["id"].split("-")[0] in {"procthor", "3dfront", "home"}
+        assert len(r["floor"]) >= 3 and r["floor"][0] != r["floor"][-1]
+        xs, ys = zip(*r["floor"])
+        area = sum(xs[i] * ys[(i + 1) % len(xs)] - xs[(i + 1) % len(xs)] * ys[i] for i in range(len(xs))) / 2
+        assert area > 0, "counter-clockwise"
+    bedroom = next(r for r in rooms if r["room_type"] == "bedroom")
+    assert any(o["category"] == "door" for o in bedroom["objects"])
+    assert any(o["category"] == "double_bed" for o in bedroom["objects"])
+    scene = tmp_path / "bedroom.json"
+    scene.write_text(json.dumps(bedroom))
+    p = run(placer, "suggest", str(scene), "--object", "nightstand", "--json")
+    assert p.returncode == 0, p.stderr
+    answer = json.loads(p.stdout)
+    assert "program" in json.dumps(answer)
+    p = run(placer, "eval", "--leave-one-out", str(out), "--predictor", "free", "--json")
+    assert p.returncode == 0, p.stderr
+    json.loads(p.stdout)
+
+
+def test_a_folder_of_imported_rooms_is_a_dataset(placer, tmp_path):
+    data = tmp_path / "imported"
+    data.mkdir()
+    for fmt in ROOMS:
+        out, _, _ = do_import(placer, tmp_path, fmt)
+        (data / out.name).write_text(out.read_text())
+    p = run(placer, "extract", "--data", str(data), "--out", str(tmp_path / "naive.jsonl"), "--json")
+    assert p.returncode == 0, p.stderr
+    assert (tmp_path / "naive.jsonl").read_text().strip()
+
+
+def test_notes_for_what_is_left_out(placer, tmp_path):
+    _, _, stderr = do_import(placer, tmp_path, "3dfront")
+    lines = stderr.splitlines()
+    assert "placer: note: skipped 3dfront-house-kitchen-3: no Floor mesh outline" in lines
+    assert any(l.startswith("placer: note:") and "no bbox" in l for l in lines)
+
+
+def test_malformed_inputs_are_one_line_errors(placer, tmp_path):
+    out = tmp_path / "out.jsonl"
+    house = json.loads((FIXTURES / "procthor-house.json").read_text())
+    del house["rooms"][1]["floorPolygon"]
+    bad = tmp_path / "house.json"
+    bad.write_text(json.dumps(house))
+    p = run(placer, "import", "procthor", str(bad), "--out", str(out))
+    assert_one_line_error(p, "house.json", "rooms[1].floorPolygon", "missing")
+    house = json.loads((FIXTURES / "procthor-house.json").read_text())
+    house["rooms"][0]["floorPolygon"][2]["x"] = "abc"
+    bad.write_text(json.dumps(house))
+    p = run(placer, "import", "procthor", str(bad), "--out", str(out))
+    assert_one_line_error(p, "house.json", "rooms[0].floorPolygon[2].x", "expected a number")
+    text = (FIXTURES / "3dfront-house.json").read_text()
+    bad.write_text(text[: len(text) // 3])
+    p = run(placer, "import", "3dfront", str(bad), "--out", str(out))
+    assert_one_line_error(p, "house.json", "not valid JSON")
+    p = run(placer, "import", "sh3d", str(make_sh3d(tmp_path, None, "old.sh3d")), "--out", str(out))
+    assert_one_line_error(p, "old.sh3d", "no Home.xml")
+    p = run(placer, "import", "sh3d", str(make_sh3d(tmp_path, "<home><room name='a'><point x='1' y='q'/></room></home>", "q.sh3d")), "--out", str(out))
+    assert_one_line_error(p, "q.sh3d", "room[0].point[0].y", "expected a number")
+    p = run(placer, "import", "procthor", str(FIXTURES / "procthor-house.json"), "--models", str(FIXTURES / "3dfront-model-info.json"), "--out", str(out))
+    assert_one_line_error(p, "--models")
+    assert not out.exists()
+
+
+def test_the_output_never_overwrites_an_input(placer, tmp_path):
+    house = tmp_path / "house.json"
+    house.write_text((FIXTURES / "procthor-house.json").read_text())
+    assets = tmp_path / "assets.json"
+    assets.write_text((FIXTURES / "procthor-assets.json").read_text())
+    before = assets.read_text()
+    for target in (house, assets):
+        p = run(placer, "import", "procthor", str(house), "--assets", str(assets), "--out", str(target))
+        assert_one_line_error(p, "is an input")
+    assert assets.read_text() == before
