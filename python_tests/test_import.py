@@ -6,6 +6,7 @@ input is refused on one line without an output file."""
 from __future__ import annotations
 
 import json
+import subprocess
 import zipfile
 from pathlib import Path
 
@@ -84,6 +85,18 @@ def test_a_folder_of_imported_rooms_is_a_dataset(placer, tmp_path):
     p = run(placer, "extract", "--data", str(data), "--out", str(tmp_path / "naive.jsonl"), "--json")
     assert p.returncode == 0, p.stderr
     assert (tmp_path / "naive.jsonl").read_text().strip()
+    # Single placements are enough to train on (the paper's point): one
+    # short iteration 0, then the trained folder suggests for an imported room.
+    model = tmp_path / "model"
+    p = subprocess.run([str(placer), "train", "--data", str(data), "--epochs", "1", "--out", str(model)],
+                       capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0, p.stderr
+    bedroom = next(r for r in read_rooms(data / "procthor.jsonl") if r["room_type"] == "bedroom")
+    scene = tmp_path / "bedroom.json"
+    scene.write_text(json.dumps(bedroom))
+    p = run(placer, "suggest", str(scene), "--object", "nightstand", "--model", str(model))
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.startswith("program: ")
 
 
 def test_notes_for_what_is_left_out(placer, tmp_path):

@@ -91,3 +91,16 @@ def test_bad_input_raises_placer_error_with_the_cli_message(placer, tmp_path):
         P.suggest(12, "nightstand")
     with pytest.raises(P.PlacerError, match="model"):
         P.Model.load(tmp_path / "no-model")
+
+
+def test_the_cli_npy_is_numpy_s_own_bytes(placer, tmp_path):
+    """Why the hand-written .npy writer stays (ndarray-npy's header differs
+    from NumPy's by the `, ` NumPy puts after the shape): the files placer
+    writes are byte for byte what numpy.save writes for the same array."""
+    import io
+    out = tmp_path / "m.npy"
+    p = run(placer, "suggest", str(SCENES[0]), "--object", "nightstand", "--out", str(out))
+    assert p.returncode == 0, p.stderr
+    buffer = io.BytesIO()
+    np.save(buffer, P.suggest(SCENES[0], "nightstand").mask.astype(np.uint8))
+    assert buffer.getvalue() == out.read_bytes()
