@@ -15,12 +15,14 @@ use serde::Serialize;
 mod error;
 mod geometry;
 mod json;
+mod outline;
 pub mod procthor;
 pub mod sh3d;
 pub mod threedfront;
 
 pub use error::ImportError;
 pub use geometry::{clean_floor, door_against_wall};
+pub use outline::outline;
 
 /// Largest house file read (a ProcTHOR or 3D-FRONT house JSON), in bytes.
 pub const MAX_HOUSE_BYTES: u64 = 64 << 20;
@@ -218,6 +220,16 @@ pub fn id_part(s: &str) -> String {
         .filter(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'))
         .map(|c| c.to_ascii_lowercase())
         .collect()
+}
+
+/// placer's room type for a source's, by a format's table; a type the
+/// table does not name is kept as an id-safe lowercase name.
+pub fn room_type(table: &[(&str, &str)], source: &str) -> String {
+    table
+        .iter()
+        .find(|(s, _)| s.eq_ignore_ascii_case(source))
+        .map(|&(_, p)| p.to_string())
+        .unwrap_or_else(|| id_part(source))
 }
 
 /// The scene id of a room: `<file stem>-<room>`.

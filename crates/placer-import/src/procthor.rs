@@ -104,11 +104,7 @@ pub fn type_from_asset_id(asset_id: &str) -> String {
 
 /// placer room type of a ProcTHOR roomType.
 pub fn room_type(t: &str) -> String {
-    ROOM_TYPES
-        .iter()
-        .find(|(s, _)| s.eq_ignore_ascii_case(t))
-        .map(|&(_, p)| p.to_string())
-        .unwrap_or_else(|| crate::id_part(t))
+    crate::room_type(ROOM_TYPES, t)
 }
 
 /// One asset of the database: its box (x, y, z sizes in metres, local

@@ -5,7 +5,7 @@
 //! (x, -z) (north is -z, as in real-v1's 3D-FRONT rooms). A piece's front
 //! is its model's +z after the child's quaternion.
 
-use std::collections::{HashMap, HashSet};
+use std::collections::HashMap;
 
 use crate::json::{Node, parse};
 use crate::{Door, Import, ImportError, Object, Room, clean_floor, scene_id};
@@ -105,11 +105,7 @@ pub fn category(name: &str) -> Option<&'static str> {
 }
 
 pub fn room_type(t: &str) -> String {
-    ROOM_TYPES
-        .iter()
-        .find(|(s, _)| s.eq_ignore_ascii_case(t))
-        .map(|&(_, p)| p.to_string())
-        .unwrap_or_else(|| crate::id_part(t))
+    crate::room_type(ROOM_TYPES, t)
 }
 
 /// `--models`: 3D-FUTURE `model_info.json`, a list of `{"model_id",
@@ -238,124 +234,6 @@ fn read_mesh(m: &Node, child: &Child) -> Result<Mesh, ImportError> {
     Ok((verts, idx.chunks(3).map(|t| [t[0], t[1], t[2]]).collect()))
 }
 
-type Key = (i64, i64);
-
-fn key(p: [f64; 2]) -> Key {
-    ((p[0] * 1e4).round() as i64, (p[1] * 1e4).round() as i64)
-}
-
-fn loop_area(l: &[Key]) -> f64 {
-    let n = l.len();
-    (0..n)
-        .map(|i| {
-            let (a, b) = (l[i], l[(i + 1) % n]);
-            a.0 as f64 * b.1 as f64 - b.0 as f64 * a.1 as f64
-        })
-        .sum::<f64>()
-        .abs()
-}
-
-/// The outline of a set of triangles: the edges only one triangle uses,
-/// chained into loops; the loop of the largest area.
-pub fn outline(triangles: &[[[f64; 2]; 3]]) -> Option<Vec<[f64; 2]>> {
-    let mut seen: HashSet<[Key; 3]> = HashSet::new();
-    let mut sides: Vec<(Key, Key)> = Vec::new();
-    for t in triangles {
-        let k = t.map(key);
-        if k[0] == k[1] || k[1] == k[2] || k[0] == k[2] {
-            continue;
-        }
-        let mut sorted = k;
-        sorted.sort();
-        if !seen.insert(sorted) {
-            continue;
-        }
-        for i in 0..3 {
-            sides.push((k[i], k[(i + 1) % 3]));
-        }
-    }
-    // Meshes that meet along part of an edge (T-junctions): split every
-    // side at the vertices lying on it, so shared pieces pair up.
-    let mut points: Vec<Key> = sides.iter().map(|s| s.0).collect();
-    points.sort();
-    points.dedup();
-    let split = points.len().saturating_mul(sides.len()) <= 20_000_000;
-    let mut edges: HashMap<(Key, Key), usize> = HashMap::new();
-    for &(a, b) in &sides {
-        let mut on: Vec<(i128, Key)> = vec![(0, a)];
-        let (dx, dy) = ((b.0 - a.0) as i128, (b.1 - a.1) as i128);
-        let len2 = dx * dx + dy * dy;
-        if split {
-            for &p in &points {
-                let (px, py) = ((p.0 - a.0) as i128, (p.1 - a.1) as i128);
-                let cross = px * dy - py * dx;
-                let along = px * dx + py * dy;
-                // Within 0.1 mm (one key unit) of the line, strictly inside.
-                if along > 0 && along < len2 && cross * cross <= len2 {
-                    on.push((along, p));
-                }
-            }
-        }
-        on.push((len2, b));
-        on.sort();
-        for w in on.windows(2) {
-            let (p, q) = (w[0].1, w[1].1);
-            if p != q {
-                *edges.entry((p.min(q), p.max(q))).or_default() += 1;
-            }
-        }
-    }
-    let mut adjacent: HashMap<Key, Vec<Key>> = HashMap::new();
-    let mut boundary: Vec<(Key, Key)> = edges
-        .into_iter()
-        .filter(|&(_, n)| n == 1)
-        .map(|(e, _)| e)
-        .collect();
-    boundary.sort();
-    for &(a, b) in &boundary {
-        adjacent.entry(a).or_default().push(b);
-        adjacent.entry(b).or_default().push(a);
-    }
-    let mut used: HashSet<(Key, Key)> = HashSet::new();
-    let mut best: Option<Vec<Key>> = None;
-    for &(a, b) in &boundary {
-        if used.contains(&(a, b)) {
-            continue;
-        }
-        used.insert((a, b));
-        let mut ring = vec![a];
-        let (mut prev, mut cur) = (a, b);
-        while cur != a {
-            ring.push(cur);
-            let next = adjacent[&cur]
-                .iter()
-                .copied()
-                .find(|&n| n != prev && !used.contains(&(cur.min(n), cur.max(n))))
-                .or_else(|| {
-                    adjacent[&cur]
-                        .iter()
-                        .copied()
-                        .find(|&n| !used.contains(&(cur.min(n), cur.max(n))))
-                });
-            let Some(n) = next else { break };
-            used.insert((cur.min(n), cur.max(n)));
-            (prev, cur) = (cur, n);
-        }
-        if ring.len() >= 3
-            && best
-                .as_ref()
-                .is_none_or(|b| loop_area(&ring) > loop_area(b))
-        {
-            best = Some(ring);
-        }
-    }
-    best.map(|r| {
-        r.into_iter()
-            .map(|(x, y)| [x as f64 / 1e4, y as f64 / 1e4])
-            .collect()
-    })
-}
-
 /// The nearest edge's direction of `floor` to `c`.
 fn nearest_edge_dir(floor: &[[f64; 2]], c: [f64; 2]) -> [f64; 2] {
     let n = floor.len();
@@ -443,7 +321,7 @@ pub fn import(
                 ));
             }
         }
-        let Some(raw_floor) = outline(&triangles) else {
+        let Some(raw_floor) = crate::outline(&triangles) else {
             out.notes
                 .push(format!("skipped {id}: no Floor mesh outline"));
             continue;
