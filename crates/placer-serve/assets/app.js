@@ -36,17 +36,24 @@ function status(text, error = false) {
   $("status").className = error ? "error" : "";
 }
 
+// The page is "busy" while any step is under way (steps nest: choosing a
+// scene fetches it, then suggests), "ready" once none is.
+let running = 0;
+function mark(delta) {
+  running += delta;
+  document.body.dataset.state = running > 0 ? "busy" : "ready";
+}
+
 /** Runs an async step with the page marked busy; errors go to the status line. */
 async function step(what, f) {
-  document.body.dataset.state = "busy";
+  mark(1);
   try {
-    const out = await f();
-    document.body.dataset.state = "ready";
-    return out;
+    return await f();
   } catch (e) {
     status(`${what}: ${e.message}`, true);
-    document.body.dataset.state = "ready";
     return undefined;
+  } finally {
+    mark(-1);
   }
 }
 
@@ -63,15 +70,17 @@ function fillSceneList() {
   }
 }
 
-async function selectScene(id) {
-  const entry = state.entries.find((e) => e.id === id);
-  if (!entry) return;
-  const scene = entry.scene || (await api.scene(id));
-  state.annot = null;
-  setScene(structuredClone(scene));
-  state.undo = [];
-  fillCategories();
-  await suggest();
+function selectScene(id) {
+  return step("scene", async () => {
+    const entry = state.entries.find((e) => e.id === id);
+    if (!entry) return;
+    const scene = entry.scene || (await api.scene(id));
+    state.annot = null;
+    setScene(structuredClone(scene));
+    state.undo = [];
+    fillCategories();
+    await suggest();
+  });
 }
 
 function setScene(scene) {
@@ -166,14 +175,16 @@ let execTimer = null;
 function programEdited() {
   clearTimeout(execTimer);
   execTimer = setTimeout(async () => {
-    document.body.dataset.state = "busy";
+    mark(1);
     try {
       showAnswer(await api.exec(body({ program: $("program").value })));
       status(`program: ${state.mask.reduce((a, b) => a + b, 0)} cells`);
     } catch (e) {
+      // Shown under the program, where it was typed.
       $("program-error").textContent = e.message;
+    } finally {
+      mark(-1);
     }
-    document.body.dataset.state = "ready";
   }, 250);
 }
 
@@ -476,7 +487,6 @@ async function start() {
     $("scene-list").value = state.entries[0].id;
     await selectScene(state.entries[0].id);
   }
-  document.body.dataset.state = "ready";
 }
 
-start();
+step("start", start);
