@@ -74,6 +74,28 @@ pub fn clean_floor(raw: &[[f64; 2]]) -> Result<Vec<[f64; 2]>, String> {
     Ok(v)
 }
 
+/// The floor edge nearest to `c`: `(distance, edge index, t)`, with `t` in
+/// [0, 1] where along the edge (from vertex i to i + 1) the nearest point
+/// lies; `None` for an empty floor.
+pub fn nearest_edge(floor: &[[f64; 2]], c: [f64; 2]) -> Option<(f64, usize, f64)> {
+    let n = floor.len();
+    let mut best: Option<(f64, usize, f64)> = None;
+    for i in 0..n {
+        let (a, b) = (floor[i], floor[(i + 1) % n]);
+        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+        let len2 = dx * dx + dy * dy;
+        if len2 <= 0.0 {
+            continue;
+        }
+        let t = (((c[0] - a[0]) * dx + (c[1] - a[1]) * dy) / len2).clamp(0.0, 1.0);
+        let d = (c[0] - a[0] - t * dx).hypot(c[1] - a[1] - t * dy);
+        if best.is_none_or(|(bd, _, _)| d < bd) {
+            best = Some((d, i, t));
+        }
+    }
+    best
+}
+
 /// The swing footprint of a door of `width` whose centre is `center`,
 /// against the nearest wall (edge) of the counter-clockwise `floor`:
 /// `(position, [width, min(width, 0.9)], heading)`, the square's centre just
@@ -90,18 +112,7 @@ pub fn door_against_wall(
         return None;
     }
     let n = floor.len();
-    let mut best: Option<(f64, usize, f64)> = None;
-    for i in 0..n {
-        let (a, b) = (floor[i], floor[(i + 1) % n]);
-        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-        let len2 = dx * dx + dy * dy;
-        let t = (((center[0] - a[0]) * dx + (center[1] - a[1]) * dy) / len2).clamp(0.0, 1.0);
-        let d = (center[0] - a[0] - t * dx).hypot(center[1] - a[1] - t * dy);
-        if best.is_none_or(|(bd, _, _)| d < bd) {
-            best = Some((d, i, t));
-        }
-    }
-    let (dist, i, t) = best?;
+    let (dist, i, t) = nearest_edge(floor, center)?;
     if dist > reach {
         return None;
     }

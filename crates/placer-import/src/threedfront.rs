@@ -234,22 +234,15 @@ fn read_mesh(m: &Node, child: &Child) -> Result<Mesh, ImportError> {
     Ok((verts, idx.chunks(3).map(|t| [t[0], t[1], t[2]]).collect()))
 }
 
-/// The nearest edge's direction of `floor` to `c`.
+/// The direction of `floor`'s edge nearest to `c` (east for no edge).
 fn nearest_edge_dir(floor: &[[f64; 2]], c: [f64; 2]) -> [f64; 2] {
-    let n = floor.len();
-    let mut best = (f64::INFINITY, [1.0, 0.0]);
-    for i in 0..n {
-        let (a, b) = (floor[i], floor[(i + 1) % n]);
-        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-        let len2 = dx * dx + dy * dy;
-        let t = (((c[0] - a[0]) * dx + (c[1] - a[1]) * dy) / len2).clamp(0.0, 1.0);
-        let d = (c[0] - a[0] - t * dx).hypot(c[1] - a[1] - t * dy);
-        if d < best.0 {
-            let len = len2.sqrt();
-            best = (d, [dx / len, dy / len]);
-        }
-    }
-    best.1
+    let Some((_, i, _)) = crate::geometry::nearest_edge(floor, c) else {
+        return [1.0, 0.0];
+    };
+    let (a, b) = (floor[i], floor[(i + 1) % floor.len()]);
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let len = dx.hypot(dy);
+    [dx / len, dy / len]
 }
 
 /// Converts a 3D-FRONT house; `db` gives categories by model id (`jid`),
