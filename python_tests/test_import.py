@@ -85,11 +85,12 @@ def test_a_folder_of_imported_rooms_is_a_dataset(placer, tmp_path):
     p = run(placer, "extract", "--data", str(data), "--out", str(tmp_path / "naive.jsonl"), "--json")
     assert p.returncode == 0, p.stderr
     assert (tmp_path / "naive.jsonl").read_text().strip()
-    # Single placements are enough to train on (the paper's point): one
-    # short iteration 0, then the trained folder suggests for an imported room.
+    # Single placements are enough to train on (the paper's point): a
+    # bootstrap of one short iteration 0 (and the synthesis models), then
+    # the trained folder suggests for an imported room.
     model = tmp_path / "model"
-    p = subprocess.run([str(placer), "train", "--data", str(data), "--epochs", "1", "--out", str(model)],
-                       capture_output=True, text=True, timeout=600)
+    p = subprocess.run([str(placer), "bootstrap", "--data", str(data), "--iters", "0", "--epochs", "1",
+                        "--out", str(model)], capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stderr
     bedroom = next(r for r in read_rooms(data / "procthor.jsonl") if r["room_type"] == "bedroom")
     scene = tmp_path / "bedroom.json"
