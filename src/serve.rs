@@ -2,13 +2,13 @@
 //! and serves (the server is `crates/placer-serve`).
 
 use anyhow::{Result, anyhow, bail};
-use placer_data::{BadLines, read_scenes_jsonl};
+use placer_data::{BadLines, embedded_dataset, load_dataset, read_scenes_jsonl};
 use placer_serve::{App, Listed, Server};
 use placer_synth::LoadedModel;
 use placer_train::model::ModelSource;
 
 use crate::args::ServeArgs;
-use crate::inputs::{EMBEDDED_MODEL, dataset};
+use crate::inputs::EMBEDDED_MODEL;
 
 pub fn serve(args: ServeArgs) -> Result<()> {
     if let Some(dir) = args
@@ -75,11 +75,10 @@ fn listed_scenes(args: &ServeArgs) -> Result<Vec<Listed>> {
             })
             .collect());
     }
-    let d = dataset(&crate::args::DataArgs {
-        data: args.data.clone(),
-        train_fraction: 1.0,
-        bad_lines: crate::args::BadLinesArg::Stop,
-    })?;
+    let d = match &args.data {
+        Some(dir) => load_dataset(dir, BadLines::Stop)?,
+        None => embedded_dataset(),
+    };
     let tag = |split: &'static str| {
         move |scene| Listed {
             scene,

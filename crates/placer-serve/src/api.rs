@@ -161,7 +161,10 @@ fn info(app: &App) -> Value {
     json!({
         "version": env!("CARGO_PKG_VERSION"),
         "model": app.model_name,
-        "synthesis": app.model.synth().err().map(|e| e.to_string()).map_or(json!(true), |why| json!({"missing": why})),
+        "synthesis": match app.model.synth() {
+            Ok(_) => json!(true),
+            Err(why) => json!({"missing": why.to_string()}),
+        },
         "annotations": app.annotations.as_ref().map(|p| p.display().to_string()),
         "categories": categories,
         "room_types": ROOM_TYPES,

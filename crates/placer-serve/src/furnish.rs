@@ -54,8 +54,9 @@ pub fn place(app: &App, body: &[u8]) -> Result<Value, Refusal> {
         Some(piece) => {
             let mut scene = p.scene;
             scene.objects.push(piece);
-            let added = scene_to_json(&scene)["objects"][scene.objects.len() - 1].clone();
-            json!({"object": added, "scene": scene_to_json(&scene)})
+            let scene = scene_to_json(&scene);
+            let added = scene["objects"].as_array().and_then(|o| o.last()).cloned();
+            json!({"object": added, "scene": scene})
         }
         None => json!({"object": null}),
     })
