@@ -60,9 +60,11 @@ pub const MAX_LINES_BYTES: u64 = 256 << 20;
 
 /// Reads at most `limit` bytes of `path`; a longer input (or an endless
 /// one such as `/dev/zero`) is an error naming the limit, found without
-/// reading more than `limit + 1` bytes.
+/// reading more than `limit + 1` bytes. A FIFO or socket is refused before
+/// it is opened (opening one waits for a writer that may never come).
 pub fn read_limited(path: &Path, limit: u64) -> Result<Vec<u8>, PathError> {
     use std::io::Read;
+    refuse_special_input(path)?;
     let file = std::fs::File::open(path).map_err(io_at(path))?;
     let mut bytes = Vec::new();
     file.take(limit + 1)
@@ -77,24 +79,61 @@ pub fn read_limited(path: &Path, limit: u64) -> Result<Vec<u8>, PathError> {
     Ok(bytes)
 }
 
+/// Refuses an input that is a FIFO, a socket or a folder: only regular
+/// files and character devices (`/dev/zero`, a terminal) are read. A path
+/// that does not exist is left to `open` to name.
+pub fn refuse_special_input(path: &Path) -> Result<(), PathError> {
+    use std::os::unix::fs::FileTypeExt;
+    match std::fs::metadata(path) {
+        Ok(m) if m.is_dir() => Err(refuse(path, "is a folder, not a file")),
+        Ok(m) if m.is_file() || m.file_type().is_char_device() => Ok(()),
+        Ok(_) => Err(refuse(
+            path,
+            "not a regular file (a FIFO, socket or block device is not read)",
+        )),
+        Err(_) => Ok(()),
+    }
+}
+
 /// [`read_limited`] to [`MAX_DOCUMENT_BYTES`], as UTF-8 text.
 pub fn read_document(path: &Path) -> Result<String, PathError> {
     String::from_utf8(read_limited(path, MAX_DOCUMENT_BYTES)?)
         .map_err(|e| refuse(path, &format!("not UTF-8 text ({})", e.utf8_error())))
 }
 
-/// The temporary sibling a file is written to before it is renamed over
-/// `path`: the same folder (so the rename is atomic), and a short name that
-/// does not grow with the final one, so a final name near the file system's
-/// limit still has a temporary name that fits.
-pub fn temp_sibling(path: &Path) -> PathBuf {
-    static NEXT: AtomicU64 = AtomicU64::new(0);
-    let dir = path
-        .parent()
+/// The folder `path` is in (`.` for a bare name).
+fn dir_of(path: &Path) -> &Path {
+    path.parent()
         .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let n = NEXT.fetch_add(1, Ordering::Relaxed);
-    dir.join(format!(".placer-{}-{n}.tmp", std::process::id()))
+        .unwrap_or(Path::new("."))
+}
+
+/// A name for a temporary sibling of `path`, for a writer that must create
+/// the file itself (Burn's checkpoint saver): the same folder (so the
+/// rename is atomic), a short name that does not grow with the final one,
+/// and a random part, so that nobody can plant a link under it beforehand.
+/// Writers that take bytes use [`write_all_or_nothing`], whose temporaries
+/// are also created exclusively.
+pub fn temp_sibling(path: &Path) -> PathBuf {
+    use std::hash::{BuildHasher, Hasher};
+    static NEXT: AtomicU64 = AtomicU64::new(0);
+    let mut h = std::collections::hash_map::RandomState::new().build_hasher();
+    h.write_u64(NEXT.fetch_add(1, Ordering::Relaxed));
+    h.write_u32(std::process::id());
+    dir_of(path).join(format!(".placer-{:016x}.tmp", h.finish()))
+}
+
+/// Creates a temporary file beside `path`: `O_CREAT|O_EXCL` under a random
+/// short name (never through an existing name or link), removed when
+/// dropped unless persisted.
+fn create_temp(path: &Path) -> std::io::Result<tempfile::NamedTempFile> {
+    use std::os::unix::fs::PermissionsExt;
+    tempfile::Builder::new()
+        .prefix(".placer-")
+        .suffix(".tmp")
+        // The umask applies, as for any new file (tempfile's default is 0600).
+        .permissions(std::fs::Permissions::from_mode(0o666))
+        .tempfile_in(dir_of(path))
 }
 
 /// Writes `bytes` to `path` atomically (temporary sibling, flushed, renamed).
@@ -104,36 +143,25 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), PathError> {
 
 /// Writes every `(path, bytes)` or none. Every target is checked before
 /// anything is written: no two the same file, each in an existing folder,
-/// none a folder. Regular files go to temporary siblings first and are
-/// renamed into place only when every one was written, so a failure leaves
-/// no partial output behind and replaces nothing. A target that is a
-/// character device (`/dev/null`, a terminal) is written as it is, after
-/// the renames; other special files are refused, never renamed over.
+/// none a folder, each name short enough and free of NUL bytes. Regular
+/// files go to temporary siblings first; a target that is a character
+/// device (`/dev/null`, a terminal) is written as it is, after every
+/// temporary is complete and before any rename, so a failed device write
+/// (`/dev/full`) replaces nothing either. Only then are the temporaries
+/// renamed into place. Other special files are refused, never renamed over.
 pub fn write_all_or_nothing(files: &[(&Path, &[u8])]) -> Result<(), PathError> {
     let targets: Vec<&Path> = files.iter().map(|(p, _)| *p).collect();
     let kinds = check_targets(&targets)?;
-    let mut temps: Vec<(PathBuf, &Path)> = Vec::new();
-    let result = (|| {
-        for ((path, bytes), kind) in files.iter().zip(&kinds) {
-            if *kind == Target::Device {
-                continue;
-            }
-            let tmp = temp_sibling(path);
-            let mut f = std::fs::File::create(&tmp).map_err(io_at(path))?;
-            temps.push((tmp, path));
-            f.write_all(bytes).map_err(io_at(path))?;
-            f.sync_all().map_err(io_at(path))?;
+    // Dropped on any early return: the temporaries are removed.
+    let mut temps: Vec<(tempfile::NamedTempFile, &Path)> = Vec::new();
+    for ((path, bytes), kind) in files.iter().zip(&kinds) {
+        if *kind == Target::Device {
+            continue;
         }
-        for (tmp, path) in &temps {
-            std::fs::rename(tmp, path).map_err(io_at(path))?;
-        }
-        Ok(())
-    })();
-    if result.is_err() {
-        for (tmp, _) in &temps {
-            let _ = std::fs::remove_file(tmp);
-        }
-        return result;
+        let mut f = create_temp(path).map_err(io_at(path))?;
+        f.write_all(bytes).map_err(io_at(path))?;
+        f.as_file().sync_all().map_err(io_at(path))?;
+        temps.push((f, path));
     }
     for ((path, bytes), kind) in files.iter().zip(&kinds) {
         if *kind == Target::Device {
@@ -141,8 +169,13 @@ pub fn write_all_or_nothing(files: &[(&Path, &[u8])]) -> Result<(), PathError> {
                 .write(true)
                 .open(path)
                 .map_err(io_at(path))?;
-            f.write_all(bytes).map_err(io_at(path))?;
+            f.write_all(bytes)
+                .and_then(|()| f.flush())
+                .map_err(io_at(path))?;
         }
+    }
+    for (tmp, path) in temps {
+        tmp.persist(path).map_err(|e| io_at(path)(e.error))?;
     }
     Ok(())
 }
@@ -163,22 +196,31 @@ fn refuse(path: &Path, why: &str) -> PathError {
     }
 }
 
+/// Longest file name most file systems take (`NAME_MAX`), in bytes.
+const MAX_NAME_BYTES: usize = 255;
+
 /// The checks [`write_all_or_nothing`] makes before writing anything.
 fn check_targets(targets: &[&Path]) -> Result<Vec<Target>, PathError> {
     use std::os::unix::fs::FileTypeExt;
     let mut kinds = Vec::with_capacity(targets.len());
     for (i, path) in targets.iter().enumerate() {
-        if path.file_name().is_none() {
+        use std::os::unix::ffi::OsStrExt;
+        let Some(name) = path.file_name() else {
             return Err(refuse(path, "not a file name"));
+        };
+        if path.as_os_str().as_bytes().contains(&0) {
+            return Err(refuse(path, "the name holds a NUL byte"));
+        }
+        if name.len() > MAX_NAME_BYTES {
+            return Err(refuse(
+                path,
+                &format!("file name longer than {MAX_NAME_BYTES} bytes"),
+            ));
         }
         if targets[..i].iter().any(|p| same_file(p, path)) {
             return Err(refuse(path, "named for two outputs"));
         }
-        let dir = path
-            .parent()
-            .filter(|p| !p.as_os_str().is_empty())
-            .unwrap_or(Path::new("."));
-        if !dir.is_dir() {
+        if !dir_of(path).is_dir() {
             return Err(refuse(path, "its folder does not exist"));
         }
         kinds.push(match std::fs::metadata(path) {
@@ -218,25 +260,61 @@ pub fn refuse_inputs_as_outputs(outputs: &[&Path], inputs: &[&Path]) -> Result<(
     Ok(())
 }
 
+/// Every file under folder `dir`, its subfolders' too (a few levels; links
+/// to folders are not followed): the inputs a command that reads a folder
+/// (a model folder) must not write over. An unreadable entry is skipped: it
+/// cannot be read as an input either.
+pub fn files_under(dir: &Path) -> Vec<PathBuf> {
+    fn walk(dir: &Path, depth: usize, out: &mut Vec<PathBuf>) {
+        let Ok(entries) = std::fs::read_dir(dir) else {
+            return;
+        };
+        for e in entries.flatten() {
+            let path = e.path();
+            match e.file_type() {
+                Ok(t) if t.is_dir() && depth < 4 => walk(&path, depth + 1, out),
+                Ok(t) if !t.is_dir() => out.push(path),
+                _ => {}
+            }
+            if out.len() >= 100_000 {
+                return;
+            }
+        }
+    }
+    let mut out = Vec::new();
+    walk(dir, 0, &mut out);
+    out
+}
+
 /// Replaces folder `to` with a copy of the files in folder `from` (not
 /// recursive): the copy is made beside `to` and renamed over it.
 pub fn replace_dir_with_copy(from: &Path, to: &Path) -> Result<(), PathError> {
-    let tmp = temp_sibling(to);
-    let result = (|| {
-        std::fs::create_dir_all(&tmp).map_err(io_at(&tmp))?;
-        for e in std::fs::read_dir(from).map_err(io_at(from))? {
-            let e = e.map_err(io_at(from))?;
-            std::fs::copy(e.path(), tmp.join(e.file_name())).map_err(io_at(&e.path()))?;
-        }
-        if to.exists() {
-            std::fs::remove_dir_all(to).map_err(io_at(to))?;
-        }
-        std::fs::rename(&tmp, to).map_err(io_at(to))
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_dir_all(&tmp);
+    use std::os::unix::fs::PermissionsExt;
+    // Created exclusively under a random name; removed when dropped.
+    let tmp = tempfile::Builder::new()
+        .prefix(".placer-")
+        .suffix(".tmp")
+        .permissions(std::fs::Permissions::from_mode(0o777))
+        .tempdir_in(dir_of(to))
+        .map_err(io_at(to))?;
+    for e in std::fs::read_dir(from).map_err(io_at(from))? {
+        let e = e.map_err(io_at(from))?;
+        let mut src = std::fs::File::open(e.path()).map_err(io_at(&e.path()))?;
+        let dst = tmp.path().join(e.file_name());
+        let mut out = std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&dst)
+            .map_err(io_at(&dst))?;
+        std::io::copy(&mut src, &mut out).map_err(io_at(&e.path()))?;
     }
-    result
+    if std::fs::symlink_metadata(to).is_ok() {
+        std::fs::remove_dir_all(to).map_err(io_at(to))?;
+    }
+    std::fs::rename(tmp.path(), to).map_err(io_at(to))?;
+    // Renamed: nothing is left to clean up.
+    let _ = tmp.keep();
+    Ok(())
 }
 
 #[cfg(test)]
@@ -331,5 +409,71 @@ mod tests {
         assert_eq!(read_document(&f).unwrap(), "{}");
         std::fs::write(&f, b"\xff").unwrap();
         assert!(read_document(&f).unwrap_err().to_string().contains("UTF-8"));
+    }
+
+    #[test]
+    fn a_link_planted_at_a_temporary_name_is_never_followed() {
+        let d = scratch("links");
+        let victim = d.join("victim.txt");
+        std::fs::write(&victim, b"precious").unwrap();
+        // The names the writer once used: `.placer-PID-N.tmp`, N counting up.
+        for n in 0..2000 {
+            let name = d.join(format!(".placer-{}-{n}.tmp", std::process::id()));
+            std::os::unix::fs::symlink(&victim, name).unwrap();
+        }
+        let out = d.join("out.txt");
+        write_atomically(&out, b"new").unwrap();
+        assert_eq!(std::fs::read(&victim).unwrap(), b"precious");
+        assert_eq!(std::fs::read(&out).unwrap(), b"new");
+        let a = temp_sibling(&out);
+        assert_ne!(a, temp_sibling(&out));
+        assert!(a.file_name().unwrap().len() < 64);
+    }
+
+    #[test]
+    fn a_new_file_is_readable_as_any_new_file() {
+        use std::os::unix::fs::PermissionsExt;
+        let d = scratch("mode");
+        let out = d.join("out.txt");
+        write_atomically(&out, b"x").unwrap();
+        let mode = std::fs::metadata(&out).unwrap().permissions().mode();
+        let plain = d.join("plain.txt");
+        std::fs::write(&plain, b"x").unwrap();
+        let want = std::fs::metadata(&plain).unwrap().permissions().mode();
+        assert_eq!(mode & 0o777, want & 0o777);
+    }
+
+    #[test]
+    fn a_failing_device_or_a_bad_name_replaces_nothing() {
+        let d = scratch("devfull");
+        let a = d.join("m.npy");
+        std::fs::write(&a, b"old").unwrap();
+        let full = Path::new("/dev/full");
+        assert!(write_all_or_nothing(&[(&a, b"new"), (full, b"x")]).is_err());
+        let long = d.join("p".repeat(300));
+        let e = write_all_or_nothing(&[(&a, b"new"), (&long, b"x")]).unwrap_err();
+        assert!(e.to_string().contains("longer than 255"), "{e}");
+        let nul = d.join("a\0b.png");
+        let e = write_all_or_nothing(&[(&a, b"new"), (&nul, b"x")]).unwrap_err();
+        assert!(e.to_string().contains("NUL"), "{e}");
+        assert_eq!(std::fs::read(&a).unwrap(), b"old");
+        let left: Vec<_> = std::fs::read_dir(&d).unwrap().collect();
+        assert_eq!(left.len(), 1, "only m.npy remains");
+    }
+
+    #[test]
+    fn a_fifo_or_a_folder_is_not_read() {
+        let d = scratch("fifo");
+        let fifo = d.join("scene.json");
+        let made = std::process::Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .unwrap();
+        assert!(made.success());
+        let e = read_document(&fifo).unwrap_err();
+        assert!(e.to_string().contains("not a regular file"), "{e}");
+        let e = read_document(&d).unwrap_err();
+        assert!(e.to_string().contains("folder"), "{e}");
+        assert!(read_limited(Path::new("/dev/null"), 10).unwrap().is_empty());
     }
 }

@@ -20,9 +20,10 @@ mod scene;
 pub use categories::{Category, CategoryTable};
 pub use error::SceneError;
 pub use files::{
-    MAX_DOCUMENT_BYTES, MAX_FILE_STEM_BYTES, MAX_LINES_BYTES, PathError, bad_file_stem, io_at,
-    read_document, read_limited, refuse_inputs_as_outputs, replace_dir_with_copy, same_file,
-    temp_sibling, write_all_or_nothing, write_atomically,
+    MAX_DOCUMENT_BYTES, MAX_FILE_STEM_BYTES, MAX_LINES_BYTES, PathError, bad_file_stem,
+    files_under, io_at, read_document, read_limited, refuse_inputs_as_outputs,
+    refuse_special_input, replace_dir_with_copy, same_file, temp_sibling, write_all_or_nothing,
+    write_atomically,
 };
 pub use geometry::{
     AxisBox, OrientedBox, Polygon, half_extents, orientation_index, point_in_polygon,
