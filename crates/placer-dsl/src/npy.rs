@@ -59,7 +59,7 @@ pub fn read_mask_npy_bytes(bytes: &[u8], origin: &str) -> Result<Mask, NpyError>
         return Err(fail("missing NumPy magic"));
     }
     let (len, start) = match bytes[6] {
-        1 => (u16::from_le_bytes([bytes[8], bytes[9]]) as usize, 10),
+        1 => (u16::from_le_bytes([bytes[8], bytes[9]]) as usize, 10usize),
         2 | 3 if bytes.len() >= 12 => (
             u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize,
             12,
@@ -67,7 +67,7 @@ pub fn read_mask_npy_bytes(bytes: &[u8], origin: &str) -> Result<Mask, NpyError>
         _ => return Err(fail("unsupported .npy version")),
     };
     let header = bytes
-        .get(start..start + len)
+        .get(start..start.saturating_add(len))
         .and_then(|h| std::str::from_utf8(h).ok())
         .ok_or_else(|| fail("truncated header"))?;
     let squashed: String = header.chars().filter(|c| !c.is_whitespace()).collect();
@@ -96,6 +96,14 @@ pub fn read_mask_npy_bytes(bytes: &[u8], origin: &str) -> Result<Mask, NpyError>
     if four != 4 {
         return Err(fail("first dimension must be 4 orientations"));
     }
+    // The grid's limits, before anything is allocated for the shape (and
+    // with no product that could wrap).
+    let (max_side, max_cells) = (placer_scene::MAX_GRID_SIDE, placer_scene::MAX_GRID_CELLS);
+    if h == 0 || w == 0 || h > max_side || w > max_side || 4 * h * w > max_cells {
+        return Err(fail(&format!(
+            "shape (4, {h}, {w}) is outside the grid limits (1 to {max_side} rows and columns, 4·H·W at most {max_cells})"
+        )));
+    }
     let data = &bytes[start + len..];
     if data.len() != 4 * h * w {
         return Err(fail("data length does not match the shape"));
@@ -123,5 +131,34 @@ mod tests {
         assert!(read_mask_npy(&path).is_err());
         assert!(write_mask_npy(Path::new("/nonexistent-dir/m.npy"), &m).is_err());
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    fn with_shape(shape: &str, data: usize) -> Vec<u8> {
+        let header = format!("{{'descr': '|u1', 'fortran_order': False, 'shape': {shape}, }}\n");
+        let mut out = b"\x93NUMPY\x01\x00".to_vec();
+        out.extend_from_slice(&(header.len() as u16).to_le_bytes());
+        out.extend_from_slice(header.as_bytes());
+        out.resize(out.len() + data, 0);
+        out
+    }
+
+    #[test]
+    fn a_crafted_shape_is_refused_before_anything_is_allocated() {
+        // 4·h·w wraps to 0 in 64 bits: an empty body once matched it.
+        for shape in [
+            "(4, 4294967296, 1073741824)",
+            "(4, 18446744073709551615, 1)",
+            "(4, 0, 5)",
+            "(4, 4097, 1)",
+        ] {
+            let e = read_mask_npy_bytes(&with_shape(shape, 0), "m.npy").unwrap_err();
+            assert!(e.to_string().contains("grid limits"), "{shape}: {e}");
+        }
+        let ok = read_mask_npy_bytes(&with_shape("(4, 2, 3)", 24), "m.npy").unwrap();
+        assert_eq!((ok.width(), ok.height()), (3, 2));
+        // A v2 header length past the end of the bytes.
+        let mut v2 = b"\x93NUMPY\x02\x00\xff\xff\xff\xff".to_vec();
+        v2.push(b'{');
+        assert!(read_mask_npy_bytes(&v2, "m.npy").is_err());
     }
 }
