@@ -176,7 +176,8 @@ pub struct ModelArgs {
     /// (README, "Search at suggestion time"); a model without one cannot.
     #[arg(long)]
     pub search: bool,
-    /// Generator samples the search draws besides the greedy program.
+    /// Generator samples the search draws besides the greedy program, 0 to
+    /// 32 (default 8).
     #[arg(long)]
     pub search_samples: Option<usize>,
     /// Mean classifier score a searched candidate needs, 0–1.
@@ -271,7 +272,7 @@ pub struct FitArgs {
     pub pairs: Option<PathBuf>,
     #[arg(long, value_enum, default_value_t = GrammarArg::Paper)]
     pub grammar: GrammarArg,
-    /// Metric tolerance t, metres.
+    /// Metric tolerance t, metres, 0 to 1.
     #[arg(long, default_value_t = 0.10, allow_negative_numbers = true)]
     pub tolerance: f64,
     /// Category table (placer-categories/1); default: the embedded world-v1 table.
@@ -311,7 +312,7 @@ pub struct EvalArgs {
     /// The model of `--predictor model`.
     #[command(flatten)]
     pub model: ModelArgs,
-    /// Metric tolerance t, metres.
+    /// Metric tolerance t, metres, 0 to 1.
     #[arg(long, default_value_t = 0.10, allow_negative_numbers = true)]
     pub tolerance: f64,
     #[command(flatten)]
@@ -483,13 +484,14 @@ pub struct TrainSynthArgs {
     /// The model folder to add to (it must hold categories.json).
     #[arg(long)]
     pub out: PathBuf,
-    /// Epochs of the next-category model (it stops early on held-out rooms).
+    /// Epochs of the next-category model (it stops early on held-out
+    /// rooms), 1 to 10000.
     #[arg(long, default_value_t = 12)]
     pub epochs: usize,
-    /// Width of the next-category model.
+    /// Width of the next-category model: a multiple of 4 from 4 to 512.
     #[arg(long, default_value_t = 64)]
     pub d_model: usize,
-    /// Encoder layers of the next-category model.
+    /// Encoder layers of the next-category model, 1 to 12.
     #[arg(long, default_value_t = 2)]
     pub layers: usize,
     #[arg(long, default_value_t = 0)]

@@ -12,7 +12,7 @@ use placer_scene::{refuse_inputs_as_outputs, write_atomically};
 use crate::args::{EvalArgs, ExtractArgs, FitArgs, PredictorArg};
 use crate::inputs::{
     categories, category_table, dataset, eval_pairs, model, no_categories_flag, predict_options,
-    resolution, validity_config,
+    resolution, tolerance, validity_config,
 };
 
 pub fn extract(args: ExtractArgs) -> Result<()> {
@@ -89,12 +89,7 @@ pub fn eval(args: EvalArgs) -> Result<()> {
         validity: validity_config(&args.grid)?,
         ..ExtractConfig::default()
     };
-    if !(args.tolerance.is_finite() && args.tolerance >= 0.0) {
-        bail!(
-            "--tolerance: must be a non-negative number, got {}",
-            args.tolerance
-        );
-    }
+    tolerance(args.tolerance)?;
     if args.model.search && args.predictor != PredictorArg::Model {
         bail!("--search: only --predictor model searches");
     }
@@ -152,12 +147,7 @@ pub fn eval(args: EvalArgs) -> Result<()> {
 }
 
 pub fn fit(args: FitArgs) -> Result<()> {
-    if !(args.tolerance.is_finite() && args.tolerance >= 0.0) {
-        bail!(
-            "--tolerance: must be a non-negative number, got {}",
-            args.tolerance
-        );
-    }
+    tolerance(args.tolerance)?;
     let table = category_table(args.categories.as_deref())?;
     let pairs = eval_pairs(args.pairs.as_deref())?;
     let config = placer_data::FitConfig {

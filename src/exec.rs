@@ -17,8 +17,13 @@ use crate::outputs::{mask_json, print_summary, refuse_overwriting_inputs, write_
 
 pub fn exec(args: ExecArgs) -> Result<()> {
     let place = &args.place;
-    let program_file = args.program.strip_prefix('@').map(Path::new);
-    refuse_overwriting_inputs(place, program_file)?;
+    let program_file: Vec<PathBuf> = args
+        .program
+        .strip_prefix('@')
+        .map(PathBuf::from)
+        .into_iter()
+        .collect();
+    refuse_overwriting_inputs(place, &program_file)?;
     let table = categories(&place.grid)?;
     let scene = read_scene(&place.scene)?;
     let q = query(&table, &place.object, place.size.as_deref())?;
@@ -51,12 +56,19 @@ struct Job {
     program: String,
 }
 
-fn job_scene(value: serde_json::Value, base: &Path, origin: &str) -> Result<Scene> {
+/// A job's scene, inline or read from a file (returned too: an input).
+fn job_scene(
+    value: serde_json::Value,
+    base: &Path,
+    origin: &str,
+) -> Result<(Scene, Option<PathBuf>)> {
     Ok(match value {
         serde_json::Value::String(path) => {
-            read_scene(&base.join(&path)).with_context(|| format!("{origin}: scene {path:?}"))?
+            let file = base.join(&path);
+            let scene = read_scene(&file).with_context(|| format!("{origin}: scene {path:?}"))?;
+            (scene, Some(file))
         }
-        v => scene_from_value(v, origin)?,
+        v => (scene_from_value(v, origin)?, None),
     })
 }
 
@@ -70,6 +82,8 @@ pub fn exec_batch(args: ExecBatchArgs) -> Result<()> {
     let base = args.jobs.parent().unwrap_or(Path::new(".")).to_path_buf();
     let mut outputs: Vec<(PathBuf, Vec<u8>)> = Vec::new();
     let mut lines_of: HashMap<String, usize> = HashMap::new();
+    let mut inputs: Vec<PathBuf> = vec![args.jobs.clone()];
+    inputs.extend(args.grid.categories.clone());
     for (n, line) in bytes.split(|&b| b == b'\n').enumerate() {
         let origin = format!("{}:{}", args.jobs.display(), n + 1);
         let line = std::str::from_utf8(line)
@@ -88,7 +102,8 @@ pub fn exec_batch(args: ExecBatchArgs) -> Result<()> {
         if let Some(first) = lines_of.insert(job.id.clone(), n + 1) {
             bail!("{origin}: id {:?} is used by line {first} too", job.id);
         }
-        let scene = job_scene(job.scene, &base, &origin)?;
+        let (scene, file) = job_scene(job.scene, &base, &origin)?;
+        inputs.extend(file);
         let q = query(&table, &job.object, job.size.as_deref()).with_context(|| origin.clone())?;
         let program = parse_program(job.program.trim()).with_context(|| origin.clone())?;
         let ctx =
@@ -105,7 +120,8 @@ pub fn exec_batch(args: ExecBatchArgs) -> Result<()> {
         bail!("--out-dir {}: not a folder", args.out_dir.display());
     }
     let targets: Vec<&Path> = outputs.iter().map(|(p, _)| p.as_path()).collect();
-    refuse_inputs_as_outputs(&targets, &[args.jobs.as_path()])?;
+    let inputs: Vec<&Path> = inputs.iter().map(|p| p.as_path()).collect();
+    refuse_inputs_as_outputs(&targets, &inputs)?;
     std::fs::create_dir_all(&args.out_dir)
         .with_context(|| format!("cannot create {}", args.out_dir.display()))?;
     let files: Vec<(&Path, &[u8])> = outputs

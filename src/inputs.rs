@@ -1,7 +1,7 @@
 //! Turning arguments into the crates' inputs, each checked once: category
 //! tables, validity settings, queries, programs, datasets, pairs and models.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use placer_data::{
@@ -9,7 +9,7 @@ use placer_data::{
 };
 use placer_dsl::{Program, ValidityConfig, parse_program};
 use placer_scene::{CategoryTable, DEFAULT_RESOLUTION, Query, read_categories};
-use placer_train::model::{PredictOptions, TrainedModel};
+use placer_train::model::{ModelSource, PredictOptions, TrainedModel};
 use placer_train::suggest_search::SuggestSearch;
 
 use crate::args::{BadLinesArg, DataArgs, GridArgs, ModelArgs};
@@ -117,6 +117,22 @@ pub fn eval_pairs(dir: Option<&Path>) -> Result<Vec<EvalPair>> {
     })
 }
 
+/// Most generator samples `--search` draws (each is decoded and scored in
+/// every frame, so the time grows with it).
+pub const MAX_SEARCH_SAMPLES: usize = 32;
+
+/// Largest metric tolerance, metres: the metric dilates by a disk of this
+/// radius, whose cells grow with its square.
+pub const MAX_TOLERANCE: f64 = 1.0;
+
+/// `--tolerance`, checked: 0 to [`MAX_TOLERANCE`] metres.
+pub fn tolerance(t: f64) -> Result<f64> {
+    if !(t.is_finite() && (0.0..=MAX_TOLERANCE).contains(&t)) {
+        bail!("--tolerance: must be 0 to {MAX_TOLERANCE} metres, got {t}");
+    }
+    Ok(t)
+}
+
 /// How `--single-frame`, `--search` and its settings ask the model to
 /// predict.
 pub fn predict_options(args: &ModelArgs) -> Result<PredictOptions> {
@@ -125,6 +141,9 @@ pub fn predict_options(args: &ModelArgs) -> Result<PredictOptions> {
     }
     let mut search = SuggestSearch::default();
     if let Some(n) = args.search_samples {
+        if n > MAX_SEARCH_SAMPLES {
+            bail!("--search-samples: at most {MAX_SEARCH_SAMPLES}, got {n}");
+        }
         search.samples = n;
     }
     if let Some(t) = args.search_threshold {
@@ -137,6 +156,15 @@ pub fn predict_options(args: &ModelArgs) -> Result<PredictOptions> {
         vote_over_frames: !args.single_frame,
         search: args.search.then_some(search),
     })
+}
+
+/// The files of the model folder [`model`] reads (none for the embedded
+/// model): inputs, which no output may name.
+pub fn model_files(path: Option<&Path>) -> Vec<PathBuf> {
+    match ModelSource::find(path, EMBEDDED_MODEL.as_ref()) {
+        Ok(ModelSource::Dir(dir)) => placer_scene::files_under(dir.root()),
+        _ => Vec::new(),
+    }
 }
 
 /// `--model DIR`, else a `placer-model/` folder beside the binary, else the

@@ -1,6 +1,6 @@
 //! What `exec` and `suggest` print and write.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use anyhow::Result;
 use placer_dsl::{ExecContext, Mask, Program, mask_to_npy_bytes, report};
@@ -8,9 +8,10 @@ use placer_scene::{Scene, refuse_inputs_as_outputs, write_all_or_nothing};
 
 use crate::args::PlacementArgs;
 
-/// Refuses `--out` / `--png` naming the scene, the category table or
-/// `extra` (a program file): checked before any work is done.
-pub fn refuse_overwriting_inputs(place: &PlacementArgs, extra: Option<&Path>) -> Result<()> {
+/// Refuses `--out` / `--png` naming the scene, the category table or one of
+/// `extra` (a program file, a model folder's files): checked before any
+/// work is done.
+pub fn refuse_overwriting_inputs(place: &PlacementArgs, extra: &[PathBuf]) -> Result<()> {
     let outputs: Vec<&Path> = place
         .out
         .iter()
@@ -19,7 +20,7 @@ pub fn refuse_overwriting_inputs(place: &PlacementArgs, extra: Option<&Path>) ->
         .collect();
     let inputs: Vec<&Path> = std::iter::once(place.scene.as_path())
         .chain(place.grid.categories.as_deref())
-        .chain(extra)
+        .chain(extra.iter().map(|p| p.as_path()))
         .collect();
     Ok(refuse_inputs_as_outputs(&outputs, &inputs)?)
 }

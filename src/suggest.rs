@@ -6,14 +6,14 @@ use placer_scene::{Rng, read_scene};
 
 use crate::args::SuggestArgs;
 use crate::inputs::{
-    model, no_categories_flag, predict_options, query, resolution, validity_config,
+    model, model_files, no_categories_flag, predict_options, query, resolution, validity_config,
 };
 use crate::outputs::{mask_json, print_summary, refuse_overwriting_inputs, write_outputs};
 
 pub fn suggest(args: SuggestArgs) -> Result<()> {
     let place = &args.place;
     no_categories_flag(&place.grid, "suggest")?;
-    refuse_overwriting_inputs(place, None)?;
+    refuse_overwriting_inputs(place, &model_files(args.model.model.as_deref()))?;
     let options = predict_options(&args.model)?;
     let model = model(args.model.model.as_deref())?;
     let table = &model.vocab.table;

@@ -16,7 +16,7 @@ use placer_synth::{
 use placer_train::layout::ModelDir;
 
 use crate::args::{EvalSynthArgs, SynthesizeArgs, TrainSynthArgs};
-use crate::inputs::{EMBEDDED_MODEL, category_table, dataset};
+use crate::inputs::{EMBEDDED_MODEL, category_table, dataset, model_files};
 
 /// The most rooms one call furnishes per floor.
 const MAX_COUNT: usize = 1000;
@@ -49,7 +49,10 @@ pub fn synthesize(args: SynthesizeArgs) -> Result<()> {
     if let Some(rt) = &args.room_type {
         room_type_id(rt).context("--room-type")?;
     }
-    refuse_inputs_as_outputs(&[&args.out], &[&args.floor])?;
+    let mut inputs = model_files(args.model.as_deref());
+    inputs.push(args.floor.clone());
+    let input_refs: Vec<&Path> = inputs.iter().map(|p| p.as_path()).collect();
+    refuse_inputs_as_outputs(&[&args.out], &input_refs)?;
     if let Some(dir) = args.png_dir.as_ref().filter(|d| d.exists() && !d.is_dir()) {
         bail!("--png-dir {}: not a folder", dir.display());
     }
@@ -102,18 +105,34 @@ pub fn synthesize(args: SynthesizeArgs) -> Result<()> {
             }
         }
     }
-    if let Some(dir) = &args.png_dir {
-        std::fs::create_dir_all(dir).with_context(|| format!("--png-dir {}", dir.display()))?;
-    }
     let mut files: Vec<(&Path, &[u8])> = vec![(args.out.as_path(), lines.as_bytes())];
     files.extend(pictures.iter().map(|(p, b)| (p.as_path(), b.as_slice())));
-    write_all_or_nothing(&files)?;
+    let targets: Vec<&Path> = files.iter().map(|(p, _)| *p).collect();
+    refuse_inputs_as_outputs(&targets, &input_refs)?;
+    write_into_new_folder(args.png_dir.as_deref(), &files)?;
     println!(
         "{rooms} rooms, {pieces} pieces placed, in {:.2} s: {}",
         start.elapsed().as_secs_f64(),
         args.out.display()
     );
     Ok(())
+}
+
+/// Writes `files` all or nothing, creating `dir` for them first if it is
+/// missing, and removing it again if the writing fails.
+fn write_into_new_folder(dir: Option<&Path>, files: &[(&Path, &[u8])]) -> Result<()> {
+    let made = match dir.filter(|d| !d.exists()) {
+        Some(d) => {
+            std::fs::create_dir_all(d).with_context(|| format!("--png-dir {}", d.display()))?;
+            Some(d)
+        }
+        None => None,
+    };
+    let written = write_all_or_nothing(files);
+    if let (Err(_), Some(d)) = (&written, made) {
+        let _ = std::fs::remove_dir(d);
+    }
+    Ok(written?)
 }
 
 fn render_checks(c: &SynthChecks) -> String {
@@ -160,18 +179,43 @@ pub fn eval_synth(args: EvalSynthArgs) -> Result<()> {
     Ok(())
 }
 
+/// Largest `--d-model` of `train-synth` (the shipped model's is 64).
+const MAX_SYNTH_D_MODEL: usize = 512;
+/// Most `--layers` of `train-synth`.
+const MAX_SYNTH_LAYERS: usize = 12;
+/// Most `--epochs` of `train-synth`.
+const MAX_SYNTH_EPOCHS: usize = 10_000;
+
+/// `train-synth`'s numeric flags, checked before anything is read or written.
+fn check_synth_flags(args: &TrainSynthArgs) -> Result<()> {
+    if !(1..=MAX_SYNTH_EPOCHS).contains(&args.epochs) {
+        bail!(
+            "--epochs: must be 1 to {MAX_SYNTH_EPOCHS}, got {}",
+            args.epochs
+        );
+    }
+    if !(1..=MAX_SYNTH_LAYERS).contains(&args.layers) {
+        bail!(
+            "--layers: must be 1 to {MAX_SYNTH_LAYERS}, got {}",
+            args.layers
+        );
+    }
+    if !(4..=MAX_SYNTH_D_MODEL).contains(&args.d_model) || !args.d_model.is_multiple_of(4) {
+        bail!(
+            "--d-model: must be a multiple of 4 (the heads) from 4 to {MAX_SYNTH_D_MODEL}, got {}",
+            args.d_model
+        );
+    }
+    Ok(())
+}
+
 pub fn train_synth(args: TrainSynthArgs) -> Result<()> {
+    check_synth_flags(&args)?;
     let d = dataset(&args.data)?;
     let dir = ModelDir::new(&args.out);
     if !dir.categories().exists() {
         std::fs::create_dir_all(dir.root()).with_context(|| args.out.display().to_string())?;
         dir.write_categories(&d.categories)?;
-    }
-    if args.epochs == 0 || args.layers == 0 || args.d_model == 0 || !args.d_model.is_multiple_of(4)
-    {
-        bail!(
-            "--epochs and --layers must be positive, --d-model a positive multiple of 4 (the heads)"
-        );
     }
     let options = SynthTraining {
         seed: args.seed,
