@@ -47,9 +47,27 @@ pub fn bad_file_stem(stem: &str) -> Option<&'static str> {
 /// naming `path`.
 pub fn io_at(path: &Path) -> impl FnOnce(std::io::Error) -> PathError + '_ {
     move |error| PathError {
-        path: path.display().to_string(),
+        path: shown(path),
         error,
     }
+}
+
+/// `path` as an error line shows it: control characters (a NUL, a newline)
+/// escaped, so the message stays one printable line.
+fn shown(path: &Path) -> String {
+    let text = path.display().to_string();
+    if !text.chars().any(char::is_control) {
+        return text;
+    }
+    text.chars()
+        .map(|c| {
+            if c.is_control() {
+                c.escape_default().to_string()
+            } else {
+                c.to_string()
+            }
+        })
+        .collect()
 }
 
 /// Largest single-document input (a scene, pair, category table or
@@ -191,7 +209,7 @@ enum Target {
 
 fn refuse(path: &Path, why: &str) -> PathError {
     PathError {
-        path: path.display().to_string(),
+        path: shown(path),
         error: std::io::Error::other(why.to_string()),
     }
 }
