@@ -76,9 +76,10 @@ pub struct ImportArgs {
     /// ProcTHOR: the asset database (object sizes by asset id).
     #[arg(long)]
     pub assets: Option<PathBuf>,
-    /// 3D-FRONT: 3D-FUTURE's `model_info.json` (categories by model id).
+    /// 3D-FRONT: model tables (3D-FUTURE's `model_info.json`, the 3D-FRONT-ToolBox's
+    /// `model_info.json` and `ModelCategoryMapping.csv`); may be given more than once.
     #[arg(long)]
-    pub models: Option<PathBuf>,
+    pub models: Vec<PathBuf>,
     /// Output JSON-lines file of scenes.
     #[arg(long)]
     pub out: PathBuf,

@@ -74,65 +74,129 @@ pub fn clean_floor(raw: &[[f64; 2]]) -> Result<Vec<[f64; 2]>, String> {
     Ok(v)
 }
 
-/// The floor edge nearest to `c`: `(distance, edge index, t)`, with `t` in
-/// [0, 1] where along the edge (from vertex i to i + 1) the nearest point
-/// lies; `None` for an empty floor.
-pub fn nearest_edge(floor: &[[f64; 2]], c: [f64; 2]) -> Option<(f64, usize, f64)> {
+/// How far from parallel a door's width axis may be from its wall: sin 20°.
+const PARALLEL_SIN: f64 = 0.342;
+
+/// Where a door lies along a wall of `floor`: edge `edge` (from vertex
+/// `edge` to the next), from `lo` to `hi` metres from that vertex.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Span {
+    pub edge: usize,
+    pub lo: f64,
+    pub hi: f64,
+}
+
+/// The span of a door of `width` centred at `center` on the nearest wall
+/// within `reach` metres; with `axis` (the door's width direction, unit),
+/// only walls parallel to it (within 20°) count. The door slides along its
+/// wall to fit on it. `None` when no wall qualifies or `width` is not
+/// positive.
+pub fn door_span(
+    floor: &[[f64; 2]],
+    center: [f64; 2],
+    width: f64,
+    reach: f64,
+    axis: Option<[f64; 2]>,
+) -> Option<Span> {
+    if !(width > 0.0 && width.is_finite()) {
+        return None;
+    }
     let n = floor.len();
     let mut best: Option<(f64, usize, f64)> = None;
     for i in 0..n {
         let (a, b) = (floor[i], floor[(i + 1) % n]);
         let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-        let len2 = dx * dx + dy * dy;
-        if len2 <= 0.0 {
+        let len = dx.hypot(dy);
+        if len <= 0.0 {
             continue;
         }
-        let t = (((c[0] - a[0]) * dx + (c[1] - a[1]) * dy) / len2).clamp(0.0, 1.0);
-        let d = (c[0] - a[0] - t * dx).hypot(c[1] - a[1] - t * dy);
-        if best.is_none_or(|(bd, _, _)| d < bd) {
-            best = Some((d, i, t));
+        if let Some(u) = axis
+            && ((u[0] * dy - u[1] * dx) / len).abs() > PARALLEL_SIN
+        {
+            continue;
+        }
+        let along = ((center[0] - a[0]) * dx + (center[1] - a[1]) * dy) / len;
+        // Most of the door (or of the wall, if shorter) must be on it.
+        let overlap = (along + 0.5 * width).min(len) - (along - 0.5 * width).max(0.0);
+        if overlap < 0.5 * width.min(len) {
+            continue;
+        }
+        let t = (along / len).clamp(0.0, 1.0);
+        let d = (center[0] - a[0] - t * dx).hypot(center[1] - a[1] - t * dy);
+        if d <= reach && best.is_none_or(|(bd, _, _)| d < bd) {
+            best = Some((d, i, t * len));
         }
     }
-    best
+    let (_, edge, along) = best?;
+    let (a, b) = (floor[edge], floor[(edge + 1) % n]);
+    let len = (b[0] - a[0]).hypot(b[1] - a[1]);
+    let mid = if width <= len {
+        along.clamp(0.5 * width, len - 0.5 * width)
+    } else {
+        0.5 * len
+    };
+    Some(Span {
+        edge,
+        lo: mid - 0.5 * width,
+        hi: mid + 0.5 * width,
+    })
+}
+
+/// Spans on the same wall that overlap become one (a door modelled as
+/// frame, leaf and handle, or given twice), covering both.
+pub fn merge_spans(spans: &[(Span, String)]) -> Vec<(Span, String)> {
+    let mut out: Vec<(Span, String)> = Vec::new();
+    for (s, orig) in spans {
+        let mut s = *s;
+        let mut orig = orig.clone();
+        // Absorb every kept span it overlaps, until none does.
+        while let Some(k) = out
+            .iter()
+            .position(|(o, _)| o.edge == s.edge && o.lo < s.hi - 1e-6 && s.lo < o.hi - 1e-6)
+        {
+            let (o, first) = out.remove(k);
+            s.lo = s.lo.min(o.lo);
+            s.hi = s.hi.max(o.hi);
+            orig = first;
+        }
+        out.push((s, orig));
+    }
+    out
+}
+
+/// The swing footprint of a door on `span` of the counter-clockwise
+/// `floor`: `(position, [width, min(width, 0.9)], heading)`, the square's
+/// centre just inside the wall and the heading the wall's inward normal.
+pub fn footprint(floor: &[[f64; 2]], span: Span) -> ([f64; 2], [f64; 2], f64) {
+    let n = floor.len();
+    let (a, b) = (floor[span.edge], floor[(span.edge + 1) % n]);
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let len = dx.hypot(dy);
+    let (ux, uy) = (dx / len, dy / len);
+    let (nx, ny) = (-uy, ux);
+    // Rounded to 0.1 µm, so that lo + width - lo gives the width back.
+    let width = ((span.hi - span.lo) * 1e7).round() / 1e7;
+    let depth = width.min(DOOR_DEPTH);
+    let mid = 0.5 * (span.lo + span.hi);
+    let position = [
+        a[0] + mid * ux + nx * depth * 0.5,
+        a[1] + mid * uy + ny * depth * 0.5,
+    ];
+    let heading = nx.atan2(ny).to_degrees().rem_euclid(360.0);
+    (position, [width, depth], heading)
 }
 
 /// The swing footprint of a door of `width` whose centre is `center`,
-/// against the nearest wall (edge) of the counter-clockwise `floor`:
-/// `(position, [width, min(width, 0.9)], heading)`, the square's centre just
-/// inside the wall and the heading the wall's inward normal. The door slides
-/// along its wall to fit on it. `None` when no wall is within `reach` metres
-/// of `center` (or `width` is not positive).
+/// against the nearest wall (edge) of the counter-clockwise `floor`
+/// ([`door_span`] then [`footprint`]); `None` when no wall is within
+/// `reach` metres of `center` (or `width` is not positive).
 pub fn door_against_wall(
     floor: &[[f64; 2]],
     center: [f64; 2],
     width: f64,
     reach: f64,
 ) -> Option<([f64; 2], [f64; 2], f64)> {
-    if !(width > 0.0 && width.is_finite()) {
-        return None;
-    }
-    let n = floor.len();
-    let (dist, i, t) = nearest_edge(floor, center)?;
-    if dist > reach {
-        return None;
-    }
-    let (a, b) = (floor[i], floor[(i + 1) % n]);
-    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-    let len = dx.hypot(dy);
-    let half = 0.5 * width / len;
-    let t = if half <= 0.5 {
-        t.clamp(half, 1.0 - half)
-    } else {
-        0.5
-    };
-    let (nx, ny) = (-dy / len, dx / len);
-    let depth = width.min(DOOR_DEPTH);
-    let position = [
-        a[0] + t * dx + nx * depth * 0.5,
-        a[1] + t * dy + ny * depth * 0.5,
-    ];
-    let heading = nx.atan2(ny).to_degrees().rem_euclid(360.0);
-    Some((position, [width, depth], heading))
+    door_span(floor, center, width, reach, None).map(|s| footprint(floor, s))
 }
 
 #[cfg(test)]
@@ -173,5 +237,36 @@ mod tests {
             "{p:?}"
         );
         assert!(door_against_wall(&floor, [2.0, 1.5], 0.8, 0.3).is_none());
+    }
+
+    #[test]
+    fn a_door_goes_only_on_a_wall_parallel_to_it() {
+        // A door in a wall running west from the room's west wall (its
+        // width along x), 0.45 m off: not the west wall's door.
+        let floor = [[0.0, 0.0], [4.0, 0.0], [4.0, 3.0], [0.0, 3.0]];
+        let c = [-0.45, 1.5];
+        assert_eq!(door_span(&floor, c, 0.8, 0.5, None).unwrap().edge, 3);
+        assert!(door_span(&floor, c, 0.8, 0.5, Some([1.0, 0.0])).is_none());
+        // In the south wall near the corner, it slides to fit.
+        let s = door_span(&floor, [0.3, -0.1], 0.8, 0.5, Some([1.0, 0.0])).unwrap();
+        assert_eq!(s.edge, 0);
+        assert!(s.lo.abs() < 1e-9 && (s.hi - 0.8).abs() < 1e-9, "{s:?}");
+        // Mostly beyond the wall's end: no door of this room.
+        assert!(door_span(&floor, [-0.3, -0.1], 0.8, 0.5, None).is_none());
+    }
+
+    #[test]
+    fn overlapping_spans_on_one_wall_merge() {
+        let sp = |edge, lo, hi| (Span { edge, lo, hi }, format!("{edge}-{lo}"));
+        let m = merge_spans(&[
+            sp(0, 1.0, 1.9),
+            sp(0, 1.05, 1.85),
+            sp(1, 1.0, 1.9),
+            sp(0, 1.8, 2.2),
+            sp(0, 3.0, 3.5),
+        ]);
+        let spans: Vec<_> = m.iter().map(|(s, _)| (s.edge, s.lo, s.hi)).collect();
+        assert_eq!(spans, [(1, 1.0, 1.9), (0, 1.0, 2.2), (0, 3.0, 3.5)]);
+        assert_eq!(m[1].1, "0-1");
     }
 }

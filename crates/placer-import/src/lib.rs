@@ -15,13 +15,14 @@ use serde::Serialize;
 mod error;
 mod geometry;
 mod json;
+pub mod models;
 mod outline;
 pub mod procthor;
 pub mod sh3d;
 pub mod threedfront;
 
 pub use error::ImportError;
-pub use geometry::{clean_floor, door_against_wall};
+pub use geometry::{Span, clean_floor, door_against_wall, door_span};
 pub use outline::outline;
 
 /// Largest house file read (a ProcTHOR or 3D-FRONT house JSON), in bytes.
@@ -137,6 +138,9 @@ pub struct Door {
     pub orig: String,
     /// How far from the room's outline `center` may be, metres.
     pub reach: f64,
+    /// The door's width direction (unit) where the source gives it: only
+    /// walls parallel to it can hold the door.
+    pub axis: Option<[f64; 2]>,
 }
 
 /// One room in placer's frame, as a reader found it.
@@ -171,20 +175,25 @@ impl Room {
     pub fn finish(self, notes: &mut Vec<String>) -> Result<String, String> {
         let floor = clean_floor(&self.floor)?;
         let mut objects: Vec<Object> = Vec::new();
+        let mut spans = Vec::new();
         for d in &self.doors {
-            match door_against_wall(&floor, d.center, d.width, d.reach) {
-                Some((position, size, heading)) => objects.push(Object {
-                    category: "door".into(),
-                    size,
-                    position,
-                    heading,
-                    orig: d.orig.clone(),
-                }),
+            match door_span(&floor, d.center, d.width, d.reach, d.axis) {
+                Some(s) => spans.push((s, d.orig.clone())),
                 None => notes.push(format!(
                     "{}: skipped door {}: no wall of the room within {} m",
                     self.id, d.orig, d.reach
                 )),
             }
+        }
+        for (span, orig) in geometry::merge_spans(&spans) {
+            let (position, size, heading) = geometry::footprint(&floor, span);
+            objects.push(Object {
+                category: "door".into(),
+                size,
+                position,
+                heading,
+                orig,
+            });
         }
         let mut furniture = self.furniture;
         // Real data has no placement order: biggest first, as real-v1.
@@ -259,7 +268,7 @@ pub fn import_file(
     format: Format,
     input: &Path,
     assets: Option<&Path>,
-    models: Option<&Path>,
+    models: &[&Path],
 ) -> Result<Import, ImportError> {
     let origin = input.display().to_string();
     let stem = file_stem(input);
@@ -280,13 +289,12 @@ pub fn import_file(
             )
         }
         Format::ThreeDFront => {
-            let db = match models {
-                Some(p) => Some(threedfront::ModelDb::parse(
-                    &read_text(p, MAX_DATABASE_BYTES)?,
-                    &p.display().to_string(),
-                )?),
-                None => None,
-            };
+            let mut db: Option<threedfront::ModelDb> = None;
+            for p in models {
+                let text = read_text(p, MAX_DATABASE_BYTES)?;
+                db.get_or_insert_default()
+                    .merge(&text, &p.display().to_string())?;
+            }
             threedfront::import(
                 &read_text(input, MAX_HOUSE_BYTES)?,
                 &origin,

@@ -22,6 +22,21 @@ fn loop_area(l: &[Key]) -> f64 {
         .abs()
 }
 
+/// Whether a triangle (on the key grid) has no area: a corner repeated, or
+/// one within a key unit (0.1 mm) of the line through the other two. Such
+/// slivers would cancel real sides of the outline.
+fn degenerate(k: [Key; 3]) -> bool {
+    let d = |a: Key, b: Key| ((b.0 - a.0) as i128, (b.1 - a.1) as i128);
+    let (u, v) = (d(k[0], k[1]), d(k[0], k[2]));
+    let cross = u.0 * v.1 - u.1 * v.0;
+    let longest = [u, v, d(k[1], k[2])]
+        .iter()
+        .map(|w| w.0 * w.0 + w.1 * w.1)
+        .max()
+        .unwrap_or(0);
+    longest == 0 || cross * cross <= longest
+}
+
 /// The outline of a set of triangles: the edges only one triangle uses,
 /// chained into loops; the loop of the largest area.
 pub fn outline(triangles: &[[[f64; 2]; 3]]) -> Option<Vec<[f64; 2]>> {
@@ -41,7 +56,7 @@ fn boundary_edges(triangles: &[[[f64; 2]; 3]]) -> Vec<(Key, Key)> {
     let mut sides: Vec<(Key, Key)> = Vec::new();
     for t in triangles {
         let k = t.map(key);
-        if k[0] == k[1] || k[1] == k[2] || k[0] == k[2] {
+        if degenerate(k) {
             continue;
         }
         let mut sorted = k;
@@ -94,7 +109,8 @@ fn boundary_edges(triangles: &[[[f64; 2]; 3]]) -> Vec<(Key, Key)> {
 }
 
 /// The boundary edges chained into loops, walking each unused edge on; the
-/// loop of the largest area.
+/// closed loop of the largest area (a chain that does not come back to its
+/// start is no outline).
 fn largest_loop(boundary: &[(Key, Key)]) -> Option<Vec<Key>> {
     let mut adjacent: HashMap<Key, Vec<Key>> = HashMap::new();
     for &(a, b) in boundary {
@@ -110,6 +126,7 @@ fn largest_loop(boundary: &[(Key, Key)]) -> Option<Vec<Key>> {
         used.insert((a, b));
         let mut ring = vec![a];
         let (mut prev, mut cur) = (a, b);
+        let mut closed = true;
         while cur != a {
             ring.push(cur);
             let next = adjacent[&cur]
@@ -122,11 +139,15 @@ fn largest_loop(boundary: &[(Key, Key)]) -> Option<Vec<Key>> {
                         .copied()
                         .find(|&n| !used.contains(&(cur.min(n), cur.max(n))))
                 });
-            let Some(n) = next else { break };
+            let Some(n) = next else {
+                closed = false;
+                break;
+            };
             used.insert((cur.min(n), cur.max(n)));
             (prev, cur) = (cur, n);
         }
-        if ring.len() >= 3
+        if closed
+            && ring.len() >= 3
             && best
                 .as_ref()
                 .is_none_or(|b| loop_area(&ring) > loop_area(b))

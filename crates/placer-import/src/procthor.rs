@@ -385,6 +385,7 @@ pub fn import(
                         width,
                         orig: orig.clone(),
                         reach: 0.3,
+                        axis: Some([(b[0] - a[0]) / len, (b[1] - a[1]) / len]),
                     });
                 }
             }

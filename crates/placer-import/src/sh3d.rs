@@ -335,6 +335,7 @@ pub fn import(xml: &str, origin: &str, stem: &str) -> Result<Import, ImportError
                             width,
                             orig: label.to_string(),
                             reach: DOOR_REACH.max(depth),
+                            axis: Some([angle.cos(), -angle.sin()]),
                         });
                     }
                 }

@@ -1,13 +1,17 @@
 //! 3D-FRONT house JSON (`furniture[]`, `mesh[]`, `scene.room[]`), with
-//! 3D-FUTURE's `model_info.json` for categories.
+//! 3D-FUTURE's model tables ([`crate::models`]) for categories.
 //!
 //! Frame: y is up and the frame is right-handed, so (x, z) becomes placer's
 //! (x, -z) (north is -z, as in real-v1's 3D-FRONT rooms). A piece's front
-//! is its model's +z after the child's quaternion.
+//! is its model's +z after the child's quaternion. A piece's `bbox` is
+//! `[width, depth, height]`: the same numbers as the ToolBox's
+//! `boundingBox` `xLen, yLen, zLen` (/ 100) for its model, whose `zLen` is
+//! the model mesh's extent along y, up (`Models.csv` min/max points).
 
 use std::collections::HashMap;
 
 use crate::json::{Node, parse};
+pub use crate::models::{Model, ModelDb};
 use crate::{Door, Import, ImportError, Object, Room, clean_floor, scene_id};
 
 /// 3D-FUTURE category → placer category (matched ignoring case); any other
@@ -45,6 +49,8 @@ pub const CATEGORIES: &[(&str, &str)] = &[
     ("Classic Chinese Chair", "chair"),
     ("Folding chair", "chair"),
     ("Lounge Chair / Cafe Chair / Office Chair", "lounge_chair"),
+    ("Lounge Chair / Book-chair / Computer Chair", "chair"),
+    ("Couch Bed", "multi_seat_sofa"),
     ("armchair", "armchair"),
     ("Lazy Sofa", "armchair"),
     ("Hanging Chair", "armchair"),
@@ -57,13 +63,44 @@ pub const CATEGORIES: &[(&str, &str)] = &[
     ("U-shaped Sofa", "l_shaped_sofa"),
 ];
 
-/// Categories that are no floor obstacle (lights, windows): left out.
+/// Categories that are no floor obstacle (lights, windows): left out; so
+/// is any name with one of [`SKIPPED_WORDS`] and the super-category
+/// `Lighting`.
 pub const SKIPPED: &[&str] = &[
     "Pendant Lamp",
     "Ceiling Lamp",
     "Wall Lamp",
     "Floor Lamp",
     "Window",
+];
+/// Words (of a category or title) that make a piece no floor obstacle.
+pub const SKIPPED_WORDS: &[&str] = &[
+    "lamp",
+    "lamps",
+    "light",
+    "lights",
+    "lighting",
+    "chandelier",
+    "window",
+];
+
+/// 3D-FUTURE super-category → placer category, when neither the category
+/// nor the title is in [`CATEGORIES`]. `bed`: `double_bed` from 1.3 m
+/// wide, else `single_bed`; `sofa`: `multi_seat_sofa` from 1.75 m wide,
+/// else `loveseat_sofa`; `table`: `desk` in a bedroom or library, else
+/// `dining_table`; `""`: left out.
+pub const SUPER_CATEGORIES: &[(&str, &str)] = &[
+    ("Bed", "bed"),
+    ("Sofa", "sofa"),
+    ("Table", "table"),
+    ("Chair", "chair"),
+    ("Pier/Stool", "stool"),
+    ("Cabinet/Shelf/Desk", "cabinet"),
+    ("Cabinet/Shelf", "cabinet"),
+    ("Cabinet", "cabinet"),
+    ("Shelf", "bookshelf"),
+    ("Lighting", ""),
+    ("Others", "other"),
 ];
 
 /// 3D-FRONT room type → placer room type; any other becomes its lowercase
@@ -82,51 +119,135 @@ pub const ROOM_TYPES: &[(&str, &str)] = &[
 
 /// Mesh types whose triangles make a room's floor.
 pub const FLOOR_MESHES: &[&str] = &["Floor", "CustomizedFloor"];
-/// How far a door's centre may be from the room's outline, metres.
-pub const DOOR_REACH: f64 = 0.5;
+/// How far a door's centre may be from the room's outline, metres: half a
+/// thick wall and some; doors go to every room with a wall parallel to
+/// them this near.
+pub const DOOR_REACH: f64 = 0.35;
+
+fn words(name: &str) -> Vec<String> {
+    name.split(|c: char| !c.is_alphanumeric())
+        .filter(|w| !w.is_empty())
+        .map(str::to_lowercase)
+        .collect()
+}
+
+/// Whether a category or title names a door.
+pub fn is_door(name: &str) -> bool {
+    words(name).iter().any(|w| w == "door" || w == "doors")
+}
+
+fn is_skipped(name: &str) -> bool {
+    SKIPPED.iter().any(|s| s.eq_ignore_ascii_case(name.trim()))
+        || words(name)
+            .iter()
+            .any(|w| SKIPPED_WORDS.contains(&w.as_str()))
+}
+
+fn table(name: &str) -> Option<&'static str> {
+    let name = name.trim();
+    CATEGORIES
+        .iter()
+        .find(|(s, _)| s.eq_ignore_ascii_case(name))
+        .map(|&(_, c)| c)
+}
 
 /// What a 3D-FUTURE category (or a title) becomes: `Some("door")`,
 /// `Some(category)` (`other` when unknown) or `None` (left out).
 pub fn category(name: &str) -> Option<&'static str> {
-    let name = name.trim();
-    if name.to_ascii_lowercase().contains("door") {
+    if is_door(name) {
         return Some("door");
     }
-    if SKIPPED.iter().any(|s| s.eq_ignore_ascii_case(name)) {
+    if is_skipped(name) {
         return None;
     }
-    Some(
-        CATEGORIES
-            .iter()
-            .find(|(s, _)| s.eq_ignore_ascii_case(name))
-            .map(|&(_, c)| c)
-            .unwrap_or("other"),
-    )
+    Some(table(name).unwrap_or("other"))
+}
+
+/// A title's category: the whole title, else what follows each `/`
+/// (`bed/king-size bed` → `King-size Bed`); `None` when no part is in
+/// [`CATEGORIES`].
+pub fn title_category(title: &str) -> Option<&'static str> {
+    std::iter::once(0)
+        .chain(title.match_indices('/').map(|(i, _)| i + 1))
+        .find_map(|i| table(&title[i..]))
+}
+
+/// The names a piece is known by, best first: the model table's category,
+/// the piece's own `category`, its `title`; and the super-categories (the
+/// table's, the piece's, the title's first part).
+#[derive(Clone, Debug, Default)]
+pub struct Names<'a> {
+    pub model: Option<&'a Model>,
+    pub category: Option<&'a str>,
+    pub super_category: Option<&'a str>,
+    pub title: Option<&'a str>,
+}
+
+/// How a piece is taken.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Kind {
+    Door,
+    Skip,
+    /// A placer category and the source name that gave it.
+    Category(&'static str, String),
+}
+
+fn nonempty(s: Option<&str>) -> Option<&str> {
+    s.map(str::trim).filter(|s| !s.is_empty())
+}
+
+impl Names<'_> {
+    /// The piece's kind; `width` (m) and `room_type` (placer's) settle the
+    /// super-categories that need them.
+    pub fn kind(&self, width: f64, room_type: &str) -> Kind {
+        let model_cat = nonempty(self.model.map(|m| m.category.as_str()));
+        let model_sup = nonempty(self.model.map(|m| m.super_category.as_str()));
+        let title = nonempty(self.title);
+        let title_sup = title.and_then(|t| t.split('/').next());
+        let names = [model_cat, nonempty(self.category), title];
+        let supers = [model_sup, nonempty(self.super_category), title_sup];
+        if names.iter().flatten().any(|n| is_door(n)) {
+            return Kind::Door;
+        }
+        for n in names.iter().flatten() {
+            if let Some(c) = title_category(n) {
+                return Kind::Category(c, n.to_string());
+            }
+            if is_skipped(n) {
+                return Kind::Skip;
+            }
+        }
+        for s in supers.iter().flatten() {
+            let Some(&(_, rule)) = SUPER_CATEGORIES
+                .iter()
+                .find(|(k, _)| k.eq_ignore_ascii_case(s))
+            else {
+                continue;
+            };
+            let c = match rule {
+                "" => return Kind::Skip,
+                "bed" if width >= 1.3 => "double_bed",
+                "bed" => "single_bed",
+                "sofa" if width >= 1.75 => "multi_seat_sofa",
+                "sofa" => "loveseat_sofa",
+                "table" if matches!(room_type, "bedroom" | "library") => "desk",
+                "table" => "dining_table",
+                "chair" => "chair",
+                "stool" => "stool",
+                "cabinet" => "cabinet",
+                "bookshelf" => "bookshelf",
+                _ => "other",
+            };
+            let orig = names.iter().flatten().next().copied().unwrap_or(s);
+            return Kind::Category(c, orig.to_string());
+        }
+        let orig = names.iter().flatten().next().copied().unwrap_or("");
+        Kind::Category("other", orig.to_string())
+    }
 }
 
 pub fn room_type(t: &str) -> String {
     crate::room_type(ROOM_TYPES, t)
-}
-
-/// `--models`: 3D-FUTURE `model_info.json`, a list of `{"model_id",
-/// "category", ...}`; model id → category.
-#[derive(Clone, Debug, Default)]
-pub struct ModelDb {
-    pub categories: HashMap<String, String>,
-}
-
-impl ModelDb {
-    pub fn parse(text: &str, origin: &str) -> Result<ModelDb, ImportError> {
-        let v = parse(text, origin)?;
-        let mut categories = HashMap::new();
-        for m in Node::root(&v, origin).items()? {
-            let id = m.str_field("model_id")?;
-            if let Some(c) = m.opt_str("category")? {
-                categories.insert(id.to_string(), c.to_string());
-            }
-        }
-        Ok(ModelDb { categories })
-    }
 }
 
 /// `q * v * q⁻¹` for `q = [x, y, z, w]` (normalised).
@@ -234,19 +355,73 @@ fn read_mesh(m: &Node, child: &Child) -> Result<Mesh, ImportError> {
     Ok((verts, idx.chunks(3).map(|t| [t[0], t[1], t[2]]).collect()))
 }
 
-/// The direction of `floor`'s edge nearest to `c` (east for no edge).
-fn nearest_edge_dir(floor: &[[f64; 2]], c: [f64; 2]) -> [f64; 2] {
-    let Some((_, i, _)) = crate::geometry::nearest_edge(floor, c) else {
-        return [1.0, 0.0];
+/// A door mesh (placed, placer frame) as a door: the longer horizontal
+/// axis of its vertices is its width direction; centre and width from
+/// their extent along it. `None` for no vertex.
+fn mesh_door(verts: &[[f64; 2]]) -> Option<Door> {
+    if verts.is_empty() {
+        return None;
+    }
+    let n = verts.len() as f64;
+    let c = [
+        verts.iter().map(|p| p[0]).sum::<f64>() / n,
+        verts.iter().map(|p| p[1]).sum::<f64>() / n,
+    ];
+    let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
+    for p in verts {
+        let (dx, dy) = (p[0] - c[0], p[1] - c[1]);
+        sxx += dx * dx;
+        sxy += dx * dy;
+        syy += dy * dy;
+    }
+    let angle = 0.5 * (2.0 * sxy).atan2(sxx - syy);
+    let u = [angle.cos(), angle.sin()];
+    let extent = |d: [f64; 2]| {
+        let along = verts.iter().map(|p| p[0] * d[0] + p[1] * d[1]);
+        along.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        })
     };
-    let (a, b) = (floor[i], floor[(i + 1) % floor.len()]);
-    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-    let len = dx.hypot(dy);
-    [dx / len, dy / len]
+    let (lo, hi) = extent(u);
+    let (lo2, hi2) = extent([-u[1], u[0]]);
+    let (m, m2) = (0.5 * (lo + hi), 0.5 * (lo2 + hi2));
+    Some(Door {
+        center: [m * u[0] - m2 * u[1], m * u[1] + m2 * u[0]],
+        width: hi - lo,
+        orig: "Door mesh".into(),
+        reach: DOOR_REACH,
+        axis: Some(u),
+    })
 }
 
-/// Converts a 3D-FRONT house; `db` gives categories by model id (`jid`),
-/// else a piece's own `category`, else its `title`.
+/// A piece's `bbox`: `[width, depth, height]`, also as `[[w, d, h]]` (as
+/// some real files nest it).
+fn read_bbox(b: &Node) -> Result<[f64; 3], ImportError> {
+    let items = b.items()?;
+    let s = if items.len() == 1 && items[0].v.is_array() {
+        items[0].nums(3)?
+    } else {
+        b.nums(3)?
+    };
+    if s.iter().any(|&v| v < 0.0) {
+        return Err(b.err(format!("sizes must not be negative, got {s:?}")));
+    }
+    Ok([s[0], s[1], s[2]])
+}
+
+/// One room as read: its type, floor triangles and furniture children.
+struct RawRoom<'a> {
+    id: String,
+    instance: String,
+    kind: &'a str,
+    triangles: Vec<[[f64; 2]; 3]>,
+    pieces: Vec<(Child, Node<'a>)>,
+}
+
+/// Converts a 3D-FRONT house; `db` gives categories (and boxes) by model
+/// id (`jid`), else a piece's own `category`, else its `title`. Doors (Door
+/// meshes and door furniture) are gathered from the whole house and go to
+/// every room with a wall parallel to them within [`DOOR_REACH`].
 pub fn import(
     text: &str,
     origin: &str,
@@ -270,6 +445,8 @@ pub fn import(
     }
     let uid = root.opt_str("uid")?.unwrap_or("");
     let mut out = Import::default();
+    let mut rooms: Vec<RawRoom> = Vec::new();
+    let mut doors: Vec<Door> = Vec::new();
     for (i, r) in root
         .get("scene")?
         .get("room")?
@@ -280,10 +457,13 @@ pub fn import(
         let kind = r.str_field("type")?;
         let instance = r.opt_str("instanceid")?.map(str::to_string);
         let instance = instance.unwrap_or_else(|| format!("room{i}"));
-        let id = scene_id(stem, &instance);
-        let mut triangles: Vec<[[f64; 2]; 3]> = Vec::new();
-        let mut door_meshes: Vec<Vec<[f64; 2]>> = Vec::new();
-        let mut pieces: Vec<(Child, Node)> = Vec::new();
+        let mut raw = RawRoom {
+            id: scene_id(stem, &instance),
+            instance,
+            kind,
+            triangles: Vec::new(),
+            pieces: Vec::new(),
+        };
         let children = match r.opt("children")? {
             Some(c) => c.items()?,
             None => Vec::new(),
@@ -293,118 +473,129 @@ pub fn import(
             if let Some(m) = meshes.get(reference) {
                 let t = m.str_field("type")?;
                 let is_floor = FLOOR_MESHES.iter().any(|f| f.eq_ignore_ascii_case(t));
-                let is_door = t.to_ascii_lowercase().contains("door");
-                if is_floor || is_door {
-                    let child = read_child(&c)?;
-                    let (verts, faces) = read_mesh(m, &child)?;
+                let door = t.to_ascii_lowercase().contains("door");
+                if is_floor || door {
+                    let (verts, faces) = read_mesh(m, &read_child(&c)?)?;
                     if is_floor {
-                        triangles.extend(faces.iter().map(|f| f.map(|k| verts[k])));
+                        raw.triangles
+                            .extend(faces.iter().map(|f| f.map(|k| verts[k])));
                     } else {
-                        door_meshes.push(verts);
+                        doors.extend(mesh_door(&verts));
                     }
                 }
             } else if let Some(f) = furniture.get(reference) {
-                pieces.push((
-                    read_child(&c)?,
-                    Node {
-                        v: f.v,
-                        origin,
-                        path: f.path.clone(),
-                    },
-                ));
+                let node = Node {
+                    v: f.v,
+                    origin,
+                    path: f.path.clone(),
+                };
+                raw.pieces.push((read_child(&c)?, node));
             }
         }
-        let Some(raw_floor) = crate::outline(&triangles) else {
-            out.notes
-                .push(format!("skipped {id}: no Floor mesh outline"));
-            continue;
-        };
-        let floor = match clean_floor(&raw_floor) {
-            Ok(f) => f,
-            Err(why) => {
-                out.notes.push(format!("skipped {id}: {why}"));
-                continue;
-            }
-        };
+        rooms.push(raw);
+    }
+    let mut placed: Vec<Room> = Vec::new();
+    for raw in rooms {
+        let id = raw.id.clone();
         let mut room = Room {
             id: id.clone(),
-            room_type: room_type(kind),
-            source: format!("3D-FRONT house {uid} room {instance} ({kind})"),
-            floor: floor.clone(),
+            room_type: room_type(raw.kind),
+            source: format!("3D-FRONT house {uid} room {} ({})", raw.instance, raw.kind),
             ..Room::default()
         };
-        for verts in door_meshes {
-            if verts.is_empty() {
-                continue;
-            }
-            let n = verts.len() as f64;
-            let c = [
-                verts.iter().map(|p| p[0]).sum::<f64>() / n,
-                verts.iter().map(|p| p[1]).sum::<f64>() / n,
-            ];
-            let u = nearest_edge_dir(&floor, c);
-            let along: Vec<f64> = verts.iter().map(|p| p[0] * u[0] + p[1] * u[1]).collect();
-            let lo = along.iter().copied().fold(f64::INFINITY, f64::min);
-            let hi = along.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            let mid = 0.5 * (lo + hi) - (c[0] * u[0] + c[1] * u[1]);
-            room.doors.push(Door {
-                center: [c[0] + mid * u[0], c[1] + mid * u[1]],
-                width: hi - lo,
-                orig: "Door mesh".into(),
-                reach: DOOR_REACH,
-            });
+        // A room left out still gives its doors to the rooms beside it.
+        let mut notes = Vec::new();
+        for (child, f) in raw.pieces {
+            doors.extend(read_piece(&child, &f, db, &mut room, &mut notes)?);
         }
-        for (child, f) in pieces {
-            let name = f.str_field("uid")?;
-            let jid = f.opt_str("jid")?;
-            let own = f.opt_str("category")?;
-            let title = f.opt_str("title")?;
-            let source_name = jid
-                .and_then(|j| db.and_then(|db| db.categories.get(j)).map(String::as_str))
-                .or(own)
-                .or(title)
-                .unwrap_or("");
-            let Some(cat) = category(source_name) else {
-                continue;
-            };
-            let size = match f.opt("bbox")? {
-                Some(b) => {
-                    let s = b.nums(3)?;
-                    if s.iter().any(|&v| v < 0.0) {
-                        return Err(b.err(format!("sizes must not be negative, got {s:?}")));
-                    }
-                    [s[0] * child.scale[0].abs(), s[2] * child.scale[2].abs()]
-                }
-                None => {
-                    out.notes
-                        .push(format!("{id}: skipped {name} ({source_name}): no bbox"));
-                    continue;
-                }
-            };
-            let position = [child.pos[0], -child.pos[2]];
-            if cat == "door" {
-                room.doors.push(Door {
-                    center: position,
-                    width: size[0],
-                    orig: source_name.to_string(),
-                    reach: DOOR_REACH,
-                });
-                continue;
+        let floor = match crate::outline(&raw.triangles) {
+            None => Err("no Floor mesh outline".to_string()),
+            Some(outline) => clean_floor(&outline),
+        };
+        match floor {
+            Ok(f) => {
+                room.floor = f;
+                out.notes.extend(notes);
+                placed.push(room);
             }
-            let Some(heading) = heading_of(child.rot) else {
-                out.notes
-                    .push(format!("{id}: skipped {name}: its front points up or down"));
-                continue;
-            };
-            room.furniture.push(Object {
-                category: cat.to_string(),
-                size,
-                position,
-                heading,
-                orig: source_name.to_string(),
-            });
+            Err(why) => out.notes.push(format!("skipped {id}: {why}")),
+        }
+    }
+    for mut room in placed {
+        if let Ok(floor) = clean_floor(&room.floor) {
+            room.doors = doors
+                .iter()
+                .filter(|d| crate::door_span(&floor, d.center, d.width, d.reach, d.axis).is_some())
+                .cloned()
+                .collect();
         }
         out.add(room);
     }
     out.done(origin)
+}
+
+/// One furniture child of `room`: pushed to its furniture, or returned
+/// when it is a door; left out (with a note where worth one) otherwise.
+fn read_piece(
+    child: &Child,
+    f: &Node,
+    db: Option<&ModelDb>,
+    room: &mut Room,
+    notes: &mut Vec<String>,
+) -> Result<Option<Door>, ImportError> {
+    let name = f.str_field("uid")?;
+    let model = f
+        .opt_str("jid")?
+        .and_then(|j| db.and_then(|db| db.models.get(j)));
+    let names = Names {
+        model,
+        category: f.opt_str("category")?,
+        super_category: f.opt_str("super-category")?,
+        title: f.opt_str("title")?,
+    };
+    let bbox = match f.opt("bbox")? {
+        Some(b) => Some(read_bbox(&b)?),
+        None => model.and_then(|m| m.size),
+    };
+    let size = bbox.map(|b| [b[0] * child.scale[0].abs(), b[1] * child.scale[2].abs()]);
+    let kind = names.kind(size.map_or(0.0, |s| s[0]), &room.room_type);
+    let label = match &kind {
+        Kind::Category(_, orig) => orig.clone(),
+        _ => names.category.or(names.title).unwrap_or("door").to_string(),
+    };
+    if kind == Kind::Skip {
+        return Ok(None);
+    }
+    let Some(size) = size else {
+        notes.push(format!("{}: skipped {name} ({label}): no bbox", room.id));
+        return Ok(None);
+    };
+    let position = [child.pos[0], -child.pos[2]];
+    let x = rotate(child.rot, [1.0, 0.0, 0.0]);
+    let (ax, ay) = (x[0], -x[2]);
+    let axis_len = ax.hypot(ay);
+    let Kind::Category(cat, _) = kind else {
+        return Ok(Some(Door {
+            center: position,
+            width: size[0],
+            orig: label,
+            reach: DOOR_REACH,
+            axis: (axis_len > 1e-6).then(|| [ax / axis_len, ay / axis_len]),
+        }));
+    };
+    let Some(heading) = heading_of(child.rot) else {
+        notes.push(format!(
+            "{}: skipped {name}: its front points up or down",
+            room.id
+        ));
+        return Ok(None);
+    };
+    room.furniture.push(Object {
+        category: cat.to_string(),
+        size,
+        position,
+        heading,
+        orig: label,
+    });
+    Ok(None)
 }

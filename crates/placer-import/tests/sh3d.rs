@@ -51,7 +51,7 @@ fn xml() -> String {
 fn the_fixture_from_a_zip_in_placers_frame() {
     let d = scratch("sh3d-fixture");
     let path = home_sh3d(&d, &xml());
-    let out = import_file(Format::Sh3d, &path, None, None).unwrap();
+    let out = import_file(Format::Sh3d, &path, None, &[]).unwrap();
     assert!(out.notes.is_empty(), "{:?}", out.notes);
     let scenes = out.values();
     assert_eq!(scenes.len(), 2);
@@ -190,7 +190,7 @@ fn malformed_files_are_one_line_errors() {
     let d = scratch("sh3d-bad");
     let no_xml = d.join("old.sh3d");
     write_zip(&no_xml, &[("Home", b"java serialized")]);
-    let e = import_file(Format::Sh3d, &no_xml, None, None)
+    let e = import_file(Format::Sh3d, &no_xml, None, &[])
         .unwrap_err()
         .to_string();
     assert!(
@@ -199,11 +199,11 @@ fn malformed_files_are_one_line_errors() {
     );
     let not_zip = d.join("text.sh3d");
     std::fs::write(&not_zip, "hello").unwrap();
-    let e = import_file(Format::Sh3d, &not_zip, None, None)
+    let e = import_file(Format::Sh3d, &not_zip, None, &[])
         .unwrap_err()
         .to_string();
     assert!(e.contains("not a .sh3d (zip) file"), "{e}");
-    let e = import_file(Format::Sh3d, &d.join("missing.sh3d"), None, None)
+    let e = import_file(Format::Sh3d, &d.join("missing.sh3d"), None, &[])
         .unwrap_err()
         .to_string();
     assert!(e.contains("missing.sh3d"), "{e}");
@@ -219,7 +219,7 @@ fn a_zip_bomb_stops_at_the_limit() {
         std::fs::metadata(&bomb).unwrap().len() < 1 << 20,
         "compresses well"
     );
-    let e = import_file(Format::Sh3d, &bomb, None, None)
+    let e = import_file(Format::Sh3d, &bomb, None, &[])
         .unwrap_err()
         .to_string();
     assert!(e.contains("larger than the limit of 64 MiB"), "{e}");

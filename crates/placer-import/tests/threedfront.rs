@@ -112,22 +112,27 @@ fn each_child_and_furniture_field_changes_the_output() {
     let bed = one(&s, "King-size Bed");
     assert_eq!(pair(&bed["position"]), [2.2, 1.8]);
     assert_eq!(pair(&bed["size"]), [0.9, 1.05]);
-    // bbox is read: x and z.
+    // bbox is [width, depth, height]: the first two are read, also nested.
     let mut h = house();
-    h["furniture"][1]["bbox"] = json!([0.6, 0.6, 0.5]);
+    h["furniture"][1]["bbox"] = json!([0.6, 0.5, 0.7]);
     assert_eq!(pair(&one(&bedroom(&h), "Nightstand")["size"]), [0.6, 0.5]);
-    // Category: model_info, else the piece's own category, else its title.
+    h["furniture"][1]["bbox"] = json!([[0.7, 0.45, 0.7]]);
+    assert_eq!(pair(&one(&bedroom(&h), "Nightstand")["size"]), [0.7, 0.45]);
+    // Category: model_info, else the piece's own category, else its title
+    // (the title "bed" is the super-category Bed: 1.8 m wide, double).
     let (s, _) = run(&house(), None);
     let s = &s[0];
-    assert_eq!(one(s, "bed")["category"], "other");
+    assert_eq!(one(s, "bed")["category"], "double_bed");
     assert_eq!(one(s, "night stand")["category"], "other");
     assert_eq!(one(s, "Wardrobe")["category"], "wardrobe");
-    assert_eq!(one(s, "lamp")["category"], "other");
+    assert!(by_orig(s, "lamp").is_empty(), "a lamp is no floor obstacle");
     // A door among the furniture is a door footprint at its wall.
     let mut h = house();
     h["furniture"][4]["category"] = json!("Door");
-    h["furniture"][4]["bbox"] = json!([0.8, 2.0, 0.1]);
+    h["furniture"][4]["bbox"] = json!([0.8, 0.1, 2.0]);
     child_mut(&mut h, "f-plant")["pos"] = json!([4.0, 0.0, -2.4]);
+    // In the east wall: its width (model x) along the wall, north–south.
+    child_mut(&mut h, "f-plant")["rot"] = yaw(90.0);
     let s = bedroom(&h);
     let d = one(&s, "Door");
     check_door(&s, d);

@@ -1,0 +1,248 @@
+//! `placer import 3dfront` on what real 3D-FRONT files hold and the
+//! hand-written fixture did not: `bbox` as `[width, depth, height]` (also
+//! nested), the ToolBox's model tables, titles and super-categories, sliver
+//! triangles in floors, doors of three meshes, doors that are furniture
+//! only. The real ToolBox tables are read when present (`README.md` of
+//! `tests/fixtures/real/` says where to get them).
+
+mod common;
+
+use common::*;
+use placer_import::threedfront::{self, ModelDb};
+use serde_json::{Value, json};
+
+fn rect_mesh(uid: &str, kind: &str, x0: f64, z0: f64, x1: f64, z1: f64) -> Value {
+    json!({"uid": uid, "type": kind,
+           "xyz": [x0, 0, z0, x1, 0, z0, x1, 0, z1, x0, 0, z1],
+           "faces": [0, 1, 2, 0, 2, 3]})
+}
+
+fn child(r: &str, pos: [f64; 3], yaw_deg: f64) -> Value {
+    let h = yaw_deg.to_radians() / 2.0;
+    json!({"ref": r, "pos": pos, "rot": [0.0, h.sin(), 0.0, h.cos()], "scale": [1, 1, 1]})
+}
+
+/// Two rooms side by side: A is x 0..4, B is x 4.1..7 (a 0.1 m wall at
+/// x = 4..4.1), both z 0..-3 (placer y 0..3).
+fn house(furniture: Value, extra_meshes: Vec<Value>, a: Vec<Value>, b: Vec<Value>) -> Value {
+    let mut mesh = vec![
+        rect_mesh("floor-a", "Floor", 0.0, 0.0, 4.0, -3.0),
+        rect_mesh("floor-b", "Floor", 4.1, 0.0, 7.0, -3.0),
+    ];
+    mesh.extend(extra_meshes);
+    let mut ca = vec![child("floor-a", [0.0; 3], 0.0)];
+    ca.extend(a);
+    let mut cb = vec![child("floor-b", [0.0; 3], 0.0)];
+    cb.extend(b);
+    json!({"uid": "h", "furniture": furniture, "mesh": mesh,
+           "scene": {"room": [
+               {"type": "Bedroom", "instanceid": "A", "children": ca},
+               {"type": "LivingRoom", "instanceid": "B", "children": cb}]}})
+}
+
+fn run(h: &Value, db: Option<&ModelDb>) -> (Vec<Value>, Vec<String>) {
+    let out = threedfront::import(&h.to_string(), "house.json", "h", db).unwrap();
+    (out.values(), out.notes)
+}
+
+fn doors(s: &Value) -> Vec<&Value> {
+    s["objects"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|o| o["category"] == "door")
+        .collect()
+}
+
+#[test]
+fn an_armoires_bbox_is_width_depth_height() {
+    // Real numbers (a wardrobe model of 3D-FUTURE: 1.502 × 0.655 m, 2.361 m
+    // high), its back against the west wall: 0.655 deep, not 2.361.
+    let f = json!([{"uid": "w", "jid": "j", "title": "wardrobe", "category": "Wardrobe",
+                    "bbox": [[1.502, 0.655, 2.361]]}]);
+    let h = house(f, vec![], vec![child("w", [0.33, 0.0, -1.5], 90.0)], vec![]);
+    let (s, _) = run(&h, None);
+    let a = scene(&s, "h-a");
+    let w = one(a, "Wardrobe");
+    assert_eq!(pair(&w["size"]), [1.502, 0.655]);
+    assert_eq!(w["category"], "wardrobe");
+    // Turned 90°: its depth runs east–west, inside the room.
+    let placed = placer_scene::parse_scene(&a.to_string(), "a").unwrap();
+    assert!(placer_scene::point_in_polygon(&floor(a), 0.33 + 0.33, 1.5));
+    assert_eq!(placed.objects.len(), 1);
+}
+
+#[test]
+fn titles_and_super_categories_map_without_models_and_lights_are_left_out() {
+    let f = json!([
+        {"uid": "bed", "jid": "j1", "title": "bed/king-size bed", "bbox": [2.0, 2.2, 1.0]},
+        {"uid": "tab", "jid": "j2", "title": "table", "category": "Table", "bbox": [1.2, 0.6, 0.75]},
+        {"uid": "pend", "jid": "j3", "title": "lighting/pendant lamp", "bbox": [0.5, 0.5, 0.8]},
+        {"uid": "ceil", "jid": "j4", "title": "Ceiling Lamp", "bbox": [0.6, 0.6, 0.2]},
+        {"uid": "chair", "jid": "j5", "title": "chair/lounge chair / cafe chair / office chair",
+         "bbox": [0.6, 0.6, 0.9]}
+    ]);
+    let a = vec![
+        child("bed", [2.0, 0.0, -1.5], 0.0),
+        child("tab", [3.0, 0.0, -2.5], 0.0),
+        child("pend", [2.0, 2.4, -1.5], 0.0),
+        child("ceil", [1.0, 2.6, -1.0], 0.0),
+        child("chair", [0.5, 0.0, -0.5], 0.0),
+    ];
+    let b = vec![child("tab", [5.5, 0.0, -1.5], 0.0)];
+    let (s, _) = run(&house(f, vec![], a, b), None);
+    let a = scene(&s, "h-a");
+    assert_eq!(one(a, "bed/king-size bed")["category"], "double_bed");
+    assert_eq!(
+        one(a, "chair/lounge chair / cafe chair / office chair")["category"],
+        "lounge_chair"
+    );
+    // The super-category Table: a desk in a bedroom, a dining table else.
+    assert_eq!(one(a, "Table")["category"], "desk");
+    assert_eq!(one(scene(&s, "h-b"), "Table")["category"], "dining_table");
+    let cats: Vec<&str> = a["objects"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|o| o["orig"].as_str().unwrap())
+        .collect();
+    assert_eq!(cats.len(), 3, "lights are no obstacles: {cats:?}");
+}
+
+#[test]
+fn the_toolbox_tables_give_categories_and_boxes() {
+    // The ToolBox's shapes: model_info.json an object of boxes in cm,
+    // ModelCategoryMapping.csv the categories.
+    let info = r#"{"m-bed": {"category_id": "c1", "boundingBox": {"xLen": 180.0, "yLen": 210.0, "zLen": 100.0}},
+                   "m-lamp": {"category_id": "c2", "boundingBox": {"xLen": 50.0, "yLen": 50.0, "zLen": 80.0}}}"#;
+    let csv = "index,model_id,category,super-category\n0,m-bed,King-size Bed,Bed\n1,m-lamp,Pendant Lamp,Lighting\n";
+    let mut db = ModelDb::parse(info, "model_info.json").unwrap();
+    db.merge(csv, "ModelCategoryMapping.csv").unwrap();
+    // No bbox in the house: the box comes from model_info.json.
+    let f = json!([{"uid": "bed", "jid": "m-bed", "title": "x"},
+                   {"uid": "lamp", "jid": "m-lamp", "title": "y", "bbox": [0.5, 0.5, 0.8]}]);
+    let a = vec![
+        child("bed", [2.0, 0.0, -1.5], 0.0),
+        child("lamp", [1.0, 2.5, -1.0], 0.0),
+    ];
+    let (s, notes) = run(&house(f, vec![], a, vec![]), Some(&db));
+    let a = scene(&s, "h-a");
+    let bed = one(a, "King-size Bed");
+    assert_eq!(bed["category"], "double_bed");
+    assert_eq!(pair(&bed["size"]), [1.8, 2.1]);
+    assert_eq!(a["objects"].as_array().unwrap().len(), 1, "{a} {notes:?}");
+}
+
+#[test]
+fn a_sliver_triangle_does_not_cut_the_floor() {
+    // Zero-area triangles along the south and east sides (as real floor
+    // meshes hold): before, they cancelled those sides and an open chain
+    // of the other two became a 6 m² triangle.
+    let mut sliver = rect_mesh("sliver", "Floor", 0.0, 0.0, 4.0, 0.0);
+    sliver["xyz"] = json!([0, 0, 0, 2, 0, 0, 4, 0, 0, 4, 0, 0, 4, 0, -1.5, 4, 0, -3]);
+    sliver["faces"] = json!([0, 1, 2, 3, 4, 5]);
+    let h = house(
+        json!([]),
+        vec![sliver],
+        vec![child("sliver", [0.0; 3], 0.0)],
+        vec![],
+    );
+    let (s, _) = run(&h, None);
+    let f = floor(scene(&s, "h-a"));
+    assert!(close(signed_area(&f), 12.0), "{f:?}");
+}
+
+#[test]
+fn a_door_of_three_meshes_is_one_door_in_both_rooms() {
+    // Frame, leaf and handle plate in the wall at x = 4..4.1, z -1..-2.
+    let part = |uid: &str, z0: f64, z1: f64| {
+        let mut m = rect_mesh(uid, "Door", 4.0, z0, 4.1, z1);
+        m["faces"] = json!([0, 1, 2]);
+        m
+    };
+    let meshes = vec![
+        part("frame", -1.0, -2.0),
+        part("leaf", -1.05, -1.95),
+        part("plate", -1.1, -1.3),
+    ];
+    let a = vec![
+        child("frame", [0.0; 3], 0.0),
+        child("leaf", [0.0; 3], 0.0),
+        child("plate", [0.0; 3], 0.0),
+    ];
+    let (s, _) = run(&house(json!([]), meshes, a, vec![]), None);
+    for id in ["h-a", "h-b"] {
+        let sc = scene(&s, id);
+        let d = doors(sc);
+        assert_eq!(d.len(), 1, "{sc}");
+        check_door(sc, d[0]);
+        assert!(close(num(&d[0]["size"][0]), 1.0), "{}", d[0]);
+        assert!(close(num(&d[0]["position"][1]), 1.5), "{}", d[0]);
+    }
+}
+
+#[test]
+fn a_door_only_as_furniture_in_a_room_without_floor_reaches_its_neighbour() {
+    // The door piece is a child of a hallway with no Floor mesh; it stands
+    // in room A's east wall, width along z (yaw 90°).
+    let f = json!([{"uid": "d", "jid": "jd", "title": "door/single swing door", "bbox": [0.9, 0.1, 2.1]}]);
+    let mut h = house(f, vec![], vec![], vec![]);
+    h["scene"]["room"].as_array_mut().unwrap().push(json!(
+        {"type": "Hallway", "instanceid": "H", "children": [child("d", [4.05, 0.0, -1.5], 90.0)]}));
+    let (s, notes) = run(&h, None);
+    assert!(
+        notes
+            .iter()
+            .any(|n| n == "skipped h-h: no Floor mesh outline"),
+        "{notes:?}"
+    );
+    for id in ["h-a", "h-b"] {
+        let sc = scene(&s, id);
+        let d = doors(sc);
+        assert_eq!(d.len(), 1, "{sc}");
+        check_door(sc, d[0]);
+        assert!(close(num(&d[0]["size"][0]), 0.9));
+    }
+}
+
+/// The ToolBox's own files, when present (not committed: the repository
+/// carries no licence).
+fn toolbox_file(name: &str) -> Option<std::path::PathBuf> {
+    let dir = std::env::var_os("PLACER_REAL_DATA")?;
+    let p = std::path::Path::new(&dir)
+        .join("3D-FRONT-ToolBox")
+        .join(name);
+    p.exists().then_some(p)
+}
+
+#[test]
+fn the_real_toolbox_tables_parse_and_give_the_bbox_convention() {
+    let (Some(info), Some(map)) = (
+        toolbox_file("config/model_info.json"),
+        toolbox_file("scripts/scene_synthesis/deep_synth/data/ModelCategoryMapping.csv"),
+    ) else {
+        eprintln!("skipped: set PLACER_REAL_DATA (tests/fixtures/real/README.md)");
+        return;
+    };
+    let mut db =
+        ModelDb::parse(&std::fs::read_to_string(&info).unwrap(), "model_info.json").unwrap();
+    db.merge(
+        &std::fs::read_to_string(&map).unwrap(),
+        "ModelCategoryMapping.csv",
+    )
+    .unwrap();
+    assert!(db.models.len() > 9000);
+    // A wardrobe whose house bbox reads [1.502, 0.655, 2.361].
+    let w = &db.models["70f3d11d-a240-43cc-afe6-8b641a6d9823"];
+    assert_eq!(w.category, "Wardrobe");
+    let s = w.size.unwrap();
+    assert!(
+        (s[0] - 1.502).abs() < 1e-3 && (s[1] - 0.655).abs() < 1e-3 && (s[2] - 2.361).abs() < 1e-3
+    );
+    let lights = db
+        .models
+        .values()
+        .filter(|m| m.super_category == "Lighting")
+        .count();
+    assert!(lights > 1000, "{lights}");
+}
