@@ -9,23 +9,31 @@ use crate::args::{BenchArgs, BenchWhat};
 pub fn bench(args: BenchArgs) -> Result<()> {
     match args.what {
         BenchWhat::Exec { set, repeats, json } => bench_exec(&set, repeats, json),
-        BenchWhat::Train { steps, json } => {
-            let b = placer_model::bench::bench_train(steps.max(1))?;
+        BenchWhat::Train {
+            steps,
+            workers,
+            json,
+        } => {
+            let workers: Vec<usize> = workers.iter().map(|&w| w as usize).collect();
+            let b = placer_model::bench::bench_train(steps as usize, &workers)?;
             if json {
                 println!("{}", serde_json::to_string(&b)?);
-            } else {
+                return Ok(());
+            }
+            println!(
+                "samples/s; generator batch 64 ({} parameters), classifier batch {} ({} parameters)",
+                b.generator_params, b.classifier_batch, b.classifier_params
+            );
+            for f in &b.by_workers {
                 println!(
-                    "generator (batch 64, {} parameters): {:.1} samples/s literal edge attention, {:.1} factored, {:.1} plain\n\
-                     classifier (batch {}, {} parameters): {:.1} samples/s literal, {:.1} factored, {:.1} plain",
-                    b.generator_params,
-                    b.generator_literal,
-                    b.generator_factored,
-                    b.generator_plain,
-                    b.classifier_batch,
-                    b.classifier_params,
-                    b.classifier_literal,
-                    b.classifier_factored,
-                    b.classifier_plain
+                    "{} worker(s): generator {:.1} literal, {:.1} factored, {:.1} plain; classifier {:.1} literal, {:.1} factored, {:.1} plain",
+                    f.workers,
+                    f.generator_literal,
+                    f.generator_factored,
+                    f.generator_plain,
+                    f.classifier_literal,
+                    f.classifier_factored,
+                    f.classifier_plain
                 );
             }
             Ok(())

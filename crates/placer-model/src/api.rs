@@ -11,14 +11,14 @@ use crate::checkpoint::*;
 use crate::classifier::{ClassifierConfig, ClassifierModel};
 use crate::error::{ModelError, Result};
 use crate::features::{SceneInput, Symmetry};
-use crate::generator::{DecodeMode, GeneratorConfig, GeneratorModel};
+use crate::generator::{DecodeMode, GeneratorConfig, GeneratorModel, LossCounts};
 use crate::program::{GeneratedProgram, ProgramTarget};
 use crate::train::{EpochReport, Task, TrainConfig, fit};
 
 const GENERATOR_KIND: &str = "generator";
 const CLASSIFIER_KIND: &str = "classifier";
 
-struct GenTask;
+pub(crate) struct GenTask;
 impl Task for GenTask {
     const KIND: &'static str = GENERATOR_KIND;
     type Config = GeneratorConfig;
@@ -27,16 +27,21 @@ impl Task for GenTask {
     fn init(config: &GeneratorConfig, device: &Device) -> GeneratorModel {
         GeneratorModel::new(config, device)
     }
+    type Counts = LossCounts;
+    fn counts(items: &[&Self::Item]) -> LossCounts {
+        LossCounts::of(items.iter().map(|i| &i.1))
+    }
     fn loss(
         model: &GeneratorModel,
         config: &GeneratorConfig,
         items: &[&Self::Item],
+        whole: Option<LossCounts>,
         device: &Device,
         want: bool,
     ) -> Result<(Tensor<1>, usize)> {
         let pairs: Vec<(&SceneInput, &ProgramTarget)> =
             items.iter().map(|i| (&i.0, &i.1)).collect();
-        let l = model.loss(config, &pairs, device, want)?;
+        let l = model.loss_share(config, &pairs, whole, device, want)?;
         Ok((l.total, l.exact))
     }
     fn transformed(
@@ -53,7 +58,7 @@ impl Task for GenTask {
     }
 }
 
-struct ClsTask;
+pub(crate) struct ClsTask;
 impl Task for ClsTask {
     const KIND: &'static str = CLASSIFIER_KIND;
     type Config = ClassifierConfig;
@@ -62,15 +67,20 @@ impl Task for ClsTask {
     fn init(config: &ClassifierConfig, device: &Device) -> ClassifierModel {
         ClassifierModel::new(config, device)
     }
+    type Counts = usize;
+    fn counts(items: &[&Self::Item]) -> usize {
+        items.len()
+    }
     fn loss(
         model: &ClassifierModel,
         config: &ClassifierConfig,
         items: &[&Self::Item],
+        whole: Option<usize>,
         device: &Device,
         want: bool,
     ) -> Result<(Tensor<1>, usize)> {
         let pairs: Vec<(&SceneInput, bool)> = items.iter().map(|i| (&i.0, i.1)).collect();
-        model.loss(config, &pairs, device, want)
+        model.loss_share(config, &pairs, whole, device, want)
     }
     fn transformed(_: &ClassifierConfig, (scene, real): &Self::Item, s: Symmetry) -> Self::Item {
         (scene.transformed(s, true), *real)

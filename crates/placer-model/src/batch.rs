@@ -173,9 +173,16 @@ pub(crate) fn to_host<const D: usize>(x: Tensor<D>) -> Result<Vec<f32>> {
         .map_err(|e| ModelError::Readback(format!("{e:?}")))
 }
 
-/// Mean cross-entropy of `logits [B,L,V]` against `targets` (`[B*L]`), counting only entries
-/// with `weights > 0`. Returns the scalar loss tensor.
-pub(crate) fn cross_entropy(logits: Tensor<3>, targets: &[usize], weights: &[f32]) -> Tensor<1> {
+/// Cross-entropy of `logits [B,L,V]` against `targets` (`[B*L]`), summed over the entries
+/// with `weights > 0` and divided by `denominator`, or by their count when it is `None` (the
+/// mean). A part of a batch passes the whole batch's count, so the parts' losses add up to
+/// the batch's.
+pub(crate) fn cross_entropy(
+    logits: Tensor<3>,
+    targets: &[usize],
+    weights: &[f32],
+    denominator: Option<usize>,
+) -> Tensor<1> {
     let [b, l, _] = logits.dims();
     let device = logits.device();
     let logp = burn::tensor::activation::log_softmax(logits, 2);
@@ -186,7 +193,9 @@ pub(crate) fn cross_entropy(logits: Tensor<3>, targets: &[usize], weights: &[f32
     );
     let picked = logp.gather(2, idx).reshape([b * l]);
     let w = float_tensor(weights.to_vec(), [b * l], &device);
-    let count = weights.iter().filter(|w| **w > 0.0).count().max(1) as f32;
+    let count = denominator
+        .unwrap_or_else(|| weights.iter().filter(|w| **w > 0.0).count())
+        .max(1) as f32;
     picked.mul(w).sum().neg().div_scalar(count)
 }
 

@@ -4,22 +4,26 @@
 
 use std::time::Instant;
 
-use burn::optim::{AdamConfig, GradientsParams};
+use burn::optim::AdamConfig;
 use burn::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::classifier::{ClassifierConfig, ClassifierModel};
+use crate::api::{ClsTask, GenTask};
+use crate::classifier::ClassifierConfig;
 use crate::error::Result;
 use crate::generator::{DecodeMode, GeneratorConfig, GeneratorModel};
 use crate::nn::EdgeForm;
 use crate::toy::random_dataset;
+use crate::train::{Task, batch_gradients, worker_pools};
 
 /// Category count used by the benches.
 pub const BENCH_CATEGORIES: usize = 32;
 
-/// Training throughput (samples per second).
+/// Training throughput (samples per second) at one worker count.
 #[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct TrainBench {
+pub struct TrainFigures {
+    /// Workers per batch ([`TrainConfig::workers`](crate::TrainConfig::workers)).
+    pub workers: usize,
     /// Generator, batch 64, literal edge formula.
     pub generator_literal: f32,
     /// Generator, batch 64, factored edge formula.
@@ -32,6 +36,13 @@ pub struct TrainBench {
     pub classifier_factored: f32,
     /// Classifier, plain attention.
     pub classifier_plain: f32,
+}
+
+/// Training throughput of both models, per worker count.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct TrainBench {
+    /// One entry per worker count timed.
+    pub by_workers: Vec<TrainFigures>,
     /// Classifier batch size used.
     pub classifier_batch: usize,
     /// Generator parameter count.
@@ -55,82 +66,89 @@ fn gen_config(edge: Option<EdgeForm>) -> GeneratorConfig {
         .with_edge_form(edge.unwrap_or(EdgeForm::Factored))
 }
 
-fn time_generator_train(
-    edge: Option<EdgeForm>,
-    steps: usize,
-    device: &Device,
-) -> Result<(f32, usize)> {
-    let c = gen_config(edge);
-    let data = random_dataset(64 * (steps + 1), BENCH_CATEGORIES, 9);
-    let mut model = GeneratorModel::new(&c, device);
-    let params = model.num_params();
-    let mut optim = AdamConfig::new().init();
-    let mut start = Instant::now();
-    for (i, chunk) in data.chunks(64).enumerate() {
-        if i == 1 {
-            start = Instant::now(); // step 0 is warm-up
-        }
-        let items: Vec<_> = chunk.iter().map(|(s, p)| (s, p)).collect();
-        let loss = model.loss(&c, &items, device, false)?.total;
-        let grads = GradientsParams::from_grads(loss.backward(), &model);
-        model = optim.step(1e-4, model, grads);
-    }
-    Ok(((64 * steps) as f32 / start.elapsed().as_secs_f32(), params))
-}
-
-fn time_classifier_train(
-    edge: Option<EdgeForm>,
-    steps: usize,
+/// Samples per second of `steps` optimiser steps (after one warm-up step)
+/// through the training loop's own step, [`batch_gradients`].
+fn time_steps<T: Task>(
+    config: &T::Config,
+    data: &[T::Item],
     batch: usize,
+    workers: usize,
     device: &Device,
 ) -> Result<(f32, usize)> {
-    let c = ClassifierConfig::new(BENCH_CATEGORIES)
-        .with_edge_attention(edge.is_some())
-        .with_edge_form(edge.unwrap_or(EdgeForm::Factored));
-    let data = random_dataset(batch * (steps + 1), BENCH_CATEGORIES, 10);
-    let mut model = ClassifierModel::new(&c, device);
+    let pools = worker_pools(workers)?;
+    let mut model = T::init(config, device);
     let params = model.num_params();
     let mut optim = AdamConfig::new().init();
     let mut start = Instant::now();
     for (i, chunk) in data.chunks(batch).enumerate() {
         if i == 1 {
-            start = Instant::now();
+            start = Instant::now(); // step 0 is warm-up
         }
-        let items: Vec<_> = chunk
-            .iter()
-            .enumerate()
-            .map(|(k, (s, _))| (s, k % 2 == 0))
-            .collect();
-        let (loss, _) = model.loss(&c, &items, device, false)?;
-        let grads = GradientsParams::from_grads(loss.backward(), &model);
+        let items: Vec<&T::Item> = chunk.iter().collect();
+        let (_, grads) = batch_gradients::<T>(&model, config, &items, &pools, device)?;
         model = optim.step(1e-4, model, grads);
     }
-    Ok((
-        (batch * steps) as f32 / start.elapsed().as_secs_f32(),
-        params,
-    ))
+    let timed = data.len() - batch;
+    Ok((timed as f32 / start.elapsed().as_secs_f32(), params))
 }
 
-/// Training throughput of both models in all three attention variants. `steps` timed steps
-/// per figure (after a warm-up step); the classifier runs at batch 128 like the reference.
-pub fn bench_train(steps: usize) -> Result<TrainBench> {
+fn time_generator(
+    edge: Option<EdgeForm>,
+    steps: usize,
+    workers: usize,
+    device: &Device,
+) -> Result<(f32, usize)> {
+    let data = random_dataset(64 * (steps + 1), BENCH_CATEGORIES, 9);
+    time_steps::<GenTask>(&gen_config(edge), &data, 64, workers, device)
+}
+
+fn time_classifier(
+    edge: Option<EdgeForm>,
+    steps: usize,
+    batch: usize,
+    workers: usize,
+    device: &Device,
+) -> Result<(f32, usize)> {
+    let c = ClassifierConfig::new(BENCH_CATEGORIES)
+        .with_edge_attention(edge.is_some())
+        .with_edge_form(edge.unwrap_or(EdgeForm::Factored));
+    let data: Vec<_> = random_dataset(batch * (steps + 1), BENCH_CATEGORIES, 10)
+        .into_iter()
+        .enumerate()
+        .map(|(k, (s, _))| (s, k % 2 == 0))
+        .collect();
+    time_steps::<ClsTask>(&c, &data, batch, workers, device)
+}
+
+/// Training throughput of both models in all three attention variants, for
+/// each of `workers`. `steps` timed steps per figure (after a warm-up step);
+/// the classifier runs at batch 128 like the reference.
+pub fn bench_train(steps: usize, workers: &[usize]) -> Result<TrainBench> {
     let device = Device::flex().autodiff();
     device.seed(1);
-    let (gl, generator_params) = time_generator_train(Some(EdgeForm::Literal), steps, &device)?;
-    let (gf, _) = time_generator_train(Some(EdgeForm::Factored), steps, &device)?;
-    let (gp, _) = time_generator_train(None, steps, &device)?;
     let cb = 128;
-    let (cl, classifier_params) =
-        time_classifier_train(Some(EdgeForm::Literal), steps, cb, &device)?;
-    let (cf, _) = time_classifier_train(Some(EdgeForm::Factored), steps, cb, &device)?;
-    let (cp, _) = time_classifier_train(None, steps, cb, &device)?;
+    let mut by_workers = Vec::new();
+    let (mut generator_params, mut classifier_params) = (0, 0);
+    for &w in workers {
+        let (gl, gp_count) = time_generator(Some(EdgeForm::Literal), steps, w, &device)?;
+        let (gf, _) = time_generator(Some(EdgeForm::Factored), steps, w, &device)?;
+        let (gp, _) = time_generator(None, steps, w, &device)?;
+        let (cl, cp_count) = time_classifier(Some(EdgeForm::Literal), steps, cb, w, &device)?;
+        let (cf, _) = time_classifier(Some(EdgeForm::Factored), steps, cb, w, &device)?;
+        let (cp, _) = time_classifier(None, steps, cb, w, &device)?;
+        (generator_params, classifier_params) = (gp_count, cp_count);
+        by_workers.push(TrainFigures {
+            workers: w,
+            generator_literal: gl,
+            generator_factored: gf,
+            generator_plain: gp,
+            classifier_literal: cl,
+            classifier_factored: cf,
+            classifier_plain: cp,
+        });
+    }
     Ok(TrainBench {
-        generator_literal: gl,
-        generator_factored: gf,
-        generator_plain: gp,
-        classifier_literal: cl,
-        classifier_factored: cf,
-        classifier_plain: cp,
+        by_workers,
         classifier_batch: cb,
         generator_params,
         classifier_params,

@@ -111,6 +111,19 @@ impl ClassifierModel {
         device: &Device,
         want_correct: bool,
     ) -> crate::error::Result<(Tensor<1>, usize)> {
+        self.loss_share(c, items, None, device, want_correct)
+    }
+
+    /// [`loss`](Self::loss) of a part of a batch, summed and divided by the whole batch's
+    /// size `whole` (`None`: this part's own), so that the parts' losses add up to the batch's.
+    pub fn loss_share(
+        &self,
+        c: &ClassifierConfig,
+        items: &[(&SceneInput, bool)],
+        whole: Option<usize>,
+        device: &Device,
+        want_correct: bool,
+    ) -> crate::error::Result<(Tensor<1>, usize)> {
         let scenes: Vec<&SceneInput> = items.iter().map(|i| i.0).collect();
         let z = self.logits(c, &scenes, device)?;
         let y = float_tensor(
@@ -119,8 +132,10 @@ impl ClassifierModel {
             device,
         );
         // max(z,0) - z*y + log(1 + exp(-|z|))
-        let loss =
-            (z.clone().clamp_min(0.0) - z.clone() * y + z.clone().abs().neg().exp().log1p()).mean();
+        let n = whole.unwrap_or(items.len()).max(1) as f32;
+        let loss = (z.clone().clamp_min(0.0) - z.clone() * y + z.clone().abs().neg().exp().log1p())
+            .sum()
+            .div_scalar(n);
         let mut correct = 0;
         if want_correct {
             let zs = to_host(z)?;

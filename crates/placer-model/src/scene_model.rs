@@ -139,10 +139,15 @@ impl Task for SceneTask {
     fn init(config: &SceneModelConfig, device: &Device) -> SceneModelWeights {
         SceneModelWeights::new(config, device)
     }
+    type Counts = usize;
+    fn counts(items: &[&SceneItem]) -> usize {
+        items.len()
+    }
     fn loss(
         model: &SceneModelWeights,
         config: &SceneModelConfig,
         items: &[&SceneItem],
+        whole: Option<usize>,
         device: &Device,
         want_correct: bool,
     ) -> crate::error::Result<(Tensor<1>, usize)> {
@@ -164,7 +169,7 @@ impl Task for SceneTask {
                 .filter(|(a, t)| a == t)
                 .count();
         }
-        let loss = cross_entropy(z.reshape([b, 1, v]), &targets, &vec![1.0; b]);
+        let loss = cross_entropy(z.reshape([b, 1, v]), &targets, &vec![1.0; b], whole);
         Ok((loss, correct))
     }
     fn transformed(_: &SceneModelConfig, item: &SceneItem, s: Symmetry) -> SceneItem {

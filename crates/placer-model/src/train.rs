@@ -5,8 +5,8 @@ use std::path::Path;
 use std::time::Instant;
 
 use burn::grad_clipping::GradientClippingConfig;
-use burn::module::Module;
-use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
+use burn::module::{Module, ModuleVisitor, Param};
+use burn::optim::{AdamConfig, GradientsAccumulator, GradientsParams, ModuleOptimizer};
 use burn::prelude::*;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
@@ -43,7 +43,17 @@ pub struct TrainConfig {
     /// afresh every epoch ([`Symmetry`]); validation stays as it is.
     #[config(default = false)]
     pub augment: bool,
+    /// Threads per batch: each takes an equal, contiguous share of the batch
+    /// on a pool of its own with one-thread kernels, and their gradients are
+    /// summed before the step (the same step as one worker's, up to float
+    /// rounding). Fixed here rather than read off the machine, so that a
+    /// seed gives the same model everywhere.
+    #[config(default = 2)]
+    pub workers: usize,
 }
+
+/// The most workers a batch is split between.
+pub const MAX_WORKERS: usize = 16;
 
 /// What one epoch did; handed to the progress callback and stored in `progress.json`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -82,15 +92,22 @@ struct Progress {
 /// A trainable model family.
 pub(crate) trait Task {
     const KIND: &'static str;
-    type Config: Serialize + DeserializeOwned + PartialEq + Clone;
+    type Config: Serialize + DeserializeOwned + PartialEq + Clone + Sync;
     type Model: Module;
-    type Item;
+    type Item: Sync;
+    /// What the loss of a batch divides its sums by (target counts).
+    type Counts: Copy + Send + Sync;
     fn init(config: &Self::Config, device: &Device) -> Self::Model;
-    /// Loss scalar and (when asked) the number of correct items.
+    /// The counts of a batch.
+    fn counts(items: &[&Self::Item]) -> Self::Counts;
+    /// Loss scalar and (when asked) the number of correct items. The loss
+    /// divides by `whole`, the counts of the batch these items are part of
+    /// (`None`: the items are the whole batch).
     fn loss(
         model: &Self::Model,
         config: &Self::Config,
         items: &[&Self::Item],
+        whole: Option<Self::Counts>,
         device: &Device,
         want_correct: bool,
     ) -> crate::error::Result<(Tensor<1>, usize)>;
@@ -126,7 +143,7 @@ pub(crate) fn evaluate<T: Task>(
     let (mut loss_sum, mut correct) = (0.0f32, 0usize);
     for chunk in data.chunks(batch.max(1)) {
         let items: Vec<&T::Item> = chunk.iter().collect();
-        let (l, c) = T::loss(&valid, config, &items, &device, true)?;
+        let (l, c) = T::loss(&valid, config, &items, None, &device, true)?;
         loss_sum += scalar(l)? * chunk.len() as f32;
         correct += c;
     }
@@ -153,6 +170,7 @@ pub(crate) fn fit<T: Task>(
     let device = device.clone().autodiff();
     device.seed(tc.seed);
     let mut model = T::init(config, &device);
+    materialize(&model);
     let mut optim = optimizer(tc);
     let mut history = Vec::new();
     let mut start = 0;
@@ -198,6 +216,7 @@ pub(crate) fn fit<T: Task>(
         };
         best = Some((e, loss, weights));
     }
+    let pools = worker_pools(tc.workers)?;
     let mut order: Vec<usize> = (0..train.len()).collect();
     for epoch in start..tc.epochs {
         if early && best.as_ref().is_some_and(|b| epoch - b.0 >= tc.patience) {
@@ -226,10 +245,9 @@ pub(crate) fn fit<T: Task>(
             } else {
                 idx.iter().map(|&i| &train[i]).collect()
             };
-            let (loss, _) = T::loss(&model, config, &items, &device, false)?;
-            loss_sum += scalar(loss.clone())?;
+            let (loss, grads) = batch_gradients::<T>(&model, config, &items, &pools, &device)?;
+            loss_sum += loss;
             batches += 1;
-            let grads = GradientsParams::from_grads(loss.backward(), &model);
             model = optim.step(tc.learning_rate, model, grads);
         }
         let secs = clock.elapsed().as_secs_f32().max(1e-9);
@@ -280,6 +298,97 @@ pub(crate) fn fit<T: Task>(
         }
     }
     Ok((model, history))
+}
+
+/// Draws every lazily initialised parameter now, in the module's own order.
+/// Left lazy, each would be drawn from the device's one generator when first
+/// used, so the weights would depend on the order the forward pass (or a
+/// worker's replica) touches them.
+fn materialize(model: &impl Module) {
+    struct Touch;
+    impl ModuleVisitor for Touch {
+        fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
+            let _ = param.val();
+        }
+    }
+    model.visit(&mut Touch);
+}
+
+/// One single-threaded pool per worker (none for one worker: it runs on the
+/// caller's pool, whose kernels may use every core).
+pub(crate) fn worker_pools(workers: usize) -> crate::error::Result<Vec<rayon::ThreadPool>> {
+    if !(1..=MAX_WORKERS).contains(&workers) {
+        return Err(ModelError::InvalidInput(format!(
+            "workers must be 1 to {MAX_WORKERS}, got {workers}"
+        )));
+    }
+    if workers == 1 {
+        return Ok(Vec::new());
+    }
+    (0..workers)
+        .map(|k| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(1)
+                .thread_name(move |_| format!("placer-train-{k}"))
+                .build()
+                .map_err(|e| ModelError::InvalidInput(format!("worker thread: {e}")))
+        })
+        .collect()
+}
+
+/// The batch's mean loss and its gradients. With worker pools the batch is
+/// cut into contiguous shares, each run forward and backward on its own
+/// replica of the model (fresh autodiff leaves, so the shares' graphs stay
+/// apart and lock nothing in common), each dividing by the whole batch's
+/// counts; the shares' gradients are summed in share order, so the result
+/// does not depend on which thread finishes first.
+pub(crate) fn batch_gradients<T: Task>(
+    model: &T::Model,
+    config: &T::Config,
+    items: &[&T::Item],
+    pools: &[rayon::ThreadPool],
+    device: &Device,
+) -> crate::error::Result<(f32, GradientsParams)> {
+    let shares = pools.len().min(items.len());
+    if shares <= 1 {
+        let (loss, _) = T::loss(model, config, items, None, device, false)?;
+        let value = scalar(loss.clone())?;
+        return Ok((value, GradientsParams::from_grads(loss.backward(), model)));
+    }
+    let whole = T::counts(items);
+    let size = items.len().div_ceil(shares);
+    let results: Vec<crate::error::Result<(f32, GradientsParams)>> = std::thread::scope(|s| {
+        let handles: Vec<_> = items
+            .chunks(size)
+            .zip(pools)
+            .map(|(part, pool)| {
+                let replica = model.clone().fork(device);
+                s.spawn(move || {
+                    pool.install(move || {
+                        let (loss, _) =
+                            T::loss(&replica, config, part, Some(whole), device, false)?;
+                        let value = scalar(loss.clone())?;
+                        Ok((
+                            value,
+                            GradientsParams::from_grads(loss.backward(), &replica),
+                        ))
+                    })
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
+            .collect()
+    });
+    let mut sum = GradientsAccumulator::<T::Model>::new();
+    let mut loss = 0.0;
+    for r in results {
+        let (value, grads) = r?;
+        loss += value;
+        sum.accumulate(model, grads);
+    }
+    Ok((loss, sum.grads()))
 }
 
 fn write_progress(

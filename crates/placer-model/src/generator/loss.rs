@@ -8,12 +8,53 @@ use crate::batch::*;
 use crate::features::SceneInput;
 use crate::program::*;
 
+/// What a batch's generator loss divides its sums by: the structure tokens
+/// (each program's with its end token) and the leaves of the whole batch.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct LossCounts {
+    /// Structure targets, end tokens included.
+    pub structure: usize,
+    /// Leaf targets.
+    pub leaves: usize,
+}
+
+impl LossCounts {
+    /// The counts of a batch of programs.
+    pub fn of<'a>(programs: impl IntoIterator<Item = &'a ProgramTarget>) -> Self {
+        programs.into_iter().fold(
+            Self {
+                structure: 0,
+                leaves: 0,
+            },
+            |c, p| Self {
+                structure: c.structure + p.structure.len() + 1,
+                leaves: c.leaves + p.leaves.len(),
+            },
+        )
+    }
+}
+
 impl GeneratorModel {
-    /// Teacher-forced loss `CE(structure) + CE(kind) + CE(pointer) + CE(direction)`.
+    /// Teacher-forced loss `CE(structure) + CE(kind) + CE(pointer) + CE(direction)`, each term
+    /// the mean over the batch's targets.
     pub fn loss(
         &self,
         c: &GeneratorConfig,
         items: &[(&SceneInput, &ProgramTarget)],
+        device: &Device,
+        want_exact: bool,
+    ) -> crate::error::Result<GeneratorLoss> {
+        self.loss_share(c, items, None, device, want_exact)
+    }
+
+    /// [`loss`](Self::loss) of a part of a batch, each term divided by the whole batch's
+    /// `counts` (`None`: this part's own), so that the parts' losses and gradients add up to
+    /// the whole batch's.
+    pub fn loss_share(
+        &self,
+        c: &GeneratorConfig,
+        items: &[(&SceneInput, &ProgramTarget)],
+        counts: Option<LossCounts>,
         device: &Device,
         want_exact: bool,
     ) -> crate::error::Result<GeneratorLoss> {
@@ -43,7 +84,13 @@ impl GeneratorModel {
             &memory1,
         );
         let struct_logits = self.struct_head.forward(h1);
-        let l_struct = cross_entropy(struct_logits.clone(), &tg.struct_tgt, &tg.struct_w);
+        let (n_struct, n_leaves) = (counts.map(|c| c.structure), counts.map(|c| c.leaves));
+        let l_struct = cross_entropy(
+            struct_logits.clone(),
+            &tg.struct_tgt,
+            &tg.struct_w,
+            n_struct,
+        );
         // Pair 2.
         let (mem2, x2, bias2) = self.pair2(
             c,
@@ -93,9 +140,9 @@ impl GeneratorModel {
         );
         let dir_logits = self.direction_logits(&c.grammar, hk, x2, &tg.kinds, &tg.refs, device);
         let total = l_struct
-            + cross_entropy(kind_logits.clone(), &tg.kinds, &tg.leaf_w)
-            + cross_entropy(ref_logits.clone(), &tg.refs, &tg.leaf_w)
-            + cross_entropy(dir_logits.clone(), &tg.dirs, &tg.leaf_w);
+            + cross_entropy(kind_logits.clone(), &tg.kinds, &tg.leaf_w, n_leaves)
+            + cross_entropy(ref_logits.clone(), &tg.refs, &tg.leaf_w, n_leaves)
+            + cross_entropy(dir_logits.clone(), &tg.dirs, &tg.leaf_w, n_leaves);
         let mut exact = 0;
         if want_exact {
             let sp = argmax_rows(&to_host(struct_logits)?, STRUCT_VOCAB);

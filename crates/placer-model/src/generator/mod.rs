@@ -12,6 +12,7 @@
 
 mod decode;
 mod loss;
+pub use loss::LossCounts;
 mod targets;
 
 use burn::nn::{Embedding, EmbeddingConfig, Linear, LinearConfig};
