@@ -31,6 +31,12 @@ fn main() -> ExitCode {
             .map(|s| s.to_string())
             .or_else(|| info.payload().downcast_ref::<String>().cloned())
             .unwrap_or_default();
+        // `println!` panics when stdout cannot be written (a full disk,
+        // `> /dev/full`): a failure of the output, not a bug.
+        if let Some(why) = what.strip_prefix("failed printing to stdout: ") {
+            eprintln!("placer: error: writing to standard output: {why}");
+            std::process::exit(2);
+        }
         let at = info
             .location()
             .map(|l| format!(" at {}:{}", l.file(), l.line()))
@@ -92,8 +98,12 @@ fn run(cli: args::Cli) -> anyhow::Result<()> {
         args::Command::Serve(a) => serve::serve(a),
         args::Command::Import(a) => import::import(a),
         args::Command::Grammar(a) => {
-            println!("{}", serde_json::to_string(&a.grammar.grammar())?);
-            Ok(())
+            use std::io::Write;
+            let text = serde_json::to_string(&a.grammar.grammar())?;
+            let mut out = std::io::stdout().lock();
+            writeln!(out, "{text}")
+                .and_then(|()| out.flush())
+                .map_err(|e| anyhow::anyhow!("writing to standard output: {e}"))
         }
     }
 }

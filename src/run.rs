@@ -1,9 +1,11 @@
 //! `placer train` and `placer bootstrap`: a self-training run into `--out`.
 
+use std::path::{Path, PathBuf};
+
 use anyhow::Result;
 use placer_data::Dataset;
 use placer_model::stderr_progress;
-use placer_scene::write_atomically;
+use placer_scene::{files_under, refuse_inputs_as_outputs, write_atomically};
 use placer_synth::SynthTraining;
 use placer_train::bootstrap::{BootstrapConfig, EvalSets, bootstrap, records_table};
 use placer_train::layout::ModelDir;
@@ -43,6 +45,19 @@ pub fn bootstrap_command(args: BootstrapArgs) -> Result<()> {
     Ok(())
 }
 
+/// Refuses a fresh run whose `--out` already holds one of its inputs (the
+/// dataset's files, the pairs, `--config`, `--real`): the run replaces
+/// the folder's files.
+fn refuse_inputs_in_run_folder(run: &RunArgs, d: &Dataset, pairs: Option<&Path>) -> Result<()> {
+    let mut inputs: Vec<PathBuf> = d.files.clone();
+    inputs.extend(pairs.map(files_under).unwrap_or_default());
+    inputs.extend(run.config.iter().chain(&run.real).cloned());
+    let inputs: Vec<&Path> = inputs.iter().map(|p| p.as_path()).collect();
+    let outputs = files_under(&run.out);
+    let outputs: Vec<&Path> = outputs.iter().map(|p| p.as_path()).collect();
+    Ok(refuse_inputs_as_outputs(&outputs, &inputs)?)
+}
+
 /// The run's iterations; returns the dataset they trained on.
 fn run_iterations(run: &RunArgs, iterations: usize) -> Result<Dataset> {
     let d = dataset(&run.data)?;
@@ -54,7 +69,11 @@ fn run_iterations(run: &RunArgs, iterations: usize) -> Result<Dataset> {
     if let Some(g) = run.grammar {
         config.generator.grammar = g.grammar();
     }
-    let pairs = eval_pairs(run.pairs.as_deref().or(d.pairs_dir.as_deref()))?;
+    let pairs_dir = run.pairs.as_deref().or(d.pairs_dir.as_deref());
+    if !run.resume {
+        refuse_inputs_in_run_folder(run, &d, pairs_dir)?;
+    }
+    let pairs = eval_pairs(pairs_dir)?;
     let real = match &run.real {
         Some(p) => Some(placer_data::read_scenes_jsonl(p, placer_data::BadLines::Stop)?.0),
         None => None,

@@ -16,6 +16,7 @@
 //!   work/generator/   the generator while it trains (resumable)
 //!   work/next-category/  the next-category model while it trains
 //!   work/next-category-held-out.txt  the train scenes it held out, by id
+//!   .placer-run       the mark of a folder a run made (see [`ModelDir::claim`])
 //! ```
 //!
 //! A folder that only predicts needs `generator/` and `categories.json`;
@@ -29,6 +30,12 @@ use crate::TrainError;
 
 /// Format tag of `categories.json`.
 pub const CATEGORIES_FORMAT: &str = "placer-categories/1";
+
+/// The file that marks a folder a `train` / `bootstrap` run made, and its
+/// exact contents: only such a folder (or a new or empty one) is written
+/// into, since a run replaces checkpoints and tables wholesale.
+pub const MARKER_FILE: &str = ".placer-run";
+const MARKER_TEXT: &str = "placer-run/1\n";
 
 #[derive(Clone, Debug)]
 pub struct ModelDir {
@@ -98,6 +105,58 @@ impl ModelDir {
         self.root.join("work").join("generator")
     }
 
+    pub fn marker(&self) -> PathBuf {
+        self.root.join(MARKER_FILE)
+    }
+
+    /// Whether the folder holds the mark of a run (the exact file, not a
+    /// link or a look-alike).
+    pub fn is_marked(&self) -> bool {
+        let m = self.marker();
+        std::fs::symlink_metadata(&m).is_ok_and(|md| md.is_file() && md.len() < 64)
+            && std::fs::read(&m).is_ok_and(|b| b == MARKER_TEXT.as_bytes())
+    }
+
+    /// Makes the folder one a run may write into, before anything else is
+    /// written: a new or empty folder is created and marked; a marked one is
+    /// taken as it is; anything else (a user's folder, a dataset) is refused,
+    /// as is `resume` on a folder without the mark.
+    pub fn claim(&self, resume: bool) -> Result<(), TrainError> {
+        let root = &self.root;
+        let shown = root.display();
+        if let Ok(m) = std::fs::symlink_metadata(root)
+            && !m.is_dir()
+        {
+            return Err(TrainError::Config(format!(
+                "{shown}: not a folder; a run writes into a new or empty folder"
+            )));
+        }
+        if self.is_marked() {
+            return Ok(());
+        }
+        if resume {
+            return Err(TrainError::Config(format!(
+                "{shown}: --resume needs a run folder placer made (it has no {MARKER_FILE} mark)"
+            )));
+        }
+        let empty = match std::fs::read_dir(root) {
+            Ok(mut entries) => entries.next().is_none(),
+            Err(_) => {
+                std::fs::create_dir_all(root).map_err(placer_scene::io_at(root))?;
+                true
+            }
+        };
+        if !empty {
+            return Err(TrainError::Config(format!(
+                "{shown}: not empty and not a run folder placer made (it has no {MARKER_FILE} mark); choose a new or empty folder"
+            )));
+        }
+        Ok(placer_scene::write_atomically(
+            &self.marker(),
+            MARKER_TEXT.as_bytes(),
+        )?)
+    }
+
     pub fn write_categories(&self, table: &CategoryTable) -> Result<(), TrainError> {
         let json =
             serde_json::json!({"format": CATEGORIES_FORMAT, "categories": table.categories()});
@@ -112,4 +171,45 @@ impl ModelDir {
 /// The category table of an embedded model's `categories.json` text.
 pub fn embedded_categories(text: &str) -> Result<CategoryTable, TrainError> {
     Ok(parse_categories(text, "shipped model categories")?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_new_empty_or_marked_folders_are_claimed() {
+        let root = std::env::temp_dir().join(format!("placer-claim-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&root);
+        let new = ModelDir::new(root.join("new"));
+        assert!(new.claim(true).is_err(), "--resume needs the mark");
+        assert!(!new.root().exists());
+        new.claim(false).unwrap();
+        assert!(new.is_marked());
+        new.claim(true).unwrap();
+        let empty = ModelDir::new(root.join("empty"));
+        std::fs::create_dir_all(empty.root()).unwrap();
+        empty.claim(false).unwrap();
+        let user = ModelDir::new(root.join("user"));
+        std::fs::create_dir_all(user.root()).unwrap();
+        std::fs::write(user.categories(), "mine").unwrap();
+        let e = user.claim(false).unwrap_err().to_string();
+        assert!(e.contains("user") && e.contains("not empty"), "{e}");
+        // A look-alike mark is not the mark.
+        std::fs::write(user.marker(), "something else").unwrap();
+        assert!(user.claim(false).is_err());
+        let linked = ModelDir::new(root.join("linked"));
+        std::fs::create_dir_all(linked.root()).unwrap();
+        std::fs::write(linked.config(), "{}").unwrap();
+        std::os::unix::fs::symlink(new.marker(), linked.marker()).unwrap();
+        assert!(linked.claim(false).is_err());
+        let file = ModelDir::new(user.categories());
+        assert!(
+            file.claim(false)
+                .unwrap_err()
+                .to_string()
+                .contains("not a folder")
+        );
+        std::fs::remove_dir_all(&root).unwrap();
+    }
 }

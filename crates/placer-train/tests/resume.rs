@@ -84,5 +84,36 @@ fn killed_and_resumed_equals_uninterrupted() {
     let mut other = config.clone();
     other.search.accept.threshold = 0.5;
     assert!(bootstrap(&other, &d, &sets, &b, 3, true, quiet).is_err());
+    // A state whose program does not parse is an error naming it, not a panic.
+    let state_path = b.join("state.json");
+    let mut state: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&state_path).unwrap()).unwrap();
+    let first = state["programs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .position(|p| p.is_string())
+        .unwrap();
+    state["programs"][first] = serde_json::json!("attach(wall0,");
+    std::fs::write(&state_path, state.to_string()).unwrap();
+    let e = bootstrap(&config, &d, &sets, &b, 3, true, quiet).unwrap_err();
+    let e = e.to_string();
+    assert!(
+        e.contains("state.json") && e.contains("does not parse"),
+        "{e}"
+    );
+    // A folder placer did not make is neither resumed nor written into.
+    let user = root.join("user");
+    std::fs::create_dir_all(user.join("generator")).unwrap();
+    std::fs::write(user.join("generator/keep.txt"), "mine").unwrap();
+    for resume in [false, true] {
+        let e = bootstrap(&config, &d, &sets, &user, 1, resume, quiet).unwrap_err();
+        assert!(e.to_string().contains(".placer-run"), "{e}");
+    }
+    assert_eq!(
+        std::fs::read_to_string(user.join("generator/keep.txt")).unwrap(),
+        "mine"
+    );
+    assert_eq!(std::fs::read_dir(&user).unwrap().count(), 1);
     std::fs::remove_dir_all(&root).unwrap();
 }

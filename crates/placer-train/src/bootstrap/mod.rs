@@ -82,7 +82,7 @@ pub fn bootstrap(
     resume: bool,
     progress: Progress,
 ) -> Result<Vec<IterationRecord>, TrainError> {
-    std::fs::create_dir_all(out).map_err(placer_scene::io_at(out))?;
+    ModelDir::new(out).claim(resume)?;
     let run = Run::new(config, dataset, ModelDir::new(out))?;
     let scenes: std::collections::BTreeSet<usize> = run.pairs.iter().map(|p| p.scene).collect();
     progress(&format!(
@@ -117,14 +117,7 @@ pub fn bootstrap(
         state
     };
     let classifier = Classifier::load(dir.classifier())?;
-    let mut programs: Vec<Option<Program>> = state
-        .programs
-        .iter()
-        .map(|p| {
-            p.as_ref()
-                .map(|t| parse_program(t).expect("state holds printed programs"))
-        })
-        .collect();
+    let mut programs = saved_programs(&state, &dir.state())?;
     for i in state.iteration + 1..=iterations {
         // Start from the generator as of the last finished iteration.
         replace_dir_with_copy(&dir.generator(), &dir.work_generator())?;
@@ -150,6 +143,24 @@ pub fn bootstrap(
         run.finish_iteration(&mut state, &programs, record)?;
     }
     Ok(state.records)
+}
+
+/// The programs of a saved state; one that does not parse (a state file
+/// edited or damaged) is an error naming it.
+fn saved_programs(state: &State, path: &Path) -> Result<Vec<Option<Program>>, TrainError> {
+    let parse = |(n, text): (usize, &Option<String>)| {
+        text.as_ref()
+            .map(|t| {
+                parse_program(t).map_err(|e| {
+                    TrainError::Config(format!(
+                        "{}: programs[{n}] {t:?} does not parse ({e}); start a new run",
+                        path.display()
+                    ))
+                })
+            })
+            .transpose()
+    };
+    state.programs.iter().enumerate().map(parse).collect()
 }
 
 impl<'a> Run<'a> {
