@@ -320,3 +320,178 @@ def test_a_bad_dataset_line_is_named_once(placer, tmp_path):
     (d / "scenes/val.jsonl").write_text(lines[0] + "\n")
     line = assert_refused(run(placer, "extract", "--data", d, "--out", tmp_path / "o.jsonl"), "train.jsonl:2", "floor")
     assert line.count("train.jsonl:2") == 1, line
+
+
+# Round two (issue 27): model folders and user folders are inputs too,
+# outputs are all or nothing, crafted files and flags are refused.
+
+
+def model_copy(tmp_path: Path) -> Path:
+    import shutil
+
+    m = tmp_path / "model"
+    shutil.copytree(REPO / "models/default", m)
+    return m
+
+
+@pytest.mark.parametrize("command,target,name", [
+    ("suggest", "--out", "categories.json"),
+    ("suggest", "--png", "generator/model.bpk"),
+    ("synthesize", "--out", "sizes.json"),
+])
+def test_a_model_folders_files_are_never_outputs(placer, tmp_path, command, target, name):
+    model = model_copy(tmp_path)
+    s = write_scene(tmp_path / "s.json", BEDROOM)
+    linked = tmp_path / "linked.json"
+    os.link(model / name, linked)
+    before = snapshot(tmp_path)
+    extra = ["--object", "nightstand"] if command == "suggest" else []
+    for out in [model / name, linked]:
+        p = run(placer, command, s, *extra, "--model", model, target, out)
+        assert_refused(p, "input")
+    assert snapshot(tmp_path) == before
+
+
+def test_exec_batch_never_writes_over_a_jobs_scene_or_table(placer, tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    write_scene(out / "a.npy", BEDROOM)
+    (out / "c.npy").write_text((REPO / "data/default/categories.json").read_text())
+    jobs = jobs_file(tmp_path / "jobs.jsonl", [GOOD_JOB | {"scene": "out/a.npy"}])
+    before = snapshot(tmp_path)
+    assert_refused(run(placer, "exec-batch", "--jobs", jobs, "--out-dir", out), "a.npy", "input")
+    jobs = jobs_file(tmp_path / "jobs.jsonl", [GOOD_JOB | {"id": "c"}])
+    before = snapshot(tmp_path)
+    p = run(placer, "exec-batch", "--jobs", jobs, "--out-dir", out, "--categories", out / "c.npy")
+    assert_refused(p, "c.npy", "input")
+    assert snapshot(tmp_path) == before
+
+
+@pytest.mark.parametrize("png", ["/dev/full", "p" * 300 + ".png"])
+def test_exec_replaces_nothing_when_a_second_output_fails(placer, tmp_path, png):
+    s = write_scene(tmp_path / "s.json", BEDROOM)
+    old = tmp_path / "m.npy"
+    old.write_bytes(b"keep me")
+    before = snapshot(tmp_path)
+    target = png if png.startswith("/") else tmp_path / png
+    p = run(placer, "exec", s, "--object", "nightstand", "--program", PROGRAM, "--out", old, "--png", target)
+    assert_refused(p)
+    assert snapshot(tmp_path) == before
+    assert [f.name for f in tmp_path.iterdir() if f.name.startswith(".")] == []
+
+
+@pytest.mark.parametrize("floor_id", ["f" * 300, "a\u0000b"])
+def test_synthesize_replaces_nothing_for_a_bad_floor_id(placer, tmp_path, floor_id):
+    s = write_scene(tmp_path / "s.json", {**BEDROOM, "id": floor_id})
+    old = tmp_path / "r.jsonl"
+    old.write_text("keep me\n")
+    before = snapshot(tmp_path)
+    p = run(placer, "synthesize", s, "--out", old, "--png-dir", tmp_path / "png")
+    assert_refused(p)
+    assert snapshot(tmp_path) == before
+    assert not (tmp_path / "png").exists()
+
+
+def test_exec_batch_replaces_nothing_when_a_target_is_a_full_device(placer, tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "a.npy").write_bytes(b"old mask")
+    (out / "c.npy").symlink_to("/dev/full")
+    jobs = jobs_file(tmp_path / "jobs.jsonl", [GOOD_JOB, GOOD_JOB | {"id": "c"}])
+    before = snapshot(out)
+    assert_refused(run(placer, "exec-batch", "--jobs", jobs, "--out-dir", out), "c.npy")
+    assert (out / "a.npy").read_bytes() == b"old mask"
+    assert sorted(f.name for f in out.iterdir()) == ["a.npy", "c.npy"]
+
+
+@pytest.mark.parametrize("flag,value", [("--d-model", "6"), ("--d-model", "1099511627776"), ("--layers", "0"),
+                                        ("--epochs", "0")])
+def test_train_synth_checks_its_flags_before_writing(placer, tmp_path, flag, value):
+    new = tmp_path / "new"
+    p = run(placer, "train-synth", "--out", new, flag, value)
+    assert_refused(p, flag)
+    assert not new.exists()
+
+
+def test_bootstrap_never_writes_into_a_users_folder(placer, tmp_path):
+    proj = tmp_path / "proj"
+    (proj / "generator").mkdir(parents=True)
+    (proj / "generator/notes.txt").write_text("mine")
+    (proj / "config.json").write_text("{\"mine\": true}")
+    before = snapshot(tmp_path)
+    for extra in [[], ["--resume"]]:
+        p = run(placer, "bootstrap", "--iters", "0", "--epochs", "1", "--out", proj, *extra)
+        assert_refused(p, str(proj), ".placer-run")
+    assert snapshot(tmp_path) == before
+    fresh = tmp_path / "fresh"
+    assert_refused(run(placer, "bootstrap", "--resume", "--out", fresh), "--resume", ".placer-run")
+    assert not fresh.exists()
+
+
+def test_bootstrap_never_writes_into_its_dataset(placer, tmp_path):
+    d = tmp_path / "ds"
+    (d / "scenes").mkdir(parents=True)
+    (d / "categories.json").write_text((REPO / "data/default/categories.json").read_text())
+    lines = (REPO / "data/default/scenes/train.jsonl").read_text().splitlines()[:3]
+    (d / "scenes/train.jsonl").write_text("\n".join(lines) + "\n")
+    (d / "scenes/val.jsonl").write_text(lines[0] + "\n")
+    before = snapshot(tmp_path)
+    p = run(placer, "bootstrap", "--data", d, "--out", d, "--iters", "0", "--epochs", "1")
+    assert_refused(p, str(d))
+    assert snapshot(tmp_path) == before
+
+
+def crafted_pairs(tmp_path: Path, shape: str) -> Path:
+    pairs = tmp_path / "pairs"
+    pairs.mkdir()
+    src = sorted((REPO / "data/default/pairs/val").glob("*.json"))[0]
+    pair = json.loads(src.read_text())
+    (pairs / src.name).write_text(json.dumps(pair))
+    header = ("{'descr': '|u1', 'fortran_order': False, 'shape': %s, }" % shape).encode()
+    header += b" " * ((-(10 + len(header) + 1)) % 64) + b"\n"
+    (pairs / pair["mask"]).write_bytes(b"\x93NUMPY\x01\x00" + len(header).to_bytes(2, "little") + header)
+    return pairs
+
+
+@pytest.mark.parametrize("shape", ["(4, 4294967296, 1073741824)", "(4, 18446744073709551615, 1)"])
+@pytest.mark.parametrize("command", [["eval", "--predictor", "free"], ["fit"]])
+def test_a_crafted_npy_shape_is_refused(placer, tmp_path, shape, command):
+    pairs = crafted_pairs(tmp_path, shape)
+    assert_refused(run(placer, *command, "--pairs", pairs), ".npy", "grid limits")
+
+
+def test_a_full_stdout_is_an_error_not_a_bug(placer, tmp_path):
+    s = write_scene(tmp_path / "s.json", BEDROOM)
+    for args in [["grammar"], ["exec", s, "--object", "nightstand", "--program", PROGRAM]]:
+        with open("/dev/full", "w") as full:
+            start = time.monotonic()
+            p = subprocess.run([str(placer), *map(str, args)], stdout=full, stderr=subprocess.PIPE, timeout=60)
+            p.seconds = time.monotonic() - start
+        line = assert_refused(p, "standard output")
+        assert "internal error" not in line, line
+
+
+@pytest.mark.parametrize("args,flag", [
+    (["eval", "--predictor", "free", "--tolerance", "1e308"], "--tolerance"),
+    (["eval", "--predictor", "free", "--tolerance", "1000"], "--tolerance"),
+    (["fit", "--tolerance", "2"], "--tolerance"),
+    (["suggest", "S", "--object", "nightstand", "--search", "--search-samples", "100000"], "--search-samples"),
+])
+def test_numeric_flags_outside_their_range_are_refused(placer, tmp_path, args, flag):
+    s = write_scene(tmp_path / "s.json", BEDROOM)
+    args = [s if a == "S" else a for a in args]
+    assert_refused(run(placer, *args), flag)
+
+
+def test_a_fifo_is_never_read(placer, tmp_path):
+    fifo = tmp_path / "s.json"
+    os.mkfifo(fifo)
+    p = run(placer, "exec", fifo, "--object", "nightstand", "--program", PROGRAM)
+    assert_refused(p, "s.json", "not a regular file")
+    pairs = tmp_path / "pairs"
+    pairs.mkdir()
+    src = sorted((REPO / "data/default/pairs/val").glob("*.json"))[0]
+    pair = json.loads(src.read_text())
+    (pairs / src.name).write_text(json.dumps(pair))
+    os.mkfifo(pairs / pair["mask"])
+    assert_refused(run(placer, "eval", "--predictor", "free", "--pairs", pairs), pair["mask"], "not a regular file")
