@@ -3,132 +3,139 @@
 //! room one piece at a time; and the JSON API it runs on (`docs/serve.md`).
 //!
 //! The routes ([`api::handle`]) are plain functions of a request; this file
-//! only moves requests between them and the socket, and refuses what a
-//! server on a user's machine should refuse before any work is done: bodies
-//! over [`MAX_BODY_BYTES`], requests naming another host (DNS rebinding)
-//! and posts that are not JSON (cross-site forms).
+//! only moves requests between them and the socket (`http`, which caps
+//! every line, head and body it reads), and refuses what a server on a
+//! user's machine should refuse before any work is done: bodies over
+//! [`MAX_BODY_BYTES`], requests naming another host (DNS rebinding) and
+//! posts that are not JSON (cross-site forms).
 
 pub mod annotate;
 pub mod api;
 pub mod app;
 mod assets;
 pub mod furnish;
+mod http;
 pub mod place;
 pub mod wire;
 
-use std::io::Read;
-use std::net::SocketAddr;
+use std::net::{SocketAddr, TcpListener};
 use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::sync::Arc;
+use std::sync::atomic::AtomicUsize;
 
 pub use api::{Refusal, Reply, handle};
 pub use app::{App, Listed};
+pub use http::{MAX_HEAD_BYTES, MAX_LINE_BYTES, READ_TIMEOUT, REQUEST_DEADLINE};
+
+use http::{Head, Incoming, Slot};
 
 /// The largest request body read; a larger one gets 413 unread.
 pub const MAX_BODY_BYTES: usize = 5 * 1024 * 1024;
 
 /// A bound server, not yet answering.
 pub struct Server {
-    http: tiny_http::Server,
+    listener: TcpListener,
     addr: SocketAddr,
 }
 
 impl Server {
     /// Binds `host:port` (port 0: any free port).
     pub fn bind(host: &str, port: u16) -> Result<Server, String> {
-        let http = tiny_http::Server::http((host, port))
+        let listener = TcpListener::bind((host, port))
             .map_err(|e| format!("cannot listen on {host}:{port}: {e}"))?;
-        let addr = http
-            .server_addr()
-            .to_ip()
-            .ok_or_else(|| format!("{host}:{port}: not an IP address"))?;
-        Ok(Server { http, addr })
+        let addr = listener
+            .local_addr()
+            .map_err(|e| format!("{host}:{port}: {e}"))?;
+        Ok(Server { listener, addr })
     }
 
     pub fn addr(&self) -> SocketAddr {
         self.addr
     }
 
-    /// Answers requests, one at a time, until the process ends (or the
-    /// listener fails).
+    /// Answers requests until the process ends (or the listener fails):
+    /// connections are read on their own threads, and the requests read
+    /// are answered here, one at a time.
     pub fn run(&self, app: &App) -> Result<(), String> {
-        loop {
-            let request = self
-                .http
-                .recv()
-                .map_err(|e| format!("accepting a request: {e}"))?;
-            self.answer(app, request);
-        }
+        let (tx, rx) = std::sync::mpsc::sync_channel::<Incoming>(http::MAX_CONNECTIONS);
+        let open = Arc::new(AtomicUsize::new(0));
+        let addr = self.addr;
+        std::thread::scope(|scope| {
+            let accepting = scope.spawn(move || -> Result<(), String> {
+                for stream in self.listener.incoming() {
+                    let stream = stream.map_err(|e| format!("accepting a request: {e}"))?;
+                    let Some(slot) = Slot::take(&open) else {
+                        http::refuse_busy(stream);
+                        continue;
+                    };
+                    let tx = tx.clone();
+                    std::thread::spawn(move || {
+                        let admit = |head: &Head| admit(addr, head);
+                        if let Some(incoming) = http::read_request(stream, slot, admit) {
+                            let _ = tx.send(incoming);
+                        }
+                    });
+                }
+                Ok(())
+            });
+            for incoming in rx {
+                let reply = answer(app, &incoming);
+                incoming.answer(reply);
+            }
+            accepting
+                .join()
+                .unwrap_or_else(|_| Err("the accepting thread failed".into()))
+        })
     }
+}
 
-    fn answer(&self, app: &App, mut request: tiny_http::Request) {
-        let method = request.method().as_str().to_string();
-        let url = request.url().to_string();
-        let reply = match self.admit(&mut request) {
-            Err(refusal) => refusal.into(),
-            // A panic is a bug, but one request's bug must not end the
-            // server for every other.
-            Ok(body) => catch_unwind(AssertUnwindSafe(|| handle(app, &method, &url, &body)))
-                .unwrap_or_else(|_| {
-                    Refusal::new(500, "internal error (a bug: please report it)").into()
-                }),
-        };
-        let header = |name: &str, value: &str| {
-            tiny_http::Header::from_bytes(name.as_bytes(), value.as_bytes()).expect("ASCII header")
-        };
-        let response = tiny_http::Response::from_data(reply.body)
-            .with_status_code(reply.status)
-            .with_header(header("Content-Type", reply.content_type))
-            .with_header(header("Cache-Control", "no-store"))
-            .with_header(header("X-Content-Type-Options", "nosniff"))
-            .with_header(header(
-                "Content-Security-Policy",
-                "default-src 'self'; img-src 'self' data:",
+/// The reply to an admitted request. A panic is a bug, but one request's
+/// bug must not end the server for every other.
+fn answer(app: &App, incoming: &Incoming) -> Reply {
+    catch_unwind(AssertUnwindSafe(|| {
+        handle(app, &incoming.method, &incoming.url, &incoming.body)
+    }))
+    .unwrap_or_else(|_| Refusal::new(500, "internal error (a bug: please report it)").into())
+}
+
+/// Checks a request's head before its body is read: the host (on a
+/// loopback address, loopback names only), a post's content type, and the
+/// body's declared length, which is returned.
+fn admit(addr: SocketAddr, head: &Head) -> Result<usize, Refusal> {
+    if addr.ip().is_loopback() {
+        let host = head.header("Host").unwrap_or_default();
+        if !is_loopback_host(host) {
+            return Err(Refusal::new(
+                403,
+                format!("Host {host:?}: this server answers loopback names only"),
             ));
-        // The client may have gone; nothing to tell it then.
-        let _ = request.respond(response);
+        }
     }
-
-    /// The request's body, once its host, type and length are acceptable.
-    fn admit(&self, request: &mut tiny_http::Request) -> Result<Vec<u8>, Refusal> {
-        let header = |name: &'static str| {
-            request
-                .headers()
-                .iter()
-                .find(|h| h.field.equiv(name))
-                .map(|h| h.value.as_str().to_string())
-        };
-        if self.addr.ip().is_loopback() {
-            let host = header("Host").unwrap_or_default();
-            if !is_loopback_host(&host) {
-                return Err(Refusal::new(
-                    403,
-                    format!("Host {host:?}: this server answers loopback names only"),
-                ));
-            }
+    if head.method == "POST" {
+        let content_type = head.header("Content-Type").unwrap_or_default();
+        if !content_type.starts_with("application/json") {
+            return Err(Refusal::new(
+                415,
+                format!("Content-Type {content_type:?}: post application/json"),
+            ));
         }
-        if *request.method() == tiny_http::Method::Post {
-            let content_type = header("Content-Type").unwrap_or_default();
-            if !content_type.starts_with("application/json") {
-                return Err(Refusal::new(
-                    415,
-                    format!("Content-Type {content_type:?}: post application/json"),
-                ));
-            }
-        }
-        if request.body_length().is_some_and(|n| n > MAX_BODY_BYTES) {
-            return Err(too_large());
-        }
-        let mut body = Vec::new();
-        request
-            .as_reader()
-            .take(MAX_BODY_BYTES as u64 + 1)
-            .read_to_end(&mut body)
-            .map_err(|e| Refusal::bad(format!("reading the request body: {e}")))?;
-        if body.len() > MAX_BODY_BYTES {
-            return Err(too_large());
-        }
-        Ok(body)
     }
+    if head.header("Transfer-Encoding").is_some() {
+        return Err(Refusal::new(
+            411,
+            "Transfer-Encoding is not accepted: send a Content-Length",
+        ));
+    }
+    let length = match head.header("Content-Length") {
+        None => 0,
+        Some(text) => text
+            .parse::<u64>()
+            .map_err(|_| Refusal::bad(format!("Content-Length {text:?}: not a byte count")))?,
+    };
+    if length > MAX_BODY_BYTES as u64 {
+        return Err(too_large());
+    }
+    Ok(length as usize)
 }
 
 fn too_large() -> Refusal {

@@ -1,0 +1,138 @@
+//! What only a socket shows about `placer serve`'s HTTP: declared lengths
+//! no body has, header lines without end, and clients that send half a
+//! request and wait. None may stop the server or hold up another client.
+
+use std::io::{Read, Write};
+use std::net::{SocketAddr, TcpStream};
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use placer_data::embedded_dataset;
+use placer_serve::{App, Listed, Server};
+use placer_synth::LoadedModel;
+use placer_train::layout::ModelDir;
+use placer_train::model::ModelSource;
+
+/// A server on a free loopback port, answering on its own thread.
+fn serve() -> SocketAddr {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/default");
+        let model = LoadedModel::from_source(&ModelSource::Dir(ModelDir::new(dir))).unwrap();
+        let scenes = embedded_dataset()
+            .val
+            .into_iter()
+            .map(|scene| Listed {
+                scene,
+                source: "val".into(),
+            })
+            .collect();
+        let app = App::new(scenes, model, "test".into(), None).0;
+        let server = Server::bind("127.0.0.1", 0).unwrap();
+        tx.send(server.addr()).unwrap();
+        let _ = server.run(&app);
+    });
+    rx.recv().unwrap()
+}
+
+fn connect(addr: SocketAddr) -> TcpStream {
+    let s = TcpStream::connect(addr).unwrap();
+    s.set_read_timeout(Some(Duration::from_secs(20))).unwrap();
+    s
+}
+
+/// The status code of the answer on `stream`, read to its end.
+fn status(mut stream: TcpStream) -> u16 {
+    let mut answer = Vec::new();
+    let _ = stream.read_to_end(&mut answer);
+    String::from_utf8_lossy(&answer)
+        .split_whitespace()
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0)
+}
+
+fn send(addr: SocketAddr, request: &[u8]) -> u16 {
+    let mut s = connect(addr);
+    s.write_all(request).unwrap();
+    status(s)
+}
+
+fn info(addr: SocketAddr) -> u16 {
+    send(
+        addr,
+        b"GET /api/info HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n",
+    )
+}
+
+fn post_head(length: &str, extra: &str) -> Vec<u8> {
+    format!(
+        "POST /api/exec HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\nContent-Length: {length}\r\n{extra}\r\n"
+    )
+    .into_bytes()
+}
+
+#[test]
+fn a_huge_declared_length_is_refused_and_the_server_lives_on() {
+    let addr = serve();
+    assert_eq!(info(addr), 200);
+    for (length, want) in [
+        ("9000000000000000000", 413),
+        ("18446744073709551615", 413),
+        ("18446744073709551616", 400),
+        ("-1", 400),
+    ] {
+        let mut s = connect(addr);
+        s.write_all(&post_head(length, "")).unwrap();
+        // Some of the body the client claimed, which the server never drains.
+        let _ = s.write_all(&[b'x'; 4096]);
+        assert_eq!(status(s), want, "Content-Length {length}");
+        assert_eq!(info(addr), 200, "after Content-Length {length}");
+    }
+}
+
+#[test]
+fn an_endless_header_line_is_refused_without_buffering_it() {
+    let addr = serve();
+    let mut s = connect(addr);
+    s.write_all(b"GET /api/info HTTP/1.1\r\nHost: 127.0.0.1\r\nX-Long: ")
+        .unwrap();
+    // A line that never ends: the answer comes after a few KiB of it.
+    let start = Instant::now();
+    let chunk = vec![b'a'; 64 * 1024];
+    for _ in 0..16 {
+        if s.write_all(&chunk).is_err() {
+            break;
+        }
+    }
+    assert_eq!(status(s), 431);
+    assert!(start.elapsed() < Duration::from_secs(10));
+    let many: String = (0..200).map(|k| format!("X-{k}: 1\r\n")).collect();
+    let request = format!("GET /api/info HTTP/1.1\r\nHost: 127.0.0.1\r\n{many}\r\n");
+    assert_eq!(send(addr, request.as_bytes()), 431);
+    assert_eq!(info(addr), 200);
+}
+
+#[test]
+fn a_client_holding_its_body_holds_up_nobody() {
+    let addr = serve();
+    let mut held = Vec::new();
+    for extra in ["", "Connection: upgrade\r\nUpgrade: websocket\r\n"] {
+        let mut s = connect(addr);
+        s.write_all(&post_head("2000", extra)).unwrap();
+        s.write_all(b"{\"scene\":").unwrap();
+        held.push(s);
+    }
+    let mut big = connect(addr);
+    big.write_all(&post_head("5000000", "")).unwrap();
+    held.push(big);
+    let start = Instant::now();
+    assert_eq!(info(addr), 200);
+    assert!(
+        start.elapsed() < Duration::from_secs(5),
+        "{:?}",
+        start.elapsed()
+    );
+    drop(held);
+    assert_eq!(info(addr), 200);
+}
