@@ -28,10 +28,23 @@ fn redundant(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> bool {
     (cross / len).abs() < 1e-3 && along > 0.0 && along < len * len
 }
 
+/// Most vertices of a floor outline as a format gives it, before repeated
+/// and collinear ones are dropped (a clean floor may keep
+/// `placer_scene::MAX_FLOOR_VERTICES`).
+pub const MAX_RAW_FLOOR_VERTICES: usize = 16 * placer_scene::MAX_FLOOR_VERTICES;
+
 /// A floor outline in placer's form: coordinates to 0.1 mm, no repeated
 /// consecutive vertex (nor the first repeated at the end), no vertex in the
 /// middle of a straight wall, counter-clockwise.
 pub fn clean_floor(raw: &[[f64; 2]]) -> Result<Vec<[f64; 2]>, String> {
+    // Checked before the cleaning, whose cost grows with the square of the
+    // vertices: a wall drawn as thousands of collinear points is refused.
+    if raw.len() > MAX_RAW_FLOOR_VERTICES {
+        return Err(format!(
+            "the floor has {} vertices, over the limit of {MAX_RAW_FLOOR_VERTICES} before cleaning",
+            raw.len()
+        ));
+    }
     if let Some(p) = raw.iter().find(|p| !(p[0].is_finite() && p[1].is_finite())) {
         return Err(format!("floor vertex {p:?} is not finite"));
     }
@@ -202,6 +215,24 @@ pub fn door_against_wall(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_floor_of_too_many_raw_vertices_is_refused_before_cleaning() {
+        let n = 100_000;
+        let raw: Vec<[f64; 2]> = (0..n)
+            .map(|k| [10.0 * k as f64 / n as f64, 0.0])
+            .chain([[10.0, 5.0], [0.0, 5.0]])
+            .collect();
+        let start = std::time::Instant::now();
+        let e = clean_floor(&raw).unwrap_err();
+        assert!(e.contains("limit of 4096"), "{e}");
+        assert!(start.elapsed().as_secs() < 1);
+        let fine: Vec<[f64; 2]> = (0..4000)
+            .map(|k| [10.0 * k as f64 / 4000.0, 0.0])
+            .chain([[10.0, 5.0], [0.0, 5.0]])
+            .collect();
+        assert_eq!(clean_floor(&fine).unwrap().len(), 4);
+    }
 
     #[test]
     fn clockwise_repeated_and_collinear_vertices_are_cleaned() {
