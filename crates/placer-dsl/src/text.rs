@@ -15,9 +15,16 @@ pub struct ParseError {
 
 /// Deepest nesting accepted, so hostile input cannot overflow the stack.
 const MAX_DEPTH: usize = 64;
+/// Most constraints (leaves) in one program: far above what the model or
+/// `fit` writes (tens), and each leaf is a pass over the grid.
+pub const MAX_LEAVES: usize = 1024;
 
 pub fn parse_program(text: &str) -> Result<Program, ParseError> {
-    let mut p = Parser { text, pos: 0 };
+    let mut p = Parser {
+        text,
+        pos: 0,
+        leaves: 0,
+    };
     let program = p.node(0)?;
     p.skip_ws();
     if p.pos != text.len() {
@@ -29,6 +36,8 @@ pub fn parse_program(text: &str) -> Result<Program, ParseError> {
 struct Parser<'a> {
     text: &'a str,
     pos: usize,
+    /// Leaves parsed so far.
+    leaves: usize,
 }
 
 impl Parser<'_> {
@@ -101,6 +110,11 @@ impl Parser<'_> {
                 }
             },
         };
+        self.leaves += 1;
+        if self.leaves > MAX_LEAVES {
+            self.pos = start;
+            return Err(self.error(format!("more than {MAX_LEAVES} constraints")));
+        }
         self.expect('(')?;
         let reference = self.reference()?;
         let direction = if kind.takes_side() {
@@ -173,6 +187,24 @@ impl Parser<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A balanced `and` tree of `2^depth` copies of `leaf`.
+    fn balanced(depth: usize, leaf: &str) -> String {
+        if depth == 0 {
+            leaf.to_string()
+        } else {
+            let half = balanced(depth - 1, leaf);
+            format!("and({half},{half})")
+        }
+    }
+
+    #[test]
+    fn a_program_of_too_many_constraints_is_refused() {
+        let ok = parse_program(&balanced(10, "attach(wall0,up)")).unwrap();
+        assert_eq!(ok.num_leaves(), MAX_LEAVES);
+        let e = parse_program(&balanced(17, "attach(wall0,up)")).unwrap_err();
+        assert!(e.message.contains("more than 1024"), "{e}");
+    }
 
     #[test]
     fn print_parse_round_trip() {
