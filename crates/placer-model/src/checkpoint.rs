@@ -125,8 +125,50 @@ pub(crate) fn parse_config<C: DeserializeOwned>(
             expected: kind.into(),
         });
     }
+    if let Some(model) = value.get("model") {
+        check_model_fields(model).map_err(bad)?;
+    }
     let env: Envelope<C> = serde_json::from_value(value).map_err(|e| bad(e.to_string()))?;
     Ok((env.model, env.train))
+}
+
+/// The ranges of a model config's sizes, checked before a model is built
+/// from them: a size past its range (`d_model: 2^40`) would ask for more
+/// memory than any machine has, and heads that do not divide the width
+/// would stop the attention layers. Far above every model this project
+/// trains (widths of 64 to 128).
+const MODEL_FIELD_RANGES: &[(&str, u64, u64)] = &[
+    ("num_categories", 1, 4096),
+    ("num_room_types", 1, 256),
+    ("num_classes", 1, 4096),
+    ("d_model", 1, 1024),
+    ("n_heads", 1, 64),
+    ("d_ff", 1, 8192),
+    ("encoder_layers", 1, 16),
+    ("decoder_layers", 1, 16),
+    ("category_dim", 1, 1024),
+    ("max_structure_len", 1, 255),
+];
+
+/// Checks the sizes of a config's `model` object against
+/// [`MODEL_FIELD_RANGES`], and that `n_heads` divides `d_model`.
+fn check_model_fields(model: &serde_json::Value) -> std::result::Result<(), String> {
+    for &(name, low, high) in MODEL_FIELD_RANGES {
+        let Some(v) = model.get(name) else { continue };
+        match v.as_u64() {
+            Some(n) if (low..=high).contains(&n) => {}
+            _ => return Err(format!("model.{name}: must be {low} to {high}, got {v}")),
+        }
+    }
+    let size = |name: &str| model.get(name).and_then(|v| v.as_u64());
+    if let (Some(d), Some(h)) = (size("d_model"), size("n_heads"))
+        && d % h != 0
+    {
+        return Err(format!(
+            "model.n_heads: {h} does not divide model.d_model {d}"
+        ));
+    }
+    Ok(())
 }
 
 /// Saves weights atomically.
@@ -172,4 +214,35 @@ pub(crate) fn load_weights_bytes<M: Module>(bytes: &[u8], origin: &Path, model: 
         burn::store::ModuleRecord::from_bytes(burn::tensor::Bytes::from_bytes_vec(bytes.to_vec()))
             .map_err(weights)?;
     model.try_load_record(record).map_err(weights)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::generator::GeneratorConfig;
+
+    fn generator_config(edit: impl FnOnce(&mut serde_json::Value)) -> Result<GeneratorConfig> {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/default/generator");
+        let text = std::fs::read_to_string(dir.join(CONFIG_FILE)).unwrap();
+        let mut value: serde_json::Value = serde_json::from_str(&text).unwrap();
+        edit(&mut value["model"]);
+        parse_config::<GeneratorConfig>(&value.to_string(), &dir.join(CONFIG_FILE), "generator")
+            .map(|(c, _)| c)
+    }
+
+    #[test]
+    fn model_sizes_out_of_range_are_refused_at_load() {
+        assert!(generator_config(|_| {}).is_ok());
+        for (field, value, needle) in [
+            ("d_model", serde_json::json!(1u64 << 40), "model.d_model"),
+            ("n_heads", serde_json::json!(3), "does not divide"),
+            ("n_heads", serde_json::json!(0), "model.n_heads"),
+            ("d_ff", serde_json::json!(-1), "model.d_ff"),
+            ("encoder_layers", serde_json::json!(100000), "model.encoder_layers"),
+            ("max_structure_len", serde_json::json!(1.5), "model.max_structure_len"),
+        ] {
+            let e = generator_config(|m| m[field] = value).unwrap_err().to_string();
+            assert!(e.contains(needle) && !e.contains('\n'), "{field}: {e}");
+        }
+    }
 }
