@@ -495,3 +495,19 @@ def test_a_fifo_is_never_read(placer, tmp_path):
     (pairs / src.name).write_text(json.dumps(pair))
     os.mkfifo(pairs / pair["mask"])
     assert_refused(run(placer, "eval", "--predictor", "free", "--pairs", pairs), pair["mask"], "not a regular file")
+
+
+@pytest.mark.parametrize("part,field,value,needle", [
+    ("classifier", "d_model", 2 ** 40, "model.d_model"),
+    ("generator", "n_heads", 3, "does not divide"),
+    ("generator", "d_ff", -5, "model.d_ff"),
+])
+def test_a_model_config_out_of_range_is_refused_at_load(placer, tmp_path, part, field, value, needle):
+    model = model_copy(tmp_path)
+    path = model / part / "config.json"
+    config = json.loads(path.read_text())
+    config["model"][field] = value
+    path.write_text(json.dumps(config))
+    s = write_scene(tmp_path / "s.json", BEDROOM)
+    line = assert_refused(run(placer, "suggest", s, "--object", "nightstand", "--model", model), needle)
+    assert "internal error" not in line, line
