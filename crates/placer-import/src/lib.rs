@@ -253,7 +253,9 @@ pub fn file_stem(path: &Path) -> String {
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let stem = id_part(&stem);
+    // `train.jsonl.gz` → `train`.
+    let stem = stem.strip_suffix(".jsonl").unwrap_or(&stem);
+    let stem = id_part(stem);
     let stem = stem.trim_start_matches('.');
     if stem.is_empty() {
         "house".into()
@@ -281,12 +283,24 @@ pub fn import_file(
                 )?),
                 None => None,
             };
-            procthor::import(
-                &read_text(input, MAX_HOUSE_BYTES)?,
-                &origin,
-                &stem,
-                db.as_ref(),
-            )
+            let name = input.to_string_lossy().to_ascii_lowercase();
+            if name.ends_with(".jsonl") || name.ends_with(".jsonl.gz") {
+                let file = std::fs::File::open(input).map_err(placer_scene::io_at(input))?;
+                let file = std::io::BufReader::new(file);
+                if name.ends_with(".gz") {
+                    let gz = std::io::BufReader::new(flate2::bufread::MultiGzDecoder::new(file));
+                    procthor::import_lines(gz, &origin, &stem, db.as_ref())
+                } else {
+                    procthor::import_lines(file, &origin, &stem, db.as_ref())
+                }
+            } else {
+                procthor::import(
+                    &read_text(input, MAX_HOUSE_BYTES)?,
+                    &origin,
+                    &stem,
+                    db.as_ref(),
+                )
+            }
         }
         Format::ThreeDFront => {
             let mut db: Option<threedfront::ModelDb> = None;

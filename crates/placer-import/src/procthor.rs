@@ -258,11 +258,15 @@ fn categorize(found: Vec<Found>) -> Vec<Object> {
 
 /// Where wall `id` starts and ends on the floor: from `walls[]` (its
 /// polygon's first point and the point farthest from it), else from the id
-/// `wall|<room>|x0|z0|x1|z1`.
+/// `wall|<room>|x0|z0|x1|z1`. The id holds the wall's min and max corners
+/// (rounded to 1 cm), not its start and end; a room's walls run the way
+/// its `floorPolygon` does, so the floor edge of `rooms` (the wall's room's
+/// raw floor) under the id's segment gives the start, end and direction.
 fn wall_line(
     id: &str,
     walls: &HashMap<String, Node>,
     field: &Node,
+    floor_of: impl Fn(&str) -> Option<Vec<[f64; 2]>>,
 ) -> Result<([f64; 2], [f64; 2]), ImportError> {
     if let Some(w) = walls.get(id) {
         let points = w.get("polygon")?.items()?;
@@ -291,15 +295,34 @@ fn wall_line(
         })
         .flatten();
     match numbers {
-        Some(n) if n.iter().all(|v: &f64| v.is_finite()) => Ok(([n[0], n[1]], [n[2], n[3]])),
+        Some(n) if n.iter().all(|v: &f64| v.is_finite()) => {
+            let (p, q) = ([n[0], n[1]], [n[2], n[3]]);
+            let room = format!("room|{}", parts[1]);
+            Ok(floor_of(&room)
+                .and_then(|f| edge_under(&f, p, q))
+                .unwrap_or((p, q)))
+        }
         _ => Err(field.err(format!(
             "no wall '{id}' in walls[], and the id is not wall|room|x0|z0|x1|z1"
         ))),
     }
 }
 
-/// Converts a ProcTHOR house. `db` gives object boxes and types by asset
-/// id; an object's own `boundingBox` (same shape) wins over it.
+/// The edge of `floor` that the segment p–q (in either order, to 2 cm)
+/// lies on, in the floor's own direction.
+fn edge_under(floor: &[[f64; 2]], p: [f64; 2], q: [f64; 2]) -> Option<([f64; 2], [f64; 2])> {
+    let near = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).hypot(a[1] - b[1]) <= 0.02;
+    let n = floor.len();
+    (0..n)
+        .map(|i| (floor[i], floor[(i + 1) % n]))
+        .find(|&(a, b)| (near(a, p) && near(b, q)) || (near(a, q) && near(b, p)))
+}
+
+/// Converts ProcTHOR houses: one house object, or a list of them (scene
+/// ids then `<stem>-<index>-<room>`). `db` gives object boxes and types by
+/// asset id; an object's own `boundingBox` (same shape) wins over it.
+/// Without `db`, an object with no box of its own is an error that asks
+/// for `--assets`.
 pub fn import(
     text: &str,
     origin: &str,
@@ -308,6 +331,75 @@ pub fn import(
 ) -> Result<Import, ImportError> {
     let v = parse(text, origin)?;
     let root = Node::root(&v, origin);
+    let mut out = Import::default();
+    if v.is_array() {
+        for (i, house) in root.items()?.into_iter().enumerate() {
+            import_house(&house, origin, &format!("{stem}-{i}"), db, &mut out)?;
+        }
+    } else {
+        import_house(&root, origin, stem, db, &mut out)?;
+    }
+    out.done(origin)
+}
+
+/// Converts ProcTHOR-10k's own form: one house a line (`.jsonl`, also
+/// gzipped), each line at most [`crate::MAX_HOUSE_BYTES`]; scene ids
+/// `<stem>-<line index>-<room>`. Errors name the line (`train.jsonl:
+/// line 3: ...`).
+pub fn import_lines(
+    mut reader: impl std::io::BufRead,
+    origin: &str,
+    stem: &str,
+    db: Option<&AssetDb>,
+) -> Result<Import, ImportError> {
+    use std::io::{BufRead, Read};
+    let mut out = Import::default();
+    let mut line = Vec::new();
+    for i in 0.. {
+        line.clear();
+        let limit = crate::MAX_HOUSE_BYTES + 1;
+        let n = (&mut reader)
+            .take(limit)
+            .read_until(b'\n', &mut line)
+            .map_err(|e| ImportError::file(origin, format!("line {}: {e}", i + 1)))?;
+        if n == 0 {
+            break;
+        }
+        let at = format!("{origin}: line {}", i + 1);
+        if n as u64 >= limit {
+            return Err(ImportError::file(
+                &at,
+                format!(
+                    "longer than the limit of {} MiB",
+                    crate::MAX_HOUSE_BYTES >> 20
+                ),
+            ));
+        }
+        let text = std::str::from_utf8(&line)
+            .map_err(|e| ImportError::file(&at, format!("not UTF-8 ({e})")))?;
+        if text.trim().is_empty() {
+            continue;
+        }
+        let v = parse(text, &at)?;
+        import_house(
+            &Node::root(&v, &at),
+            &at,
+            &format!("{stem}-{i}"),
+            db,
+            &mut out,
+        )?;
+    }
+    out.done(origin)
+}
+
+/// Converts one house (a JSON object) into `out`.
+pub(crate) fn import_house(
+    root: &Node,
+    origin: &str,
+    stem: &str,
+    db: Option<&AssetDb>,
+    out: &mut Import,
+) -> Result<(), ImportError> {
     root.object()?;
     let file = std::path::Path::new(origin)
         .file_name()
@@ -352,7 +444,8 @@ pub fn import(
             let id = d.str_field("id")?;
             let orig = d.opt_str("assetId")?.unwrap_or(id).to_string();
             let wall = d.get("wall0")?;
-            let (a, b) = wall_line(wall.str()?, &walls, &wall)?;
+            let floor_of = |room: &str| index.get(room).map(|&k| rooms[k].floor.clone());
+            let (a, b) = wall_line(wall.str()?, &walls, &wall, floor_of)?;
             let hole = d.get("holePolygon")?;
             let corners = hole.items()?;
             if corners.len() < 2 {
@@ -419,6 +512,11 @@ pub fn import(
                 continue;
             }
             let Some([bx, by, bz]) = bbox else {
+                if db.is_none() {
+                    return Err(o.err(format!(
+                        "asset {asset_id} has no boundingBox of its own: pass --assets (the procthor package's databases/asset-database.json) for object sizes"
+                    )));
+                }
                 notes.push(format!(
                     "{origin}: skipped object {name}: no size (no boundingBox, and asset {asset_id} is not in --assets)"
                 ));
@@ -448,13 +546,10 @@ pub fn import(
             });
         }
     }
-    let mut out = Import {
-        scenes: Vec::new(),
-        notes,
-    };
+    out.notes.extend(notes);
     for (mut room, f) in rooms.into_iter().zip(found) {
         room.furniture = categorize(f);
         out.add(room);
     }
-    out.done(origin)
+    Ok(())
 }

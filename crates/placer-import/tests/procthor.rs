@@ -103,11 +103,12 @@ fn a_door_gives_each_of_its_rooms_a_footprint_against_the_wall() {
     check_door(living, d);
     assert_eq!(pair(&d["position"]), [4.45, 1.5]);
     assert_eq!(num(&d["heading"]), 90.0);
-    // A wall missing from walls[]: its line comes from the id; 0.8 m wide
-    // gives a 0.8 m deep square.
+    // A wall missing from walls[]: its line comes from the id (min and max
+    // corners) and runs the way the room's floor does, (8, 0) to (8, 3);
+    // 0.8 m wide gives a 0.8 m deep square.
     let d = one(living, "Doorframe_3");
     check_door(living, d);
-    assert_eq!(pair(&d["position"]), [7.6, 2.1]);
+    assert_eq!(pair(&d["position"]), [7.6, 0.9]);
     assert_eq!(pair(&d["size"]), [0.8, 0.8]);
     assert!(by_orig(scene(&scenes, "house-room4"), "Doorway_1").is_empty());
     // Moving the hole along the wall moves the door.
@@ -200,13 +201,14 @@ fn each_object_field_changes_the_output() {
 
 #[test]
 fn the_category_comes_from_the_database_else_from_the_asset_id() {
-    // Without a database, only objects with their own box have a size;
-    // the others are noted, and the type comes from the asset id.
+    // With a database that lacks them, only objects with their own box
+    // have a size; the others are noted, and the type comes from the
+    // asset id.
     let mut h = house();
     object_mut(&mut h, "Bed|1")["boundingBox"] = json!({"x": 1.6, "y": 0.6, "z": 2.1});
     object_mut(&mut h, "Chair|1")["assetId"] = json!("Sofa_21_3");
     object_mut(&mut h, "Chair|1")["boundingBox"] = json!({"x": 2.0, "y": 0.8, "z": 0.9});
-    let (s, notes) = run(&h, None);
+    let (s, notes) = run(&h, Some(&AssetDb::default()));
     assert_eq!(
         one(scene(&s, "house-room2"), "Bed_1")["category"],
         "double_bed"
@@ -299,10 +301,9 @@ fn malformed_files_name_the_file_and_the_field() {
         "{e}"
     );
     assert!(!e.contains('\n'));
-    assert_eq!(
-        err("[]"),
-        "house.json: (top level): expected an object, got a list"
-    );
+    // A list is a list of houses.
+    assert_eq!(err("[]"), "house.json: no room could be imported");
+    assert_eq!(err("[3]"), "house.json: [0]: expected an object, got 3");
     let e = AssetDb::parse(
         r#"{"Bed": [{"assetId": "Bed_1", "boundingBox": {"x": 1, "y": 1}}]}"#,
         "assets.json",
