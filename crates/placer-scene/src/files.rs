@@ -3,11 +3,12 @@
 //! only once it is complete. Also the one I/O error type of the project,
 //! which names the path it failed on.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use thiserror::Error;
+
+use crate::staged::StagedOutputs;
 
 /// An I/O failure on a named path.
 #[derive(Debug, Error)]
@@ -144,7 +145,7 @@ pub fn temp_sibling(path: &Path) -> PathBuf {
 /// Creates a temporary file beside `path`: `O_CREAT|O_EXCL` under a random
 /// short name (never through an existing name or link), removed when
 /// dropped unless persisted.
-fn create_temp(path: &Path) -> std::io::Result<tempfile::NamedTempFile> {
+pub(crate) fn create_temp(path: &Path) -> std::io::Result<tempfile::NamedTempFile> {
     use std::os::unix::fs::PermissionsExt;
     tempfile::Builder::new()
         .prefix(".placer-")
@@ -161,53 +162,28 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), PathError> {
 
 /// Writes every `(path, bytes)` or none. Every target is checked before
 /// anything is written: no two the same file, each in an existing folder,
-/// none a folder, each name short enough and free of NUL bytes. Regular
-/// files go to temporary siblings first; a target that is a character
-/// device (`/dev/null`, a terminal) is written as it is, after every
-/// temporary is complete and before any rename, so a failed device write
-/// (`/dev/full`) replaces nothing either. Only then are the temporaries
-/// renamed into place. Other special files are refused, never renamed over.
+/// none a folder, each name short enough and free of NUL bytes. Then each
+/// is staged and all are put in place together ([`StagedOutputs`]).
 pub fn write_all_or_nothing(files: &[(&Path, &[u8])]) -> Result<(), PathError> {
     let targets: Vec<&Path> = files.iter().map(|(p, _)| *p).collect();
-    let kinds = check_targets(&targets)?;
-    // Dropped on any early return: the temporaries are removed.
-    let mut temps: Vec<(tempfile::NamedTempFile, &Path)> = Vec::new();
-    for ((path, bytes), kind) in files.iter().zip(&kinds) {
-        if *kind == Target::Device {
-            continue;
-        }
-        let mut f = create_temp(path).map_err(io_at(path))?;
-        f.write_all(bytes).map_err(io_at(path))?;
-        f.as_file().sync_all().map_err(io_at(path))?;
-        temps.push((f, path));
+    check_targets(&targets)?;
+    let mut staged = StagedOutputs::new();
+    for (path, bytes) in files {
+        staged.add(path, bytes)?;
     }
-    for ((path, bytes), kind) in files.iter().zip(&kinds) {
-        if *kind == Target::Device {
-            let mut f = std::fs::OpenOptions::new()
-                .write(true)
-                .open(path)
-                .map_err(io_at(path))?;
-            f.write_all(bytes)
-                .and_then(|()| f.flush())
-                .map_err(io_at(path))?;
-        }
-    }
-    for (tmp, path) in temps {
-        tmp.persist(path).map_err(|e| io_at(path)(e.error))?;
-    }
-    Ok(())
+    staged.commit()
 }
 
 /// What an output path is now.
 #[derive(Clone, Copy, Debug, PartialEq)]
-enum Target {
+pub(crate) enum Target {
     /// Absent, or a regular file: written beside and renamed over.
     File,
     /// A character device: written in place.
     Device,
 }
 
-fn refuse(path: &Path, why: &str) -> PathError {
+pub(crate) fn refuse(path: &Path, why: &str) -> PathError {
     PathError {
         path: shown(path),
         error: std::io::Error::other(why.to_string()),
@@ -218,7 +194,7 @@ fn refuse(path: &Path, why: &str) -> PathError {
 const MAX_NAME_BYTES: usize = 255;
 
 /// The checks [`write_all_or_nothing`] makes before writing anything.
-fn check_targets(targets: &[&Path]) -> Result<Vec<Target>, PathError> {
+pub(crate) fn check_targets(targets: &[&Path]) -> Result<Vec<Target>, PathError> {
     use std::os::unix::fs::FileTypeExt;
     let mut kinds = Vec::with_capacity(targets.len());
     for (i, path) in targets.iter().enumerate() {

@@ -16,6 +16,7 @@ mod io;
 mod limits;
 mod rng;
 mod scene;
+mod staged;
 
 pub use categories::{Category, CategoryTable};
 pub use error::SceneError;
@@ -25,6 +26,7 @@ pub use files::{
     refuse_special_input, replace_dir_with_copy, same_file, temp_sibling, write_all_or_nothing,
     write_atomically,
 };
+pub use staged::StagedOutputs;
 pub use geometry::{
     AxisBox, OrientedBox, Polygon, half_extents, orientation_index, point_in_polygon,
     world_direction_vector,
