@@ -13,6 +13,7 @@ mod run;
 mod serve;
 mod suggest;
 mod synth;
+mod watch;
 
 use std::process::ExitCode;
 

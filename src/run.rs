@@ -2,16 +2,22 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::Result;
+use anyhow::{Result, bail};
 use placer_data::Dataset;
 use placer_model::stderr_progress;
 use placer_scene::{files_under, refuse_inputs_as_outputs, write_atomically};
 use placer_synth::SynthTraining;
-use placer_train::bootstrap::{BootstrapConfig, EvalSets, bootstrap, records_table};
+use placer_train::bootstrap::{BootstrapConfig, EvalSets, RunEvent, bootstrap, records_table};
 use placer_train::layout::ModelDir;
 
 use crate::args::{BootstrapArgs, RunArgs, TrainArgs};
 use crate::inputs::{dataset, eval_pairs};
+use crate::watch::Watch;
+
+/// Most `--iters` of `bootstrap` (each iteration trains for minutes).
+const MAX_ITERS: usize = 100;
+/// Most `--epochs` of iteration 0's generator.
+const MAX_EPOCHS: usize = 10_000;
 
 pub fn train(args: TrainArgs) -> Result<()> {
     run_iterations(&args.run, 0).map(|_| ())
@@ -20,6 +26,9 @@ pub fn train(args: TrainArgs) -> Result<()> {
 /// The self-training iterations, then what synthesis adds to the folder
 /// (skipped on `--resume` when it is there).
 pub fn bootstrap_command(args: BootstrapArgs) -> Result<()> {
+    if args.iters > MAX_ITERS {
+        bail!("--iters: at most {MAX_ITERS}, got {}", args.iters);
+    }
     let d = run_iterations(&args.run, args.iters)?;
     let dir = ModelDir::new(&args.run.out);
     if args.run.resume && dir.next_category().is_dir() && dir.sizes().exists() {
@@ -64,6 +73,9 @@ fn run_iterations(run: &RunArgs, iterations: usize) -> Result<Dataset> {
     let mut config =
         BootstrapConfig::for_run(&d, run.seed, run.data.train_fraction, run.config.as_deref())?;
     if let Some(e) = run.epochs {
+        if !(1..=MAX_EPOCHS).contains(&e) {
+            bail!("--epochs: must be 1 to {MAX_EPOCHS}, got {e}");
+        }
         config.generator_epochs = e;
     }
     if let Some(g) = run.grammar {
@@ -83,6 +95,7 @@ fn run_iterations(run: &RunArgs, iterations: usize) -> Result<Dataset> {
         real: real.as_deref(),
     };
     let start = std::time::Instant::now();
+    let mut watch = Watch::for_stderr();
     let records = bootstrap(
         &config,
         &d,
@@ -90,8 +103,9 @@ fn run_iterations(run: &RunArgs, iterations: usize) -> Result<Dataset> {
         &run.out,
         iterations,
         run.resume,
-        &mut |line: &str| eprintln!("{line}"),
+        &mut |event: &RunEvent| watch.show(event),
     )?;
+    drop(watch);
     let series = |f: fn(&placer_data::Scores) -> f64| -> Vec<f64> {
         records.iter().map(|r| f(&r.val)).collect()
     };

@@ -13,7 +13,7 @@ use crate::error::{ModelError, Result};
 use crate::features::{SceneInput, Symmetry};
 use crate::generator::{DecodeMode, GeneratorConfig, GeneratorModel, LossCounts};
 use crate::program::{GeneratedProgram, ProgramTarget};
-use crate::train::{EpochReport, Task, TrainConfig, fit};
+use crate::train::{EpochReport, Task, TrainConfig, TrainProgress, fit};
 
 const GENERATOR_KIND: &str = "generator";
 const CLASSIFIER_KIND: &str = "classifier";
@@ -225,8 +225,10 @@ impl Generator {
         scenes: &[SceneInput],
         mode: DecodeMode,
     ) -> Result<Vec<GeneratedProgram>> {
-        self.model
-            .generate(&self.config, scenes, mode, &self.device)
+        backend::for_batch(scenes.len(), || {
+            self.model
+                .generate(&self.config, scenes, mode, &self.device)
+        })
     }
     /// Teacher-forced mean loss on `data` (for evaluation).
     pub fn loss(&self, data: &[(SceneInput, ProgramTarget)]) -> Result<f32> {
@@ -293,9 +295,11 @@ impl Classifier {
         if scenes.is_empty() {
             return Ok(Vec::new());
         }
-        let refs: Vec<&SceneInput> = scenes.iter().collect();
-        let z = self.model.logits(&self.config, &refs, &self.device)?;
-        crate::batch::to_host(burn::tensor::activation::sigmoid(z))
+        backend::for_batch(scenes.len(), || {
+            let refs: Vec<&SceneInput> = scenes.iter().collect();
+            let z = self.model.logits(&self.config, &refs, &self.device)?;
+            crate::batch::to_host(burn::tensor::activation::sigmoid(z))
+        })
     }
 }
 
@@ -308,7 +312,7 @@ pub fn train_generator(
     val: &[(SceneInput, ProgramTarget)],
     checkpoint: Option<&Path>,
     resume: bool,
-    progress: &mut dyn FnMut(&EpochReport),
+    progress: &mut dyn FnMut(&TrainProgress),
 ) -> Result<(Generator, Vec<EpochReport>)> {
     train_generator_on(
         config,
@@ -332,7 +336,7 @@ pub fn train_generator_on(
     checkpoint: Option<&Path>,
     resume: bool,
     device: &Device,
-    progress: &mut dyn FnMut(&EpochReport),
+    progress: &mut dyn FnMut(&TrainProgress),
 ) -> Result<(Generator, Vec<EpochReport>)> {
     let (model, history) = fit::<GenTask>(
         config,
@@ -363,7 +367,7 @@ pub fn train_classifier(
     val: &[(SceneInput, bool)],
     checkpoint: Option<&Path>,
     resume: bool,
-    progress: &mut dyn FnMut(&EpochReport),
+    progress: &mut dyn FnMut(&TrainProgress),
 ) -> Result<(Classifier, Vec<EpochReport>)> {
     train_classifier_on(
         config,
@@ -387,7 +391,7 @@ pub fn train_classifier_on(
     checkpoint: Option<&Path>,
     resume: bool,
     device: &Device,
-    progress: &mut dyn FnMut(&EpochReport),
+    progress: &mut dyn FnMut(&TrainProgress),
 ) -> Result<(Classifier, Vec<EpochReport>)> {
     let (model, history) = fit::<ClsTask>(
         config,

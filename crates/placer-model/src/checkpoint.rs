@@ -238,10 +238,20 @@ mod tests {
             ("n_heads", serde_json::json!(3), "does not divide"),
             ("n_heads", serde_json::json!(0), "model.n_heads"),
             ("d_ff", serde_json::json!(-1), "model.d_ff"),
-            ("encoder_layers", serde_json::json!(100000), "model.encoder_layers"),
-            ("max_structure_len", serde_json::json!(1.5), "model.max_structure_len"),
+            (
+                "encoder_layers",
+                serde_json::json!(100000),
+                "model.encoder_layers",
+            ),
+            (
+                "max_structure_len",
+                serde_json::json!(1.5),
+                "model.max_structure_len",
+            ),
         ] {
-            let e = generator_config(|m| m[field] = value).unwrap_err().to_string();
+            let e = generator_config(|m| m[field] = value)
+                .unwrap_err()
+                .to_string();
             assert!(e.contains(needle) && !e.contains('\n'), "{field}: {e}");
         }
     }

@@ -42,4 +42,4 @@ pub use generator::{DecodeMode, GeneratorConfig};
 pub use nn::EdgeForm;
 pub use program::{GeneratedProgram, LeafGrammar, LeafTarget, ProgramTarget, StructToken};
 pub use scene_model::{SceneItem, SceneModel, SceneModelConfig, train_scene_model};
-pub use train::{EpochReport, TrainConfig, best_epoch, stderr_progress};
+pub use train::{EpochReport, TrainConfig, TrainProgress, best_epoch, epoch_text, stderr_progress};

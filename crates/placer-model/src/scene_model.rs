@@ -21,7 +21,7 @@ use crate::batch::*;
 use crate::error::ModelError;
 use crate::features::{Frame, SceneInput, Symmetry};
 use crate::nn::{EdgeForm, Encoder, Mlp, ObjectEncoder};
-use crate::train::{EpochReport, Task, TrainConfig, fit};
+use crate::train::{EpochReport, Task, TrainConfig, TrainProgress, fit};
 
 /// Architecture of a scene model (saved as JSON beside the weights).
 #[derive(Config, Debug, PartialEq)]
@@ -249,7 +249,7 @@ pub fn train_scene_model(
     val: &[SceneItem],
     checkpoint: Option<&Path>,
     resume: bool,
-    progress: &mut dyn FnMut(&EpochReport),
+    progress: &mut dyn FnMut(&TrainProgress),
 ) -> crate::error::Result<(SceneModel, Vec<EpochReport>)> {
     let device = backend::training_device();
     let (model, history) = fit::<SceneTask>(

@@ -71,16 +71,38 @@ pub struct EpochReport {
     pub samples_per_sec: f32,
 }
 
+/// What training reports as it goes.
+#[derive(Debug, Clone, Copy)]
+pub enum TrainProgress<'a> {
+    /// A batch finished: `samples` of the epoch's `of` are done, in epoch
+    /// `epoch` (1-based) of `epochs`.
+    Batch {
+        epoch: usize,
+        epochs: usize,
+        samples: usize,
+        of: usize,
+    },
+    /// An epoch finished.
+    Epoch(&'a EpochReport),
+}
+
 /// Prints one line per epoch to stderr (a ready-made progress callback).
-pub fn stderr_progress(r: &EpochReport) {
+pub fn stderr_progress(p: &TrainProgress) {
+    if let TrainProgress::Epoch(r) = p {
+        eprintln!("{}", epoch_text(r));
+    }
+}
+
+/// An epoch's figures as one line (without a leading label).
+pub fn epoch_text(r: &EpochReport) -> String {
     let val = match (r.val_loss, r.val_accuracy) {
         (Some(l), Some(a)) => format!(" val_loss {l:.4} val_acc {:.1}%", 100.0 * a),
         _ => String::new(),
     };
-    eprintln!(
+    format!(
         "epoch {:>3} train_loss {:.4}{val} ({:.1} samples/s)",
         r.epoch, r.train_loss, r.samples_per_sec
-    );
+    )
 }
 
 #[derive(Serialize, Deserialize)]
@@ -162,7 +184,7 @@ pub(crate) fn fit<T: Task>(
     checkpoint: Option<&Path>,
     resume: bool,
     device: &Device,
-    progress: &mut dyn FnMut(&EpochReport),
+    progress: &mut dyn FnMut(&TrainProgress),
 ) -> crate::error::Result<(T::Model, Vec<EpochReport>)> {
     if train.is_empty() {
         return Err(ModelError::InvalidInput("empty training set".into()));
@@ -227,7 +249,7 @@ pub(crate) fn fit<T: Task>(
         order.sort_unstable();
         rng.shuffle(&mut order);
         let clock = Instant::now();
-        let (mut loss_sum, mut batches) = (0.0f32, 0usize);
+        let (mut loss_sum, mut batches, mut samples) = (0.0f32, 0usize, 0usize);
         for idx in order.chunks(tc.batch_size.max(1)) {
             // Drawn from the epoch's generator after the shuffle, so a
             // resumed run draws the same symmetries.
@@ -249,6 +271,13 @@ pub(crate) fn fit<T: Task>(
             loss_sum += loss;
             batches += 1;
             model = optim.step(tc.learning_rate, model, grads);
+            samples += idx.len();
+            progress(&TrainProgress::Batch {
+                epoch: epoch + 1,
+                epochs: tc.epochs,
+                samples,
+                of: order.len(),
+            });
         }
         let secs = clock.elapsed().as_secs_f32().max(1e-9);
         let (val_loss, val_accuracy) = if val.is_empty() {
@@ -264,7 +293,7 @@ pub(crate) fn fit<T: Task>(
             val_accuracy,
             samples_per_sec: train.len() as f32 / secs,
         };
-        progress(&report);
+        progress(&TrainProgress::Epoch(&report));
         history.push(report);
         if early
             && let Some(loss) = val_loss

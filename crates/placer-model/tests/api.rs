@@ -308,7 +308,7 @@ fn early_stopping_keeps_the_best_epoch_and_resumes_to_the_same_end() {
         .with_batch_size(24)
         .with_learning_rate(1e-2)
         .with_patience(2);
-    let fit = |dir: &std::path::Path, resume: bool, progress: &mut dyn FnMut(&EpochReport)| {
+    let fit = |dir: &std::path::Path, resume: bool, progress: &mut dyn FnMut(&TrainProgress)| {
         train_generator_on(
             &config,
             &tc,
@@ -350,7 +350,11 @@ fn early_stopping_keeps_the_best_epoch_and_resumes_to_the_same_end() {
     for kill in [best + 2, best + 3] {
         let broken = root.join(format!("broken-{kill}"));
         let killed = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            fit(&broken, false, &mut |r| assert!(r.epoch < kill, "killed"))
+            fit(&broken, false, &mut |p| {
+                if let TrainProgress::Epoch(r) = p {
+                    assert!(r.epoch < kill, "killed")
+                }
+            })
         }));
         assert!(killed.is_err());
         let (g2, h2) = fit(&broken, true, &mut |_| {}).unwrap();

@@ -19,7 +19,7 @@
 use std::collections::{BTreeMap, BTreeSet};
 
 use placer_dsl::{ExecContext, ValidityConfig};
-use placer_model::{EpochReport, SceneItem, SceneModelConfig, TrainConfig, train_scene_model};
+use placer_model::{SceneItem, SceneModelConfig, TrainConfig, TrainProgress, train_scene_model};
 use placer_scene::{CategoryTable, Rng, Scene};
 use placer_train::encode::Vocabulary;
 use rayon::prelude::*;
@@ -165,7 +165,7 @@ pub fn check(
     synthesized: &[Scene],
     table: &CategoryTable,
     seed: u64,
-    progress: &mut dyn FnMut(&EpochReport),
+    progress: &mut dyn FnMut(&TrainProgress),
 ) -> Result<SynthChecks, SynthError> {
     let mut per_room_type = Vec::new();
     for rt in ROOM_TYPES {
@@ -198,7 +198,7 @@ fn scene_classifier(
     synthesized: &[Scene],
     table: &CategoryTable,
     seed: u64,
-    progress: &mut dyn FnMut(&EpochReport),
+    progress: &mut dyn FnMut(&TrainProgress),
 ) -> Result<Option<ClassifierCheck>, SynthError> {
     // One reference and the first synthesized room of each floor both have.
     let mut first: BTreeMap<&str, &Scene> = BTreeMap::new();

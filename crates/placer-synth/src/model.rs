@@ -5,7 +5,9 @@
 use std::path::Path;
 
 use placer_data::split_scenes;
-use placer_model::{EpochReport, SceneModel, SceneModelConfig, TrainConfig, train_scene_model};
+use placer_model::{
+    EpochReport, SceneModel, SceneModelConfig, TrainConfig, TrainProgress, train_scene_model,
+};
 use placer_scene::{Scene, read_document, replace_dir_with_copy};
 use placer_train::encode::Vocabulary;
 use placer_train::layout::ModelDir;
@@ -177,7 +179,7 @@ pub fn train_synth(
     dir: &ModelDir,
     options: &SynthTraining,
     resume: bool,
-    progress: &mut dyn FnMut(&EpochReport),
+    progress: &mut dyn FnMut(&TrainProgress),
 ) -> Result<Vec<EpochReport>, SynthError> {
     let table = dir.read_categories()?;
     let vocab = Vocabulary::new(table);

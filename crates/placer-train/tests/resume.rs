@@ -61,7 +61,7 @@ fn killed_and_resumed_equals_uninterrupted() {
     let root = std::env::temp_dir().join(format!("placer-resume-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&root);
     let (a, b) = (root.join("straight"), root.join("interrupted"));
-    let quiet = &mut |_: &str| {};
+    let quiet = &mut |_: &placer_train::bootstrap::RunEvent| {};
     let straight = bootstrap(&config, &d, &sets, &a, 2, false, quiet).unwrap();
     bootstrap(&config, &d, &sets, &b, 1, false, quiet).unwrap();
     // The kill: iteration 2 had started training when the process died.

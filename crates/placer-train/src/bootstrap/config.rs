@@ -57,7 +57,19 @@ pub struct BootstrapConfig {
     /// [`BootstrapConfig::scaled_for`]). Absent in older configs: off.
     #[serde(default)]
     pub augment: bool,
+    /// Threads each training batch is split between
+    /// ([`TrainConfig::workers`]). Absent in older configs: 1, the single
+    /// pool they were trained with.
+    #[serde(default = "one_worker")]
+    pub workers: usize,
 }
+
+fn one_worker() -> usize {
+    1
+}
+
+/// Workers of a new run: this project's machines have two cores.
+pub const DEFAULT_WORKERS: usize = 2;
 
 /// The extraction settings, in a serialisable form.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -119,6 +131,7 @@ impl BootstrapConfig {
             search: SearchConfig::default(),
             eval_tolerance: 0.10,
             augment: false,
+            workers: DEFAULT_WORKERS,
         }
     }
 }
@@ -211,6 +224,7 @@ pub(super) fn train_config(config: &BootstrapConfig, epochs: usize, batch: usize
         .with_learning_rate(config.learning_rate)
         .with_seed(config.seed)
         .with_augment(config.augment)
+        .with_workers(config.workers)
 }
 
 #[cfg(test)]

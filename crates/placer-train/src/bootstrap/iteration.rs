@@ -5,12 +5,12 @@
 use std::time::Instant;
 
 use placer_dsl::Program;
-use placer_model::{Classifier, DecodeMode, EpochReport, Generator, SceneInput, train_generator};
+use placer_model::{Classifier, DecodeMode, Generator, SceneInput, train_generator};
 use placer_scene::Rng;
 use rayon::prelude::*;
 
 use super::config::train_config;
-use super::report::{IterationRecord, Progress, Seconds, epoch_line, progress_bar};
+use super::report::{IterationRecord, Phase, Progress, Seconds, progress_bar, say};
 use super::{EvalSets, Run};
 use crate::TrainError;
 use crate::classifier_data::cell_placement;
@@ -59,11 +59,25 @@ pub(super) fn run_iteration(
     let generator = Generator::load(run.dir.work_generator())?;
     let rng = Rng::new(config.seed ^ (iteration as u64).wrapping_mul(0x9E37_79B9));
     let chosen = choose_pairs(run, programs, &rng);
-    progress(&format!(
-        "{} iteration {iteration}/{iterations}: searching {} pairs",
-        progress_bar(iteration - 1, iterations),
-        chosen.len()
-    ));
+    say(
+        progress,
+        &format!(
+            "{} iteration {iteration}/{iterations}: searching {} pairs",
+            progress_bar(iteration - 1, iterations),
+            chosen.len()
+        ),
+    );
+    let search = Phase {
+        what: "search",
+        name: format!("iteration {iteration}/{iterations}: searching"),
+        iteration,
+        iterations,
+        phase: 0,
+        phases: 2,
+        first_epoch: 1,
+        epochs: 1,
+    };
+    search.at(progress, 0, chosen.len());
     let t = Instant::now();
     let samples = sample_programs(run, &generator, &chosen, iteration)?;
     let per_pair = propose_and_split(run, programs, &chosen, &samples, &rng);
@@ -72,12 +86,26 @@ pub(super) fn run_iteration(
     let scores = score_candidates(run, classifier, &chosen, &per_pair, &rng)?;
     seconds.score = t.elapsed().as_secs_f64();
     let (counts, changed) = accept_and_combine(run, programs, &chosen, &per_pair, &scores);
-    progress(&format!(
-        "iteration {iteration}: {} proposed, {} candidates, {} accepted, {changed} programs changed",
-        counts.proposed, counts.kept, counts.accepted
-    ));
+    search.at(progress, chosen.len(), chosen.len());
+    say(
+        progress,
+        &format!(
+            "iteration {iteration}: {} proposed, {} candidates, {} accepted, {changed} programs changed",
+            counts.proposed, counts.kept, counts.accepted
+        ),
+    );
     let t = Instant::now();
     let data = run.generator_data(programs);
+    let finetune = Phase {
+        what: "generator",
+        name: format!("iteration {iteration}/{iterations}: fine-tuning"),
+        iteration,
+        iterations,
+        phase: 1,
+        phases: 2,
+        first_epoch: generator_epochs + 1 - config.finetune_epochs.min(generator_epochs),
+        epochs: config.finetune_epochs,
+    };
     let (generator, _) = train_generator(
         &config.generator,
         &train_config(config, generator_epochs, config.generator_batch),
@@ -85,7 +113,7 @@ pub(super) fn run_iteration(
         &[],
         Some(&run.dir.work_generator()),
         true,
-        &mut |r: &EpochReport| progress(&epoch_line("generator", r)),
+        &mut finetune.watch(progress),
     )?;
     seconds.finetune = t.elapsed().as_secs_f64();
     let t = Instant::now();

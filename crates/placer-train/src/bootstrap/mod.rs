@@ -17,8 +17,10 @@ pub use config::{
     BootstrapConfig, ExtractConfigSer, MIN_CLASSIFIER_POSITIVES, MIN_EPOCHS, MIN_SEARCHED_PAIRS,
     MIN_STEPS, SEARCHED_FRACTION,
 };
+use report::say;
 pub use report::{
-    IterationRecord, Progress, Seconds, epoch_line, progress_bar, record_line, records_table,
+    IterationRecord, Progress, RunEvent, Seconds, epoch_line, progress_bar, record_line,
+    records_table,
 };
 
 use std::path::Path;
@@ -85,16 +87,22 @@ pub fn bootstrap(
     ModelDir::new(out).claim(resume)?;
     let run = Run::new(config, dataset, ModelDir::new(out))?;
     let scenes: std::collections::BTreeSet<usize> = run.pairs.iter().map(|p| p.scene).collect();
-    progress(&format!(
-        "{} training pairs from {} scenes ({} held out for validation)",
-        run.pairs.len(),
-        scenes.len(),
-        run.split.held_out.len()
-    ));
+    say(
+        progress,
+        &format!(
+            "{} training pairs from {} scenes ({} held out for validation)",
+            run.pairs.len(),
+            scenes.len(),
+            run.split.held_out.len()
+        ),
+    );
     let dir = &run.dir;
     let mut state = if resume && dir.state().exists() {
         let state = run.resumed_state()?;
-        progress(&format!("resuming after iteration {}", state.iteration));
+        say(
+            progress,
+            &format!("resuming after iteration {}", state.iteration),
+        );
         state
     } else {
         write_json_atomic(&dir.config(), config)?;
@@ -105,7 +113,7 @@ pub fn bootstrap(
                 let _ = std::fs::remove_dir_all(d);
             }
         }
-        let (programs, record) = zero::iteration_zero(&run, sets, progress)?;
+        let (programs, record) = zero::iteration_zero(&run, sets, iterations, progress)?;
         let mut state = State {
             format: STATE_FORMAT.to_string(),
             iteration: 0,
@@ -134,11 +142,10 @@ pub fn bootstrap(
             sets,
             progress,
         )?;
-        progress(&format!(
-            "{} {}",
-            progress_bar(i, iterations),
-            record_line(&record)
-        ));
+        say(
+            progress,
+            &format!("{} {}", progress_bar(i, iterations), record_line(&record)),
+        );
         state.iteration = i;
         run.finish_iteration(&mut state, &programs, record)?;
     }

@@ -2,15 +2,81 @@
 //! (a line of `metrics.jsonl`) and the progress lines.
 
 use placer_data::Scores;
-use placer_model::EpochReport;
+use placer_model::{EpochReport, TrainProgress};
 use serde::{Deserialize, Serialize};
 
 use crate::TrainError;
 use crate::layout::ModelDir;
 use crate::search::SearchCounts;
 
-/// Callback for progress lines.
-pub type Progress<'a> = &'a mut dyn FnMut(&str);
+/// Callback for what a run reports as it goes.
+pub type Progress<'a> = &'a mut dyn FnMut(&RunEvent);
+
+/// What a run reports: lines for its log, and where it is, for a live bar.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum RunEvent<'a> {
+    /// A line to keep.
+    Line(&'a str),
+    /// Where the run is. `phase` names what it does now, `done` of
+    /// `total` samples into it; `iterations_done` counts the iterations
+    /// behind it, fractions included, out of `iterations` + 1 (iteration 0
+    /// is the first).
+    At {
+        phase: &'a str,
+        done: usize,
+        total: usize,
+        iterations_done: f64,
+        iterations: usize,
+    },
+}
+
+/// Sends `line` to the log.
+pub(super) fn say(progress: Progress, line: &str) {
+    progress(&RunEvent::Line(line));
+}
+
+/// A training callback reporting through `progress`: each epoch's line
+/// (labelled `what`), and after each batch where the run is. The phase is
+/// the `phase`-th of an iteration's `phases` (iteration `iteration` of
+/// `iterations`) and runs `epochs` epochs, numbered from `first_epoch`.
+pub(super) struct Phase<'a> {
+    pub what: &'a str,
+    pub name: String,
+    pub iteration: usize,
+    pub iterations: usize,
+    pub phase: usize,
+    pub phases: usize,
+    pub first_epoch: usize,
+    pub epochs: usize,
+}
+
+impl Phase<'_> {
+    /// The callback for `placer_model`'s training functions.
+    pub fn watch<'p>(&'p self, progress: Progress<'p>) -> impl FnMut(&TrainProgress) + 'p {
+        move |p: &TrainProgress| match *p {
+            TrainProgress::Epoch(r) => say(progress, &epoch_line(self.what, r)),
+            TrainProgress::Batch {
+                epoch, samples, of, ..
+            } => {
+                let total = of * self.epochs.max(1);
+                let done = (of * epoch.saturating_sub(self.first_epoch) + samples).min(total);
+                self.at(progress, done, total);
+            }
+        }
+    }
+
+    /// Reports `done` of `total` samples into this phase.
+    pub fn at(&self, progress: Progress, done: usize, total: usize) {
+        let within = (self.phase as f64 + done as f64 / total.max(1) as f64) / self.phases as f64;
+        progress(&RunEvent::At {
+            phase: &self.name,
+            done,
+            total,
+            iterations_done: self.iteration as f64 + within.min(1.0),
+            iterations: self.iterations,
+        });
+    }
+}
 
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Seconds {

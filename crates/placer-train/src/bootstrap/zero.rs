@@ -7,13 +7,11 @@ use std::time::Instant;
 
 use placer_data::{ExtractConfig, naive_program, training_pairs};
 use placer_dsl::{ExecContext, Program};
-use placer_model::{
-    Classifier, EpochReport, ProgramTarget, SceneInput, train_classifier, train_generator,
-};
+use placer_model::{Classifier, ProgramTarget, SceneInput, train_classifier, train_generator};
 use rayon::prelude::*;
 
 use super::config::train_config;
-use super::report::{IterationRecord, Progress, Seconds, epoch_line, record_line};
+use super::report::{IterationRecord, Phase, Progress, Seconds, record_line, say};
 use super::{EvalSets, Run};
 use crate::TrainError;
 use crate::classifier_data::{ClassifierDataConfig, classifier_samples, roc_auc};
@@ -26,6 +24,7 @@ use crate::search::SearchCounts;
 pub(super) fn iteration_zero(
     run: &Run,
     sets: &EvalSets,
+    iterations: usize,
     progress: Progress,
 ) -> Result<(Vec<Option<Program>>, IterationRecord), TrainError> {
     let config = run.config;
@@ -48,18 +47,31 @@ pub(super) fn iteration_zero(
             )
         })
         .collect();
-    progress(&format!(
-        "naive extraction: {} of {} pairs have a program",
-        programs.iter().filter(|p| p.is_some()).count(),
-        programs.len()
-    ));
-    let (accuracy, auc) = train_the_classifier(run, progress)?;
+    say(
+        progress,
+        &format!(
+            "naive extraction: {} of {} pairs have a program",
+            programs.iter().filter(|p| p.is_some()).count(),
+            programs.len()
+        ),
+    );
+    let (accuracy, auc) = train_the_classifier(run, iterations, progress)?;
     let t = Instant::now();
     let data = run.generator_data(&programs);
     let val_data = generator_val_data(run);
     // With --resume this training continues from its last finished epoch.
     let work = run.dir.work_generator();
     std::fs::create_dir_all(&work).map_err(placer_scene::io_at(&work))?;
+    let phase = Phase {
+        what: "generator",
+        name: "iteration 0: generator".into(),
+        iteration: 0,
+        iterations,
+        phase: 1,
+        phases: 2,
+        first_epoch: 1,
+        epochs: config.generator_epochs,
+    };
     let (generator, history) = train_generator(
         &config.generator,
         &train_config(config, config.generator_epochs, config.generator_batch)
@@ -68,19 +80,25 @@ pub(super) fn iteration_zero(
         &val_data,
         Some(&work),
         true,
-        &mut |r: &EpochReport| progress(&epoch_line("generator", r)),
+        &mut phase.watch(progress),
     )?;
     if history.len() < config.generator_epochs
         && let Some(best) = placer_model::best_epoch(&history)
     {
-        progress(&format!(
-            "generator: stopped after epoch {}, keeping epoch {} (val loss {:.4})",
-            history.len(),
-            best.0,
-            best.1
-        ));
+        say(
+            progress,
+            &format!(
+                "generator: stopped after epoch {}, keeping epoch {} (val loss {:.4})",
+                history.len(),
+                best.0,
+                best.1
+            ),
+        );
     }
-    progress(&format!("generator: {} parameters", generator.num_params()));
+    say(
+        progress,
+        &format!("generator: {} parameters", generator.num_params()),
+    );
     let finetune = t.elapsed().as_secs_f64();
     let t = Instant::now();
     let (val_scores, loo) = run.evaluate(&generator, sets)?;
@@ -102,13 +120,17 @@ pub(super) fn iteration_zero(
         classifier_accuracy: Some(accuracy),
         classifier_auc: Some(auc),
     };
-    progress(&record_line(&record));
+    say(progress, &record_line(&record));
     Ok((programs, record))
 }
 
 /// Trains the classifier into `run.dir.classifier()` (resuming there with
 /// --resume) and returns its held-out accuracy and ROC-AUC.
-fn train_the_classifier(run: &Run, progress: Progress) -> Result<(f64, f64), TrainError> {
+fn train_the_classifier(
+    run: &Run,
+    iterations: usize,
+    progress: Progress,
+) -> Result<(f64, f64), TrainError> {
     let config = run.config;
     let extract: ExtractConfig = config.extract.into();
     let t = Instant::now();
@@ -142,11 +164,24 @@ fn train_the_classifier(run: &Run, progress: Progress) -> Result<(f64, f64), Tra
         &held_out,
         config.seed ^ 1,
     );
-    progress(&format!(
-        "classifier: {} training samples, {} held out",
-        train.len(),
-        val.len()
-    ));
+    say(
+        progress,
+        &format!(
+            "classifier: {} training samples, {} held out",
+            train.len(),
+            val.len()
+        ),
+    );
+    let phase = Phase {
+        what: "classifier",
+        name: "iteration 0: classifier".into(),
+        iteration: 0,
+        iterations,
+        phase: 0,
+        phases: 2,
+        first_epoch: 1,
+        epochs: config.classifier_epochs,
+    };
     let (classifier, _): (Classifier, _) = train_classifier(
         &config.classifier,
         &train_config(config, config.classifier_epochs, config.classifier_batch),
@@ -154,7 +189,7 @@ fn train_the_classifier(run: &Run, progress: Progress) -> Result<(f64, f64), Tra
         &val,
         Some(&run.dir.classifier()),
         true,
-        &mut |r: &EpochReport| progress(&epoch_line("classifier", r)),
+        &mut phase.watch(progress),
     )?;
     let inputs: Vec<SceneInput> = val.iter().map(|v| v.0.clone()).collect();
     let labels: Vec<bool> = val.iter().map(|v| v.1).collect();
@@ -166,10 +201,13 @@ fn train_the_classifier(run: &Run, progress: Progress) -> Result<(f64, f64), Tra
         .count() as f64
         / labels.len().max(1) as f64;
     let auc = roc_auc(&probs, &labels);
-    progress(&format!(
-        "classifier held-out accuracy {accuracy:.3}, ROC-AUC {auc:.3} ({:.0} s)",
-        t.elapsed().as_secs_f64()
-    ));
+    say(
+        progress,
+        &format!(
+            "classifier held-out accuracy {accuracy:.3}, ROC-AUC {auc:.3} ({:.0} s)",
+            t.elapsed().as_secs_f64()
+        ),
+    );
     Ok((accuracy, auc))
 }
 
