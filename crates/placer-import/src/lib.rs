@@ -19,6 +19,7 @@ pub mod models;
 mod outline;
 pub mod procthor;
 pub mod sh3d;
+mod sh3d_names;
 pub mod threedfront;
 
 pub use error::ImportError;

@@ -8,162 +8,22 @@
 use std::io::Read;
 use std::path::Path;
 
-use placer_scene::point_in_polygon;
+use placer_scene::{AxisBox, orientation_index, point_in_polygon};
 
 use crate::{
     Door, Import, ImportError, MAX_HOME_XML_BYTES, Object, Room, clean_floor, id_part, scene_id,
 };
 
-/// Keyword rules on a piece's name and catalog id (lowercase words, camel
-/// case split): the first rule with every one of its words present wins.
-/// `bed` becomes `double_bed` from 1.3 m wide, else `single_bed`.
-pub const KEYWORDS: &[(&str, &str)] = &[
-    ("lamp", ""),
-    ("light", ""),
-    ("chandelier", ""),
-    ("rug", ""),
-    ("carpet", ""),
-    ("painting", ""),
-    ("picture", ""),
-    ("poster", ""),
-    ("curtain", ""),
-    ("blind", ""),
-    ("nightstand", "nightstand"),
-    ("bedside", "nightstand"),
-    ("night table", "nightstand"),
-    ("sofa bed", "multi_seat_sofa"),
-    ("bunk", "single_bed"),
-    ("bed", "bed"),
-    ("wardrobe", "wardrobe"),
-    ("closet", "wardrobe"),
-    ("armoire", "wardrobe"),
-    ("dressing table", "dressing_table"),
-    ("vanity", "dressing_table"),
-    ("desk", "desk"),
-    ("armchair", "armchair"),
-    ("lounge chair", "lounge_chair"),
-    ("deck chair", "lounge_chair"),
-    ("recliner", "lounge_chair"),
-    ("dining chair", "dining_chair"),
-    ("stool", "stool"),
-    ("chair", "chair"),
-    ("corner sofa", "l_shaped_sofa"),
-    ("l shaped", "l_shaped_sofa"),
-    ("loveseat", "loveseat_sofa"),
-    ("sofa", "multi_seat_sofa"),
-    ("couch", "multi_seat_sofa"),
-    ("coffee table", "coffee_table"),
-    ("side table", "corner_side_table"),
-    ("end table", "corner_side_table"),
-    ("console", "console_table"),
-    ("table", "dining_table"),
-    ("bookcase", "bookshelf"),
-    ("bookshelf", "bookshelf"),
-    ("shelves", "bookshelf"),
-    ("shelf", "bookshelf"),
-    ("tv", "tv_stand"),
-    ("television", "tv_stand"),
-    ("wine", "wine_cabinet"),
-    ("dresser", "cabinet"),
-    ("cabinet", "cabinet"),
-    ("cupboard", "cabinet"),
-    ("chest", "cabinet"),
-    ("drawers", "cabinet"),
-    ("sideboard", "cabinet"),
-    ("buffet", "cabinet"),
-];
-
-/// Room name keywords → placer room type; a name with none of them becomes
-/// its lowercase words joined by `_` (`Kitchen` → `kitchen`), no name `room`.
-pub const ROOM_NAMES: &[(&str, &str)] = &[
-    ("bedroom", "bedroom"),
-    ("bed", "bedroom"),
-    ("living", "livingroom"),
-    ("lounge", "livingroom"),
-    ("dining", "diningroom"),
-    ("library", "library"),
-    ("study", "library"),
-];
+use crate::sh3d_names::has;
+pub use crate::sh3d_names::{KEYWORDS, ROOM_NAMES, category, room_type, words};
 
 /// Pieces standing higher than this (their `elevation`) hang on a wall or
 /// a ceiling and are left out, metres.
 pub const ELEVATED_ABOVE: f64 = 0.5;
-/// How far a door's centre may be from the room's outline, metres (the
-/// door stands in the wall; the room's outline follows the wall's side).
-pub const DOOR_REACH: f64 = 0.5;
-
-/// Lowercase words of a name: non-letters split, and camel case and
-/// letter–digit changes too (`eTeks#doubleBed140` → ` e teks double bed 140 `),
-/// padded with spaces for whole-word matching.
-pub fn words(s: &str) -> String {
-    let mut out = String::from(" ");
-    let mut prev: Option<char> = None;
-    for c in s.chars() {
-        if !c.is_alphanumeric() {
-            if !out.ends_with(' ') {
-                out.push(' ');
-            }
-            prev = None;
-            continue;
-        }
-        if let Some(p) = prev {
-            let split = (p.is_lowercase() && c.is_uppercase())
-                || (p.is_alphabetic() && c.is_ascii_digit())
-                || (p.is_ascii_digit() && c.is_alphabetic());
-            if split && !out.ends_with(' ') {
-                out.push(' ');
-            }
-        }
-        out.extend(c.to_lowercase());
-        prev = Some(c);
-    }
-    if !out.ends_with(' ') {
-        out.push(' ');
-    }
-    out
-}
-
-fn has(words: &str, phrase: &str) -> bool {
-    words.contains(&format!(" {phrase} "))
-}
-
-/// The category of a piece from its name and catalog id and width (m):
-/// `None` when it is left out, `other` when no keyword matches.
-pub fn category(name: &str, catalog_id: &str, width: f64) -> Option<String> {
-    let w = words(&format!("{name} {catalog_id}"));
-    for &(kw, cat) in KEYWORDS {
-        if has(&w, kw) {
-            return match cat {
-                "" => None,
-                "bed" => Some(
-                    if width >= 1.3 {
-                        "double_bed"
-                    } else {
-                        "single_bed"
-                    }
-                    .into(),
-                ),
-                c => Some(c.into()),
-            };
-        }
-    }
-    Some("other".into())
-}
-
-pub fn room_type(name: &str) -> String {
-    let w = words(name);
-    for &(kw, t) in ROOM_NAMES {
-        if has(&w, kw) {
-            return t.into();
-        }
-    }
-    let joined = w.split_whitespace().collect::<Vec<_>>().join("_");
-    if joined.is_empty() {
-        "room".into()
-    } else {
-        id_part(&joined)
-    }
-}
+/// How far from a room's outline the centre line of the wall a door stands
+/// in may be, beyond half the wall's thickness, metres (the room's outline
+/// follows the wall's side).
+pub const DOOR_REACH: f64 = 0.3;
 
 /// Reads `Home.xml` out of a `.sh3d`, at most [`MAX_HOME_XML_BYTES`]
 /// decompressed (a zip bomb stops there).
@@ -270,7 +130,18 @@ pub fn import(xml: &str, origin: &str, stem: &str) -> Result<Import, ImportError
         .unwrap_or_default();
     // Each room with its level and its cleaned floor (if it has one).
     let mut rooms: Vec<(Room, Option<String>, Option<Floor>)> = Vec::new();
-    for (i, r) in elements(&doc, "room").enumerate() {
+    let mut notes = Vec::new();
+    let all_rooms: Vec<_> = elements(&doc, "room").collect();
+    if all_rooms.is_empty() {
+        let walls = elements(&doc, "wall").count();
+        return Err(ImportError::file(
+            origin,
+            format!(
+                "no <room> in Home.xml ({walls} walls): placer needs rooms; draw them in Sweet Home 3D (Plan > Create rooms, double-click inside the walls) and save again"
+            ),
+        ));
+    }
+    for (i, r) in all_rooms.into_iter().enumerate() {
         let what = format!("room[{i}]");
         let mut floor = Vec::new();
         for (k, p) in r
@@ -293,10 +164,18 @@ pub fn import(xml: &str, origin: &str, stem: &str) -> Result<Import, ImportError
             Some(id) if !id_part(id).is_empty() => id.to_string(),
             _ => format!("room{i}"),
         };
+        let id = scene_id(stem, &part);
+        // A ceiling outline (no floor drawn) holds no furniture.
+        if r.attribute("floorVisible") == Some("false") {
+            notes.push(format!(
+                "skipped {id}: floorVisible='false' (a ceiling outline)"
+            ));
+            continue;
+        }
         let clean = clean_floor(&floor).ok();
         rooms.push((
             Room {
-                id: scene_id(stem, &part),
+                id,
                 room_type: room_type(name),
                 source: format!("{file}, room {i} \"{name}\""),
                 floor,
@@ -306,81 +185,194 @@ pub fn import(xml: &str, origin: &str, stem: &str) -> Result<Import, ImportError
             clean,
         ));
     }
-    let mut notes = Vec::new();
-    for (tag, is_door_tag) in [("doorOrWindow", true), ("pieceOfFurniture", false)] {
-        for (i, p) in elements(&doc, tag).enumerate() {
-            let what = format!("{tag}[{i}]");
-            let name = p.attribute("name").unwrap_or("");
-            let catalog = p.attribute("catalogId").unwrap_or("");
-            let (cx, cy) = (
-                x.num(p, &what, "x")? / 100.0,
-                -x.num(p, &what, "y")? / 100.0,
-            );
-            let width = x.num(p, &what, "width")? / 100.0;
-            let depth = x.num(p, &what, "depth")? / 100.0;
-            let angle = x.opt_num(p, &what, "angle", 0.0)?;
-            let elevation = x.opt_num(p, &what, "elevation", 0.0)? / 100.0;
-            let level = p.attribute("level");
-            let label = if name.is_empty() { catalog } else { name };
-            let same_level = |l: &Option<String>| l.as_deref() == level;
-            if is_door_tag {
-                let w = words(&format!("{name} {catalog}"));
-                if !has(&w, "door") || has(&w, "window") {
-                    continue;
-                }
-                for (room, l, _) in rooms.iter_mut() {
-                    if same_level(l) {
-                        room.doors.push(Door {
-                            center: [cx, cy],
-                            width,
-                            orig: label.to_string(),
-                            reach: DOOR_REACH.max(depth),
-                            axis: Some([angle.cos(), -angle.sin()]),
-                        });
-                    }
-                }
-                continue;
-            }
-            let Some(cat) = category(name, catalog, width) else {
-                continue;
-            };
-            if elevation > ELEVATED_ABOVE {
-                continue;
-            }
-            if !(width > 0.0 && depth > 0.0) {
-                notes.push(format!("{origin}: skipped {what} \"{label}\": no size"));
-                continue;
-            }
-            let home = rooms.iter_mut().find(|(_, l, f)| {
-                same_level(l) && f.as_ref().is_some_and(|f| point_in_polygon(f, cx, cy))
-            });
-            let Some((room, _, _)) = home else {
-                notes.push(format!(
-                    "{origin}: skipped {what} \"{label}\": its centre is in no room"
-                ));
-                continue;
-            };
-            room.furniture.push(Object {
-                category: cat,
-                size: [width, depth],
-                position: [cx, cy],
-                heading: 180.0 + angle.to_degrees(),
-                orig: label.to_string(),
-            });
-        }
+    if rooms.is_empty() {
+        return Err(ImportError::file(
+            origin,
+            "every <room> has floorVisible='false' (ceiling outlines): no floor to import",
+        ));
+    }
+    for (i, p) in elements(&doc, "doorOrWindow").enumerate() {
+        add_door(&x, p, i, &mut rooms)?;
+    }
+    for (i, p) in elements(&doc, "pieceOfFurniture").enumerate() {
+        add_piece(&x, p, i, origin, &mut rooms, &mut notes)?;
     }
     let mut out = Import {
         scenes: Vec::new(),
         notes,
     };
     for (mut room, _, _) in rooms {
-        // A door reaches every room with a wall near it; in the others it
-        // is no note, just not theirs.
-        if let Ok(floor) = clean_floor(&room.floor) {
-            room.doors
-                .retain(|d| crate::door_against_wall(&floor, d.center, d.width, d.reach).is_some());
-        }
+        room.furniture = dining_chairs(room.furniture);
         out.add(room);
     }
     out.done(origin)
+}
+
+fn area(f: &[[f64; 2]]) -> f64 {
+    let n = f.len();
+    (0..n)
+        .map(|i| f[i][0] * f[(i + 1) % n][1] - f[(i + 1) % n][0] * f[i][1])
+        .sum::<f64>()
+        .abs()
+        / 2.0
+}
+
+/// A `<doorOrWindow>` that is a door: to every room on its level with a
+/// wall parallel to it near the wall's centre line.
+fn add_door(
+    x: &Xml,
+    p: roxmltree::Node,
+    i: usize,
+    rooms: &mut [(Room, Option<String>, Option<Floor>)],
+) -> Result<(), ImportError> {
+    let what = format!("doorOrWindow[{i}]");
+    let name = p.attribute("name").unwrap_or("");
+    let catalog = p.attribute("catalogId").unwrap_or("");
+    let (cx, cy) = (x.num(p, &what, "x")?, x.num(p, &what, "y")?);
+    let width = x.num(p, &what, "width")? / 100.0;
+    let depth = x.num(p, &what, "depth")?;
+    let height = x.opt_num(p, &what, "height", 0.0)? / 100.0;
+    let angle = x.opt_num(p, &what, "angle", 0.0)?;
+    let elevation = x.opt_num(p, &what, "elevation", 0.0)? / 100.0;
+    let wall_thickness = x.opt_num(p, &what, "wallThickness", 1.0)?;
+    let wall_distance = x.opt_num(p, &what, "wallDistance", 0.0)?;
+    let w = words(&format!("{name} {catalog}"));
+    // A door by its name, or any opening that reaches the floor and is
+    // tall enough to walk through (French and sliding windows).
+    let named = (has(&w, "door") || has(&w, "doors")) && !has(&w, "window");
+    let walk_through = elevation <= FLOOR_LEVEL && height >= WALK_THROUGH;
+    if !(named || walk_through) {
+        return Ok(());
+    }
+    // The wall's centre line, in the piece's own frame: the wall lies from
+    // wallDistance to wallDistance + wallThickness (fractions of the
+    // depth) from the piece's back (y = -depth / 2, the plan's top at
+    // angle 0); turned by `angle` (clockwise on the plan, y down).
+    let ly = depth * (-0.5 + wall_distance + 0.5 * wall_thickness);
+    let (sin, cos) = angle.sin_cos();
+    let center = [(cx - ly * sin) / 100.0, -(cy + ly * cos) / 100.0];
+    let half_wall = 0.5 * wall_thickness * depth / 100.0;
+    let label = if name.is_empty() { catalog } else { name };
+    let level = p.attribute("level");
+    for (room, l, floor) in rooms.iter_mut() {
+        let door = Door {
+            center,
+            width,
+            orig: label.to_string(),
+            reach: DOOR_REACH + half_wall,
+            axis: Some([cos, -sin]),
+        };
+        let fits = floor.as_ref().is_some_and(|f| {
+            crate::door_span(f, door.center, width, door.reach, door.axis).is_some()
+        });
+        if l.as_deref() == level && fits {
+            room.doors.push(door);
+        }
+    }
+    Ok(())
+}
+
+/// Openings whose bottom is at most this high reach the floor, metres.
+pub const FLOOR_LEVEL: f64 = 0.05;
+/// Openings reaching the floor at least this tall are doors, metres.
+pub const WALK_THROUGH: f64 = 1.8;
+
+/// A `<pieceOfFurniture>`: to the smallest room on its level whose floor
+/// holds its centre.
+fn add_piece(
+    x: &Xml,
+    p: roxmltree::Node,
+    i: usize,
+    origin: &str,
+    rooms: &mut [(Room, Option<String>, Option<Floor>)],
+    notes: &mut Vec<String>,
+) -> Result<(), ImportError> {
+    let what = format!("pieceOfFurniture[{i}]");
+    let name = p.attribute("name").unwrap_or("");
+    let catalog = p.attribute("catalogId").unwrap_or("");
+    let (cx, cy) = (
+        x.num(p, &what, "x")? / 100.0,
+        -x.num(p, &what, "y")? / 100.0,
+    );
+    let width = x.num(p, &what, "width")? / 100.0;
+    let depth = x.num(p, &what, "depth")? / 100.0;
+    let angle = x.opt_num(p, &what, "angle", 0.0)?;
+    let elevation = x.opt_num(p, &what, "elevation", 0.0)? / 100.0;
+    let level = p.attribute("level");
+    let label = if name.is_empty() { catalog } else { name };
+    if elevation > ELEVATED_ABOVE || category(name, catalog, width, "").is_none() {
+        return Ok(());
+    }
+    if !(width > 0.0 && depth > 0.0) {
+        notes.push(format!("{origin}: skipped {what} \"{label}\": no size"));
+        return Ok(());
+    }
+    let home = rooms
+        .iter_mut()
+        .filter(|(_, l, f)| {
+            l.as_deref() == level && f.as_ref().is_some_and(|f| point_in_polygon(f, cx, cy))
+        })
+        .min_by(|a, b| area(a.2.as_ref().unwrap()).total_cmp(&area(b.2.as_ref().unwrap())));
+    let Some((room, _, _)) = home else {
+        notes.push(format!(
+            "{origin}: skipped {what} \"{label}\": its centre is in no room"
+        ));
+        return Ok(());
+    };
+    let Some(cat) = category(name, catalog, width, &room.room_type) else {
+        return Ok(());
+    };
+    room.furniture.push(Object {
+        category: cat,
+        size: [width, depth],
+        position: [cx, cy],
+        heading: 180.0 + angle.to_degrees(),
+        orig: label.to_string(),
+    });
+    Ok(())
+}
+
+/// How near (box gap, metres) a chair's nearest table must be for the
+/// chair to be a dining chair when that table is a dining table.
+pub const CHAIR_AT_TABLE: f64 = 0.5;
+
+/// Chairs whose nearest table (dining table, desk, coffee or side table)
+/// within [`CHAIR_AT_TABLE`] is a dining table become `dining_chair`.
+fn dining_chairs(mut furniture: Vec<Object>) -> Vec<Object> {
+    let tables = ["dining_table", "desk", "coffee_table", "corner_side_table"];
+    let boxes: Vec<AxisBox> = furniture
+        .iter()
+        .map(|o| {
+            AxisBox::snapped(
+                o.position,
+                o.size,
+                orientation_index(o.heading.rem_euclid(360.0)),
+            )
+        })
+        .collect();
+    let gap = |a: &AxisBox, b: &AxisBox| {
+        let dx = (a.x0 - b.x1).max(b.x0 - a.x1).max(0.0);
+        let dy = (a.y0 - b.y1).max(b.y0 - a.y1).max(0.0);
+        dx.hypot(dy)
+    };
+    let nearest: Vec<Option<usize>> = (0..furniture.len())
+        .map(|i| {
+            (furniture[i].category == "chair")
+                .then(|| {
+                    (0..furniture.len())
+                        .filter(|&k| tables.contains(&furniture[k].category.as_str()))
+                        .map(|k| (gap(&boxes[i], &boxes[k]), k))
+                        .filter(|(d, _)| *d <= CHAIR_AT_TABLE)
+                        .min_by(|a, b| a.0.total_cmp(&b.0))
+                        .map(|(_, k)| k)
+                })
+                .flatten()
+        })
+        .collect();
+    for (i, k) in nearest.into_iter().enumerate() {
+        if k.is_some_and(|k| furniture[k].category == "dining_table") {
+            furniture[i].category = "dining_chair".into();
+        }
+    }
+    furniture
 }
