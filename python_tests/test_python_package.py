@@ -104,3 +104,30 @@ def test_the_cli_npy_is_numpy_s_own_bytes(placer, tmp_path):
     buffer = io.BytesIO()
     np.save(buffer, P.suggest(SCENES[0], "nightstand").mask.astype(np.uint8))
     assert buffer.getvalue() == out.read_bytes()
+
+
+def test_hostile_arguments_and_model_configs_raise_placer_error(tmp_path):
+    import shutil
+
+    scene = REPO / "fixtures/scenes/rect-bedroom.json"
+    with pytest.raises(P.PlacerError, match="size"):
+        P.suggest(scene, "nightstand", size=(10**400, 1))
+    with pytest.raises(P.PlacerError, match="size"):
+        P.execute(scene, "attach(wall0,up)", "nightstand", size=("wide", 1))
+    deep: dict = {}
+    d = deep
+    for _ in range(100_000):
+        d["x"] = {}
+        d = d["x"]
+    with pytest.raises(P.PlacerError, match="scene"):
+        P.suggest(deep, "nightstand")
+    for part, field, value, needle in [("classifier", "d_model", 2**40, "d_model"),
+                                       ("generator", "n_heads", 3, "n_heads")]:
+        model = tmp_path / f"model-{part}"
+        shutil.copytree(REPO / "models/default", model)
+        path = model / part / "config.json"
+        config = json.loads(path.read_text())
+        config["model"][field] = value
+        path.write_text(json.dumps(config))
+        with pytest.raises(P.PlacerError, match=needle):
+            P.Model.load(model)

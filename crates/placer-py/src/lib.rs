@@ -103,10 +103,14 @@ impl Placements {
 fn scene_arg(scene: &Bound<'_, PyAny>) -> PyResult<Scene> {
     let py = scene.py();
     if scene.is_instance_of::<PyDict>() {
+        // A dict nested past Python's recursion limit, or holding what JSON
+        // cannot hold, is a bad scene (`RecursionError` and `TypeError` are
+        // not what a caller catches for one).
         let text: String = py
             .import("json")?
-            .call_method1("dumps", (scene,))?
-            .extract()?;
+            .call_method1("dumps", (scene,))
+            .and_then(|t| t.extract())
+            .map_err(|e| error(format!("scene: not a JSON object ({e})")))?;
         return parse_scene(&text, "scene").map_err(error);
     }
     if let Ok(text) = scene.cast::<PyString>() {
@@ -123,10 +127,24 @@ fn scene_arg(scene: &Bound<'_, PyAny>) -> PyResult<Scene> {
     read_scene(&path).map_err(error)
 }
 
-fn query(table: &CategoryTable, category: &str, size: Option<(f64, f64)>) -> PyResult<Query> {
-    table
-        .query(category, size.map(|(w, d)| [w, d]))
-        .map_err(error)
+fn query(
+    table: &CategoryTable,
+    category: &str,
+    size: Option<&Bound<'_, PyAny>>,
+) -> PyResult<Query> {
+    table.query(category, size_arg(size)?).map_err(error)
+}
+
+/// `size` as `(width, depth)`: two numbers a float holds (`10**400` is
+/// not one: a `PlacerError`, not an `OverflowError`).
+fn size_arg(size: Option<&Bound<'_, PyAny>>) -> PyResult<Option<[f64; 2]>> {
+    let Some(size) = size.filter(|s| !s.is_none()) else {
+        return Ok(None);
+    };
+    let (w, d): (f64, f64) = size
+        .extract()
+        .map_err(|e| error(format!("size: expected (width, depth), two numbers ({e})")))?;
+    Ok(Some([w, d]))
 }
 
 fn context(scene: &Scene, table: &CategoryTable, query: &Query) -> PyResult<ExecContext> {
@@ -176,7 +194,7 @@ fn suggest(
     py: Python<'_>,
     scene: &Bound<'_, PyAny>,
     category: &str,
-    size: Option<(f64, f64)>,
+    size: Option<&Bound<'_, PyAny>>,
     model: Option<&Model>,
 ) -> PyResult<Placements> {
     let model = match model {
@@ -208,7 +226,7 @@ fn execute(
     scene: &Bound<'_, PyAny>,
     program: &str,
     category: &str,
-    size: Option<(f64, f64)>,
+    size: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Placements> {
     let table = CategoryTable::embedded();
     let scene = scene_arg(scene)?;
