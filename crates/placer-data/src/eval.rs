@@ -289,6 +289,9 @@ pub fn leave_one_out(
                 .map(move |(i, _)| (s, i))
         })
         .collect();
+    if tasks.is_empty() {
+        return Err(DataError::Other("leave-one-out: nothing to place (no object of a category of the table; doors and `other` are never placed)".into()));
+    }
     struct Removed {
         rest: Scene,
         query: Query,
