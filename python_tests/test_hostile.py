@@ -9,6 +9,7 @@ import math
 import os
 import stat
 import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -475,12 +476,18 @@ def test_a_full_stdout_is_an_error_not_a_bug(placer, tmp_path):
     (["eval", "--predictor", "free", "--tolerance", "1e308"], "--tolerance"),
     (["eval", "--predictor", "free", "--tolerance", "1000"], "--tolerance"),
     (["fit", "--tolerance", "2"], "--tolerance"),
+    (["fit", "--starts", "0"], "--starts"),
+    (["fit", "--term-leaves", "1000"], "--term-leaves"),
+    (["fit", "--refine-passes", "1000"], "--refine-passes"),
+    (["bootstrap", "--iters", "100000", "--out", "OUT"], "--iters"),
+    (["bootstrap", "--iters", "0", "--epochs", "0", "--out", "OUT"], "--epochs"),
     (["suggest", "S", "--object", "nightstand", "--search", "--search-samples", "100000"], "--search-samples"),
 ])
 def test_numeric_flags_outside_their_range_are_refused(placer, tmp_path, args, flag):
     s = write_scene(tmp_path / "s.json", BEDROOM)
-    args = [s if a == "S" else a for a in args]
+    args = [s if a == "S" else tmp_path / "out" if a == "OUT" else a for a in args]
     assert_refused(run(placer, *args), flag)
+    assert not (tmp_path / "out").exists()
 
 
 def test_a_fifo_is_never_read(placer, tmp_path):
@@ -511,3 +518,26 @@ def test_a_model_config_out_of_range_is_refused_at_load(placer, tmp_path, part, 
     s = write_scene(tmp_path / "s.json", BEDROOM)
     line = assert_refused(run(placer, "suggest", s, "--object", "nightstand", "--model", model), needle)
     assert "internal error" not in line, line
+
+
+def peak_rss_mib(placer: Path, *args) -> tuple[subprocess.CompletedProcess, float]:
+    """Runs placer under a fresh Python, whose only child it is: the peak RSS
+    of its children is placer's own."""
+    probe = ("import resource, subprocess, sys; p = subprocess.run(sys.argv[1:], capture_output=True); "
+             "sys.stderr.buffer.write(p.stderr); "
+             "print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss); sys.exit(p.returncode)")
+    p = subprocess.run([sys.executable, "-c", probe, str(placer), *map(str, args)], capture_output=True, timeout=300)
+    return p, int(p.stdout.decode().split()[-1]) / 1024
+
+
+def test_exec_batch_holds_one_mask_at_a_time(placer, tmp_path):
+    # Each mask of this room is 4 x 3000 x 4000 cells: 46 MiB.
+    room = {"format": "placer-scene/1", "floor": [[0, 0], [200, 0], [200, 150], [0, 150]], "objects": []}
+    write_scene(tmp_path / "room.json", room)
+    jobs = [{"id": f"j{k}", "scene": "room.json", "object": "nightstand", "program": PROGRAM} for k in range(16)]
+    jobs_path = jobs_file(tmp_path / "jobs.jsonl", jobs)
+    p, peak = peak_rss_mib(placer, "exec-batch", "--jobs", jobs_path, "--out-dir", tmp_path / "out")
+    assert p.returncode == 0, p.stderr
+    assert len(list((tmp_path / "out").iterdir())) == 16
+    # Sixteen held at once would be 16 x 46 MiB, over 700 MiB.
+    assert peak < 400, peak

@@ -209,7 +209,7 @@ pub struct RunArgs {
     /// A JSON file overriding the run's settings (the format of DIR/config.json).
     #[arg(long)]
     pub config: Option<PathBuf>,
-    /// Generator epochs of iteration 0.
+    /// Generator epochs of iteration 0, 1 to 10000.
     #[arg(long)]
     pub epochs: Option<usize>,
     /// The leaves programs are written in (extraction, search, the model's
@@ -226,7 +226,7 @@ pub struct TrainArgs {
 
 #[derive(Args)]
 pub struct BootstrapArgs {
-    /// Self-training iterations after iteration 0.
+    /// Self-training iterations after iteration 0, at most 100.
     #[arg(long, default_value_t = 8)]
     pub iters: usize,
     #[command(flatten)]
@@ -279,16 +279,17 @@ pub struct FitArgs {
     /// Category table (placer-categories/1); default: the embedded world-v1 table.
     #[arg(long)]
     pub categories: Option<PathBuf>,
-    /// Search budget: leaves grown into terms each round.
+    /// Search budget: leaves grown into terms each round, 1 to 64.
     #[arg(long, default_value_t = placer_data::FitConfig::default().starts)]
     pub starts: usize,
-    /// Search budget: leaves in one and-term, at most.
+    /// Search budget: leaves in one and-term, at most; 1 to 8.
     #[arg(long, default_value_t = placer_data::FitConfig::default().term_leaves)]
     pub term_leaves: usize,
-    /// Search budget: and-terms or-ed together, at most.
+    /// Search budget: and-terms or-ed together, at most; 1 to 8.
     #[arg(long, default_value_t = placer_data::FitConfig::default().max_terms)]
     pub max_terms: usize,
-    /// Search budget: passes that search each term again with the others fixed.
+    /// Search budget: passes that search each term again with the others
+    /// fixed, 0 to 4.
     #[arg(long, default_value_t = placer_data::FitConfig::default().refine_passes)]
     pub refine_passes: usize,
     /// One JSON object: rows per room type (as `eval --json`), the search

@@ -150,11 +150,21 @@ pub fn fit(args: FitArgs) -> Result<()> {
     tolerance(args.tolerance)?;
     let table = category_table(args.categories.as_deref())?;
     let pairs = eval_pairs(args.pairs.as_deref())?;
+    for (flag, value, low, high) in [
+        ("--starts", args.starts, 1, 64),
+        ("--term-leaves", args.term_leaves, 1, 8),
+        ("--max-terms", args.max_terms, 1, 8),
+        ("--refine-passes", args.refine_passes, 0, 4),
+    ] {
+        if !(low..=high).contains(&value) {
+            bail!("{flag}: must be {low} to {high}, got {value}");
+        }
+    }
     let config = placer_data::FitConfig {
         tolerance: args.tolerance,
-        starts: args.starts.max(1),
-        term_leaves: args.term_leaves.max(1),
-        max_terms: args.max_terms.max(1),
+        starts: args.starts,
+        term_leaves: args.term_leaves,
+        max_terms: args.max_terms,
         refine_passes: args.refine_passes,
     };
     let grammar = args.grammar.grammar();

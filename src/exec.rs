@@ -6,8 +6,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use placer_dsl::{ExecContext, mask_to_npy_bytes, parse_program};
 use placer_scene::{
-    MAX_LINES_BYTES, Scene, bad_file_stem, read_limited, read_scene, refuse_inputs_as_outputs,
-    scene_from_value, write_all_or_nothing,
+    MAX_LINES_BYTES, Scene, StagedOutputs, bad_file_stem, read_limited, read_scene,
+    refuse_inputs_as_outputs, scene_from_value,
 };
 use serde::Deserialize;
 
@@ -72,15 +72,45 @@ fn job_scene(
     })
 }
 
-/// Every job is read, checked and executed before anything is written;
-/// then all masks are written or none.
+/// Every job is read, checked and executed before anything is put in
+/// place; each mask is staged as soon as it is made (so one mask at a time
+/// is held in memory), and all are put in place together or none.
 pub fn exec_batch(args: ExecBatchArgs) -> Result<()> {
+    let bytes = read_limited(&args.jobs, MAX_LINES_BYTES)?;
+    if args.out_dir.exists() && !args.out_dir.is_dir() {
+        bail!("--out-dir {}: not a folder", args.out_dir.display());
+    }
+    let made = !args.out_dir.exists();
+    std::fs::create_dir_all(&args.out_dir)
+        .with_context(|| format!("cannot create {}", args.out_dir.display()))?;
+    let written = run_jobs(&args, &bytes).and_then(|staged| {
+        let n = staged.len();
+        staged.commit()?;
+        Ok(n)
+    });
+    match written {
+        Ok(n) => {
+            println!("{n} masks written to {}", args.out_dir.display());
+            Ok(())
+        }
+        Err(e) => {
+            if made {
+                let _ = std::fs::remove_dir(&args.out_dir);
+            }
+            Err(e)
+        }
+    }
+}
+
+/// Runs every job of `bytes` (the jobs file), staging its mask; refuses a
+/// target that names one of the batch's inputs.
+fn run_jobs(args: &ExecBatchArgs, bytes: &[u8]) -> Result<StagedOutputs> {
     let table = categories(&args.grid)?;
     let config = validity_config(&args.grid)?;
     let res = resolution(&args.grid)?;
-    let bytes = read_limited(&args.jobs, MAX_LINES_BYTES)?;
     let base = args.jobs.parent().unwrap_or(Path::new(".")).to_path_buf();
-    let mut outputs: Vec<(PathBuf, Vec<u8>)> = Vec::new();
+    let mut staged = StagedOutputs::new();
+    let mut targets: Vec<PathBuf> = Vec::new();
     let mut lines_of: HashMap<String, usize> = HashMap::new();
     let mut inputs: Vec<PathBuf> = vec![args.jobs.clone()];
     inputs.extend(args.grid.categories.clone());
@@ -111,28 +141,15 @@ pub fn exec_batch(args: ExecBatchArgs) -> Result<()> {
         let mask = ctx
             .execute(&program)
             .with_context(|| format!("{origin}: {program}"))?;
-        outputs.push((
-            args.out_dir.join(format!("{}.npy", job.id)),
-            mask_to_npy_bytes(&mask),
-        ));
+        let target = args.out_dir.join(format!("{}.npy", job.id));
+        let input_refs: Vec<&Path> = inputs.iter().map(|p| p.as_path()).collect();
+        refuse_inputs_as_outputs(&[&target], &input_refs)?;
+        staged.add(&target, &mask_to_npy_bytes(&mask))?;
+        targets.push(target);
     }
-    if args.out_dir.exists() && !args.out_dir.is_dir() {
-        bail!("--out-dir {}: not a folder", args.out_dir.display());
-    }
-    let targets: Vec<&Path> = outputs.iter().map(|(p, _)| p.as_path()).collect();
-    let inputs: Vec<&Path> = inputs.iter().map(|p| p.as_path()).collect();
-    refuse_inputs_as_outputs(&targets, &inputs)?;
-    std::fs::create_dir_all(&args.out_dir)
-        .with_context(|| format!("cannot create {}", args.out_dir.display()))?;
-    let files: Vec<(&Path, &[u8])> = outputs
-        .iter()
-        .map(|(p, b)| (p.as_path(), b.as_slice()))
-        .collect();
-    write_all_or_nothing(&files)?;
-    println!(
-        "{} masks written to {}",
-        outputs.len(),
-        args.out_dir.display()
-    );
-    Ok(())
+    // A later job's scene file may be an earlier job's target.
+    let target_refs: Vec<&Path> = targets.iter().map(|p| p.as_path()).collect();
+    let input_refs: Vec<&Path> = inputs.iter().map(|p| p.as_path()).collect();
+    refuse_inputs_as_outputs(&target_refs, &input_refs)?;
+    Ok(staged)
 }

@@ -26,7 +26,6 @@ pub use files::{
     refuse_special_input, replace_dir_with_copy, same_file, temp_sibling, write_all_or_nothing,
     write_atomically,
 };
-pub use staged::StagedOutputs;
 pub use geometry::{
     AxisBox, OrientedBox, Polygon, half_extents, orientation_index, point_in_polygon,
     world_direction_vector,
@@ -39,3 +38,4 @@ pub use io::{
 pub use limits::{MAX_COORDINATE, MAX_FLOOR_VERTICES, MAX_HEADING, MAX_OBJECTS, MAX_SIZE};
 pub use rng::Rng;
 pub use scene::{Pair, Placement, Query, Scene, SceneObject, Wall};
+pub use staged::StagedOutputs;
