@@ -177,10 +177,56 @@ pub fn merge_spans(spans: &[(Span, String)]) -> Vec<(Span, String)> {
     out
 }
 
+/// The shallowest a door footprint is made for furniture in its swing,
+/// metres.
+pub const MIN_DOOR_DEPTH: f64 = 0.2;
+
+/// The corners of a piece's footprint (`[width, depth]`, heading in
+/// degrees clockwise from north) in placer's frame.
+pub fn corners(position: [f64; 2], size: [f64; 2], heading: f64) -> [[f64; 2]; 4] {
+    let (s, c) = heading.to_radians().sin_cos();
+    let (front, right) = ([s, c], [c, -s]);
+    let (hw, hd) = (0.5 * size[0], 0.5 * size[1]);
+    [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)].map(|(a, b)| {
+        [
+            position[0] + a * hw * right[0] + b * hd * front[0],
+            position[1] + a * hw * right[1] + b * hd * front[1],
+        ]
+    })
+}
+
+/// How deep the footprint of a door on `span` may be so that none of the
+/// `pieces` (footprint corners) stands in it: the nearest piece's distance
+/// from the wall, if it overlaps the door's width by more than 1 cm,
+/// at most [`DOOR_DEPTH`] and at least [`MIN_DOOR_DEPTH`] (real-v1 made
+/// doors shallower the same way; real rooms put furniture into a door's
+/// swing).
+pub fn free_depth(floor: &[[f64; 2]], span: Span, pieces: &[[[f64; 2]; 4]]) -> f64 {
+    let n = floor.len();
+    let (a, b) = (floor[span.edge], floor[(span.edge + 1) % n]);
+    let len = (b[0] - a[0]).hypot(b[1] - a[1]);
+    let u = [(b[0] - a[0]) / len, (b[1] - a[1]) / len];
+    let nrm = [-u[1], u[0]];
+    let mut depth = DOOR_DEPTH;
+    for p in pieces {
+        let along = p.map(|q| (q[0] - a[0]) * u[0] + (q[1] - a[1]) * u[1]);
+        let inward = p.map(|q| (q[0] - a[0]) * nrm[0] + (q[1] - a[1]) * nrm[1]);
+        let lo = along.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = along.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let near = inward.iter().copied().fold(f64::INFINITY, f64::min);
+        let far = inward.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let overlaps = hi.min(span.hi) - lo.max(span.lo) > 0.01 && far > 0.0;
+        if overlaps && near < depth {
+            depth = near.max(MIN_DOOR_DEPTH);
+        }
+    }
+    depth
+}
+
 /// The swing footprint of a door on `span` of the counter-clockwise
-/// `floor`: `(position, [width, min(width, 0.9)], heading)`, the square's
-/// centre just inside the wall and the heading the wall's inward normal.
-pub fn footprint(floor: &[[f64; 2]], span: Span) -> ([f64; 2], [f64; 2], f64) {
+/// `floor`: `(position, [width, min(width, max_depth)], heading)`, the
+/// rectangle's back on the wall and the heading the wall's inward normal.
+pub fn footprint(floor: &[[f64; 2]], span: Span, max_depth: f64) -> ([f64; 2], [f64; 2], f64) {
     let n = floor.len();
     let (a, b) = (floor[span.edge], floor[(span.edge + 1) % n]);
     let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
@@ -189,7 +235,7 @@ pub fn footprint(floor: &[[f64; 2]], span: Span) -> ([f64; 2], [f64; 2], f64) {
     let (nx, ny) = (-uy, ux);
     // Rounded to 0.1 µm, so that lo + width - lo gives the width back.
     let width = ((span.hi - span.lo) * 1e7).round() / 1e7;
-    let depth = width.min(DOOR_DEPTH);
+    let depth = width.min(DOOR_DEPTH).min(max_depth);
     let mid = 0.5 * (span.lo + span.hi);
     let position = [
         a[0] + mid * ux + nx * depth * 0.5,
@@ -209,7 +255,7 @@ pub fn door_against_wall(
     width: f64,
     reach: f64,
 ) -> Option<([f64; 2], [f64; 2], f64)> {
-    door_span(floor, center, width, reach, None).map(|s| footprint(floor, s))
+    door_span(floor, center, width, reach, None).map(|s| footprint(floor, s, DOOR_DEPTH))
 }
 
 #[cfg(test)]
@@ -284,6 +330,31 @@ mod tests {
         assert!(s.lo.abs() < 1e-9 && (s.hi - 0.8).abs() < 1e-9, "{s:?}");
         // Mostly beyond the wall's end: no door of this room.
         assert!(door_span(&floor, [-0.3, -0.1], 0.8, 0.5, None).is_none());
+    }
+
+    #[test]
+    fn furniture_in_a_doors_swing_makes_it_shallower() {
+        let floor = [[0.0, 0.0], [4.0, 0.0], [4.0, 3.0], [0.0, 3.0]];
+        let span = Span {
+            edge: 0,
+            lo: 1.0,
+            hi: 1.9,
+        };
+        // A cabinet 0.5 m from the wall, in front of the door's right half.
+        let cab = corners([1.8, 0.8], [0.6, 0.6], 0.0);
+        assert!((free_depth(&floor, span, &[cab]) - 0.5).abs() < 1e-9);
+        // One beside the door, or beyond its depth, changes nothing.
+        let beside = corners([2.5, 0.3], [0.6, 0.6], 0.0);
+        let beyond = corners([1.5, 1.5], [0.6, 0.6], 0.0);
+        assert_eq!(free_depth(&floor, span, &[beside, beyond]), DOOR_DEPTH);
+        // Against the wall: no shallower than the minimum.
+        let against = corners([1.5, 0.2], [0.6, 0.4], 0.0);
+        assert_eq!(free_depth(&floor, span, &[against]), MIN_DOOR_DEPTH);
+        let (p, s, _) = footprint(&floor, span, 0.5);
+        assert!(
+            (s[1] - 0.5).abs() < 1e-9 && (p[1] - 0.25).abs() < 1e-9,
+            "{p:?} {s:?}"
+        );
     }
 
     #[test]

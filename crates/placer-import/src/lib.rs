@@ -186,8 +186,14 @@ impl Room {
                 )),
             }
         }
+        let pieces: Vec<[[f64; 2]; 4]> = self
+            .furniture
+            .iter()
+            .map(|o| geometry::corners(o.position, o.size, o.heading))
+            .collect();
         for (span, orig) in geometry::merge_spans(&spans) {
-            let (position, size, heading) = geometry::footprint(&floor, span);
+            let depth = geometry::free_depth(&floor, span, &pieces);
+            let (position, size, heading) = geometry::footprint(&floor, span, depth);
             objects.push(Object {
                 category: "door".into(),
                 size,

@@ -116,8 +116,10 @@ fn a_door_gives_each_of_its_rooms_a_footprint_against_the_wall() {
     h["doors"][0]["holePolygon"] = json!([{"x": 0.2, "y": 0, "z": 0}, {"x": 0.9, "y": 2, "z": 0}]);
     let (scenes, _) = run(&h, Some(&db()));
     let d = one(scene(&scenes, "house-room2"), "Doorway_1");
-    assert_eq!(pair(&d["position"]), [3.65, 0.55]);
-    assert_eq!(pair(&d["size"]), [0.7, 0.7]);
+    // The houseplant (x 3.5..3.9) now stands in the 0.7 m swing: the
+    // footprint is made as shallow as the minimum, 0.2 m.
+    assert_eq!(pair(&d["position"]), [3.9, 0.55]);
+    assert_eq!(pair(&d["size"]), [0.7, 0.2]);
     // room1 is read: a door naming only room|2 leaves the living room.
     let mut h = house();
     h["doors"][0]["room1"] = json!("room|2");

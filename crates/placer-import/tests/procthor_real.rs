@@ -161,3 +161,25 @@ fn without_assets_it_is_an_error_that_asks_for_them() {
     );
     assert!(e.contains("pass --assets"), "{e}");
 }
+
+#[test]
+fn no_door_footprint_covers_a_piece_of_the_real_house() {
+    // The bedroom's dresser stands 0.17 m into the double doorway's 0.9 m
+    // swing: the footprint is made shallower, so the dresser's own spot
+    // stays free.
+    for s in run(&house()) {
+        let sc = placer_scene::parse_scene(&s.to_string(), "r").unwrap();
+        let (doors, pieces): (Vec<_>, Vec<_>) = sc.objects.iter().partition(|o| o.is_door());
+        for d in &doors {
+            for p in &pieces {
+                let (ox, oy) = d.snapped_box().overlap(&p.snapped_box());
+                assert!(
+                    ox.min(oy) <= 0.01,
+                    "{} in door {}: {s}",
+                    p.category,
+                    d.category
+                );
+            }
+        }
+    }
+}

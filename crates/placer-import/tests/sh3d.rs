@@ -93,8 +93,10 @@ fn the_fixture_from_a_zip_in_placers_frame() {
     // The door in the shared wall: one footprint per room, facing in.
     let d = one(bed, "Door");
     check_door(bed, d);
-    assert_eq!(pair(&d["position"]), [3.55, -1.5]);
-    assert_eq!(pair(&d["size"]), [0.915, 0.9]);
+    // The wardrobe (y -2.7..-1.7) stands in the swing's south end, against
+    // the wall: the footprint is made as shallow as the minimum, 0.2 m.
+    assert_eq!(pair(&d["position"]), [3.9, -1.5]);
+    assert_eq!(pair(&d["size"]), [0.915, 0.2]);
     assert_eq!(num(&d["heading"]), 270.0);
     let d = one(living, "Door");
     check_door(living, d);
