@@ -31,6 +31,8 @@ pub enum Command {
     Extract(ExtractArgs),
     /// Score a predictor on evaluation pairs (or leave-one-out on real rooms).
     Eval(EvalArgs),
+    /// One self-training search step measured offline: the targets it makes from each pair's naive program, scored against the pair's mask.
+    SearchStep(SearchStepArgs),
     /// Print speed figures.
     Bench(BenchArgs),
     /// The ceiling of the DSL: per annotated pair, the best program found with the answer known.
@@ -323,6 +325,32 @@ pub struct EvalArgs {
     pub json: bool,
 }
 
+/// `placer search-step` (docs/results.md, "Self-training offline").
+#[derive(Args)]
+pub struct SearchStepArgs {
+    /// Folder of placer-pair/1 files; default: the embedded val pairs.
+    #[arg(long)]
+    pub pairs: Option<PathBuf>,
+    /// Model folder whose generator samples and whose classifier judges;
+    /// default: the shipped model.
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    /// Bootstrap config (a run's config.json) giving the search, the
+    /// extraction and the seed; default: the model folder's own, else a new
+    /// run's defaults.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Search steps after the naive programs (each one a bootstrap
+    /// iteration's search, with the same model throughout).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(0..=20))]
+    pub steps: u32,
+    /// Metric tolerance t, metres, 0 to 1.
+    #[arg(long, default_value_t = 0.10, allow_negative_numbers = true)]
+    pub tolerance: f64,
+    #[arg(long)]
+    pub json: bool,
+}
+
 /// What every command that builds masks shares.
 #[derive(Args, Clone)]
 pub struct GridArgs {
@@ -411,8 +439,12 @@ pub enum BenchWhat {
     /// Generator and classifier training samples/s on random shapes.
     Train {
         /// Timed optimiser steps per figure.
-        #[arg(long, default_value_t = 5)]
-        steps: usize,
+        #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=1000))]
+        steps: u32,
+        /// Worker counts to time, each a full set of figures (1 to 16).
+        #[arg(long, value_delimiter = ',', default_value = "1,2",
+              value_parser = clap::value_parser!(u32).range(1..=16))]
+        workers: Vec<u32>,
         #[arg(long)]
         json: bool,
     },

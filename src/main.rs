@@ -10,6 +10,7 @@ mod import;
 mod inputs;
 mod outputs;
 mod run;
+mod search_step;
 mod serve;
 mod suggest;
 mod synth;
@@ -91,6 +92,7 @@ fn run(cli: args::Cli) -> anyhow::Result<()> {
         args::Command::Bootstrap(a) => run::bootstrap_command(a),
         args::Command::Extract(a) => data::extract(a),
         args::Command::Eval(a) => data::eval(a),
+        args::Command::SearchStep(a) => search_step::search_step(a),
         args::Command::Bench(a) => bench::bench(a),
         args::Command::Fit(a) => data::fit(a),
         args::Command::Synthesize(a) => synth::synthesize(a),

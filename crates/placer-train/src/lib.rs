@@ -9,6 +9,7 @@ pub mod classifier_data;
 pub mod encode;
 pub mod layout;
 pub mod model;
+pub mod offline;
 pub mod predictor;
 pub mod search;
 pub mod suggest_search;

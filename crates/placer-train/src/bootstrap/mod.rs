@@ -11,6 +11,7 @@
 mod config;
 mod iteration;
 mod report;
+pub mod step;
 mod zero;
 
 pub use config::{

@@ -1,0 +1,189 @@
+//! One search step of self-training, over any set of pairs: sample programs
+//! from the generator → propose relaxations and split them into
+//! single-orientation candidates → score them with the classifier → accept
+//! → combine into each pair's new program. A bootstrap iteration runs it on
+//! the pairs it chose; `placer search-step` runs it offline on evaluation
+//! pairs, so a change to the rule is judged without a retrain.
+
+use std::time::Instant;
+
+use placer_data::PredictTask;
+use placer_dsl::Program;
+use placer_model::{Classifier, DecodeMode, Generator, SceneInput};
+use placer_scene::Rng;
+use rayon::prelude::*;
+
+use super::config::BootstrapConfig;
+use crate::TrainError;
+use crate::classifier_data::cell_placement;
+use crate::encode::{Vocabulary, scene_input};
+use crate::predictor::ModelPredictor;
+use crate::search::{
+    Candidate, SearchCounts, carried_modes, combine, mean_scores, propose, split_candidates,
+};
+
+/// The models and settings of one step.
+pub struct SearchStep<'a> {
+    pub config: &'a BootstrapConfig,
+    pub vocab: &'a Vocabulary,
+    pub generator: &'a Generator,
+    pub classifier: &'a Classifier,
+    /// The iteration it belongs to (seeds the samples).
+    pub iteration: usize,
+    /// The iteration's generator; each pair draws from its fork by id.
+    pub rng: &'a Rng,
+}
+
+/// What a step made.
+pub struct Searched {
+    /// Each pair's program after the step (its current one where nothing
+    /// was accepted).
+    pub programs: Vec<Program>,
+    pub counts: SearchCounts,
+    /// Seconds spent sampling and proposing, and scoring.
+    pub seconds: (f64, f64),
+}
+
+/// A pair's candidates (carried modes of its current program included) and
+/// how many programs were proposed for it.
+struct PairCandidates {
+    candidates: Vec<Candidate>,
+    proposed: usize,
+}
+
+impl SearchStep<'_> {
+    /// Searches `tasks`, whose current programs are `current` and whose
+    /// `ids` (their indices in the run) seed their draws.
+    pub fn run(
+        &self,
+        tasks: &[PredictTask],
+        ids: &[usize],
+        current: &[&Program],
+    ) -> Result<Searched, TrainError> {
+        let t = Instant::now();
+        let samples = self.sample(tasks)?;
+        let per_pair = self.propose_and_split(tasks, ids, current, &samples);
+        let search_s = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let scores = self.score(tasks, ids, &per_pair)?;
+        let score_s = t.elapsed().as_secs_f64();
+        let (programs, counts) = self.accept_and_combine(tasks, current, &per_pair, &scores);
+        Ok(Searched {
+            programs,
+            counts,
+            seconds: (search_s, score_s),
+        })
+    }
+
+    /// `search.samples` generator samples for each task.
+    fn sample(&self, tasks: &[PredictTask]) -> Result<Vec<Vec<Program>>, TrainError> {
+        let config = self.config;
+        let predictor = ModelPredictor::new(self.generator, self.vocab);
+        let mut out: Vec<Vec<Program>> = vec![Vec::new(); tasks.len()];
+        for s in 0..config.search.samples {
+            let mode = DecodeMode::Sample {
+                temperature: config.search.temperature,
+                seed: config.seed ^ ((self.iteration * 1000 + s) as u64),
+            };
+            for (o, p) in out.iter_mut().zip(predictor.programs(tasks, mode)?) {
+                o.extend(p);
+            }
+        }
+        Ok(out)
+    }
+
+    /// The current program, the samples and their relaxations, executed
+    /// and split into single-orientation candidates; the current program's
+    /// own modes are carried.
+    fn propose_and_split(
+        &self,
+        tasks: &[PredictTask],
+        ids: &[usize],
+        current: &[&Program],
+        samples: &[Vec<Program>],
+    ) -> Vec<PairCandidates> {
+        let search = &self.config.search;
+        (tasks, ids, current, samples)
+            .into_par_iter()
+            .map(|(task, &i, current, s)| {
+                let mut r = self.rng.fork(1 + i as u64);
+                let proposals = propose(current, s, &mut r, search);
+                let mut ex = task.ctx.executor();
+                let mut candidates = split_candidates(&mut ex, &proposals, search);
+                let carried = carried_modes(&mut ex, current);
+                candidates.retain(|c| !carried.iter().any(|k| k.program == c.program));
+                candidates.extend(carried);
+                PairCandidates {
+                    candidates,
+                    proposed: proposals.len(),
+                }
+            })
+            .collect()
+    }
+
+    /// Each candidate's mean classifier score over the placements the
+    /// accept rule draws for it (1 for carried modes), batched over all
+    /// pairs.
+    fn score(
+        &self,
+        tasks: &[PredictTask],
+        ids: &[usize],
+        per_pair: &[PairCandidates],
+    ) -> Result<Vec<Vec<f32>>, TrainError> {
+        let rule = &self.config.search.accept;
+        let inputs: Vec<Vec<Vec<SceneInput>>> = (tasks, ids, per_pair)
+            .into_par_iter()
+            .map(|(task, &i, pc)| {
+                let mut r = self.rng.fork(1_000_003 + i as u64);
+                let carried: Vec<&Candidate> = pc.candidates.iter().filter(|c| c.carried).collect();
+                pc.candidates
+                    .iter()
+                    .map(|c| {
+                        rule.placements(c, &carried, &mut r)
+                            .into_iter()
+                            .map(|(k, ci, cj)| {
+                                let at = cell_placement(task.ctx, k, ci, cj);
+                                scene_input(task.scene, self.vocab, task.query, Some(at))
+                            })
+                            .collect()
+                    })
+                    .collect()
+            })
+            .collect();
+        let per_pair_counts: Vec<usize> = inputs.iter().map(Vec::len).collect();
+        let groups: Vec<Vec<SceneInput>> = inputs.into_iter().flatten().collect();
+        let mut means = mean_scores(self.classifier, groups)?.into_iter();
+        Ok(per_pair_counts
+            .into_iter()
+            .map(|n| means.by_ref().take(n).collect())
+            .collect())
+    }
+
+    /// Keeps the candidates the accept rule passes and combines them into
+    /// each pair's new program.
+    fn accept_and_combine(
+        &self,
+        tasks: &[PredictTask],
+        current: &[&Program],
+        per_pair: &[PairCandidates],
+        scores: &[Vec<f32>],
+    ) -> (Vec<Program>, SearchCounts) {
+        let search = &self.config.search;
+        let mut counts = SearchCounts::default();
+        let mut programs = Vec::with_capacity(tasks.len());
+        for (((task, current), pc), s) in tasks.iter().zip(current).zip(per_pair).zip(scores) {
+            counts.proposed += pc.proposed;
+            counts.kept += pc.candidates.iter().filter(|c| !c.carried).count();
+            let accepted: Vec<&Candidate> = pc
+                .candidates
+                .iter()
+                .zip(s)
+                .filter(|(c, s)| search.accept.accepts(c, **s))
+                .map(|(c, _)| c)
+                .collect();
+            counts.accepted += accepted.iter().filter(|c| !c.carried).count();
+            programs.push(combine(current, &accepted, task.original, task.ctx, search));
+        }
+        (programs, counts)
+    }
+}

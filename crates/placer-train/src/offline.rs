@@ -1,0 +1,135 @@
+//! Self-training measured offline: the targets that search steps make from
+//! each evaluation pair's naive program (extracted from its `original`
+//! placement, as iteration 0 does for a training pair), scored against the
+//! pair's exhaustive mask. A change to the search, its accept rule or the
+//! classifier is judged on these figures in seconds; a full retrain only
+//! confirms it.
+
+use placer_data::{
+    EvalPair, EvalTable, ExtractConfig, PairScores, PredictTask, naive_program, score,
+};
+use placer_dsl::{ExecContext, Mask, Program};
+use placer_scene::Rng;
+use rayon::prelude::*;
+
+use crate::TrainError;
+use crate::bootstrap::BootstrapConfig;
+use crate::bootstrap::step::SearchStep;
+use crate::model::TrainedModel;
+use crate::search::SearchCounts;
+
+/// The targets after each step (step 0: the naive programs).
+#[derive(Debug, serde::Serialize)]
+pub struct TargetStep {
+    pub step: usize,
+    /// Pairs whose program this step changed (0 at step 0).
+    pub changed: usize,
+    pub candidates: SearchCounts,
+    pub table: EvalTable,
+}
+
+/// Runs `steps` search steps with `model`'s generator and classifier over
+/// `pairs`, from their naive programs; `config` gives the extraction, the
+/// search and the seed. A pair without a naive program keeps an empty
+/// target (it scores 0, as a training pair without one teaches nothing).
+pub fn target_steps(
+    pairs: &[EvalPair],
+    model: &TrainedModel,
+    config: &BootstrapConfig,
+    steps: usize,
+    tolerance: f64,
+) -> Result<Vec<TargetStep>, TrainError> {
+    let classifier = model.classifier.as_ref().ok_or_else(|| {
+        TrainError::Config("the model has no classifier/, which search needs".into())
+    })?;
+    let extract: ExtractConfig = config.extract.into();
+    let categories = &model.vocab.table;
+    let contexts: Vec<ExecContext> = pairs
+        .par_iter()
+        .map(|p| {
+            ExecContext::new(
+                &p.pair.scene,
+                categories,
+                &p.pair.query,
+                p.pair.resolution,
+                extract.validity,
+            )
+        })
+        .collect::<Result<_, _>>()
+        .map_err(|e| TrainError::Config(e.to_string()))?;
+    let tasks: Vec<PredictTask> = pairs
+        .iter()
+        .zip(&contexts)
+        .map(|(p, ctx)| PredictTask {
+            scene: &p.pair.scene,
+            query: &p.pair.query,
+            ctx,
+            categories,
+            original: p.pair.original,
+        })
+        .collect();
+    let mut programs: Vec<Option<Program>> = tasks
+        .par_iter()
+        .map(|t| {
+            naive_program(t.ctx, t.scene, t.original, &extract, &model.vocab.grammar)
+                .map(|e| e.program)
+        })
+        .collect();
+    let table = |programs: &[Option<Program>]| {
+        let per_pair: Vec<PairScores> = (pairs, &contexts[..], programs)
+            .into_par_iter()
+            .map(|(p, ctx, program)| {
+                let grid = ctx.grid();
+                let mask = match program {
+                    Some(program) => ctx.executor().run(program),
+                    None => Mask::empty(grid.width, grid.height),
+                };
+                PairScores {
+                    id: p.pair.id.clone(),
+                    room_type: p.pair.scene.room_type.clone(),
+                    category: p.pair.query.category.clone(),
+                    scores: score(&mask, &p.truth, grid, &p.pair.original, tolerance),
+                }
+            })
+            .collect();
+        EvalTable::from_scores("targets", tolerance, per_pair)
+    };
+    let mut out = vec![TargetStep {
+        step: 0,
+        changed: 0,
+        candidates: SearchCounts::default(),
+        table: table(&programs),
+    }];
+    for step in 1..=steps {
+        let ids: Vec<usize> = (0..pairs.len())
+            .filter(|&i| programs[i].is_some())
+            .collect();
+        let chosen: Vec<PredictTask> = ids.iter().map(|&i| tasks[i].clone()).collect();
+        let current: Vec<&Program> = ids.iter().filter_map(|&i| programs[i].as_ref()).collect();
+        // Seeded as a bootstrap iteration of the same number is.
+        let rng = Rng::new(config.seed ^ (step as u64).wrapping_mul(0x9E37_79B9));
+        let searched = SearchStep {
+            config,
+            vocab: &model.vocab,
+            generator: &model.generator,
+            classifier,
+            iteration: step,
+            rng: &rng,
+        }
+        .run(&chosen, &ids, &current)?;
+        let mut changed = 0;
+        for (&i, new) in ids.iter().zip(searched.programs) {
+            if programs[i].as_ref() != Some(&new) {
+                changed += 1;
+                programs[i] = Some(new);
+            }
+        }
+        out.push(TargetStep {
+            step,
+            changed,
+            candidates: searched.counts,
+            table: table(&programs),
+        });
+    }
+    Ok(out)
+}

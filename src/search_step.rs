@@ -1,0 +1,67 @@
+//! `placer search-step`: self-training's search measured offline on
+//! evaluation pairs (crate `placer_train::offline`).
+
+use std::path::Path;
+
+use anyhow::{Context, Result};
+use placer_train::bootstrap::BootstrapConfig;
+use placer_train::layout::ModelDir;
+use placer_train::offline::target_steps;
+
+use crate::args::SearchStepArgs;
+use crate::inputs::{eval_pairs, model, tolerance};
+
+pub fn search_step(args: SearchStepArgs) -> Result<()> {
+    tolerance(args.tolerance)?;
+    let trained = model(args.model.as_deref())?;
+    let config = match (&args.config, &args.model) {
+        (Some(file), _) => read_config(file)?,
+        (None, Some(dir)) if ModelDir::new(dir).config().is_file() => {
+            read_config(&ModelDir::new(dir).config())?
+        }
+        _ => BootstrapConfig::new(trained.vocab.num_categories(), 0, 1.0),
+    };
+    let pairs = eval_pairs(args.pairs.as_deref())?;
+    let steps = target_steps(
+        &pairs,
+        &trained,
+        &config,
+        args.steps as usize,
+        args.tolerance,
+    )?;
+    if args.json {
+        println!("{}", serde_json::to_string(&steps)?);
+        return Ok(());
+    }
+    for s in &steps {
+        let all = s.table.all();
+        println!(
+            "step {}: targets precision {:.3} recall {:.3} F1 {:.3} hit {:.3} ({} programs changed; {} proposed, {} candidates, {} accepted)",
+            s.step,
+            all.scores.precision,
+            all.scores.recall,
+            all.scores.f1,
+            all.scores.hit,
+            s.changed,
+            s.candidates.proposed,
+            s.candidates.kept,
+            s.candidates.accepted
+        );
+    }
+    if let Some(last) = steps.last() {
+        print!(
+            "targets after step {} on {} pairs (t = {} m)\n{}",
+            last.step,
+            pairs.len(),
+            args.tolerance,
+            last.table.render()
+        );
+    }
+    Ok(())
+}
+
+fn read_config(path: &Path) -> Result<BootstrapConfig> {
+    let text = placer_scene::read_document(path)?;
+    serde_json::from_str(&text)
+        .with_context(|| format!("{}: not a bootstrap config", path.display()))
+}
