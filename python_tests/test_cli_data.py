@@ -212,3 +212,34 @@ def test_bad_search_settings_are_refused(placer, tmp_path, flag):
     p = run(placer, "suggest", str(scene), "--object", "nightstand", "--out", str(out), *flag)
     assert_one_line_error(p, "--search")
     assert not out.exists()
+
+
+def test_search_step_starts_from_the_naive_programs_and_searches(placer, tmp_path):
+    """`search-step`'s step 0 is the naive programs of the pairs' original
+    placements, so its table is `eval --predictor naive`'s, pair for pair;
+    a step with the shipped model's generator and classifier changes some
+    targets, and the same seed gives the same figures; a model without a
+    classifier is refused in one line."""
+    paper = ["--config", str(REPO / "models/default/bootstrap-config.json")]
+    p = run(placer, "search-step", "--steps", "1", "--json", *paper)
+    assert p.returncode == 0, p.stderr
+    steps = json.loads(p.stdout)
+    assert [s["step"] for s in steps] == [0, 1]
+    # The shipped run's config: the paper's leaves, no tucking.
+    naive = run(placer, "eval", "--predictor", "naive", "--grammar", "paper", "--no-tuck", "--json")
+    assert naive.returncode == 0, naive.stderr
+    want = json.loads(naive.stdout)
+    got = steps[0]["table"]
+    for a, b in zip(want["rows"] + want["per_category"], got["rows"] + got["per_category"]):
+        assert a.get("room_type", a.get("category")) == b.get("room_type", b.get("category"))
+        assert a["pairs"] == b["pairs"]
+        assert abs(a["f1"] - b["f1"]) < 1e-9 and abs(a["precision"] - b["precision"]) < 1e-9
+    one = steps[1]
+    assert one["changed"] > 0 and one["candidates"]["accepted"] > 0
+    assert one["table"]["rows"][-1]["f1"] != got["rows"][-1]["f1"]
+    again = run(placer, "search-step", "--steps", "1", "--json", *paper)
+    assert json.loads(again.stdout) == steps
+    bare = tmp_path / "bare"
+    shutil.copytree(REPO / "models/default", bare, ignore=shutil.ignore_patterns("classifier"))
+    p = run(placer, "search-step", "--model", str(bare))
+    assert_one_line_error(p, "classifier")
