@@ -39,6 +39,9 @@ pub fn place(app: &App, body: &[u8]) -> Result<Value, Refusal> {
     let model = synth(app)?;
     let b: PlaceBody = wire::parse_body(body)?;
     let p = Placing::read(app, &b)?;
+    // The piece is placed on synthesis's own grid, whatever the body's
+    // resolution: that grid is the one the API's cell limit must bound.
+    wire::grid(&p.scene, placer_synth::RESOLUTION)?;
     let options = FurnishOptions::default();
     let mut rng = Rng::new(b.seed.unwrap_or(0));
     let piece = place_piece(

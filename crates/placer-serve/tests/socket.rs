@@ -136,3 +136,26 @@ fn a_client_holding_its_body_holds_up_nobody() {
     drop(held);
     assert_eq!(info(addr), 200);
 }
+
+#[test]
+fn place_is_bounded_on_the_grid_it_computes_on() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/default");
+    let model = LoadedModel::from_source(&ModelSource::Dir(ModelDir::new(dir))).unwrap();
+    let app = App::new(Vec::new(), model, "test".into(), None).0;
+    // 1 m cells pass the cell limit; synthesis's 0.05 m cells do not.
+    let body = serde_json::json!({
+        "scene": {"format": "placer-scene/1", "room_type": "bedroom",
+                  "floor": [[0, 0], [200, 0], [200, 150], [0, 150]], "objects": []},
+        "object": "double_bed", "resolution": 1.0,
+    });
+    let start = Instant::now();
+    let reply = placer_serve::handle(&app, "POST", "/api/place", body.to_string().as_bytes());
+    assert_eq!(
+        reply.status,
+        400,
+        "{}",
+        String::from_utf8_lossy(&reply.body)
+    );
+    assert!(String::from_utf8_lossy(&reply.body).contains("0.05"));
+    assert!(start.elapsed() < Duration::from_secs(5));
+}
