@@ -313,24 +313,44 @@ fn add_piece(
             l.as_deref() == level && f.as_ref().is_some_and(|f| point_in_polygon(f, cx, cy))
         })
         .min_by(|a, b| area(a.2.as_ref().unwrap()).total_cmp(&area(b.2.as_ref().unwrap())));
-    let Some((room, _, _)) = home else {
+    let Some(home) = home else {
         notes.push(format!(
             "{origin}: skipped {what} \"{label}\": its centre is in no room"
         ));
         return Ok(());
     };
+    let room = &mut home.0;
     let Some(cat) = category(name, catalog, width, &room.room_type) else {
         return Ok(());
     };
+    let heading = 180.0 + angle.to_degrees();
+    let (mut position, mut size) = ([cx, cy], [width, depth]);
+    // No wardrobe is this shallow: it is a closet's front (its doors), and
+    // the closet behind it takes floor too.
+    if cat == "wardrobe" && depth < CLOSET_FRONT {
+        let back = 0.5 * (CLOSET_DEPTH - depth);
+        let (s, c) = heading.to_radians().sin_cos();
+        let moved = [cx - s * back, cy - c * back];
+        let floor = home.2.as_ref().expect("rooms with a floor only");
+        if point_in_polygon(floor, moved[0], moved[1]) {
+            (position, size) = (moved, [width, CLOSET_DEPTH]);
+        }
+    }
     room.furniture.push(Object {
         category: cat,
-        size: [width, depth],
-        position: [cx, cy],
-        heading: 180.0 + angle.to_degrees(),
+        size,
+        position,
+        heading,
         orig: label.to_string(),
     });
     Ok(())
 }
+
+/// Wardrobes shallower than this are a closet's front (sliding doors),
+/// metres.
+pub const CLOSET_FRONT: f64 = 0.3;
+/// The depth a closet front is given, behind it, metres.
+pub const CLOSET_DEPTH: f64 = 0.6;
 
 /// How near (box gap, metres) a chair's nearest table must be for the
 /// chair to be a dining chair when that table is a dining table.

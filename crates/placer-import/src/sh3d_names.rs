@@ -28,6 +28,9 @@ pub const KEYWORDS: &[(&str, &str)] = &[
     ("bed", "bed"),
     ("wardrobe", "wardrobe"),
     ("closet", "wardrobe"),
+    // A piece (not an opening) of sliding doors fronts a closet.
+    ("sliding doors", "wardrobe"),
+    ("sliding door", "wardrobe"),
     ("armoire", "wardrobe"),
     ("dressing table", "dressing_table"),
     ("vanity", "dressing_table"),

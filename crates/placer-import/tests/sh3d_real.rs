@@ -190,3 +190,21 @@ fn walls_without_rooms_say_so() {
         "{e}"
     );
 }
+
+#[test]
+fn closet_sliding_doors_are_a_wardrobe_with_its_closet() {
+    // Sliding doors 8 cm deep across a closet along the north wall (plan
+    // y 0..60), their front facing south into the room (angle 0).
+    let body = [
+        room("b", "Bedroom", "", 0, 0, 400, 400),
+        piece("Sliding doors", 200, 56, 180, 8, ""),
+    ]
+    .join("\n");
+    let (s, _) = run(&body);
+    let w = one(scene(&s, "home-b"), "Sliding doors");
+    assert_eq!(w["category"], "wardrobe");
+    assert_eq!(pair(&w["size"]), [1.8, 0.6]);
+    // Moved back (north) by half of 0.6 - 0.08: y = -0.56 + 0.26.
+    let [x, y] = pair(&w["position"]);
+    assert!(close(x, 2.0) && close(y, -0.3), "{w}");
+}
