@@ -137,7 +137,7 @@ pub fn import(xml: &str, origin: &str, stem: &str) -> Result<Import, ImportError
         return Err(ImportError::file(
             origin,
             format!(
-                "no <room> in Home.xml ({walls} walls): placer needs rooms; draw them in Sweet Home 3D (Plan > Create rooms, double-click inside the walls) and save again"
+                "no <room> in Home.xml ({walls} <wall> elements): placer needs rooms; draw them in Sweet Home 3D (Plan > Create rooms, double-click inside the walls) and save again"
             ),
         ));
     }

@@ -188,7 +188,7 @@ fn malformed_files_are_one_line_errors() {
     let e = err("<home><room>");
     assert!(e.starts_with("home.sh3d: Home.xml: not valid XML"), "{e}");
     assert!(err("<plan/>").contains("expected <home>"));
-    assert!(err("<home/>").starts_with("home.sh3d: no <room> in Home.xml (0 walls)"));
+    assert!(err("<home/>").starts_with("home.sh3d: no <room> in Home.xml (0 <wall> elements)"));
     let d = scratch("sh3d-bad");
     let no_xml = d.join("old.sh3d");
     write_zip(&no_xml, &[("Home", b"java serialized")]);

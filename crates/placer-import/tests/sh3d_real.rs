@@ -186,7 +186,7 @@ fn walls_without_rooms_say_so() {
         .unwrap_err()
         .to_string();
     assert!(
-        e.starts_with("home.sh3d: no <room> in Home.xml (2 walls): placer needs rooms"),
+        e.starts_with("home.sh3d: no <room> in Home.xml (2 <wall> elements): placer needs rooms"),
         "{e}"
     );
 }
