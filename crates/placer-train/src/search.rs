@@ -39,6 +39,12 @@ pub struct SearchConfig {
     /// the whole wall between them can hold both. Absent in older configs: 1.
     #[serde(default = "one")]
     pub modes_per_orientation: usize,
+    /// Combine the least relaxed accepted candidates first (the smallest
+    /// masks), not the largest: a relaxation then enters only as a further
+    /// mode, where it still adds cells, so one that swallows the current
+    /// mode cannot replace it. Absent in older configs: largest first.
+    #[serde(default)]
+    pub least_relaxed_first: bool,
 }
 
 fn one() -> usize {
@@ -57,10 +63,12 @@ impl Default for SearchConfig {
                 samples: 12,
                 threshold: 0.7,
                 added_area_only: true,
+                relative_margin: None,
             },
             max_leaves: 8,
             hit_tolerance: 0.10,
             modes_per_orientation: 1,
+            least_relaxed_first: false,
         }
     }
 }
@@ -214,6 +222,15 @@ pub struct AcceptRule {
     /// a bad new one (the precision loss of unguarded self-training).
     #[serde(rename = "score_added_area", default)]
     pub added_area_only: bool,
+    /// A candidate growing a carried mode must also score within this
+    /// margin of that mode's own cells: new area must look as real as the
+    /// area it extends. Carried modes are then scored too. Without it a
+    /// relaxation that drops the leaf tying a nightstand to its bed is
+    /// accepted whenever the classifier finds the rest of the wall
+    /// plausible, and the largest accepted mask wins. Absent in older
+    /// configs: off.
+    #[serde(rename = "score_relative_margin", default)]
+    pub relative_margin: Option<f32>,
 }
 
 impl AcceptRule {
@@ -244,14 +261,26 @@ impl AcceptRule {
         rng: &mut Rng,
     ) -> Vec<(usize, usize, usize)> {
         if candidate.carried {
-            return Vec::new();
+            if self.relative_margin.is_none() {
+                return Vec::new();
+            }
+            return sample_cells(&candidate.mask, self.samples, rng);
         }
         sample_cells(&self.judged_cells(candidate, carried), self.samples, rng)
     }
 
-    /// Whether a candidate with this mean score (over [`Self::placements`]) is kept.
-    pub fn accepts(&self, candidate: &Candidate, mean_score: f32) -> bool {
-        candidate.carried || mean_score >= self.threshold
+    /// Whether a candidate with this mean score (over [`Self::placements`])
+    /// is kept; `base` is the mean score of the carried mode of its
+    /// orientation, where there is one. Carried modes are kept.
+    pub fn accepts(&self, candidate: &Candidate, mean_score: f32, base: Option<f32>) -> bool {
+        if candidate.carried {
+            return true;
+        }
+        let earned = match (self.relative_margin, base) {
+            (Some(margin), Some(base)) => mean_score >= base - margin,
+            _ => true,
+        };
+        mean_score >= self.threshold && earned
     }
 }
 
@@ -313,12 +342,21 @@ pub fn combine(
             Some(k0),
         )
     };
+    // The order candidates are preferred in: largest mask first (fewer
+    // leaves on ties), or with `least_relaxed_first` the smallest.
+    let first = |a: &&Candidate, b: &&Candidate| {
+        let by_size = a
+            .cells
+            .cmp(&b.cells)
+            .then_with(|| b.program.num_leaves().cmp(&a.program.num_leaves()));
+        if config.least_relaxed_first {
+            by_size.reverse()
+        } else {
+            by_size
+        }
+    };
     let largest = |pred: &dyn Fn(&Candidate) -> bool| {
-        accepted.iter().copied().filter(|c| pred(c)).max_by(|a, b| {
-            a.cells
-                .cmp(&b.cells)
-                .then_with(|| b.program.num_leaves().cmp(&a.program.num_leaves()))
-        })
+        accepted.iter().copied().filter(|c| pred(c)).max_by(first)
     };
     let main = largest(&|c| c.orientation == k0 && holds(c))
         .map(|c| c.program.clone())
@@ -358,7 +396,11 @@ pub fn combine(
         // a tenth of its cells to what is covered.
         let mut covered = ctx.executor().run(&program);
         let mut rest: Vec<&Candidate> = accepted.to_vec();
-        rest.sort_by_key(|c| std::cmp::Reverse(c.cells));
+        if config.least_relaxed_first {
+            rest.sort_by(|a, b| first(b, a));
+        } else {
+            rest.sort_by_key(|c| std::cmp::Reverse(c.cells));
+        }
         let mut per_k = [1usize; 4];
         for c in rest {
             if per_k[c.orientation] >= config.modes_per_orientation {
@@ -474,5 +516,82 @@ mod tests {
             candidates[0].cells + candidates[1].cells,
             "{two}"
         );
+    }
+
+    /// The wall's east end (the current mode) and the whole north wall, a
+    /// relaxation that swallows it.
+    fn end_and_wall(ctx: &ExecContext) -> (Program, Vec<Candidate>) {
+        let end =
+            parse_program("and(and(attach(wall2,up),align(wall2)),attach(wall1,up))").unwrap();
+        let wall = parse_program("and(attach(wall2,up),align(wall2))").unwrap();
+        let mut ex = ctx.executor();
+        let mut candidates = split_candidates(&mut ex, &[wall], &SearchConfig::default());
+        candidates.extend(carried_modes(&mut ex, &end));
+        assert_eq!(candidates.len(), 2);
+        assert!(candidates[0].cells > candidates[1].cells && candidates[1].carried);
+        (end, candidates)
+    }
+
+    #[test]
+    fn a_relaxation_must_earn_its_added_cells() {
+        let (_, ctx) = room();
+        let (_, c) = end_and_wall(&ctx);
+        let (wall, end) = (&c[0], &c[1]);
+        let plain = SearchConfig::default().accept;
+        // Judged on what it adds: the wall less the end.
+        let judged = plain.judged_cells(wall, &[end]);
+        assert_eq!(judged.count(), wall.cells - end.cells);
+        assert!(!judged.cells().any(|(k, i, j)| end.mask.get(k, i, j)));
+        // Without the mode it grows, on its whole mask.
+        assert_eq!(plain.judged_cells(wall, &[]).count(), wall.cells);
+        assert!(plain.accepts(wall, 0.7, Some(0.95)) && !plain.accepts(wall, 0.69, None));
+        assert!(plain.accepts(end, 0.0, None), "carried modes stay");
+        assert!(plain.placements(end, &[end], &mut Rng::new(1)).is_empty());
+        let relative = AcceptRule {
+            relative_margin: Some(0.0),
+            ..plain
+        };
+        // Its new cells must look as real as the ones it extends.
+        assert!(!relative.accepts(wall, 0.9, Some(0.95)));
+        assert!(relative.accepts(wall, 0.95, Some(0.95)));
+        assert!(relative.accepts(wall, 0.9, None));
+        assert!(!relative.accepts(wall, 0.6, None));
+        // So the carried mode is scored too.
+        let drawn = relative.placements(end, &[end], &mut Rng::new(1));
+        assert_eq!(drawn.len(), plain.samples);
+        assert!(drawn.iter().all(|&(k, i, j)| end.mask.get(k, i, j)));
+    }
+
+    #[test]
+    fn least_relaxed_first_keeps_the_current_mode_and_adds_what_is_new() {
+        let (_, ctx) = room();
+        let (end, c) = end_and_wall(&ctx);
+        let refs: Vec<&Candidate> = c.iter().collect();
+        let original = Placement {
+            position: [3.2, 2.69],
+            heading: 180.0,
+        };
+        let cells = |p: &Program| ctx.execute(p).unwrap().count();
+        let largest = combine(&end, &refs, original, &ctx, &SearchConfig::default());
+        assert_eq!(cells(&largest), c[0].cells, "the wall wins: {largest}");
+        let least = SearchConfig {
+            least_relaxed_first: true,
+            ..SearchConfig::default()
+        };
+        let kept = combine(&end, &refs, original, &ctx, &least);
+        assert_eq!(kept, end, "the end stays");
+        // With room for a second mode the wall comes in as one, behind it.
+        let two = combine(
+            &end,
+            &refs,
+            original,
+            &ctx,
+            &SearchConfig {
+                modes_per_orientation: 2,
+                ..least
+            },
+        );
+        assert_eq!(cells(&two), c[0].cells, "{two}");
+        assert!(two.to_string().starts_with(&format!("or({end}")), "{two}");
     }
 }

@@ -161,6 +161,7 @@ impl SearchPredictor<'_> {
             samples: n,
             threshold: self.search.threshold,
             added_area_only: true,
+            relative_margin: None,
         };
         let inputs = |pick: &(
                            dyn for<'c> Fn(usize, &'c Candidate) -> Option<Cow<'c, Mask>> + Sync

@@ -174,11 +174,17 @@ impl SearchStep<'_> {
         for (((task, current), pc), s) in tasks.iter().zip(current).zip(per_pair).zip(scores) {
             counts.proposed += pc.proposed;
             counts.kept += pc.candidates.iter().filter(|c| !c.carried).count();
+            let mut base = [None; 4];
+            for (c, s) in pc.candidates.iter().zip(s) {
+                if c.carried {
+                    base[c.orientation] = Some(*s);
+                }
+            }
             let accepted: Vec<&Candidate> = pc
                 .candidates
                 .iter()
                 .zip(s)
-                .filter(|(c, s)| search.accept.accepts(c, **s))
+                .filter(|(c, s)| search.accept.accepts(c, **s, base[c.orientation]))
                 .map(|(c, _)| c)
                 .collect();
             counts.accepted += accepted.iter().filter(|c| !c.carried).count();
