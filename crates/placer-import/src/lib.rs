@@ -18,9 +18,11 @@ mod json;
 pub mod models;
 mod outline;
 pub mod procthor;
+mod procthor_assets;
 pub mod sh3d;
 mod sh3d_names;
 pub mod threedfront;
+mod threedfront_names;
 
 pub use error::ImportError;
 pub use geometry::{Span, clean_floor, door_against_wall, door_span};

@@ -1,0 +1,167 @@
+//! ProcTHOR's object types and room types as placer's, and `--assets`,
+//! the asset database (object boxes and types by asset id).
+
+use std::collections::HashMap;
+
+use crate::ImportError;
+use crate::json::{Node, parse};
+
+/// How an objectType becomes a placer category.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Rule {
+    /// Always this category.
+    Category(&'static str),
+    /// `double_bed` if at least 1.25 m wide, else `single_bed`.
+    BedByWidth,
+    /// `l_shaped_sofa` if at least 1.4 m deep, `multi_seat_sofa` if at least
+    /// 1.75 m wide, else `loveseat_sofa`.
+    SofaBySize,
+    /// `nightstand` within 0.6 m of a bed, else `corner_side_table`.
+    SideTableByBed,
+    /// `dining_chair` when the nearest table within 0.5 m is a dining
+    /// table, else `chair`.
+    ChairByTable,
+    /// Not a floor obstacle (on a wall, or small and portable): left out.
+    Skip,
+}
+
+/// ProcTHOR objectType → placer category (matched ignoring case and `_`);
+/// any other type becomes `other`. The same table as real-v1's converter.
+pub const OBJECT_TYPES: &[(&str, Rule)] = &[
+    ("Bed", Rule::BedByWidth),
+    ("Sofa", Rule::SofaBySize),
+    ("SideTable", Rule::SideTableByBed),
+    ("Chair", Rule::ChairByTable),
+    ("Dresser", Rule::Category("cabinet")),
+    ("ShelvingUnit", Rule::Category("bookshelf")),
+    ("TVStand", Rule::Category("tv_stand")),
+    ("ArmChair", Rule::Category("armchair")),
+    ("DiningTable", Rule::Category("dining_table")),
+    ("Desk", Rule::Category("desk")),
+    ("CoffeeTable", Rule::Category("coffee_table")),
+    ("Stool", Rule::Category("stool")),
+    ("Ottoman", Rule::Category("stool")),
+    ("Painting", Rule::Skip),
+    ("Television", Rule::Skip),
+    ("FloorLamp", Rule::Skip),
+    ("DeskLamp", Rule::Skip),
+    ("Window", Rule::Skip),
+    ("Mirror", Rule::Skip),
+    ("LightSwitch", Rule::Skip),
+    ("Curtains", Rule::Skip),
+    ("Blinds", Rule::Skip),
+    ("Poster", Rule::Skip),
+    ("ShowerCurtain", Rule::Skip),
+    ("TowelHolder", Rule::Skip),
+    ("HandTowelHolder", Rule::Skip),
+    ("ToiletPaperHanger", Rule::Skip),
+    ("GarbageCan", Rule::Skip),
+    ("Box", Rule::Skip),
+    ("BasketBall", Rule::Skip),
+    ("BaseballBat", Rule::Skip),
+    ("TennisRacket", Rule::Skip),
+];
+
+/// ProcTHOR roomType → placer room type; any other becomes its lowercase
+/// name (`Kitchen` → `kitchen`).
+pub const ROOM_TYPES: &[(&str, &str)] = &[
+    ("Bedroom", "bedroom"),
+    ("LivingRoom", "livingroom"),
+    ("DiningRoom", "diningroom"),
+    ("Library", "library"),
+];
+
+/// Objects whose box bottom is higher than this above the floor hang on a
+/// wall and are left out, metres.
+pub const WALL_MOUNTED_ABOVE: f64 = 0.5;
+/// Objects whose largest side is under this are left out, metres.
+pub const SMALLEST_SIDE: f64 = 0.15;
+
+/// The rule of an objectType: the table's, else `other`.
+pub fn rule(object_type: &str) -> Rule {
+    let key: String = object_type.chars().filter(|&c| c != '_').collect();
+    OBJECT_TYPES
+        .iter()
+        .find(|(t, _)| t.eq_ignore_ascii_case(&key))
+        .map(|&(_, r)| r)
+        .unwrap_or(Rule::Category("other"))
+}
+
+/// The objectType an asset id implies: the id up to its first numeric
+/// `_`-part (`Dresser_210_1_1` → `Dresser`, `Dog_Bed_1_2` → `Dog_Bed`).
+pub fn type_from_asset_id(asset_id: &str) -> String {
+    asset_id
+        .split('_')
+        .take_while(|p| !p.chars().next().is_some_and(|c| c.is_ascii_digit()))
+        .collect::<Vec<_>>()
+        .join("_")
+}
+
+/// placer room type of a ProcTHOR roomType.
+pub fn room_type(t: &str) -> String {
+    crate::room_type(ROOM_TYPES, t)
+}
+
+/// One asset of the database: its box (x, y, z sizes in metres, local
+/// axes: x = width, z = depth, y = height) and objectType.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Asset {
+    pub bbox: [f64; 3],
+    pub object_type: Option<String>,
+}
+
+/// `--assets`: asset id → asset.
+#[derive(Clone, Debug, Default)]
+pub struct AssetDb {
+    pub assets: HashMap<String, Asset>,
+}
+
+pub(crate) fn read_bbox(node: &Node) -> Result<[f64; 3], ImportError> {
+    let b = [
+        node.num_field("x")?,
+        node.num_field("y")?,
+        node.num_field("z")?,
+    ];
+    if b.iter().any(|&s| s < 0.0) {
+        return Err(node.err(format!("sizes must not be negative, got {b:?}")));
+    }
+    Ok(b)
+}
+
+fn read_asset(node: &Node) -> Result<Asset, ImportError> {
+    Ok(Asset {
+        bbox: read_bbox(&node.get("boundingBox")?)?,
+        object_type: node.opt_str("objectType")?.map(str::to_string),
+    })
+}
+
+impl AssetDb {
+    /// Accepts `{assetId: asset}`, `{objectType: [asset with assetId]}` (the
+    /// `procthor` package's `asset-database.json`) or `[asset with assetId]`.
+    pub fn parse(text: &str, origin: &str) -> Result<AssetDb, ImportError> {
+        let v = parse(text, origin)?;
+        let root = Node::root(&v, origin);
+        let mut assets = HashMap::new();
+        fn add_list(list: &Node, assets: &mut HashMap<String, Asset>) -> Result<(), ImportError> {
+            for a in list.items()? {
+                let id = a.str_field("assetId")?.to_string();
+                assets.insert(id, read_asset(&a)?);
+            }
+            Ok(())
+        }
+        if v.is_array() {
+            add_list(&root, &mut assets)?;
+        } else {
+            for key in root.object()?.keys() {
+                let entry = root.get(key)?;
+                if entry.v.is_array() {
+                    add_list(&entry, &mut assets)?;
+                } else {
+                    let a = read_asset(&entry)?;
+                    assets.insert(key.clone(), a);
+                }
+            }
+        }
+        Ok(AssetDb { assets })
+    }
+}

@@ -1,0 +1,233 @@
+//! 3D-FRONT names: a piece's placer category from its model's category,
+//! its own category and title, and the super-categories; room types.
+
+use crate::models::Model;
+
+/// 3D-FUTURE category → placer category (matched ignoring case); any other
+/// becomes `other`, except [`SKIPPED`] and doors.
+pub const CATEGORIES: &[(&str, &str)] = &[
+    ("Double Bed", "double_bed"),
+    ("King-size Bed", "double_bed"),
+    ("Bed Frame", "double_bed"),
+    ("Single bed", "single_bed"),
+    ("Kids Bed", "single_bed"),
+    ("Bunk Bed", "single_bed"),
+    ("Nightstand", "nightstand"),
+    ("Wardrobe", "wardrobe"),
+    ("Children Cabinet", "cabinet"),
+    ("Drawer Chest / Corner cabinet", "cabinet"),
+    ("Shoe Cabinet", "cabinet"),
+    ("Sideboard / Side Cabinet / Console", "console_table"),
+    ("Sideboard / Side Cabinet / Console Table", "console_table"),
+    ("Bookcase / jewelry Armoire", "bookshelf"),
+    ("Shelf", "bookshelf"),
+    ("Wine Cabinet", "wine_cabinet"),
+    ("Wine Cooler", "wine_cabinet"),
+    ("TV Stand", "tv_stand"),
+    ("Desk", "desk"),
+    ("Dressing Table", "dressing_table"),
+    ("Dining Table", "dining_table"),
+    ("Dining Chair", "dining_chair"),
+    ("Coffee Table", "coffee_table"),
+    ("Tea Table", "coffee_table"),
+    ("Corner/Side Table", "corner_side_table"),
+    ("Round End Table", "corner_side_table"),
+    ("Footstool / Sofastool / Bed End Stool / Stool", "stool"),
+    ("Barstool", "stool"),
+    ("Dressing Chair", "chair"),
+    ("Classic Chinese Chair", "chair"),
+    ("Folding chair", "chair"),
+    ("Lounge Chair / Cafe Chair / Office Chair", "lounge_chair"),
+    ("Lounge Chair / Book-chair / Computer Chair", "chair"),
+    ("Couch Bed", "multi_seat_sofa"),
+    ("armchair", "armchair"),
+    ("Lazy Sofa", "armchair"),
+    ("Hanging Chair", "armchair"),
+    ("Three-Seat / Multi-seat Sofa", "multi_seat_sofa"),
+    ("Three-Seat / Multi-person sofa", "multi_seat_sofa"),
+    ("Two-seat Sofa", "loveseat_sofa"),
+    ("Loveseat Sofa", "loveseat_sofa"),
+    ("Chaise Longue Sofa", "loveseat_sofa"),
+    ("L-shaped Sofa", "l_shaped_sofa"),
+    ("U-shaped Sofa", "l_shaped_sofa"),
+];
+
+/// Categories that are no floor obstacle (lights, windows): left out; so
+/// is any name with one of [`SKIPPED_WORDS`] and the super-category
+/// `Lighting`.
+pub const SKIPPED: &[&str] = &[
+    "Pendant Lamp",
+    "Ceiling Lamp",
+    "Wall Lamp",
+    "Floor Lamp",
+    "Window",
+];
+/// Words (of a category or title) that make a piece no floor obstacle.
+pub const SKIPPED_WORDS: &[&str] = &[
+    "lamp",
+    "lamps",
+    "light",
+    "lights",
+    "lighting",
+    "chandelier",
+    "window",
+];
+
+/// 3D-FUTURE super-category → placer category, when neither the category
+/// nor the title is in [`CATEGORIES`]. `bed`: `double_bed` from 1.3 m
+/// wide, else `single_bed`; `sofa`: `multi_seat_sofa` from 1.75 m wide,
+/// else `loveseat_sofa`; `table`: `desk` in a bedroom or library, else
+/// `dining_table`; `""`: left out.
+pub const SUPER_CATEGORIES: &[(&str, &str)] = &[
+    ("Bed", "bed"),
+    ("Sofa", "sofa"),
+    ("Table", "table"),
+    ("Chair", "chair"),
+    ("Pier/Stool", "stool"),
+    ("Cabinet/Shelf/Desk", "cabinet"),
+    ("Cabinet/Shelf", "cabinet"),
+    ("Cabinet", "cabinet"),
+    ("Shelf", "bookshelf"),
+    ("Lighting", ""),
+    ("Others", "other"),
+];
+
+/// 3D-FRONT room type → placer room type; any other becomes its lowercase
+/// name (`Kitchen` → `kitchen`).
+pub const ROOM_TYPES: &[(&str, &str)] = &[
+    ("Bedroom", "bedroom"),
+    ("MasterBedroom", "bedroom"),
+    ("SecondBedroom", "bedroom"),
+    ("KidsRoom", "bedroom"),
+    ("ElderlyRoom", "bedroom"),
+    ("LivingRoom", "livingroom"),
+    ("LivingDiningRoom", "livingroom"),
+    ("DiningRoom", "diningroom"),
+    ("Library", "library"),
+];
+
+fn words(name: &str) -> Vec<String> {
+    name.split(|c: char| !c.is_alphanumeric())
+        .filter(|w| !w.is_empty())
+        .map(str::to_lowercase)
+        .collect()
+}
+
+/// Whether a category or title names a door.
+pub fn is_door(name: &str) -> bool {
+    words(name).iter().any(|w| w == "door" || w == "doors")
+}
+
+fn is_skipped(name: &str) -> bool {
+    SKIPPED.iter().any(|s| s.eq_ignore_ascii_case(name.trim()))
+        || words(name)
+            .iter()
+            .any(|w| SKIPPED_WORDS.contains(&w.as_str()))
+}
+
+fn table(name: &str) -> Option<&'static str> {
+    let name = name.trim();
+    CATEGORIES
+        .iter()
+        .find(|(s, _)| s.eq_ignore_ascii_case(name))
+        .map(|&(_, c)| c)
+}
+
+/// What a 3D-FUTURE category (or a title) becomes: `Some("door")`,
+/// `Some(category)` (`other` when unknown) or `None` (left out).
+pub fn category(name: &str) -> Option<&'static str> {
+    if is_door(name) {
+        return Some("door");
+    }
+    if is_skipped(name) {
+        return None;
+    }
+    Some(table(name).unwrap_or("other"))
+}
+
+/// A title's category: the whole title, else what follows each `/`
+/// (`bed/king-size bed` → `King-size Bed`); `None` when no part is in
+/// [`CATEGORIES`].
+pub fn title_category(title: &str) -> Option<&'static str> {
+    std::iter::once(0)
+        .chain(title.match_indices('/').map(|(i, _)| i + 1))
+        .find_map(|i| table(&title[i..]))
+}
+
+/// The names a piece is known by, best first: the model table's category,
+/// the piece's own `category`, its `title`; and the super-categories (the
+/// table's, the piece's, the title's first part).
+#[derive(Clone, Debug, Default)]
+pub struct Names<'a> {
+    pub model: Option<&'a Model>,
+    pub category: Option<&'a str>,
+    pub super_category: Option<&'a str>,
+    pub title: Option<&'a str>,
+}
+
+/// How a piece is taken.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Kind {
+    Door,
+    Skip,
+    /// A placer category and the source name that gave it.
+    Category(&'static str, String),
+}
+
+fn nonempty(s: Option<&str>) -> Option<&str> {
+    s.map(str::trim).filter(|s| !s.is_empty())
+}
+
+impl Names<'_> {
+    /// The piece's kind; `width` (m) and `room_type` (placer's) settle the
+    /// super-categories that need them.
+    pub fn kind(&self, width: f64, room_type: &str) -> Kind {
+        let model_cat = nonempty(self.model.map(|m| m.category.as_str()));
+        let model_sup = nonempty(self.model.map(|m| m.super_category.as_str()));
+        let title = nonempty(self.title);
+        let title_sup = title.and_then(|t| t.split('/').next());
+        let names = [model_cat, nonempty(self.category), title];
+        let supers = [model_sup, nonempty(self.super_category), title_sup];
+        if names.iter().flatten().any(|n| is_door(n)) {
+            return Kind::Door;
+        }
+        for n in names.iter().flatten() {
+            if let Some(c) = title_category(n) {
+                return Kind::Category(c, n.to_string());
+            }
+            if is_skipped(n) {
+                return Kind::Skip;
+            }
+        }
+        for s in supers.iter().flatten() {
+            let Some(&(_, rule)) = SUPER_CATEGORIES
+                .iter()
+                .find(|(k, _)| k.eq_ignore_ascii_case(s))
+            else {
+                continue;
+            };
+            let c = match rule {
+                "" => return Kind::Skip,
+                "bed" if width >= 1.3 => "double_bed",
+                "bed" => "single_bed",
+                "sofa" if width >= 1.75 => "multi_seat_sofa",
+                "sofa" => "loveseat_sofa",
+                "table" if matches!(room_type, "bedroom" | "library") => "desk",
+                "table" => "dining_table",
+                "chair" => "chair",
+                "stool" => "stool",
+                "cabinet" => "cabinet",
+                "bookshelf" => "bookshelf",
+                _ => "other",
+            };
+            let orig = names.iter().flatten().next().copied().unwrap_or(s);
+            return Kind::Category(c, orig.to_string());
+        }
+        let orig = names.iter().flatten().next().copied().unwrap_or("");
+        Kind::Category("other", orig.to_string())
+    }
+}
+
+pub fn room_type(t: &str) -> String {
+    crate::room_type(ROOM_TYPES, t)
+}
