@@ -541,3 +541,16 @@ def test_exec_batch_holds_one_mask_at_a_time(placer, tmp_path):
     assert len(list((tmp_path / "out").iterdir())) == 16
     # Sixteen held at once would be 16 x 46 MiB, over 700 MiB.
     assert peak < 400, peak
+
+
+@pytest.mark.parametrize("command", ["exec", "suggest"])
+def test_many_thin_rotated_objects_on_the_largest_floor_are_fast(placer, tmp_path, command):
+    objects = [{"category": "chair", "size": [0.1, 250.0], "position": [5 + 0.78 * k, 102.4], "heading": 45.0}
+               for k in range(256)]
+    s = write_scene(tmp_path / "s.json", {"format": "placer-scene/1",
+                                          "floor": [[0, 0], [204.8, 0], [204.8, 204.8], [0, 204.8]],
+                                          "objects": objects})
+    extra = ["--program", PROGRAM] if command == "exec" else []
+    p = run(placer, command, s, "--object", "nightstand", *extra, "--png", tmp_path / "p.png")
+    assert p.returncode == 0, p.stderr
+    assert p.seconds < SECONDS, p.seconds

@@ -14,8 +14,10 @@
 //! column and per row and cleared word by word on the rows it flags; only
 //! the columns (rows) where it can hold are visited, bounded by two tests
 //! that do have an order (see `overlap_range`). A rotated object's own two
-//! axes depend on both coordinates, so they are tested per cell, and only
-//! on the cells its bounding box flagged.
+//! axes depend on both coordinates; along one row each is an interval of
+//! the column, so the cells well inside both are cleared as a run and only
+//! those within a margin of the ends are tested cell by cell
+//! (`rotated_span`), on the cells its bounding box flagged.
 
 use placer_scene::AxisBox;
 
@@ -137,15 +139,91 @@ impl ExecContext {
                 match &o.oriented {
                     None => row.iter_mut().zip(&cols).for_each(|(r, c)| *r &= !c),
                     Some(ob) => {
-                        for j in set_bits(&cols) {
-                            if ob.overlaps_on_own_axes(self.xs[j], yc, (qx, qy), t) {
-                                row[j / 64] &= !(1 << (j % 64));
+                        let test = |j: usize| ob.overlaps_on_own_axes(self.xs[j], yc, (qx, qy), t);
+                        match rotated_span(ob, yc, (qx, qy), t, 2.0 * r) {
+                            // Cells well inside the span are cleared as a run;
+                            // only those near its ends are tested one by one.
+                            Some((lo, hi, m)) => {
+                                let (a, b) = (x_axis.below(lo - m), x_axis.at_most(hi + m));
+                                let (c, d) = (x_axis.below(lo + m), x_axis.at_most(hi - m));
+                                let (c, d) = if c < d { (c, d) } else { (b, b) };
+                                clear_run(row, &cols, c, d);
+                                for j in (a..c).chain(d..b) {
+                                    if cols[j / 64] >> (j % 64) & 1 == 1 && test(j) {
+                                        row[j / 64] &= !(1 << (j % 64));
+                                    }
+                                }
+                            }
+                            None => {
+                                for j in set_bits(&cols) {
+                                    if test(j) {
+                                        row[j / 64] &= !(1 << (j % 64));
+                                    }
+                                }
                             }
                         }
                     }
                 }
             }
         }
+    }
+}
+
+/// On the row of height `yc`, the span `(lo, hi)` of query centres whose
+/// box penetrates `ob` by more than `t` along both of its own axes, and a
+/// margin `m` in metres: centres more than `m` inside the span pass
+/// [`OrientedBox::overlaps_on_own_axes`] and those more than `m` outside
+/// fail it, with room to spare for rounding (each axis's penetration is an
+/// interval of its coordinate, which is linear along the row). `None` where
+/// that room is not there (a heading within a hair of the axes, a box or
+/// query thinner than `t`): then every cell is tested.
+fn rotated_span(
+    ob: &placer_scene::OrientedBox,
+    yc: f64,
+    (qx, qy): (f64, f64),
+    t: f64,
+    cells: f64,
+) -> Option<(f64, f64, f64)> {
+    let (c, s) = (ob.cos, ob.sin);
+    if c.abs() < 1e-3 || s.abs() < 1e-3 {
+        return None;
+    }
+    let qu = qx * c.abs() + qy * s.abs();
+    let qf = qx * s.abs() + qy * c.abs();
+    // The overlap along an axis is min(q + h - |p|, 2q, 2h): the last two
+    // must clear t by more than rounding for the span to be exact.
+    let slack = 1e-6;
+    if 2.0 * qu.min(ob.half_width) - t <= slack || 2.0 * qf.min(ob.half_depth) - t <= slack {
+        return None;
+    }
+    let dy = yc - ob.center[1];
+    let (ru, rf) = (qu + ob.half_width - t, qf + ob.half_depth - t);
+    // |dx c - dy s| < ru and |dx s + dy c| < rf, as intervals of dx.
+    let along = |offset: f64, slope: f64, radius: f64| {
+        let (a, b) = ((offset - radius) / slope, (offset + radius) / slope);
+        (a.min(b), a.max(b))
+    };
+    let (u0, u1) = along(dy * s, c, ru);
+    let (f0, f1) = along(-dy * c, s, rf);
+    let (lo, hi) = (u0.max(f0) + ob.center[0], u1.min(f1) + ob.center[0]);
+    // `cells` along the row moves each penetration by at least
+    // cells * 1e-3 > 1e-6 at the finest grids, far above rounding.
+    Some((lo, hi, cells.max(slack / 1e-3 * 2.0)))
+}
+
+/// Clears the bits of `cols` in columns `a..b` of `row`.
+fn clear_run(row: &mut [u64], cols: &[u64], a: usize, b: usize) {
+    let mut j = a;
+    while j < b {
+        let w = j / 64;
+        let (lo, hi) = (j % 64, (b - w * 64).min(64));
+        let bits = if hi - lo == 64 {
+            u64::MAX
+        } else {
+            ((1u64 << (hi - lo)) - 1) << lo
+        };
+        row[w] &= !(bits & cols[w]);
+        j = (w + 1) * 64;
     }
 }
 

@@ -302,3 +302,40 @@ fn validity_by_spans_agrees_on_exact_ties() {
         }
     }
 }
+
+#[test]
+fn many_rotated_footprints_agree_with_cell_by_cell() {
+    // Headings near the axes (the per-cell path), steep and shallow ones,
+    // thin and wide boxes, on a coarse and a fine grid.
+    let headings = [45.0, 0.03, 89.99, 12.5, -71.0, 135.0, 200.2, 1.0, 30.0];
+    let objects: Vec<String> = headings
+        .iter()
+        .enumerate()
+        .map(|(n, h)| {
+            let (w, d) = if n % 2 == 0 { (0.1, 2.4) } else { (0.9, 0.35) };
+            let (x, y) = (0.8 + 0.55 * n as f64, 0.9 + 0.27 * (n % 4) as f64);
+            format!(r#"{{"category":"chair","size":[{w},{d}],"position":[{x},{y}],"heading":{h}}}"#)
+        })
+        .collect();
+    let s = scene_with_floor(
+        "[[0,0],[6,0],[6,2.8],[0,2.8]]",
+        &format!("[{}]", objects.join(",")),
+    );
+    let table = CategoryTable::embedded();
+    for tolerance in [0.0, 0.02, 0.3] {
+        let config = ValidityConfig {
+            overlap_tolerance: tolerance,
+            ..ValidityConfig::default()
+        };
+        for (size, r) in [
+            ([0.45, 0.5], 0.05),
+            ([0.05, 0.9], 0.01),
+            ([0.4, 0.4], 0.013),
+        ] {
+            let c =
+                ExecContext::new(&s, &table, &Query::new("nightstand", size), r, config).unwrap();
+            let expect = validity_by_cells(&c, s.floor().vertices(), config);
+            assert_eq!(c.validity(), &expect, "{size:?} {tolerance} {r}");
+        }
+    }
+}
