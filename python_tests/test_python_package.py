@@ -131,3 +131,28 @@ def test_hostile_arguments_and_model_configs_raise_placer_error(tmp_path):
         path.write_text(json.dumps(config))
         with pytest.raises(P.PlacerError, match=needle):
             P.Model.load(model)
+
+
+def test_placements_are_an_array_made_on_request(tmp_path):
+    import subprocess
+    import sys
+
+    small = P.execute(REPO / "fixtures/scenes/rect-bedroom.json", "attach(wall0,up)", "nightstand")
+    p = small.placements
+    assert isinstance(p, np.ndarray) and p.dtype == np.float64 and p.shape == (len(small), 3)
+    # The largest floor, a mask of 16.7 million placements: executing it
+    # holds the mask, not the placements (24 bytes each, 400 MB).
+    probe = """
+import resource, time, placer
+floor = [[0, 0], [204.8, 0], [204.8, 204.8], [0, 204.8]]
+before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+start = time.monotonic()
+e = placer.execute({"format": "placer-scene/1", "floor": floor, "objects": []}, "align(wall0)", "nightstand")
+print(len(e), time.monotonic() - start, (resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before) / 1024)
+"""
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    n, seconds, grown_mib = out.stdout.split()
+    assert int(n) > 16_000_000
+    assert float(seconds) < 10, seconds
+    assert float(grown_mib) < 250, grown_mib

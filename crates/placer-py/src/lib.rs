@@ -8,9 +8,11 @@
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
-use numpy::{IntoPyArray, PyArray3};
+use numpy::{IntoPyArray, PyArray2, PyArray3};
 use placer_dsl::{ExecContext, Mask, Program, ValidityConfig, parse_program};
-use placer_scene::{CategoryTable, DEFAULT_RESOLUTION, Query, Scene, parse_scene, read_scene};
+use placer_scene::{
+    CategoryTable, DEFAULT_RESOLUTION, Grid, Query, Scene, parse_scene, read_scene,
+};
 use placer_train::layout::ModelDir;
 use placer_train::model::{PredictOptions, TrainedModel};
 use pyo3::exceptions::PyValueError;
@@ -75,27 +77,43 @@ pub struct Placements {
     /// way the object's front faces), row (0 the southmost), column.
     #[pyo3(get)]
     mask: Py<PyArray3<bool>>,
-    /// Every allowed `(x, y, heading)`: cell centres in metres, heading in
-    /// degrees clockwise from north.
-    #[pyo3(get)]
-    placements: Vec<(f64, f64, f64)>,
     /// The mask's grid: `xmin`, `ymin`, `resolution`, `width`, `height`.
     #[pyo3(get)]
     grid: Py<PyDict>,
+    /// The mask and its grid, from which `placements` is made on request:
+    /// the largest room allows tens of millions.
+    cells: Mask,
+    g: Grid,
 }
 
 #[pymethods]
 impl Placements {
+    /// Every allowed `(x, y, heading)` as a `numpy.ndarray` of float, `[N,
+    /// 3]`: cell centres in metres, heading in degrees clockwise from
+    /// north; made on each request (24 bytes a placement).
+    #[getter]
+    fn placements<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let g = &self.g;
+        let mut flat = Vec::with_capacity(3 * self.cells.count());
+        for (k, i, j) in self.cells.cells() {
+            flat.extend_from_slice(&[g.x(j), g.y(i), 90.0 * k as f64]);
+        }
+        let n = flat.len() / 3;
+        numpy::ndarray::Array2::from_shape_vec((n, 3), flat)
+            .expect("three numbers a placement")
+            .into_pyarray(py)
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "placer.Placements(program={:?}, placements={})",
             self.program,
-            self.placements.len()
+            self.cells.count()
         )
     }
 
     fn __len__(&self) -> usize {
-        self.placements.len()
+        self.cells.count()
     }
 }
 
@@ -165,10 +183,6 @@ fn placements(
     mask: Mask,
 ) -> PyResult<Placements> {
     let g = ctx.grid();
-    let cells: Vec<(f64, f64, f64)> = mask
-        .cells()
-        .map(|(k, i, j)| (g.x(j), g.y(i), 90.0 * k as f64))
-        .collect();
     let grid = PyDict::new(py);
     grid.set_item("xmin", g.xmin)?;
     grid.set_item("ymin", g.ymin)?;
@@ -178,8 +192,9 @@ fn placements(
     Ok(Placements {
         program: program.to_string(),
         mask: mask.to_ndarray().into_pyarray(py).unbind(),
-        placements: cells,
         grid: grid.unbind(),
+        cells: mask,
+        g: *g,
     })
 }
 

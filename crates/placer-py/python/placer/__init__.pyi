@@ -29,9 +29,10 @@ class Placements:
     mask: npt.NDArray[np.bool_]
     """[4, H, W]: orientation (N, E, S, W, the way the front faces), row
     (0 the southmost), column: the layout of placer's .npy masks."""
-    placements: list[Tuple[float, float, float]]
-    """Every allowed (x, y, heading): cell centres in metres, heading in
-    degrees clockwise from north."""
+    placements: npt.NDArray[np.float64]
+    """[N, 3]: every allowed (x, y, heading), cell centres in metres, heading
+    in degrees clockwise from north; made on each access (the largest room
+    allows tens of millions)."""
     grid: dict[str, float]
     """xmin, ymin, resolution, width, height of the mask's grid."""
 
