@@ -159,3 +159,43 @@ fn place_is_bounded_on_the_grid_it_computes_on() {
     assert!(String::from_utf8_lossy(&reply.body).contains("0.05"));
     assert!(start.elapsed() < Duration::from_secs(5));
 }
+
+#[test]
+fn a_saved_pair_whose_mask_is_a_fifo_or_a_crafted_shape_is_refused() {
+    let dir = std::env::temp_dir().join(format!("placer-serve-fifo-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let val = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/default/pairs/val");
+    let mut pair: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(val.join("bedroom-val-0000.json")).unwrap())
+            .unwrap();
+    for (id, crafted) in [("fifo", false), ("crafted", true)] {
+        pair["id"] = id.into();
+        pair["mask"] = format!("{id}.npy").into();
+        std::fs::write(dir.join(format!("{id}.json")), pair.to_string()).unwrap();
+        let npy = dir.join(format!("{id}.npy"));
+        if crafted {
+            let header = "{'descr': '|u1', 'fortran_order': False, 'shape': (4, 4294967296, 1073741824), }\n";
+            let mut bytes = b"\x93NUMPY\x01\x00".to_vec();
+            bytes.extend_from_slice(&(header.len() as u16).to_le_bytes());
+            bytes.extend_from_slice(header.as_bytes());
+            std::fs::write(&npy, bytes).unwrap();
+        } else {
+            let made = std::process::Command::new("mkfifo")
+                .arg(&npy)
+                .status()
+                .unwrap();
+            assert!(made.success());
+        }
+    }
+    let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/default");
+    let model = LoadedModel::from_source(&ModelSource::Dir(ModelDir::new(model))).unwrap();
+    let app = App::new(Vec::new(), model, "test".into(), Some(dir.clone())).0;
+    for (id, needle) in [("fifo", "not a regular file"), ("crafted", "grid limits")] {
+        let reply = placer_serve::handle(&app, "GET", &format!("/api/annotations/{id}"), b"");
+        let text = String::from_utf8_lossy(&reply.body).to_string();
+        assert_eq!(reply.status, 400, "{text}");
+        assert!(text.contains(needle), "{text}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
