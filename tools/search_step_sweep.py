@@ -1,0 +1,84 @@
+#!/usr/bin/env python3
+"""Runs `placer search-step` for a set of search-rule variants and prints
+their target F1 per step, overall and for the categories and room types
+that lose most (a markdown table). Each variant's config and output are
+written to --out (one `NAME.config.json` and `NAME.json` each), so the
+table can be rebuilt from the files with --table-only.
+
+    python3 tools/search_step_sweep.py --out docs/runs/search-step [--pairs DIR] [--steps 3] [--table-only]
+
+A variant is the base config (--base, default the shipped run's
+models/default/bootstrap-config.json) with some `search` fields set.
+"""
+
+import argparse
+import json
+import subprocess
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+VARIANTS = {
+    "shipped": {},
+    "threshold-0.8": {"threshold": 0.8},
+    "threshold-0.9": {"threshold": 0.9},
+    "modes-2": {"modes_per_orientation": 2},
+    "least-relaxed-first": {"least_relaxed_first": True},
+    "least-relaxed-first-modes-2": {"least_relaxed_first": True, "modes_per_orientation": 2},
+    "relative-0.05": {"score_relative_margin": 0.05},
+    "relative-0": {"score_relative_margin": 0.0},
+    "relative-minus-0.02": {"score_relative_margin": -0.02},
+    "relative-minus-0.02-modes-2": {"score_relative_margin": -0.02, "modes_per_orientation": 2},
+    "relative-minus-0.05": {"score_relative_margin": -0.05},
+    "relative-minus-0.1": {"score_relative_margin": -0.1},
+}
+CATEGORIES = ["nightstand", "corner_side_table", "tv_stand", "desk", "multi_seat_sofa"]
+ROOMS = ["bedroom", "diningroom", "library", "livingroom"]
+
+
+def run(placer, base, pairs, steps, out):
+    out.mkdir(parents=True, exist_ok=True)
+    for name, fields in VARIANTS.items():
+        config = json.loads(Path(base).read_text())
+        config["search"].update(fields)
+        cfile = out / f"{name}.config.json"
+        cfile.write_text(json.dumps(config, indent=1) + "\n")
+        p = subprocess.run(
+            [placer, "search-step", "--pairs", pairs, "--config", str(cfile), "--steps", str(steps), "--json"],
+            capture_output=True, text=True, check=True)
+        (out / f"{name}.json").write_text(p.stdout)
+
+
+def table(out):
+    head = ["variant", "F1 by step", "P", "R"] + CATEGORIES + ROOMS
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for name in VARIANTS:
+        f = out / f"{name}.json"
+        if not f.exists():
+            continue
+        steps = json.loads(f.read_text())
+        last = steps[-1]["table"]
+        cat = {c["category"]: c["f1"] for c in last["per_category"]}
+        room = {r["room_type"]: r["f1"] for r in last["rows"]}
+        f1 = " → ".join(f"{s['table']['rows'][-1]['f1']:.3f}" for s in steps)
+        row = [name, f1, f"{last['rows'][-1]['precision']:.3f}", f"{last['rows'][-1]['recall']:.3f}"]
+        row += [f"{cat[c]:.3f}" for c in CATEGORIES] + [f"{room[r]:.3f}" for r in ROOMS]
+        lines.append("| " + " | ".join(row) + " |")
+    print("\n".join(lines))
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--placer", default=str(REPO / "target/release/placer"))
+    ap.add_argument("--base", default=str(REPO / "models/default/bootstrap-config.json"))
+    ap.add_argument("--pairs", default=str(REPO.parent / "shared/data/world-v1/pairs/dev"))
+    ap.add_argument("--steps", type=int, default=3)
+    ap.add_argument("--out", type=Path, required=True)
+    ap.add_argument("--table-only", action="store_true")
+    a = ap.parse_args()
+    if not a.table_only:
+        run(a.placer, a.base, a.pairs, a.steps, a.out)
+    table(a.out)
+
+
+if __name__ == "__main__":
+    main()
