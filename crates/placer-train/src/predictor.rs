@@ -5,6 +5,7 @@
 use placer_data::{DataError, PredictTask, Predictor};
 use placer_dsl::{Mask, Program};
 use placer_model::{DecodeMode, Generator, SceneInput, Symmetry};
+use rayon::prelude::*;
 
 use crate::encode::{Vocabulary, program_from_generated, scene_input};
 
@@ -63,49 +64,66 @@ impl<'a> ModelPredictor<'a> {
         mode: DecodeMode,
         frames: &[Symmetry],
     ) -> Result<Vec<Option<Program>>, DataError> {
-        let mut out = Vec::with_capacity(tasks.len());
         // The model's own grammar: the one its ids were trained in.
         let grammar = &self.generator.config().grammar;
-        for chunk in tasks.chunks((DECODE_BATCH / frames.len()).max(1)) {
-            let inputs: Vec<SceneInput> = chunk
-                .iter()
-                .flat_map(|t| {
-                    let input = scene_input(t.scene, self.vocab, t.query, None);
-                    frames.iter().map(move |&s| input.transformed(s, false))
-                })
-                .collect();
-            let generated = self
-                .generator
-                .generate(&inputs, mode)
-                .map_err(|e| DataError::Other(format!("generator: {e}")))?;
-            for (t, decoded) in chunk.iter().zip(generated.chunks(frames.len())) {
-                let mut votes: Vec<(Program, usize, f32)> = Vec::new();
-                for (g, s) in decoded.iter().zip(frames) {
-                    let g = if s.mirror {
-                        g.mirrored(grammar)
-                    } else {
-                        g.clone()
-                    };
-                    let Some(p) = program_from_generated(&g, t.scene, grammar)
-                        .filter(|p| t.ctx.check(p).is_ok())
-                    else {
-                        continue;
-                    };
-                    match votes.iter_mut().find(|v| v.0 == p) {
-                        Some(v) => {
-                            v.1 += 1;
-                            v.2 += g.log_prob;
-                        }
-                        None => votes.push((p, 1, g.log_prob)),
+        // Chunks decode side by side, one per core: each decodes alone as it
+        // would in turn (its own seeded draws), so the order of finishing
+        // changes nothing, and a core runs a whole chunk rather than
+        // waiting on its share of every small op.
+        let chunks: Vec<Vec<Option<Program>>> = tasks
+            .par_chunks((DECODE_BATCH / frames.len()).max(1))
+            .map(|chunk| self.decode_chunk(chunk, mode, frames, grammar))
+            .collect::<Result<_, _>>()?;
+        Ok(chunks.into_iter().flatten().collect())
+    }
+
+    /// [`Self::decode_in_frames`] of one batch of tasks.
+    fn decode_chunk(
+        &self,
+        chunk: &[PredictTask],
+        mode: DecodeMode,
+        frames: &[Symmetry],
+        grammar: &placer_dsl::LeafGrammar,
+    ) -> Result<Vec<Option<Program>>, DataError> {
+        let mut out = Vec::with_capacity(chunk.len());
+        let inputs: Vec<SceneInput> = chunk
+            .iter()
+            .flat_map(|t| {
+                let input = scene_input(t.scene, self.vocab, t.query, None);
+                frames.iter().map(move |&s| input.transformed(s, false))
+            })
+            .collect();
+        let generated = self
+            .generator
+            .generate(&inputs, mode)
+            .map_err(|e| DataError::Other(format!("generator: {e}")))?;
+        for (t, decoded) in chunk.iter().zip(generated.chunks(frames.len())) {
+            let mut votes: Vec<(Program, usize, f32)> = Vec::new();
+            for (g, s) in decoded.iter().zip(frames) {
+                let g = if s.mirror {
+                    g.mirrored(grammar)
+                } else {
+                    g.clone()
+                };
+                let Some(p) =
+                    program_from_generated(&g, t.scene, grammar).filter(|p| t.ctx.check(p).is_ok())
+                else {
+                    continue;
+                };
+                match votes.iter_mut().find(|v| v.0 == p) {
+                    Some(v) => {
+                        v.1 += 1;
+                        v.2 += g.log_prob;
                     }
+                    None => votes.push((p, 1, g.log_prob)),
                 }
-                out.push(
-                    votes
-                        .into_iter()
-                        .max_by(|a, b| a.1.cmp(&b.1).then(a.2.total_cmp(&b.2)))
-                        .map(|v| v.0),
-                );
             }
+            out.push(
+                votes
+                    .into_iter()
+                    .max_by(|a, b| a.1.cmp(&b.1).then(a.2.total_cmp(&b.2)))
+                    .map(|v| v.0),
+            );
         }
         Ok(out)
     }

@@ -10,6 +10,7 @@ use placer_data::mask_hits;
 use placer_dsl::{ExecContext, Executor, Mask, Program};
 use placer_model::{Classifier, SceneInput};
 use placer_scene::{Placement, Rng};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::TrainError;
@@ -293,10 +294,13 @@ pub fn mean_scores(
 ) -> Result<Vec<f32>, TrainError> {
     let sizes: Vec<usize> = groups.iter().map(Vec::len).collect();
     let flat: Vec<SceneInput> = groups.into_iter().flatten().collect();
-    let mut probs = Vec::with_capacity(flat.len());
-    for chunk in flat.chunks(512) {
-        probs.extend(classifier.score(chunk)?);
-    }
+    // Chunks are scored side by side, one per core (each alone, as it
+    // would be in turn).
+    let probs: Vec<f32> = flat
+        .par_chunks(512)
+        .map(|chunk| classifier.score(chunk))
+        .collect::<Result<Vec<Vec<f32>>, _>>()?
+        .concat();
     let mut at = 0;
     Ok(sizes
         .into_iter()
