@@ -119,6 +119,25 @@ pub fn original(b: &PlaceBody, p: &Placing, mask: &Mask) -> Result<Placement, Re
     })
 }
 
+/// Most cells times references (walls and objects) `/api/fit` searches:
+/// the search executes leaves of every reference over the grid, a few
+/// microseconds per cell and reference, so this keeps one request to
+/// seconds and leaves every other client waiting no longer.
+pub const MAX_FIT_WORK: usize = 4 << 20;
+
+/// Refuses a fit whose grid and references pass [`MAX_FIT_WORK`].
+fn fit_budget(p: &Placing) -> Result<(), Refusal> {
+    let g = p.ctx.grid();
+    let refs = p.scene.walls().len() + p.scene.objects.len();
+    if g.width * g.height * refs > MAX_FIT_WORK {
+        return Err(Refusal::bad(format!(
+            "fit: {} x {} cells and {refs} walls and objects are over the {MAX_FIT_WORK} cell-references /api/fit searches; use a coarser resolution",
+            g.width, g.height
+        )));
+    }
+    Ok(())
+}
+
 pub fn fit(app: &App, body: &[u8]) -> Result<Value, Refusal> {
     let b: PlaceBody = wire::parse_body(body)?;
     let grammar = match b.grammar.as_deref() {
@@ -131,6 +150,7 @@ pub fn fit(app: &App, body: &[u8]) -> Result<Value, Refusal> {
         }
     };
     let p = Placing::read(app, &b)?;
+    fit_budget(&p)?;
     let truth = body_mask(&b, &p)?;
     let original = original(&b, &p, &truth)?;
     let config = FitConfig::default();

@@ -199,3 +199,43 @@ fn a_saved_pair_whose_mask_is_a_fifo_or_a_crafted_shape_is_refused() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn fit_is_bounded_by_cells_times_references() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/default");
+    let model = LoadedModel::from_source(&ModelSource::Dir(ModelDir::new(dir))).unwrap();
+    let app = App::new(Vec::new(), model, "test".into(), None).0;
+    // 950 x 950 cells (under the API's cell limit) and 14 references.
+    let objects: Vec<serde_json::Value> = (0..10)
+        .map(|k| {
+            serde_json::json!({"category": "chair", "size": [0.4, 0.4],
+                                    "position": [1.0 + 2.0 * k as f64, 3.0], "heading": 45.0})
+        })
+        .collect();
+    let scene = serde_json::json!({"format": "placer-scene/1", "room_type": "bedroom",
+        "floor": [[0, 0], [47.5, 0], [47.5, 47.5], [0, 47.5]], "objects": objects});
+    let call = |path: &str, body: &serde_json::Value| {
+        let r = placer_serve::handle(&app, "POST", path, body.to_string().as_bytes());
+        let v: serde_json::Value = serde_json::from_slice(&r.body).unwrap();
+        (r.status, v)
+    };
+    let (status, exec) = call(
+        "/api/exec",
+        &serde_json::json!({"scene": scene, "object": "nightstand", "program": "attach(wall0,up)"}),
+    );
+    assert_eq!(status, 200, "{exec}");
+    let start = Instant::now();
+    let (status, fit) = call(
+        "/api/fit",
+        &serde_json::json!({"scene": scene, "object": "nightstand", "mask": exec["mask"]}),
+    );
+    assert_eq!(status, 400, "{fit}");
+    assert!(
+        fit["error"]
+            .as_str()
+            .unwrap()
+            .contains("coarser resolution"),
+        "{fit}"
+    );
+    assert!(start.elapsed() < Duration::from_secs(5));
+}
