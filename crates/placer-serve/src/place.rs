@@ -120,9 +120,8 @@ pub fn original(b: &PlaceBody, p: &Placing, mask: &Mask) -> Result<Placement, Re
 }
 
 /// Most cells times references (walls and objects) `/api/fit` searches:
-/// the search executes leaves of every reference over the grid, a few
-/// microseconds per cell and reference, so this keeps one request to
-/// seconds and leaves every other client waiting no longer.
+/// the search executes leaves of every reference over the whole grid, so
+/// its time grows with both, and every other client waits for it.
 pub const MAX_FIT_WORK: usize = 4 << 20;
 
 /// Refuses a fit whose grid and references pass [`MAX_FIT_WORK`].
