@@ -58,9 +58,10 @@ impl LeafGrammar {
         LeafGrammar::of("paper", &ConstraintKind::PAPER)
     }
 
-    /// Every leaf this build executes (the paper's and `centred`).
+    /// The paper's leaves and `centred`, `near`, `far` (a fixed list, not
+    /// "every kind": see [`ConstraintKind::V2`]).
     pub fn v2() -> LeafGrammar {
-        LeafGrammar::of("v2", &ConstraintKind::ALL)
+        LeafGrammar::of("v2", &ConstraintKind::V2)
     }
 
     fn of(name: &str, kinds: &[ConstraintKind]) -> LeafGrammar {

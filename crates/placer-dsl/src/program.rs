@@ -28,6 +28,17 @@ impl ConstraintKind {
         ConstraintKind::Near,
         ConstraintKind::Far,
     ];
+    /// The v2 grammar's kinds, frozen: a kind added to [`Self::ALL`] later
+    /// does not change what a v2 checkpoint decodes or executes.
+    pub const V2: [ConstraintKind; 7] = [
+        ConstraintKind::Attach,
+        ConstraintKind::ReachableByArm,
+        ConstraintKind::Align,
+        ConstraintKind::Face,
+        ConstraintKind::Centred,
+        ConstraintKind::Near,
+        ConstraintKind::Far,
+    ];
     /// The paper's leaf kinds (the shipped model's grammar).
     pub const PAPER: [ConstraintKind; 4] = [
         ConstraintKind::Attach,
@@ -48,8 +59,30 @@ impl ConstraintKind {
         }
     }
 
+    /// How many rectangles (per orientation) a leaf's region is made of:
+    /// `near` and `far` are rings and complements of boxes, four parts each.
+    pub const fn parts(self) -> usize {
+        match self {
+            ConstraintKind::Near | ConstraintKind::Far => 4,
+            ConstraintKind::Attach
+            | ConstraintKind::ReachableByArm
+            | ConstraintKind::Align
+            | ConstraintKind::Face
+            | ConstraintKind::Centred => 1,
+        }
+    }
+
+    /// The cache slots one reference gives a leaf of this kind: one per
+    /// side it may take, times its parts. The executor's slot layout is
+    /// derived from this (`exec/leaf.rs`), so a new kind cannot share
+    /// another's slots.
+    pub const fn slots(self) -> usize {
+        let sides = if self.takes_side() { 4 } else { 1 };
+        sides * self.parts()
+    }
+
     /// Location constraints take a side; orientation constraints take `null`.
-    pub fn takes_side(self) -> bool {
+    pub const fn takes_side(self) -> bool {
         matches!(
             self,
             ConstraintKind::Attach | ConstraintKind::ReachableByArm

@@ -13,9 +13,20 @@ use crate::{
     ATTACH_DISTANCE, ATTACH_SINK, CENTRED_DISTANCE, NEAR_MAX, NEAR_MIN, REACH_MAX, REACH_MIN,
 };
 
-/// attach × 4 sides, reachable_by_arm × 4 sides, align, face, centred,
-/// near × 4 parts, far × 4 parts.
-pub(super) const LEAVES_PER_REFERENCE: usize = 19;
+/// Cache slots per reference: every kind's [`ConstraintKind::slots`], laid
+/// out in [`ConstraintKind::ALL`] order.
+pub(super) const LEAVES_PER_REFERENCE: usize = first_slot(ConstraintKind::ALL.len());
+
+/// The first slot of the `n`-th kind of [`ConstraintKind::ALL`] (at `n` =
+/// the number of kinds: the slots of all of them).
+const fn first_slot(n: usize) -> usize {
+    let (mut sum, mut i) = (0, 0);
+    while i < n {
+        sum += ConstraintKind::ALL[i].slots();
+        i += 1;
+    }
+    sum
+}
 
 /// A leaf on the grid: per orientation its region is one rectangle (or
 /// none), given as its rows and columns (inclusive).
@@ -38,14 +49,7 @@ impl ExecContext {
     /// How many rectangles (per orientation) a leaf's region is made of:
     /// `near` and `far` are rings and complements of boxes, four parts each.
     pub(super) fn leaf_parts(c: &Constraint) -> usize {
-        match c.kind {
-            ConstraintKind::Near | ConstraintKind::Far => 4,
-            ConstraintKind::Attach
-            | ConstraintKind::ReachableByArm
-            | ConstraintKind::Align
-            | ConstraintKind::Face
-            | ConstraintKind::Centred => 1,
-        }
+        c.kind.parts()
     }
 
     /// Index of part `part` of a (checked) constraint's slots in [`ExecContext::leaves`].
@@ -54,18 +58,10 @@ impl ExecContext {
             Reference::Wall(i) => i,
             Reference::Object(i) => self.walls.len() + i,
         };
-        // Every kind has its own codes; sided kinds always carry a side
-        // once checked (`ConstraintKind::allows`).
+        // Every kind has its own run of slots; sided kinds always carry a
+        // side once checked (`ConstraintKind::allows`).
         let side = c.direction.quarter_turns().unwrap_or(0);
-        let code = match c.kind {
-            ConstraintKind::Attach => side,
-            ConstraintKind::ReachableByArm => 4 + side,
-            ConstraintKind::Align => 8,
-            ConstraintKind::Face => 9,
-            ConstraintKind::Centred => 10,
-            ConstraintKind::Near => 11 + part,
-            ConstraintKind::Far => 15 + part,
-        };
+        let code = first_slot(c.kind.index()) + side * c.kind.parts() + part;
         r * LEAVES_PER_REFERENCE + code
     }
 

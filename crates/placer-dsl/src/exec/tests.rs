@@ -351,3 +351,40 @@ fn near_and_far_split_the_room_by_the_gap_to_the_reference() {
         }
     }
 }
+
+/// Every (kind, side, part) of every reference gets a slot of its own: two
+/// leaves sharing one would read each other's cached rectangles and give
+/// wrong masks without an error.
+#[test]
+fn every_leaf_has_a_cache_slot_of_its_own() {
+    use crate::program::{Constraint, ConstraintKind, Direction, Reference};
+    for (i, k) in ConstraintKind::ALL.into_iter().enumerate() {
+        assert_eq!(k.index(), i, "ALL is in the enum's order");
+    }
+    let s = bedroom();
+    let c = ctx(&s);
+    let mut seen = std::collections::HashMap::new();
+    let references: Vec<Reference> = (0..c.walls.len())
+        .map(Reference::Wall)
+        .chain((0..s.objects.len()).map(Reference::Object))
+        .collect();
+    for reference in references {
+        for kind in ConstraintKind::ALL {
+            for direction in Direction::ALL.into_iter().filter(|d| kind.allows(*d)) {
+                for part in 0..kind.parts() {
+                    let leaf = Constraint {
+                        kind,
+                        reference,
+                        direction,
+                    };
+                    let slot = c.leaf_slot(&leaf, part);
+                    assert!(slot < c.leaf_slots(), "{leaf:?} part {part}: slot {slot}");
+                    if let Some(other) = seen.insert(slot, (leaf, part)) {
+                        panic!("{leaf:?} part {part} and {other:?} share slot {slot}");
+                    }
+                }
+            }
+        }
+    }
+    assert_eq!(seen.len(), c.leaf_slots(), "every slot is some leaf's");
+}
