@@ -66,6 +66,23 @@ pub enum Command {
     Serve(ServeArgs),
     /// Rooms from ProcTHOR, 3D-FRONT or Sweet Home 3D files, one placer-scene/1 a line.
     Import(ImportArgs),
+    /// Scenes as a binary glTF file (.glb): furniture boxes, floor, walls with door openings, a mask's tiles.
+    Export(ExportArgs),
+}
+
+#[derive(Args)]
+pub struct ExportArgs {
+    /// The scenes: one placer-scene/1 .json file, or a JSON-lines .jsonl file of them (rooms side by side).
+    pub scenes: PathBuf,
+    /// Output binary glTF 2.0 file (.glb).
+    #[arg(long)]
+    pub gltf: PathBuf,
+    /// A mask of the (one) scene, [4, H, W] .npy as `suggest --out` writes it, drawn as floor tiles per orientation.
+    #[arg(long)]
+    pub mask: Option<PathBuf>,
+    /// The mask's resolution, metres per cell [default: 0.05]; only with --mask.
+    #[arg(long, allow_negative_numbers = true)]
+    pub resolution: Option<f64>,
 }
 
 #[derive(Args)]
@@ -249,7 +266,7 @@ pub enum PredictorArg {
 pub enum GrammarArg {
     /// The paper's leaves: attach, reachable_by_arm, align, face.
     Paper,
-    /// Every leaf this build executes: the paper's and centred.
+    /// The paper's leaves and centred, near, far.
     V2,
 }
 
