@@ -23,6 +23,17 @@ if ! command -v chromium >/dev/null || ! command -v chromedriver >/dev/null; the
         { $sudo apt-get update -q >/dev/null && $sudo apt-get install -y -q chromium chromium-driver >/dev/null; }
 fi
 
+# The Khronos glTF validator (npm, pinned by tools/gltf-validator/package-lock.json)
+# checks what `placer export` writes (python_tests/test_export.py).
+if ! command -v node >/dev/null || ! command -v npm >/dev/null; then
+    sudo=""
+    if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi
+    export DEBIAN_FRONTEND=noninteractive
+    $sudo apt-get install -y -q nodejs npm >/dev/null ||
+        { $sudo apt-get update -q >/dev/null && $sudo apt-get install -y -q nodejs npm >/dev/null; }
+fi
+npm ci --prefix tools/gltf-validator --no-audit --no-fund --silent
+
 if [ ! -x .venv/bin/python ]; then
     python3 -m venv .venv
 fi

@@ -6,6 +6,7 @@ mod args;
 mod bench;
 mod data;
 mod exec;
+mod export;
 mod import;
 mod inputs;
 mod outputs;
@@ -100,6 +101,7 @@ fn run(cli: args::Cli) -> anyhow::Result<()> {
         args::Command::TrainSynth(a) => synth::train_synth(a),
         args::Command::Serve(a) => serve::serve(a),
         args::Command::Import(a) => import::import(a),
+        args::Command::Export(a) => export::export(a),
         args::Command::Grammar(a) => {
             use std::io::Write;
             let text = serde_json::to_string(&a.grammar.grammar())?;
