@@ -225,7 +225,7 @@ impl Generator {
         scenes: &[SceneInput],
         mode: DecodeMode,
     ) -> Result<Vec<GeneratedProgram>> {
-        backend::for_batch(scenes.len(), || {
+        backend::on_one_thread(|| {
             self.model
                 .generate(&self.config, scenes, mode, &self.device)
         })
@@ -295,7 +295,7 @@ impl Classifier {
         if scenes.is_empty() {
             return Ok(Vec::new());
         }
-        backend::for_batch(scenes.len(), || {
+        backend::on_one_thread(|| {
             let refs: Vec<&SceneInput> = scenes.iter().collect();
             let z = self.model.logits(&self.config, &refs, &self.device)?;
             crate::batch::to_host(burn::tensor::activation::sigmoid(z))

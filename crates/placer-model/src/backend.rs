@@ -25,23 +25,20 @@ pub fn training_device() -> Device {
     inference_device().autodiff()
 }
 
-/// Batches below this many scenes run on the calling thread's own
-/// one-thread pool: their ops are too small to split, and handing each one to
-/// the shared pool costs more than it computes.
-pub const SMALL_BATCH: usize = 8;
-
-/// Runs `f`, the work of a batch of `batch` scenes: inline in a one-thread
-/// pool of the calling thread's own when the batch is small, else on the
-/// shared pool. Each calling thread has its own pool, so callers on several
-/// threads (a server, Python threads) still run side by side.
-pub fn for_batch<R: Send>(batch: usize, f: impl FnOnce() -> R + Send) -> R {
+/// Runs `f`, one inference call, on one thread: on the calling thread's own
+/// one-thread pool, or where it is when that is already a one-thread pool
+/// (a training worker). Splitting the ops of these small models between
+/// threads costs more in hand-offs than it gains, at batch 1 and at batch
+/// 64 alike (`placer bench infer` with and without `RAYON_NUM_THREADS=1`);
+/// the cores are used by running calls side by side instead (the decoding
+/// and scoring chunks of a search, the Python threads of a server). Each
+/// calling thread has its own pool, so such callers do not queue on one.
+pub fn on_one_thread<R: Send>(f: impl FnOnce() -> R + Send) -> R {
     thread_local! {
         static POOL: Option<rayon::ThreadPool> =
             rayon::ThreadPoolBuilder::new().num_threads(1).build().ok();
     }
-    if batch >= SMALL_BATCH || rayon::current_thread_index().is_some() {
-        // Already on a pool's thread (a training worker, a parallel
-        // search): its ops run where it is.
+    if rayon::current_num_threads() == 1 {
         return f();
     }
     POOL.with(|pool| match pool {

@@ -167,14 +167,18 @@ pub fn bench_infer(programs: usize) -> Result<InferBench> {
         .into_iter()
         .map(|x| x.0)
         .collect();
-    model.generate(&c, &scenes[..1], DecodeMode::Greedy, &device)?; // warm-up
+    // Through the same one-thread runner as `Generator::generate`.
+    let decode = |s: &[crate::features::SceneInput]| {
+        crate::backend::on_one_thread(|| model.generate(&c, s, DecodeMode::Greedy, &device))
+    };
+    decode(&scenes[..1])?; // warm-up
     let start = Instant::now();
     for s in &scenes[1..programs + 1] {
-        model.generate(&c, std::slice::from_ref(s), DecodeMode::Greedy, &device)?;
+        decode(std::slice::from_ref(s))?;
     }
     let ms = start.elapsed().as_secs_f32() * 1000.0 / programs as f32;
     let start = Instant::now();
-    let out = model.generate(&c, &scenes[1..65], DecodeMode::Greedy, &device)?;
+    let out = decode(&scenes[1..65])?;
     let pps = out.len() as f32 / start.elapsed().as_secs_f32();
     Ok(InferBench {
         greedy_ms_per_program_batch1: ms,

@@ -104,7 +104,7 @@ pub fn target_steps(
         let ids: Vec<usize> = (0..pairs.len())
             .filter(|&i| programs[i].is_some())
             .collect();
-        let chosen: Vec<PredictTask> = ids.iter().map(|&i| tasks[i].clone()).collect();
+        let chosen: Vec<PredictTask> = ids.iter().map(|&i| tasks[i]).collect();
         let current: Vec<&Program> = ids.iter().filter_map(|&i| programs[i].as_ref()).collect();
         // Seeded as a bootstrap iteration of the same number is.
         let rng = Rng::new(config.seed ^ (step as u64).wrapping_mul(0x9E37_79B9));
