@@ -193,7 +193,7 @@ pub struct ModelArgs {
     #[arg(long)]
     pub single_frame: bool,
     /// Refine the greedy program by search with the model's classifier
-    /// (README, "Search at suggestion time"); a model without one cannot.
+    /// (docs/architecture.md, "Search at suggestion time"); a model without one cannot.
     #[arg(long)]
     pub search: bool,
     /// Generator samples the search draws besides the greedy program, 0 to
@@ -475,7 +475,7 @@ pub enum BenchWhat {
     },
 }
 
-/// `placer synthesize` (README, "Scene synthesis").
+/// `placer synthesize` (docs/architecture.md, "Scene synthesis").
 #[derive(Args)]
 pub struct SynthesizeArgs {
     /// The floor plan: a placer-scene/1 scene (floor, doors, optionally some
@@ -493,7 +493,7 @@ pub struct SynthesizeArgs {
     /// The most pieces added to one room.
     #[arg(long, default_value_t = 12)]
     pub max_objects: usize,
-    /// Softmax temperature of the next category (README, "Scene synthesis").
+    /// Softmax temperature of the next category (docs/architecture.md, "Scene synthesis").
     #[arg(long, default_value_t = 1.0)]
     pub temperature: f32,
     /// Remove the floor's furniture first (doors stay): furnish real rooms

@@ -43,7 +43,7 @@ pub struct ValidityConfig {
     /// Whether the query may stand partly under the objects its category
     /// `tucks_under` (the category table's relation), and they under it.
     /// On by default: real rooms tuck chairs, and world-v1's masks, which do
-    /// not, lose nothing measurable (README, Validity).
+    /// not, lose nothing measurable (docs/results.md, Validity).
     pub tuck: bool,
 }
 

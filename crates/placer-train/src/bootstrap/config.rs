@@ -111,7 +111,7 @@ impl BootstrapConfig {
                 floor_tolerance: d.validity.floor_tolerance,
                 // Training follows world-v1, whose scenes never tuck a chair:
                 // tucked cells would be judged by a classifier that never saw
-                // one (README, Validity, has the figures on dev).
+                // one (docs/results.md, Validity, has the figures on dev).
                 tuck: false,
                 hit_tolerance: d.hit_tolerance,
                 major_collision: d.major_collision,
@@ -173,7 +173,7 @@ impl BootstrapConfig {
         };
         // A run that must pass over its pairs more than the fewest epochs to
         // get its steps trains on symmetries: they help the small runs on
-        // world-v1 val and not the full one (README, "Symmetries").
+        // world-v1 val and not the full one (docs/architecture.md, "Symmetries").
         self.augment = steps_per_epoch * MIN_EPOCHS.0 < MIN_STEPS.0;
         let per_scene = MIN_CLASSIFIER_POSITIVES.div_ceil(scenes.max(1));
         self.classifier_data.samples_per_scene =
