@@ -143,3 +143,35 @@ def test_the_output_never_overwrites_an_input(placer, tmp_path):
         p = run(placer, "import", "procthor", str(house), "--assets", str(assets), "--out", str(target))
         assert_one_line_error(p, "is an input")
     assert assets.read_text() == before
+
+
+REAL = Path(__file__).resolve().parent.parent / "crates/placer-import/tests/fixtures/real"
+
+
+def test_a_real_sweet_home_3d_example_home(placer, tmp_path):
+    """One of Sweet Home 3D's own example homes (a bare Home.xml, as the
+    project publishes them) imports room by room, and every piece's own spot
+    is free: the free predictor finds nearly every piece where the file put
+    it (a piece whose spot collides or leaves its floor means wrong
+    geometry)."""
+    out = tmp_path / "studio.jsonl"
+    p = subprocess.run([str(placer), "import", "sh3d", str(REAL / "sh3d/Studio.xml"), "--out", str(out)],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    rooms = read_rooms(out)
+    assert len(rooms) == 5
+    assert sum(len(r["objects"]) for r in rooms) >= 20
+    p = subprocess.run([str(placer), "eval", "--leave-one-out", str(out), "--predictor", "free", "--json"],
+                       capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    report = json.loads(p.stdout)
+    # 10 of its 12 placeable pieces today; the two misses (the balcony's
+    # table, the kitchen's stool) are the known gap of the format's
+    # geometry (docs/results.md, Import on real files).
+    assert report["hit"] >= 0.8, report
+    # A file that is neither a zip nor XML is refused in one line.
+    bad = tmp_path / "bad.sh3d"
+    bad.write_bytes(b"\x00\x01 not a home")
+    p = subprocess.run([str(placer), "import", "sh3d", str(bad), "--out", str(tmp_path / "b.jsonl")],
+                       capture_output=True, text=True, timeout=60)
+    assert p.returncode == 2 and "neither a .sh3d (zip) file nor a Home.xml" in p.stderr, p.stderr

@@ -186,14 +186,13 @@ fn render_rows<'a>(key: &str, rows: impl Iterator<Item = (&'a str, usize, &'a Sc
     s
 }
 
-pub fn evaluate(
+/// Each evaluation pair's context, at the pair's own resolution.
+pub fn eval_contexts(
     pairs: &[EvalPair],
-    predictor: &dyn Predictor,
     categories: &CategoryTable,
-    config: &ExtractConfig,
-    tolerance: f64,
-) -> Result<EvalTable, DataError> {
-    let contexts: Vec<ExecContext> = pairs
+    validity: placer_dsl::ValidityConfig,
+) -> Result<Vec<ExecContext>, DataError> {
+    Ok(pairs
         .par_iter()
         .map(|p| {
             ExecContext::new(
@@ -201,13 +200,21 @@ pub fn evaluate(
                 categories,
                 &p.pair.query,
                 p.pair.resolution,
-                config.validity,
+                validity,
             )
         })
-        .collect::<Result<_, _>>()?;
-    let tasks: Vec<PredictTask> = pairs
+        .collect::<Result<_, _>>()?)
+}
+
+/// The prediction task of each evaluation pair, over its context.
+pub fn eval_tasks<'a>(
+    pairs: &'a [EvalPair],
+    contexts: &'a [ExecContext],
+    categories: &'a CategoryTable,
+) -> Vec<PredictTask<'a>> {
+    pairs
         .iter()
-        .zip(&contexts)
+        .zip(contexts)
         .map(|(p, ctx)| PredictTask {
             scene: &p.pair.scene,
             query: &p.pair.query,
@@ -215,7 +222,18 @@ pub fn evaluate(
             categories,
             original: p.pair.original,
         })
-        .collect();
+        .collect()
+}
+
+pub fn evaluate(
+    pairs: &[EvalPair],
+    predictor: &dyn Predictor,
+    categories: &CategoryTable,
+    config: &ExtractConfig,
+    tolerance: f64,
+) -> Result<EvalTable, DataError> {
+    let contexts = eval_contexts(pairs, categories, config.validity)?;
+    let tasks = eval_tasks(pairs, &contexts, categories);
     let predicted = predictor.predict_batch(&tasks)?;
     let per_pair: Vec<PairScores> = pairs
         .par_iter()

@@ -19,7 +19,7 @@ pub use embedded::{embedded_dataset, embedded_pairs};
 pub use error::DataError;
 pub use eval::{
     CategoryRow, EvalRow, EvalTable, FreePredictor, LooReport, NaivePredictor, PairScores,
-    PredictTask, Predictor, evaluate, leave_one_out,
+    PredictTask, Predictor, eval_contexts, eval_tasks, evaluate, leave_one_out,
 };
 pub use extract::{ExtractConfig, Extraction, has_major_collision, mask_hits, naive_program};
 pub use extract_all::{Extracted, extract_all, pair_contexts};

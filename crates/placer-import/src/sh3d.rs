@@ -26,10 +26,33 @@ pub const ELEVATED_ABOVE: f64 = 0.5;
 pub const DOOR_REACH: f64 = 0.3;
 
 /// Reads `Home.xml` out of a `.sh3d`, at most [`MAX_HOME_XML_BYTES`]
-/// decompressed (a zip bomb stops there).
+/// decompressed (a zip bomb stops there); a file that is itself a
+/// `Home.xml` (XML, not a zip: how Sweet Home 3D's own example homes are
+/// published) is read as it is, within the same limit.
 pub fn read_home_xml(path: &Path) -> Result<String, ImportError> {
     let origin = path.display().to_string();
-    let file = std::fs::File::open(path).map_err(placer_scene::io_at(path))?;
+    let mut file = std::fs::File::open(path).map_err(placer_scene::io_at(path))?;
+    let mut magic = [0u8; 2];
+    let start = file.read(&mut magic).map_err(placer_scene::io_at(path))?;
+    if magic[..start] != *b"PK" {
+        let mut bytes = magic[..start].to_vec();
+        (&mut file)
+            .take(MAX_HOME_XML_BYTES + 1)
+            .read_to_end(&mut bytes)
+            .map_err(placer_scene::io_at(path))?;
+        let text = String::from_utf8_lossy(&bytes);
+        if !text
+            .trim_start_matches('\u{feff}')
+            .trim_start()
+            .starts_with('<')
+        {
+            return Err(ImportError::file(
+                &origin,
+                "neither a .sh3d (zip) file nor a Home.xml",
+            ));
+        }
+        return home_xml_text(bytes, &origin);
+    }
     let mut zip = zip::ZipArchive::new(file)
         .map_err(|e| ImportError::file(&origin, format!("not a .sh3d (zip) file: {e}")))?;
     let entry = zip.by_name("Home.xml").map_err(|e| match e {
@@ -44,17 +67,22 @@ pub fn read_home_xml(path: &Path) -> Result<String, ImportError> {
         .take(MAX_HOME_XML_BYTES + 1)
         .read_to_end(&mut bytes)
         .map_err(|e| ImportError::file(&origin, format!("Home.xml: {e}")))?;
+    home_xml_text(bytes, &origin)
+}
+
+/// The text of a `Home.xml` read to at most one byte past the limit.
+fn home_xml_text(bytes: Vec<u8>, origin: &str) -> Result<String, ImportError> {
     if bytes.len() as u64 > MAX_HOME_XML_BYTES {
         return Err(ImportError::file(
-            &origin,
+            origin,
             format!(
-                "Home.xml: larger than the limit of {} MiB decompressed",
+                "Home.xml: larger than the limit of {} MiB (decompressed)",
                 MAX_HOME_XML_BYTES >> 20
             ),
         ));
     }
     String::from_utf8(bytes)
-        .map_err(|e| ImportError::file(&origin, format!("Home.xml: not UTF-8 ({e})")))
+        .map_err(|e| ImportError::file(origin, format!("Home.xml: not UTF-8 ({e})")))
 }
 
 struct Xml {

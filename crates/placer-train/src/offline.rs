@@ -6,9 +6,10 @@
 //! confirms it.
 
 use placer_data::{
-    EvalPair, EvalTable, ExtractConfig, PairScores, PredictTask, naive_program, score,
+    EvalPair, EvalTable, ExtractConfig, PairScores, PredictTask, eval_contexts, eval_tasks,
+    naive_program, score,
 };
-use placer_dsl::{ExecContext, Mask, Program};
+use placer_dsl::{Mask, Program};
 use placer_scene::Rng;
 use rayon::prelude::*;
 
@@ -44,30 +45,8 @@ pub fn target_steps(
     })?;
     let extract: ExtractConfig = config.extract.into();
     let categories = &model.vocab.table;
-    let contexts: Vec<ExecContext> = pairs
-        .par_iter()
-        .map(|p| {
-            ExecContext::new(
-                &p.pair.scene,
-                categories,
-                &p.pair.query,
-                p.pair.resolution,
-                extract.validity,
-            )
-        })
-        .collect::<Result<_, _>>()
-        .map_err(|e| TrainError::Config(e.to_string()))?;
-    let tasks: Vec<PredictTask> = pairs
-        .iter()
-        .zip(&contexts)
-        .map(|(p, ctx)| PredictTask {
-            scene: &p.pair.scene,
-            query: &p.pair.query,
-            ctx,
-            categories,
-            original: p.pair.original,
-        })
-        .collect();
+    let contexts = eval_contexts(pairs, categories, extract.validity)?;
+    let tasks = eval_tasks(pairs, &contexts, categories);
     let mut programs: Vec<Option<Program>> = tasks
         .par_iter()
         .map(|t| {
