@@ -204,7 +204,22 @@ fn malformed_files_are_one_line_errors() {
     let e = import_file(Format::Sh3d, &not_zip, None, &[])
         .unwrap_err()
         .to_string();
-    assert!(e.contains("not a .sh3d (zip) file"), "{e}");
+    assert!(
+        e.contains("neither a .sh3d (zip) file nor a Home.xml"),
+        "{e}"
+    );
+    // A bare Home.xml is read as it is (how Sweet Home 3D publishes its
+    // example homes), and gives the rooms the same plan zipped gives.
+    let studio = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/real/sh3d/Studio.xml");
+    let bare = import_file(Format::Sh3d, &studio, None, &[]).unwrap();
+    // The same name, so that only the container differs.
+    std::fs::create_dir_all(d.join("zipped")).unwrap();
+    let zipped = d.join("zipped/Studio.xml");
+    write_zip(&zipped, &[("Home.xml", &std::fs::read(&studio).unwrap())]);
+    let from_zip = import_file(Format::Sh3d, &zipped, None, &[]).unwrap();
+    assert_eq!(bare.scenes.len(), 5);
+    assert_eq!(bare.scenes, from_zip.scenes);
     let e = import_file(Format::Sh3d, &d.join("missing.sh3d"), None, &[])
         .unwrap_err()
         .to_string();
