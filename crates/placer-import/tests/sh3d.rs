@@ -210,8 +210,7 @@ fn malformed_files_are_one_line_errors() {
     );
     // A bare Home.xml is read as it is (how Sweet Home 3D publishes its
     // example homes), and gives the rooms the same plan zipped gives.
-    let studio = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/fixtures/real/sh3d/Studio.xml");
+    let studio = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/real/sh3d/Studio.xml");
     let bare = import_file(Format::Sh3d, &studio, None, &[]).unwrap();
     // The same name, so that only the container differs.
     std::fs::create_dir_all(d.join("zipped")).unwrap();

@@ -619,7 +619,7 @@ fn a_worker_count_out_of_range_is_an_error() {
     let data = nightstand_dataset(8, 5);
     for workers in [0, 17] {
         let tc = TrainConfig::new().with_epochs(1).with_workers(workers);
-        let err = train_generator_on(
+        let Err(err) = train_generator_on(
             &tiny(TOY_NUM_CATEGORIES),
             &tc,
             &data,
@@ -628,9 +628,9 @@ fn a_worker_count_out_of_range_is_an_error() {
             false,
             &device(),
             &mut |_| {},
-        )
-        .err()
-        .expect("refused");
+        ) else {
+            panic!("{workers} workers trained");
+        };
         assert!(err.to_string().contains("workers must be 1 to 16"), "{err}");
     }
 }
