@@ -12,6 +12,7 @@ use std::path::Path;
 
 use serde::Serialize;
 
+mod budget;
 mod error;
 mod geometry;
 mod json;
@@ -24,6 +25,8 @@ mod sh3d_names;
 pub mod threedfront;
 mod threedfront_names;
 
+pub(crate) use budget::Budget;
+pub use budget::{MAX_MESH_NUMBERS, MAX_PLACEMENT_TESTS, MAX_ROOM_DOORS};
 pub use error::ImportError;
 pub use geometry::{Span, clean_floor, door_against_wall, door_span};
 pub use outline::outline;
@@ -173,9 +176,34 @@ fn norm_heading(h: f64) -> f64 {
 }
 
 impl Room {
+    /// Adds a door; past [`MAX_ROOM_DOORS`] only one more is kept, enough
+    /// for [`Room::finish`] to leave the room out.
+    pub fn add_door(&mut self, door: Door) {
+        if self.doors.len() <= MAX_ROOM_DOORS {
+            self.doors.push(door);
+        }
+    }
+
+    /// Adds a piece; past the scene limit only one more is kept, enough
+    /// for [`Room::finish`] to leave the room out.
+    pub fn add_piece(&mut self, piece: Object) {
+        if self.furniture.len() <= placer_scene::MAX_OBJECTS {
+            self.furniture.push(piece);
+        }
+    }
+
     /// The checked `placer-scene/1` object, or why the room cannot be one.
     /// Doors that touch none of the room's walls are noted and left out.
     pub fn finish(self, notes: &mut Vec<String>) -> Result<String, String> {
+        if self.doors.len() > MAX_ROOM_DOORS {
+            return Err(format!("more than {MAX_ROOM_DOORS} doors"));
+        }
+        if self.furniture.len() > placer_scene::MAX_OBJECTS {
+            return Err(format!(
+                "more than {} pieces of furniture, the most a scene holds",
+                placer_scene::MAX_OBJECTS
+            ));
+        }
         let floor = clean_floor(&self.floor)?;
         let mut objects: Vec<Object> = Vec::new();
         let mut spans = Vec::new();

@@ -10,7 +10,7 @@ use placer_scene::{AxisBox, orientation_index, point_in_polygon};
 
 use crate::json::{Node, parse};
 pub use crate::procthor_assets::*;
-use crate::{Door, Import, ImportError, Object, Room, clean_floor, scene_id};
+use crate::{Budget, Door, Import, ImportError, Object, Room, clean_floor, scene_id};
 
 /// (x, z) of a `{x, y, z}` point.
 fn xz(node: &Node) -> Result<[f64; 2], ImportError> {
@@ -103,14 +103,21 @@ fn categorize(found: Vec<Found>) -> Vec<Object> {
 /// (rounded to 1 cm), not its start and end; a room's walls run the way
 /// its `floorPolygon` does, so the floor edge of `rooms` (the wall's room's
 /// raw floor) under the id's segment gives the start, end and direction.
-fn wall_line(
+/// Each point of the wall's polygon, or each edge of the floor looked
+/// along, is spent from `budget` (many doors may share one wall).
+fn wall_line<'f>(
     id: &str,
     walls: &HashMap<String, Node>,
     field: &Node,
-    floor_of: impl Fn(&str) -> Option<Vec<[f64; 2]>>,
+    floor_of: impl Fn(&str) -> Option<&'f [[f64; 2]]>,
+    budget: &mut Budget,
 ) -> Result<([f64; 2], [f64; 2]), ImportError> {
+    let what = || field.path.clone();
     if let Some(w) = walls.get(id) {
-        let points = w.get("polygon")?.items()?;
+        let polygon = w.get("polygon")?;
+        let count = polygon.v.as_array().map_or(0, Vec::len);
+        budget.spend(count, field.origin, what)?;
+        let points = polygon.items()?;
         if points.len() < 2 {
             return Err(w.err("polygon: expected at least 2 points"));
         }
@@ -139,9 +146,9 @@ fn wall_line(
         Some(n) if n.iter().all(|v: &f64| v.is_finite()) => {
             let (p, q) = ([n[0], n[1]], [n[2], n[3]]);
             let room = format!("room|{}", parts[1]);
-            Ok(floor_of(&room)
-                .and_then(|f| edge_under(&f, p, q))
-                .unwrap_or((p, q)))
+            let floor = floor_of(&room).unwrap_or_default();
+            budget.spend(floor.len(), field.origin, what)?;
+            Ok(edge_under(floor, p, q).unwrap_or((p, q)))
         }
         _ => Err(field.err(format!(
             "no wall '{id}' in walls[], and the id is not wall|room|x0|z0|x1|z1"
@@ -274,6 +281,7 @@ pub(crate) fn import_house(
         });
     }
     let mut notes = Vec::new();
+    let mut budget = Budget::placement();
     let mut walls: HashMap<String, Node> = HashMap::new();
     if let Some(ws) = root.opt("walls")? {
         for w in ws.items()? {
@@ -285,8 +293,8 @@ pub(crate) fn import_house(
             let id = d.str_field("id")?;
             let orig = d.opt_str("assetId")?.unwrap_or(id).to_string();
             let wall = d.get("wall0")?;
-            let floor_of = |room: &str| index.get(room).map(|&k| rooms[k].floor.clone());
-            let (a, b) = wall_line(wall.str()?, &walls, &wall, floor_of)?;
+            let floor_of = |room: &str| index.get(room).map(|&k| rooms[k].floor.as_slice());
+            let (a, b) = wall_line(wall.str()?, &walls, &wall, floor_of, &mut budget)?;
             let hole = d.get("holePolygon")?;
             let corners = hole.items()?;
             if corners.len() < 2 {
@@ -314,7 +322,7 @@ pub(crate) fn import_house(
             }
             for side in sides {
                 if let Some(&k) = index.get(side) {
-                    rooms[k].doors.push(Door {
+                    rooms[k].add_door(Door {
                         center,
                         width,
                         orig: orig.clone(),
@@ -366,15 +374,26 @@ pub(crate) fn import_house(
             if bx.max(bz) < SMALLEST_SIDE || py - 0.5 * by > WALL_MOUNTED_ABOVE {
                 continue;
             }
-            let home = clean
-                .iter()
-                .position(|f| f.as_ref().is_some_and(|f| point_in_polygon(f, px, pz)));
+            let mut home = None;
+            for (k, f) in clean.iter().enumerate() {
+                let Some(f) = f else { continue };
+                budget.spend(f.len(), origin, || o.path.clone())?;
+                if point_in_polygon(f, px, pz) {
+                    home = Some(k);
+                    break;
+                }
+            }
             let Some(k) = home else {
                 notes.push(format!(
                     "{origin}: skipped object {name}: its centre is in no room"
                 ));
                 continue;
             };
+            // A room with more pieces than a scene holds is left out by
+            // `finish`: one past the limit is all it needs to see.
+            if found[k].len() > placer_scene::MAX_OBJECTS {
+                continue;
+            }
             found[k].push(Found {
                 rule,
                 object: Object {

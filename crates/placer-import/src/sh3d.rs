@@ -5,13 +5,15 @@
 //! in radians, clockwise on the plan, and at angle 0 its front faces the
 //! bottom of the plan (south): heading = 180° + angle in degrees.
 
+use std::collections::HashMap;
 use std::io::Read;
 use std::path::Path;
 
 use placer_scene::{AxisBox, orientation_index, point_in_polygon};
 
 use crate::{
-    Door, Import, ImportError, MAX_HOME_XML_BYTES, Object, Room, clean_floor, id_part, scene_id,
+    Budget, Door, Import, ImportError, MAX_HOME_XML_BYTES, Object, Room, clean_floor, id_part,
+    scene_id,
 };
 
 use crate::sh3d_names::has;
@@ -219,6 +221,7 @@ pub fn import(xml: &str, origin: &str, stem: &str) -> Result<Import, ImportError
             "every <room> has floorVisible='false' (ceiling outlines): no floor to import",
         ));
     }
+    check_placement(&doc, &rooms, &xml_origin)?;
     for (i, p) in elements(&doc, "doorOrWindow").enumerate() {
         add_door(&x, p, i, &mut rooms)?;
     }
@@ -243,6 +246,46 @@ fn area(f: &[[f64; 2]]) -> f64 {
         .sum::<f64>()
         .abs()
         / 2.0
+}
+
+/// Refuses a plan before any door or piece is placed when testing each
+/// against every room with a floor on its level (at the cost of the
+/// floor's vertices) would go over [`crate::MAX_PLACEMENT_TESTS`].
+fn check_placement(
+    doc: &roxmltree::Document,
+    rooms: &[(Room, Option<String>, Option<Floor>)],
+    origin: &str,
+) -> Result<(), ImportError> {
+    let mut per_level: HashMap<Option<&str>, usize> = HashMap::new();
+    for (_, level, floor) in rooms {
+        if let Some(f) = floor {
+            *per_level.entry(level.as_deref()).or_default() += f.len();
+        }
+    }
+    let (mut items, mut tests) = (0usize, 0usize);
+    for p in elements(doc, "doorOrWindow").chain(elements(doc, "pieceOfFurniture")) {
+        items += 1;
+        let cost = per_level.get(&p.attribute("level")).copied().unwrap_or(0);
+        tests = tests.saturating_add(cost);
+    }
+    Budget::placement().spend(tests, origin, || {
+        format!(
+            "{items} doors and pieces, each tested against every room on its level ({} rooms)",
+            rooms.len()
+        )
+    })
+}
+
+/// The rooms on `level` with a floor.
+fn candidates<'r>(
+    rooms: &'r mut [(Room, Option<String>, Option<Floor>)],
+    level: Option<&str>,
+) -> Vec<(&'r mut Room, &'r Floor)> {
+    rooms
+        .iter_mut()
+        .filter(|(_, l, _)| l.as_deref() == level)
+        .filter_map(|(room, _, floor)| floor.as_ref().map(|f| (room, f)))
+        .collect()
 }
 
 /// A `<doorOrWindow>` that is a door: to every room on its level with a
@@ -281,20 +324,16 @@ fn add_door(
     let center = [(cx - ly * sin) / 100.0, -(cy + ly * cos) / 100.0];
     let half_wall = 0.5 * wall_thickness * depth / 100.0;
     let label = if name.is_empty() { catalog } else { name };
-    let level = p.attribute("level");
-    for (room, l, floor) in rooms.iter_mut() {
-        let door = Door {
-            center,
-            width,
-            orig: label.to_string(),
-            reach: DOOR_REACH + half_wall,
-            axis: Some([cos, -sin]),
-        };
-        let fits = floor.as_ref().is_some_and(|f| {
-            crate::door_span(f, door.center, width, door.reach, door.axis).is_some()
-        });
-        if l.as_deref() == level && fits {
-            room.doors.push(door);
+    let (reach, axis) = (DOOR_REACH + half_wall, Some([cos, -sin]));
+    for (room, floor) in candidates(rooms, p.attribute("level")) {
+        if crate::door_span(floor, center, width, reach, axis).is_some() {
+            room.add_door(Door {
+                center,
+                width,
+                orig: label.to_string(),
+                reach,
+                axis,
+            });
         }
     }
     Ok(())
@@ -335,19 +374,16 @@ fn add_piece(
         notes.push(format!("{origin}: skipped {what} \"{label}\": no size"));
         return Ok(());
     }
-    let home = rooms
-        .iter_mut()
-        .filter(|(_, l, f)| {
-            l.as_deref() == level && f.as_ref().is_some_and(|f| point_in_polygon(f, cx, cy))
-        })
-        .min_by(|a, b| area(a.2.as_ref().unwrap()).total_cmp(&area(b.2.as_ref().unwrap())));
-    let Some(home) = home else {
+    let home = candidates(rooms, level)
+        .into_iter()
+        .filter(|(_, f)| point_in_polygon(f, cx, cy))
+        .min_by(|a, b| area(a.1).total_cmp(&area(b.1)));
+    let Some((room, floor)) = home else {
         notes.push(format!(
             "{origin}: skipped {what} \"{label}\": its centre is in no room"
         ));
         return Ok(());
     };
-    let room = &mut home.0;
     let Some(cat) = category(name, catalog, width, &room.room_type) else {
         return Ok(());
     };
@@ -359,12 +395,11 @@ fn add_piece(
         let back = 0.5 * (CLOSET_DEPTH - depth);
         let (s, c) = heading.to_radians().sin_cos();
         let moved = [cx - s * back, cy - c * back];
-        let floor = home.2.as_ref().expect("rooms with a floor only");
         if point_in_polygon(floor, moved[0], moved[1]) {
             (position, size) = (moved, [width, CLOSET_DEPTH]);
         }
     }
-    room.furniture.push(Object {
+    room.add_piece(Object {
         category: cat,
         size,
         position,

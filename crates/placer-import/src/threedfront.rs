@@ -13,7 +13,7 @@ use std::collections::HashMap;
 use crate::json::{Node, parse};
 pub use crate::models::{Model, ModelDb};
 pub use crate::threedfront_names::*;
-use crate::{Door, Import, ImportError, Object, Room, clean_floor, scene_id};
+use crate::{Budget, Door, Import, ImportError, Object, Room, clean_floor, scene_id};
 
 /// Mesh types whose triangles make a room's floor.
 pub const FLOOR_MESHES: &[&str] = &["Floor", "CustomizedFloor"];
@@ -93,8 +93,13 @@ impl Child {
 /// A mesh's vertices (placer frame) and triangles.
 type Mesh = (Vec<[f64; 2]>, Vec<[usize; 3]>);
 
-fn read_mesh(m: &Node, child: &Child) -> Result<Mesh, ImportError> {
+/// A mesh placed by `child`, its numbers spent from `budget` first (a
+/// mesh is read again for every child that places it).
+fn read_mesh(m: &Node, child: &Child, budget: &mut Budget) -> Result<Mesh, ImportError> {
     let xyz = m.get("xyz")?;
+    let faces = m.get("faces")?;
+    let len = |n: &Node| n.v.as_array().map_or(0, Vec::len);
+    budget.spend(len(&xyz) + len(&faces), m.origin, || m.path.clone())?;
     let coords = xyz
         .items()?
         .iter()
@@ -107,7 +112,6 @@ fn read_mesh(m: &Node, child: &Child) -> Result<Mesh, ImportError> {
         .chunks(3)
         .map(|c| child.place([c[0], c[1], c[2]]))
         .collect();
-    let faces = m.get("faces")?;
     let mut idx = Vec::new();
     for f in faces.items()? {
         match f.v.as_u64() {
@@ -219,6 +223,7 @@ pub fn import(
     let mut out = Import::default();
     let mut rooms: Vec<RawRoom> = Vec::new();
     let mut doors: Vec<Door> = Vec::new();
+    let mut mesh_budget = Budget::meshes();
     for (i, r) in root
         .get("scene")?
         .get("room")?
@@ -247,7 +252,7 @@ pub fn import(
                 let is_floor = FLOOR_MESHES.iter().any(|f| f.eq_ignore_ascii_case(t));
                 let door = t.to_ascii_lowercase().contains("door");
                 if is_floor || door {
-                    let (verts, faces) = read_mesh(m, &read_child(&c)?)?;
+                    let (verts, faces) = read_mesh(m, &read_child(&c)?, &mut mesh_budget)?;
                     if is_floor {
                         raw.triangles
                             .extend(faces.iter().map(|f| f.map(|k| verts[k])));
@@ -293,13 +298,23 @@ pub fn import(
             Err(why) => out.notes.push(format!("skipped {id}: {why}")),
         }
     }
+    // Every door is tested against every room: refused before any is kept
+    // when that costs too much.
+    let edges = placed.iter().map(|r| r.floor.len()).sum::<usize>();
+    Budget::placement().spend(edges.saturating_mul(doors.len()), origin, || {
+        format!(
+            "{} doors, each tested against every room ({} rooms)",
+            doors.len(),
+            placed.len()
+        )
+    })?;
     for mut room in placed {
         if let Ok(floor) = clean_floor(&room.floor) {
-            room.doors = doors
-                .iter()
-                .filter(|d| crate::door_span(&floor, d.center, d.width, d.reach, d.axis).is_some())
-                .cloned()
-                .collect();
+            for d in &doors {
+                if crate::door_span(&floor, d.center, d.width, d.reach, d.axis).is_some() {
+                    room.add_door(d.clone());
+                }
+            }
         }
         out.add(room);
     }
@@ -362,7 +377,7 @@ fn read_piece(
         ));
         return Ok(None);
     };
-    room.furniture.push(Object {
+    room.add_piece(Object {
         category: cat.to_string(),
         size,
         position,
