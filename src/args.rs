@@ -462,6 +462,11 @@ pub enum BenchWhat {
         #[arg(long, value_delimiter = ',', default_value = "1,2",
               value_parser = clap::value_parser!(u32).range(1..=16))]
         workers: Vec<u32>,
+        /// Time only these forms (comma-separated): generator-literal,
+        /// generator-factored, generator-plain, classifier-literal,
+        /// classifier-factored, classifier-plain. Default: all six.
+        #[arg(long, value_delimiter = ',')]
+        only: Option<Vec<String>>,
         #[arg(long)]
         json: bool,
     },

@@ -4,6 +4,8 @@ use std::path::Path;
 
 use anyhow::Result;
 
+use placer_model::bench::TrainForm;
+
 use crate::args::{BenchArgs, BenchWhat};
 
 pub fn bench(args: BenchArgs) -> Result<()> {
@@ -12,10 +14,12 @@ pub fn bench(args: BenchArgs) -> Result<()> {
         BenchWhat::Train {
             steps,
             workers,
+            only,
             json,
         } => {
             let workers: Vec<usize> = workers.iter().map(|&w| w as usize).collect();
-            let b = placer_model::bench::bench_train(steps as usize, &workers)?;
+            let forms = train_forms(only.as_deref())?;
+            let b = placer_model::bench::bench_train(steps as usize, &workers, &forms)?;
             if json {
                 println!("{}", serde_json::to_string(&b)?);
                 return Ok(());
@@ -25,16 +29,12 @@ pub fn bench(args: BenchArgs) -> Result<()> {
                 b.generator_params, b.classifier_batch, b.classifier_params
             );
             for f in &b.by_workers {
-                println!(
-                    "{} worker(s): generator {:.1} literal, {:.1} factored, {:.1} plain; classifier {:.1} literal, {:.1} factored, {:.1} plain",
-                    f.workers,
-                    f.generator_literal,
-                    f.generator_factored,
-                    f.generator_plain,
-                    f.classifier_literal,
-                    f.classifier_factored,
-                    f.classifier_plain
-                );
+                let rates: Vec<String> = f
+                    .timed()
+                    .iter()
+                    .map(|(form, rate)| format!("{} {rate:.1}", form.name()))
+                    .collect();
+                println!("{} worker(s): {}", f.workers, rates.join(", "));
             }
             Ok(())
         }
@@ -51,6 +51,22 @@ pub fn bench(args: BenchArgs) -> Result<()> {
             Ok(())
         }
     }
+}
+
+/// The forms `--only` names, or all of them.
+fn train_forms(only: Option<&[String]>) -> Result<Vec<TrainForm>> {
+    let Some(names) = only else {
+        return Ok(TrainForm::ALL.to_vec());
+    };
+    names
+        .iter()
+        .map(|n| {
+            TrainForm::by_name(n).ok_or_else(|| {
+                let known: Vec<&str> = TrainForm::ALL.iter().map(|f| f.name()).collect();
+                anyhow::anyhow!("--only: unknown form '{n}' (known: {})", known.join(", "))
+            })
+        })
+        .collect()
 }
 
 fn bench_exec(set: &Path, repeats: usize, json: bool) -> Result<()> {

@@ -2,6 +2,7 @@
 //! lives in the crates under `crates/`. Every failure is printed once, on one
 //! line, and exits with status 2.
 
+mod allocator;
 mod args;
 mod bench;
 mod data;
@@ -21,10 +22,8 @@ use std::process::ExitCode;
 
 use clap::Parser;
 
-#[global_allocator]
-static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
-
 fn main() -> ExitCode {
+    allocator::hold_freed_memory();
     // A panic is a bug; should one slip through, it still ends as every
     // failure does: one line, exit 2, no backtrace note.
     std::panic::set_hook(Box::new(|info| {

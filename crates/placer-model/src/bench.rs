@@ -19,23 +19,109 @@ use crate::train::{Task, batch_gradients, worker_pools};
 /// Category count used by the benches.
 pub const BENCH_CATEGORIES: usize = 32;
 
-/// Training throughput (samples per second) at one worker count.
+/// One trained network in one attention form, as `placer bench train --only` names it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TrainForm {
+    GeneratorLiteral,
+    GeneratorFactored,
+    GeneratorPlain,
+    ClassifierLiteral,
+    ClassifierFactored,
+    ClassifierPlain,
+}
+
+impl TrainForm {
+    /// Every form, in the order the figures are timed.
+    pub const ALL: [TrainForm; 6] = [
+        TrainForm::GeneratorLiteral,
+        TrainForm::GeneratorFactored,
+        TrainForm::GeneratorPlain,
+        TrainForm::ClassifierLiteral,
+        TrainForm::ClassifierFactored,
+        TrainForm::ClassifierPlain,
+    ];
+
+    /// The form's name: `generator-literal`, ..., `classifier-plain`.
+    pub fn name(self) -> &'static str {
+        match self {
+            TrainForm::GeneratorLiteral => "generator-literal",
+            TrainForm::GeneratorFactored => "generator-factored",
+            TrainForm::GeneratorPlain => "generator-plain",
+            TrainForm::ClassifierLiteral => "classifier-literal",
+            TrainForm::ClassifierFactored => "classifier-factored",
+            TrainForm::ClassifierPlain => "classifier-plain",
+        }
+    }
+
+    /// The form named `name`, if any.
+    pub fn by_name(name: &str) -> Option<TrainForm> {
+        TrainForm::ALL.into_iter().find(|f| f.name() == name)
+    }
+
+    fn edge(self) -> Option<EdgeForm> {
+        match self {
+            TrainForm::GeneratorLiteral | TrainForm::ClassifierLiteral => Some(EdgeForm::Literal),
+            TrainForm::GeneratorFactored | TrainForm::ClassifierFactored => {
+                Some(EdgeForm::Factored)
+            }
+            TrainForm::GeneratorPlain | TrainForm::ClassifierPlain => None,
+        }
+    }
+
+    fn is_generator(self) -> bool {
+        matches!(
+            self,
+            TrainForm::GeneratorLiteral | TrainForm::GeneratorFactored | TrainForm::GeneratorPlain
+        )
+    }
+}
+
+/// Training throughput (samples per second) at one worker count; a form
+/// left out of the run (`--only`) has no figure.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct TrainFigures {
     /// Workers per batch ([`TrainConfig::workers`](crate::TrainConfig::workers)).
     pub workers: usize,
     /// Generator, batch 64, literal edge formula.
-    pub generator_literal: f32,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub generator_literal: Option<f32>,
     /// Generator, batch 64, factored edge formula.
-    pub generator_factored: f32,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub generator_factored: Option<f32>,
     /// Generator, batch 64, plain attention.
-    pub generator_plain: f32,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub generator_plain: Option<f32>,
     /// Classifier, batch `classifier_batch`, literal edge formula.
-    pub classifier_literal: f32,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub classifier_literal: Option<f32>,
     /// Classifier, factored edge formula.
-    pub classifier_factored: f32,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub classifier_factored: Option<f32>,
     /// Classifier, plain attention.
-    pub classifier_plain: f32,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub classifier_plain: Option<f32>,
+}
+
+impl TrainFigures {
+    fn slot(&mut self, form: TrainForm) -> &mut Option<f32> {
+        match form {
+            TrainForm::GeneratorLiteral => &mut self.generator_literal,
+            TrainForm::GeneratorFactored => &mut self.generator_factored,
+            TrainForm::GeneratorPlain => &mut self.generator_plain,
+            TrainForm::ClassifierLiteral => &mut self.classifier_literal,
+            TrainForm::ClassifierFactored => &mut self.classifier_factored,
+            TrainForm::ClassifierPlain => &mut self.classifier_plain,
+        }
+    }
+
+    /// The figures that were timed, in [`TrainForm::ALL`] order.
+    pub fn timed(&self) -> Vec<(TrainForm, f32)> {
+        let mut all = self.clone();
+        TrainForm::ALL
+            .into_iter()
+            .filter_map(|f| (*all.slot(f)).map(|rate| (f, rate)))
+            .collect()
+    }
 }
 
 /// Training throughput of both models, per worker count.
@@ -120,32 +206,40 @@ fn time_classifier(
     time_steps::<ClsTask>(&c, &data, batch, workers, device)
 }
 
-/// Training throughput of both models in all three attention variants, for
-/// each of `workers`. `steps` timed steps per figure (after a warm-up step);
-/// the classifier runs at batch 128 like the reference.
-pub fn bench_train(steps: usize, workers: &[usize]) -> Result<TrainBench> {
+/// Training throughput of both models in the attention `forms` asked for
+/// (all three variants each by default), for each of `workers`. `steps` timed
+/// steps per figure (after a warm-up step); the classifier runs at batch 128
+/// like the reference.
+pub fn bench_train(steps: usize, workers: &[usize], forms: &[TrainForm]) -> Result<TrainBench> {
     let device = Device::flex().autodiff();
     device.seed(1);
     let cb = 128;
     let mut by_workers = Vec::new();
     let (mut generator_params, mut classifier_params) = (0, 0);
     for &w in workers {
-        let (gl, gp_count) = time_generator(Some(EdgeForm::Literal), steps, w, &device)?;
-        let (gf, _) = time_generator(Some(EdgeForm::Factored), steps, w, &device)?;
-        let (gp, _) = time_generator(None, steps, w, &device)?;
-        let (cl, cp_count) = time_classifier(Some(EdgeForm::Literal), steps, cb, w, &device)?;
-        let (cf, _) = time_classifier(Some(EdgeForm::Factored), steps, cb, w, &device)?;
-        let (cp, _) = time_classifier(None, steps, cb, w, &device)?;
-        (generator_params, classifier_params) = (gp_count, cp_count);
-        by_workers.push(TrainFigures {
+        let mut figures = TrainFigures {
             workers: w,
-            generator_literal: gl,
-            generator_factored: gf,
-            generator_plain: gp,
-            classifier_literal: cl,
-            classifier_factored: cf,
-            classifier_plain: cp,
-        });
+            generator_literal: None,
+            generator_factored: None,
+            generator_plain: None,
+            classifier_literal: None,
+            classifier_factored: None,
+            classifier_plain: None,
+        };
+        for form in TrainForm::ALL.into_iter().filter(|f| forms.contains(f)) {
+            let (rate, params) = if form.is_generator() {
+                time_generator(form.edge(), steps, w, &device)?
+            } else {
+                time_classifier(form.edge(), steps, cb, w, &device)?
+            };
+            *figures.slot(form) = Some(rate);
+            if form.is_generator() {
+                generator_params = params;
+            } else {
+                classifier_params = params;
+            }
+        }
+        by_workers.push(figures);
     }
     Ok(TrainBench {
         by_workers,

@@ -8,7 +8,7 @@ use super::{DecodeMode, GeneratorConfig, GeneratorModel};
 use crate::batch::*;
 use crate::error::ModelError;
 use crate::features::SceneInput;
-use crate::nn::KvCache;
+use crate::nn::{KvCache, linear_rows};
 use crate::program::*;
 
 impl GeneratorModel {
@@ -102,10 +102,10 @@ impl GeneratorModel {
                 .struct_in
                 .forward(int_tensor(current.clone(), [b, 1], device))
                 + pos;
-            let logits = to_host(
-                self.struct_head
-                    .forward(self.dec1.step(x, &memory1, &mut cache)),
-            )?;
+            let logits = to_host(linear_rows(
+                &self.struct_head,
+                self.dec1.step(x, &memory1, &mut cache),
+            ))?;
             for bi in 0..b {
                 if grammars[bi].is_done() {
                     current[bi] = STRUCT_PAD as i64;
@@ -199,7 +199,7 @@ impl GeneratorModel {
                         })
                         .collect::<Vec<usize>>()
                 };
-            let kl = to_host(self.kind_head.forward(h.clone()))?;
+            let kl = to_host(linear_rows(&self.kind_head, h.clone()))?;
             let kinds = choose_all(kl, g.num_kinds(), &|bi, q| {
                 kind_possible(g, scenes[bi], q as u32)
             });

@@ -6,6 +6,7 @@ use super::targets::targets;
 use super::{GeneratorConfig, GeneratorLoss, GeneratorModel};
 use crate::batch::*;
 use crate::features::SceneInput;
+use crate::nn::linear_rows;
 use crate::program::*;
 
 /// What a batch's generator loss divides its sums by: the structure tokens
@@ -83,7 +84,7 @@ impl GeneratorModel {
                 + pos1,
             &memory1,
         );
-        let struct_logits = self.struct_head.forward(h1);
+        let struct_logits = linear_rows(&self.struct_head, h1);
         let (n_struct, n_leaves) = (counts.map(|c| c.structure), counts.map(|c| c.leaves));
         let l_struct = cross_entropy(
             struct_logits.clone(),
@@ -128,7 +129,7 @@ impl GeneratorModel {
         );
         let memory2 = self.dec2.memory(mem2, Some(bias2));
         let h = self.dec2.forward(input, &memory2);
-        let kind_logits = self.kind_head.forward(h.clone());
+        let kind_logits = linear_rows(&self.kind_head, h.clone());
         let hk = self.with_kind(h, &tg.kinds, device);
         let ref_logits = self.reference_logits(
             &c.grammar,

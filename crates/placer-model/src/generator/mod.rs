@@ -20,7 +20,7 @@ use burn::prelude::*;
 
 use crate::batch::*;
 use crate::features::{Frame, SceneInput};
-use crate::nn::{Decoder, EdgeForm, Encoder, MASK_BIAS, Mlp, ObjectEncoder};
+use crate::nn::{Decoder, EdgeForm, Encoder, MASK_BIAS, Mlp, ObjectEncoder, linear_rows};
 use crate::program::*;
 
 use targets::{direction_mask, reference_mask};
@@ -257,10 +257,10 @@ impl GeneratorModel {
         let [b, _, d] = mem2.dims();
         let device = mem2.device();
         let at: Vec<usize> = leaf_pos.iter().map(|p| t_obj + p).collect();
-        let state = self.leaf_in.forward(gather_rows(mem2, &at, l));
+        let state = linear_rows(&self.leaf_in, gather_rows(mem2, &at, l));
         let kind = self.kind_in.forward(int_tensor(prev_kind, [b, l], &device));
         let dir = self.dir_in.forward(int_tensor(prev_dir, [b, l], &device));
-        let refs = self.ref_in.forward(gather_rows(x2, prev_ref, l))
+        let refs = linear_rows(&self.ref_in, gather_rows(x2, prev_ref, l))
             * float_tensor(prev_valid, [b, l, 1], &device);
         let pos = self
             .leaf_pos
@@ -316,7 +316,7 @@ impl GeneratorModel {
         device: &Device,
     ) -> Tensor<3> {
         let [b, l, _] = hk.dims();
-        let hd = hk + self.ref_cond.forward(gather_rows(x2, refs, l));
+        let hd = hk + linear_rows(&self.ref_cond, gather_rows(x2, refs, l));
         self.dir_head.forward(hd).mask_fill(
             bool_tensor(
                 direction_mask(grammar, kinds),

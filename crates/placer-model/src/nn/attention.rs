@@ -5,6 +5,8 @@ use burn::nn::{Linear, LinearConfig};
 use burn::prelude::*;
 use burn::tensor::activation::softmax;
 
+use super::linear_rows;
+
 /// Per-layer edge projections `W_ek`, `W_ev` (no bias: a bias on the key side is constant per
 /// query and would cancel in the softmax anyway).
 #[derive(Module, Debug)]
@@ -65,14 +67,14 @@ impl Attention {
     /// Queries `[B,h,t,d_k]`, pre-scaled by `1/√d_k` so both logit terms share the scale.
     pub fn project_q(&self, x: Tensor<3>) -> Tensor<4> {
         let dk = x.dims()[2] / self.n_heads;
-        split_heads(self.q.forward(x), self.n_heads).mul_scalar(1.0 / (dk as f32).sqrt())
+        split_heads(linear_rows(&self.q, x), self.n_heads).mul_scalar(1.0 / (dk as f32).sqrt())
     }
 
     /// Keys and values `[B,h,t,d_k]` (what the decoder caches).
     pub fn project_kv(&self, x: Tensor<3>) -> (Tensor<4>, Tensor<4>) {
         (
-            split_heads(self.k.forward(x.clone()), self.n_heads),
-            split_heads(self.v.forward(x), self.n_heads),
+            split_heads(linear_rows(&self.k, x.clone()), self.n_heads),
+            split_heads(linear_rows(&self.v, x), self.n_heads),
         )
     }
 
@@ -96,7 +98,7 @@ impl Attention {
         if let (Some(proj), Some(ctx)) = (&self.edge, edge) {
             z = z + self.edge_term(proj, q, logits, ctx);
         }
-        self.o.forward(z)
+        linear_rows(&self.o, z)
     }
 
     /// The second summand of the edge-attention formula, `[B,t,d]` (before `W_o`).

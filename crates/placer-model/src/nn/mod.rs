@@ -55,8 +55,27 @@ impl Mlp {
     }
     /// Applies the MLP to the last dimension.
     pub fn forward<const D: usize>(&self, x: Tensor<D>) -> Tensor<D> {
-        self.l2.forward(gelu(self.l1.forward(x)))
+        linear_rows(&self.l2, gelu(linear_rows(&self.l1, x)))
     }
+}
+
+/// `layer` applied to the last dimension of `x`, as one `[rows, d_in] ×
+/// [d_in, d_out]` product over all leading dimensions.
+///
+/// `Linear::forward` on a `[B,t,d]` input keeps Burn's batched form when `t`
+/// fills its row tiles or when merging would make the output taller than
+/// square, a policy tuned for GPU tiles. On the CPU that means B small
+/// products that each pack the same weight again, forward and backward; one
+/// tall product packs it once. The rows are the same, so is the result.
+pub fn linear_rows<const D: usize>(layer: &Linear, x: Tensor<D>) -> Tensor<D> {
+    if D <= 2 {
+        return layer.forward(x);
+    }
+    let mut dims = x.dims();
+    let rows = dims[..D - 1].iter().product();
+    let y = layer.forward(x.reshape([rows, dims[D - 1]]));
+    dims[D - 1] = y.dims()[1];
+    y.reshape(dims)
 }
 
 /// Paper §5 object encoder: category embedding ‖ raw features → MLP → `d_model`.
