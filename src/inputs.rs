@@ -8,9 +8,9 @@ use placer_data::{
     BadLines, Dataset, EvalPair, embedded_dataset, embedded_pairs, load_dataset, load_pairs,
 };
 use placer_dsl::{Program, ValidityConfig, parse_program};
+use placer_infer::model::{ModelSource, PredictOptions, TrainedModel};
+use placer_infer::suggest_search::SuggestSearch;
 use placer_scene::{CategoryTable, DEFAULT_RESOLUTION, Query, read_categories};
-use placer_train::model::{ModelSource, PredictOptions, TrainedModel};
-use placer_train::suggest_search::SuggestSearch;
 
 use crate::args::{BadLinesArg, DataArgs, GridArgs, ModelArgs};
 

@@ -4,11 +4,11 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Result, bail};
 use placer_data::Dataset;
+use placer_infer::layout::ModelDir;
 use placer_model::stderr_progress;
 use placer_scene::{files_under, refuse_inputs_as_outputs, write_atomically};
 use placer_synth::SynthTraining;
 use placer_train::bootstrap::{BootstrapConfig, EvalSets, RunEvent, bootstrap, records_table};
-use placer_train::layout::ModelDir;
 
 use crate::args::{BootstrapArgs, RunArgs, TrainArgs};
 use crate::inputs::{dataset, eval_pairs};

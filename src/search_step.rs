@@ -4,8 +4,8 @@
 use std::path::Path;
 
 use anyhow::{Context, Result};
+use placer_infer::layout::ModelDir;
 use placer_train::bootstrap::BootstrapConfig;
-use placer_train::layout::ModelDir;
 use placer_train::offline::target_steps;
 
 use crate::args::SearchStepArgs;

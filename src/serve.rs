@@ -3,9 +3,9 @@
 
 use anyhow::{Result, anyhow, bail};
 use placer_data::{BadLines, embedded_dataset, load_dataset, read_scenes_jsonl};
+use placer_infer::model::ModelSource;
 use placer_serve::{App, Listed, Server};
 use placer_synth::LoadedModel;
-use placer_train::model::ModelSource;
 
 use crate::args::ServeArgs;
 use crate::inputs::EMBEDDED_MODEL;

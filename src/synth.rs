@@ -6,6 +6,7 @@ use std::path::Path;
 
 use anyhow::{Context, Result, bail};
 use placer_data::{BadLines, read_scenes_jsonl};
+use placer_infer::layout::ModelDir;
 use placer_scene::{
     Grid, MAX_OBJECTS, Scene, read_scene, refuse_inputs_as_outputs, scene_to_json,
     write_all_or_nothing,
@@ -13,7 +14,6 @@ use placer_scene::{
 use placer_synth::{
     FurnishOptions, RESOLUTION, SynthChecks, SynthModel, SynthTraining, furnish, room_type_id,
 };
-use placer_train::layout::ModelDir;
 
 use crate::args::{EvalSynthArgs, SynthesizeArgs, TrainSynthArgs};
 use crate::inputs::{EMBEDDED_MODEL, category_table, dataset, model_files};

@@ -10,11 +10,11 @@ use std::sync::OnceLock;
 
 use numpy::{IntoPyArray, PyArray2, PyArray3};
 use placer_dsl::{ExecContext, Mask, Program, ValidityConfig, parse_program};
+use placer_infer::layout::ModelDir;
+use placer_infer::model::{PredictOptions, TrainedModel};
 use placer_scene::{
     CategoryTable, DEFAULT_RESOLUTION, Grid, Query, Scene, parse_scene, read_scene,
 };
-use placer_train::layout::ModelDir;
-use placer_train::model::{PredictOptions, TrainedModel};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
@@ -227,7 +227,7 @@ fn suggest(
         .detach(|| {
             let program = model.suggest(&scene, &q, &ctx, options)?;
             let mask = ctx.executor().run(&program);
-            Ok::<_, placer_train::TrainError>((program, mask))
+            Ok::<_, placer_infer::InferError>((program, mask))
         })
         .map_err(error)?;
     placements(py, &ctx, &program, mask)

@@ -5,8 +5,8 @@
 use placer_data::{FitConfig, fit_program, score};
 use placer_dsl::report::{example_placements, mask_summary, with_fields};
 use placer_dsl::{ExecContext, LeafGrammar, Mask, Program, ValidityConfig, parse_program};
+use placer_infer::model::PredictOptions;
 use placer_scene::{DEFAULT_RESOLUTION, Placement, Query, Rng, Scene};
-use placer_train::model::PredictOptions;
 use serde_json::{Value, json};
 
 use crate::api::Refusal;

@@ -11,11 +11,11 @@ use base64::Engine;
 use base64::engine::general_purpose::STANDARD;
 use placer_data::{embedded_dataset, load_pairs};
 use placer_dsl::{ExecContext, Mask, ValidityConfig, parse_program};
+use placer_infer::layout::ModelDir;
+use placer_infer::model::ModelSource;
 use placer_scene::{CategoryTable, Query, scene_to_json};
 use placer_serve::{App, Listed, Server, handle};
 use placer_synth::{LoadedModel, collides};
-use placer_train::layout::ModelDir;
-use placer_train::model::ModelSource;
 use serde_json::{Value, json};
 
 /// The models draw from the backend's one random generator.

@@ -8,10 +8,10 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use placer_data::embedded_dataset;
+use placer_infer::layout::ModelDir;
+use placer_infer::model::ModelSource;
 use placer_serve::{App, Listed, Server};
 use placer_synth::LoadedModel;
-use placer_train::layout::ModelDir;
-use placer_train::model::ModelSource;
 
 /// A server on a free loopback port, answering on its own thread.
 fn serve() -> SocketAddr {

@@ -5,6 +5,6 @@
 //! so where a model is needed.
 
 #[allow(unused_imports)] // named by the generated code when the model ships it
-use placer_train::model::{EmbeddedModel, EmbeddedSynth};
+use placer_infer::model::{EmbeddedModel, EmbeddedSynth};
 
 include!(concat!(env!("OUT_DIR"), "/embedded_model.rs"));

@@ -19,9 +19,9 @@
 use std::collections::{BTreeMap, BTreeSet};
 
 use placer_dsl::{ExecContext, ValidityConfig};
+use placer_infer::encode::Vocabulary;
 use placer_model::{SceneItem, SceneModelConfig, TrainConfig, TrainProgress, train_scene_model};
 use placer_scene::{CategoryTable, Rng, Scene};
-use placer_train::encode::Vocabulary;
 use rayon::prelude::*;
 use serde::Serialize;
 

@@ -7,13 +7,12 @@
 
 use placer_data::PredictTask;
 use placer_dsl::{ExecContext, Program, ValidityConfig};
+use placer_infer::encode::scene_input;
+use placer_infer::model::PredictOptions;
+use placer_infer::predictor::ModelPredictor;
+use placer_infer::search::{cell_placement, sample_cells};
 use placer_model::{DecodeMode, SceneItem, Symmetry};
 use placer_scene::{Grid, Placement, Query, Rng, Scene, SceneObject};
-use placer_train::classifier_data::cell_placement;
-use placer_train::encode::scene_input;
-use placer_train::model::PredictOptions;
-use placer_train::predictor::ModelPredictor;
-use placer_train::search::sample_cells;
 
 use crate::SynthError;
 use crate::model::SynthModel;

@@ -25,7 +25,7 @@ pub enum SynthError {
     #[error("{0}")]
     Config(String),
     #[error(transparent)]
-    Train(#[from] placer_train::TrainError),
+    Infer(#[from] placer_infer::InferError),
     #[error(transparent)]
     Model(#[from] placer_model::ModelError),
     #[error(transparent)]

@@ -5,13 +5,13 @@
 use std::path::Path;
 
 use placer_data::split_scenes;
+use placer_infer::encode::Vocabulary;
+use placer_infer::layout::ModelDir;
+use placer_infer::model::{EmbeddedModel, ModelSource, TrainedModel};
 use placer_model::{
     EpochReport, SceneModel, SceneModelConfig, TrainConfig, TrainProgress, train_scene_model,
 };
 use placer_scene::{Scene, read_document, replace_dir_with_copy};
-use placer_train::encode::Vocabulary;
-use placer_train::layout::ModelDir;
-use placer_train::model::{EmbeddedModel, ModelSource, TrainedModel};
 
 use crate::SynthError;
 use crate::next::{Choices, ROOM_TYPES, training_items};

@@ -7,9 +7,9 @@
 //! the first k pieces of furniture are the input and piece k + 1's category
 //! (or *stop*, after the last) is the class.
 
+use placer_infer::encode::{Vocabulary, scene_input};
 use placer_model::{SceneInput, SceneItem};
 use placer_scene::{CategoryTable, Query, Scene, SceneObject};
-use placer_train::encode::{Vocabulary, scene_input};
 
 use crate::SynthError;
 

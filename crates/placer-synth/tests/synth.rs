@@ -3,14 +3,14 @@
 //! (what is tested here is the loop's contract, not the models' taste).
 
 use placer_data::embedded_dataset;
+use placer_infer::encode::Vocabulary;
+use placer_infer::model::TrainedModel;
 use placer_model::{Generator, GeneratorConfig, SceneModel, SceneModelConfig, backend};
 use placer_scene::{CategoryTable, Polygon, Rng, Scene, SceneObject};
 use placer_synth::{
     Choices, FurnishOptions, ROOM_TYPES, SizeTable, SynthModel, category_kl, collides, furnish,
     training_items,
 };
-use placer_train::encode::Vocabulary;
-use placer_train::model::TrainedModel;
 
 fn piece(category: &str, size: [f64; 2], position: [f64; 2], heading: f64) -> SceneObject {
     SceneObject {

@@ -11,7 +11,8 @@ use placer_scene::Rng;
 use placer_scene::{Placement, Scene};
 use rayon::prelude::*;
 
-use crate::encode::{Vocabulary, scene_input};
+use placer_infer::encode::{Vocabulary, scene_input};
+use placer_infer::search::cell_placement;
 
 #[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize, PartialEq)]
 pub struct ClassifierDataConfig {
@@ -43,14 +44,6 @@ impl Default for ClassifierDataConfig {
             hard_negatives: 0.0,
             prefix_context: false,
         }
-    }
-}
-
-/// The centre and heading of mask cell `(k, i, j)`.
-pub fn cell_placement(ctx: &ExecContext, k: usize, i: usize, j: usize) -> Placement {
-    Placement {
-        position: [ctx.grid().x(j), ctx.grid().y(i)],
-        heading: 90.0 * k as f64,
     }
 }
 

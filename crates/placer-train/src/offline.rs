@@ -10,14 +10,14 @@ use placer_data::{
     naive_program, score,
 };
 use placer_dsl::{Mask, Program};
+use placer_infer::model::TrainedModel;
+use placer_infer::search::SearchCounts;
 use placer_scene::Rng;
 use rayon::prelude::*;
 
 use crate::TrainError;
 use crate::bootstrap::BootstrapConfig;
 use crate::bootstrap::step::SearchStep;
-use crate::model::TrainedModel;
-use crate::search::SearchCounts;
 
 /// The targets after each step (step 0: the naive programs).
 #[derive(Debug, serde::Serialize)]

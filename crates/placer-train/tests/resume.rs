@@ -3,8 +3,8 @@
 //! uninterrupted run with the same seed ends: same programs, same metrics.
 
 use placer_data::{embedded_dataset, embedded_pairs};
+use placer_infer::encode::Vocabulary;
 use placer_train::bootstrap::{BootstrapConfig, EvalSets, IterationRecord, bootstrap};
-use placer_train::encode::Vocabulary;
 
 fn tiny_config(num_categories: usize) -> BootstrapConfig {
     let mut c = BootstrapConfig::new(num_categories, 7, 1.0);

@@ -4,13 +4,13 @@
 use std::path::Path;
 
 use placer_data::{Dataset, ExtractConfig, split_scenes, training_pairs};
+use placer_infer::encode::Vocabulary;
+use placer_infer::search::SearchConfig;
 use placer_model::{ClassifierConfig, GeneratorConfig, TrainConfig};
 use serde::{Deserialize, Serialize};
 
 use crate::TrainError;
 use crate::classifier_data::ClassifierDataConfig;
-use crate::encode::Vocabulary;
-use crate::search::SearchConfig;
 
 /// Every count and threshold of a run (saved as `config.json`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -31,15 +31,16 @@ use placer_data::{
     evaluate, leave_one_out, pair_contexts, split_scenes, training_pairs,
 };
 use placer_dsl::{ExecContext, Program, parse_program};
+use placer_infer::encode::{Vocabulary, program_target, scene_input};
+use placer_infer::layout::ModelDir;
+use placer_infer::predictor::ModelPredictor;
+use placer_infer::write_json_atomic;
 use placer_model::{Classifier, Generator, ProgramTarget, SceneInput};
 use placer_scene::replace_dir_with_copy;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::encode::{Vocabulary, program_target, scene_input};
-use crate::layout::ModelDir;
-use crate::predictor::ModelPredictor;
-use crate::{TrainError, write_json_atomic};
+use crate::TrainError;
 
 /// What the loop evaluates on after every iteration.
 pub struct EvalSets<'a> {

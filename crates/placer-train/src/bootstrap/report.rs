@@ -2,12 +2,12 @@
 //! (a line of `metrics.jsonl`) and the progress lines.
 
 use placer_data::Scores;
+use placer_infer::layout::ModelDir;
+use placer_infer::search::SearchCounts;
 use placer_model::{EpochReport, TrainProgress};
 use serde::{Deserialize, Serialize};
 
 use crate::TrainError;
-use crate::layout::ModelDir;
-use crate::search::SearchCounts;
 
 /// Callback for what a run reports as it goes.
 pub type Progress<'a> = &'a mut dyn FnMut(&RunEvent);

@@ -9,18 +9,18 @@ use std::time::Instant;
 
 use placer_data::PredictTask;
 use placer_dsl::Program;
+use placer_infer::encode::{Vocabulary, scene_input};
+use placer_infer::predictor::ModelPredictor;
+use placer_infer::search::{
+    Candidate, SearchCounts, carried_modes, cell_placement, combine, mean_scores, propose,
+    split_candidates,
+};
 use placer_model::{Classifier, DecodeMode, Generator, SceneInput};
 use placer_scene::Rng;
 use rayon::prelude::*;
 
 use super::config::BootstrapConfig;
 use crate::TrainError;
-use crate::classifier_data::cell_placement;
-use crate::encode::{Vocabulary, scene_input};
-use crate::predictor::ModelPredictor;
-use crate::search::{
-    Candidate, SearchCounts, carried_modes, combine, mean_scores, propose, split_candidates,
-};
 
 /// The models and settings of one step.
 pub struct SearchStep<'a> {

@@ -7,6 +7,8 @@ use std::time::Instant;
 
 use placer_data::{ExtractConfig, naive_program, training_pairs};
 use placer_dsl::{ExecContext, Program};
+use placer_infer::encode::{program_target, scene_input};
+use placer_infer::search::SearchCounts;
 use placer_model::{Classifier, ProgramTarget, SceneInput, train_classifier, train_generator};
 use rayon::prelude::*;
 
@@ -15,8 +17,6 @@ use super::report::{IterationRecord, Phase, Progress, Seconds, record_line, say}
 use super::{EvalSets, Run};
 use crate::TrainError;
 use crate::classifier_data::{ClassifierDataConfig, classifier_samples, roc_auc};
-use crate::encode::{program_target, scene_input};
-use crate::search::SearchCounts;
 
 /// Runs iteration 0; returns every pair's naive program and the record.
 /// The trained generator is left in `run.dir.work_generator()`, the

@@ -19,13 +19,12 @@ use placer_scene::Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::TrainError;
-use crate::classifier_data::cell_placement;
+use crate::InferError;
 use crate::encode::scene_input;
 use crate::predictor::{ModelPredictor, run_programs};
 use crate::search::{
-    AcceptRule, Candidate, SearchConfig, carried_modes, mean_scores, propose, sample_cells,
-    split_candidates,
+    AcceptRule, Candidate, SearchConfig, carried_modes, cell_placement, mean_scores, propose,
+    sample_cells, split_candidates,
 };
 
 /// Every count and threshold of the search (chosen on world-v1 dev).
@@ -117,7 +116,7 @@ impl SearchPredictor<'_> {
                 }
             })
             .collect();
-        let scores = self.score(tasks, &per_task).map_err(train_error)?;
+        let scores = self.score(tasks, &per_task).map_err(data_error)?;
         Ok(per_task
             .iter()
             .zip(&scores)
@@ -155,7 +154,7 @@ impl SearchPredictor<'_> {
         &self,
         tasks: &[PredictTask],
         per_task: &[TaskCandidates],
-    ) -> Result<Vec<Vec<f32>>, TrainError> {
+    ) -> Result<Vec<Vec<f32>>, InferError> {
         let n = self.search.score_samples;
         let rule = AcceptRule {
             samples: n,
@@ -275,7 +274,7 @@ fn choose(tc: &TaskCandidates, scores: &[f32], search: &SuggestSearch) -> Option
     program.or_else(|| tc.greedy.clone())
 }
 
-fn train_error(e: TrainError) -> DataError {
+fn data_error(e: InferError) -> DataError {
     DataError::Other(e.to_string())
 }
 

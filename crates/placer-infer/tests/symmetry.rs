@@ -8,9 +8,9 @@
 use placer_dsl::{
     Constraint, ConstraintKind, Direction, ExecContext, Mask, Program, Reference, ValidityConfig,
 };
+use placer_infer::encode::{Vocabulary, program_target, scene_input};
 use placer_model::{ProgramTarget, Symmetry};
 use placer_scene::{CategoryTable, Placement, Polygon, Query, Scene, SceneObject};
-use placer_train::encode::{Vocabulary, program_target, scene_input};
 
 const RESOLUTION: f64 = 0.05;
 

@@ -26,7 +26,7 @@ use std::path::{Path, PathBuf};
 
 use placer_scene::{CategoryTable, parse_categories, read_categories};
 
-use crate::TrainError;
+use crate::InferError;
 
 /// Format tag of `categories.json`.
 pub const CATEGORIES_FORMAT: &str = "placer-categories/1";
@@ -121,13 +121,13 @@ impl ModelDir {
     /// written: a new or empty folder is created and marked; a marked one is
     /// taken as it is; anything else (a user's folder, a dataset) is refused,
     /// as is `resume` on a folder without the mark.
-    pub fn claim(&self, resume: bool) -> Result<(), TrainError> {
+    pub fn claim(&self, resume: bool) -> Result<(), InferError> {
         let root = &self.root;
         let shown = root.display();
         if let Ok(m) = std::fs::symlink_metadata(root)
             && !m.is_dir()
         {
-            return Err(TrainError::Config(format!(
+            return Err(InferError::Config(format!(
                 "{shown}: not a folder; a run writes into a new or empty folder"
             )));
         }
@@ -135,7 +135,7 @@ impl ModelDir {
             return Ok(());
         }
         if resume {
-            return Err(TrainError::Config(format!(
+            return Err(InferError::Config(format!(
                 "{shown}: --resume needs a run folder placer made (it has no {MARKER_FILE} mark)"
             )));
         }
@@ -147,7 +147,7 @@ impl ModelDir {
             }
         };
         if !empty {
-            return Err(TrainError::Config(format!(
+            return Err(InferError::Config(format!(
                 "{shown}: not empty and not a run folder placer made (it has no {MARKER_FILE} mark); choose a new or empty folder"
             )));
         }
@@ -157,19 +157,19 @@ impl ModelDir {
         )?)
     }
 
-    pub fn write_categories(&self, table: &CategoryTable) -> Result<(), TrainError> {
+    pub fn write_categories(&self, table: &CategoryTable) -> Result<(), InferError> {
         let json =
             serde_json::json!({"format": CATEGORIES_FORMAT, "categories": table.categories()});
         crate::write_json_atomic(&self.categories(), &json)
     }
 
-    pub fn read_categories(&self) -> Result<CategoryTable, TrainError> {
+    pub fn read_categories(&self) -> Result<CategoryTable, InferError> {
         Ok(read_categories(&self.categories())?)
     }
 }
 
 /// The category table of an embedded model's `categories.json` text.
-pub fn embedded_categories(text: &str) -> Result<CategoryTable, TrainError> {
+pub fn embedded_categories(text: &str) -> Result<CategoryTable, InferError> {
     Ok(parse_categories(text, "shipped model categories")?)
 }
 

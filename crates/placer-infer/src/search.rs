@@ -13,7 +13,7 @@ use placer_scene::{Placement, Rng};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::TrainError;
+use crate::InferError;
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SearchConfig {
@@ -291,7 +291,7 @@ impl AcceptRule {
 pub fn mean_scores(
     classifier: &Classifier,
     groups: Vec<Vec<SceneInput>>,
-) -> Result<Vec<f32>, TrainError> {
+) -> Result<Vec<f32>, InferError> {
     let sizes: Vec<usize> = groups.iter().map(Vec::len).collect();
     let flat: Vec<SceneInput> = groups.into_iter().flatten().collect();
     // Chunks are scored side by side, one per core (each alone, as it
@@ -313,6 +313,14 @@ pub fn mean_scores(
             }
         })
         .collect())
+}
+
+/// The centre and heading of mask cell `(k, i, j)`.
+pub fn cell_placement(ctx: &ExecContext, k: usize, i: usize, j: usize) -> Placement {
+    Placement {
+        position: [ctx.grid().x(j), ctx.grid().y(i)],
+        heading: 90.0 * k as f64,
+    }
 }
 
 /// `n` cells drawn uniformly from the mask (with replacement).

@@ -10,7 +10,7 @@ use placer_dsl::{ExecContext, Mask, Program};
 use placer_model::{Classifier, Generator};
 use placer_scene::{Placement, Query, Scene};
 
-use crate::TrainError;
+use crate::InferError;
 use crate::encode::Vocabulary;
 use crate::layout::{ModelDir, embedded_categories};
 use crate::predictor::ModelPredictor;
@@ -48,7 +48,7 @@ impl<'a> ModelSource<'a> {
     pub fn find(
         path: Option<&Path>,
         embedded: Option<&'a EmbeddedModel>,
-    ) -> Result<ModelSource<'a>, TrainError> {
+    ) -> Result<ModelSource<'a>, InferError> {
         if let Some(p) = path {
             return Ok(ModelSource::Dir(ModelDir::new(p)));
         }
@@ -60,7 +60,7 @@ impl<'a> ModelSource<'a> {
         }
         match embedded {
             Some(e) => Ok(ModelSource::Embedded(e)),
-            None => Err(TrainError::Config(
+            None => Err(InferError::Config(
                 "this build ships no model: train one with `placer bootstrap` and pass --model DIR"
                     .into(),
             )),
@@ -122,11 +122,11 @@ impl Predictor for TrainedPredictor<'_> {
 }
 
 impl TrainedModel {
-    pub fn load(dir: &ModelDir) -> Result<TrainedModel, TrainError> {
+    pub fn load(dir: &ModelDir) -> Result<TrainedModel, InferError> {
         let origin =
-            |e: TrainError| TrainError::Config(format!("model {}: {e}", dir.root().display()));
+            |e: InferError| InferError::Config(format!("model {}: {e}", dir.root().display()));
         if !dir.root().is_dir() {
-            return Err(TrainError::Config(format!(
+            return Err(InferError::Config(format!(
                 "{}: model folder not found",
                 dir.root().display()
             )));
@@ -146,7 +146,7 @@ impl TrainedModel {
         })
     }
 
-    pub fn from_embedded(model: &EmbeddedModel) -> Result<TrainedModel, TrainError> {
+    pub fn from_embedded(model: &EmbeddedModel) -> Result<TrainedModel, InferError> {
         let origin = Path::new("<shipped model>/generator");
         let generator = Generator::from_bytes(model.config, model.weights, origin)?;
         let classifier = match model.classifier {
@@ -169,11 +169,11 @@ impl TrainedModel {
     pub fn find(
         path: Option<&Path>,
         embedded: Option<&EmbeddedModel>,
-    ) -> Result<TrainedModel, TrainError> {
+    ) -> Result<TrainedModel, InferError> {
         TrainedModel::from_source(&ModelSource::find(path, embedded)?)
     }
 
-    pub fn from_source(source: &ModelSource) -> Result<TrainedModel, TrainError> {
+    pub fn from_source(source: &ModelSource) -> Result<TrainedModel, InferError> {
         match source {
             ModelSource::Dir(dir) => TrainedModel::load(dir),
             ModelSource::Embedded(e) => TrainedModel::from_embedded(e),
@@ -181,7 +181,7 @@ impl TrainedModel {
     }
 
     /// The predictor `options` ask for; search needs the model's classifier.
-    pub fn predictor(&self, options: PredictOptions) -> Result<TrainedPredictor<'_>, TrainError> {
+    pub fn predictor(&self, options: PredictOptions) -> Result<TrainedPredictor<'_>, InferError> {
         let mut greedy = ModelPredictor::new(&self.generator, &self.vocab);
         greedy.vote_over_frames &= options.vote_over_frames;
         match (options.search, &self.classifier) {
@@ -190,7 +190,7 @@ impl TrainedModel {
                 classifier,
                 search,
             })),
-            (Some(_), None) => Err(TrainError::Config(
+            (Some(_), None) => Err(InferError::Config(
                 "--search: this model has no classifier/ to judge candidates with".into(),
             )),
             (None, _) => Ok(TrainedPredictor::Greedy(greedy)),
@@ -205,7 +205,7 @@ impl TrainedModel {
         query: &Query,
         ctx: &ExecContext,
         options: PredictOptions,
-    ) -> Result<Program, TrainError> {
+    ) -> Result<Program, InferError> {
         let task = PredictTask {
             scene,
             query,
@@ -221,7 +221,7 @@ impl TrainedModel {
             .programs(std::slice::from_ref(&task))?
             .remove(0)
             .ok_or_else(|| {
-                TrainError::Config("the model produced no executable program for this scene".into())
+                InferError::Config("the model produced no executable program for this scene".into())
             })
     }
 }

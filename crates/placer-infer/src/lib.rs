@@ -1,0 +1,36 @@
+//! Suggesting placements with a trained model, and nothing of training:
+//! reading a model folder (or the bytes a binary embeds), the bridge from
+//! scenes and programs to the models' tokens, the greedy predictor, and the
+//! candidate search the classifier judges at suggestion time (whose
+//! proposal machinery self-training, in `placer-train`, reuses).
+
+pub mod encode;
+pub mod layout;
+pub mod model;
+pub mod predictor;
+pub mod search;
+pub mod suggest_search;
+
+use std::path::Path;
+
+use thiserror::Error;
+
+#[derive(Debug, Error)]
+pub enum InferError {
+    #[error(transparent)]
+    Io(#[from] placer_scene::PathError),
+    #[error("{0}")]
+    Config(String),
+    #[error(transparent)]
+    Model(#[from] placer_model::ModelError),
+    #[error(transparent)]
+    Data(#[from] placer_data::DataError),
+    #[error(transparent)]
+    Scene(#[from] placer_scene::SceneError),
+}
+
+/// `value` as pretty JSON, written atomically to `path`.
+pub fn write_json_atomic<T: serde::Serialize>(path: &Path, value: &T) -> Result<(), InferError> {
+    let text = serde_json::to_string_pretty(value).expect("plain data serialises");
+    Ok(placer_scene::write_atomically(path, text.as_bytes())?)
+}
