@@ -6,8 +6,8 @@
 //! never drained by its declared length, the connection is closed instead.
 //!
 //! Each connection is read on its own thread, so a slow or silent client
-//! holds up no other; the requests read are answered one at a time, in the
-//! order they arrived, by the thread that called [`crate::Server::run`].
+//! holds up no other; the requests read are answered by the server's
+//! workers ([`crate::WORKERS`]), in the order they arrived.
 
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::TcpStream;

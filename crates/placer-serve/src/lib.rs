@@ -4,8 +4,9 @@
 //!
 //! The routes ([`api::handle`]) are plain functions of a request; this file
 //! only moves requests between them and the socket (`http`, which caps
-//! every line, head and body it reads), and refuses what a server on a
-//! user's machine should refuse before any work is done: bodies over
+//! every line, head and body it reads) through a small pool of workers, so
+//! that one slow request stops no other client, and refuses what a server
+//! on a user's machine should refuse before any work is done: bodies over
 //! [`MAX_BODY_BYTES`], requests naming another host (DNS rebinding) and
 //! posts that are not JSON (cross-site forms).
 
@@ -20,8 +21,9 @@ pub mod wire;
 
 use std::net::{SocketAddr, TcpListener};
 use std::panic::{AssertUnwindSafe, catch_unwind};
-use std::sync::Arc;
 use std::sync::atomic::AtomicUsize;
+use std::sync::mpsc::{Receiver, TrySendError, sync_channel};
+use std::sync::{Arc, Mutex};
 
 pub use api::{Refusal, Reply, handle};
 pub use app::{App, Listed};
@@ -31,6 +33,12 @@ use http::{Head, Incoming, Slot};
 
 /// The largest request body read; a larger one gets 413 unread.
 pub const MAX_BODY_BYTES: usize = 5 * 1024 * 1024;
+/// Requests answered at once, each by a worker thread of its own: a slow
+/// one (a big grid, a long program) holds up its worker only.
+pub const WORKERS: usize = 3;
+/// Requests read whole and waiting for a worker; one more gets 503 at once
+/// rather than waiting behind them all.
+pub const MAX_WAITING: usize = 16;
 
 /// A bound server, not yet answering.
 pub struct Server {
@@ -54,14 +62,19 @@ impl Server {
     }
 
     /// Answers requests until the process ends (or the listener fails):
-    /// connections are read on their own threads, and the requests read
-    /// are answered here, one at a time.
+    /// connections are accepted here and read on their own threads, and
+    /// the requests read are answered by [`WORKERS`] threads, at most
+    /// [`MAX_WAITING`] waiting for one.
     pub fn run(&self, app: &App) -> Result<(), String> {
-        let (tx, rx) = std::sync::mpsc::sync_channel::<Incoming>(http::MAX_CONNECTIONS);
+        let (tx, rx) = sync_channel::<Incoming>(MAX_WAITING);
+        let queue = Mutex::new(rx);
         let open = Arc::new(AtomicUsize::new(0));
         let addr = self.addr;
         std::thread::scope(|scope| {
-            let accepting = scope.spawn(move || -> Result<(), String> {
+            for _ in 0..WORKERS {
+                scope.spawn(|| work(app, &queue));
+            }
+            let accepted = (|| {
                 for stream in self.listener.incoming() {
                     let stream = stream.map_err(|e| format!("accepting a request: {e}"))?;
                     let Some(slot) = Slot::take(&open) else {
@@ -72,20 +85,50 @@ impl Server {
                     std::thread::spawn(move || {
                         let admit = |head: &Head| admit(addr, head);
                         if let Some(incoming) = http::read_request(stream, slot, admit) {
-                            let _ = tx.send(incoming);
+                            queue_up(&tx, incoming);
                         }
                     });
                 }
                 Ok(())
-            });
-            for incoming in rx {
-                let reply = answer(app, &incoming);
-                incoming.answer(reply);
-            }
-            accepting
-                .join()
-                .unwrap_or_else(|_| Err("the accepting thread failed".into()))
+            })();
+            // The workers end once the readers still running are done.
+            drop(tx);
+            accepted
         })
+    }
+}
+
+/// Hands a request read to the workers, or answers 503 when
+/// [`MAX_WAITING`] already wait.
+fn queue_up(tx: &std::sync::mpsc::SyncSender<Incoming>, incoming: Incoming) {
+    match tx.try_send(incoming) {
+        Ok(()) => {}
+        Err(TrySendError::Full(incoming)) => incoming.answer(
+            Refusal::new(
+                503,
+                format!(
+                    "busy: {WORKERS} requests are being answered and {MAX_WAITING} wait; try again"
+                ),
+            )
+            .into(),
+        ),
+        // The server is stopping: nobody to answer.
+        Err(TrySendError::Disconnected(_)) => {}
+    }
+}
+
+/// One worker: answers requests from `queue` until it closes.
+fn work(app: &App, queue: &Mutex<Receiver<Incoming>>) {
+    loop {
+        // The lock is held while waiting, so one idle worker waits on the
+        // queue and the others on the lock; it is let go before answering.
+        let next = match queue.lock() {
+            Ok(rx) => rx.recv(),
+            Err(_) => return,
+        };
+        let Ok(incoming) = next else { return };
+        let reply = answer(app, &incoming);
+        incoming.answer(reply);
     }
 }
 
@@ -155,4 +198,32 @@ fn is_loopback_host(host: &str) -> bool {
         || name
             .parse::<std::net::IpAddr>()
             .is_ok_and(|ip| ip.is_loopback())
+}
+
+#[cfg(test)]
+mod tests {
+    use std::io::{Read, Write};
+    use std::net::TcpStream;
+
+    use super::*;
+
+    #[test]
+    fn a_request_finding_the_queue_full_gets_503() {
+        let listener = TcpListener::bind("127.0.0.1:0").unwrap();
+        let mut client = TcpStream::connect(listener.local_addr().unwrap()).unwrap();
+        client
+            .write_all(b"GET /api/info HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n")
+            .unwrap();
+        let (stream, _) = listener.accept().unwrap();
+        let open = Arc::new(AtomicUsize::new(0));
+        let slot = Slot::take(&open).unwrap();
+        let incoming = http::read_request(stream, slot, |_| Ok(0)).unwrap();
+        // No worker takes from a queue of no room.
+        let (tx, _rx) = sync_channel(0);
+        queue_up(&tx, incoming);
+        let mut answer = String::new();
+        client.read_to_string(&mut answer).unwrap();
+        assert!(answer.starts_with("HTTP/1.1 503"), "{answer}");
+        assert!(answer.contains("busy"), "{answer}");
+    }
 }
