@@ -467,6 +467,10 @@ pub enum BenchWhat {
         /// classifier-factored, classifier-plain. Default: all six.
         #[arg(long, value_delimiter = ',')]
         only: Option<Vec<String>>,
+        /// The perceptrons' activation: gelu (as the models ship) or relu
+        /// (as the PyTorch reference networks are written).
+        #[arg(long, default_value = "gelu", value_parser = ["gelu", "relu"])]
+        activation: String,
         #[arg(long)]
         json: bool,
     },

@@ -4,7 +4,8 @@ use std::path::Path;
 
 use anyhow::Result;
 
-use placer_model::bench::TrainForm;
+use placer_model::Activation;
+use placer_model::bench::{TrainForm, TrainSpec};
 
 use crate::args::{BenchArgs, BenchWhat};
 
@@ -15,11 +16,19 @@ pub fn bench(args: BenchArgs) -> Result<()> {
             steps,
             workers,
             only,
+            activation,
             json,
         } => {
-            let workers: Vec<usize> = workers.iter().map(|&w| w as usize).collect();
-            let forms = train_forms(only.as_deref())?;
-            let b = placer_model::bench::bench_train(steps as usize, &workers, &forms)?;
+            let spec = TrainSpec {
+                steps: steps as usize,
+                workers: workers.iter().map(|&w| w as usize).collect(),
+                forms: train_forms(only.as_deref())?,
+                activation: match activation.as_str() {
+                    "relu" => Activation::Relu,
+                    _ => Activation::Gelu,
+                },
+            };
+            let b = placer_model::bench::bench_train(&spec)?;
             if json {
                 println!("{}", serde_json::to_string(&b)?);
                 return Ok(());

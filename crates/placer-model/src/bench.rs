@@ -12,7 +12,7 @@ use crate::api::{ClsTask, GenTask};
 use crate::classifier::ClassifierConfig;
 use crate::error::Result;
 use crate::generator::{DecodeMode, GeneratorConfig, GeneratorModel};
-use crate::nn::EdgeForm;
+use crate::nn::{Activation, EdgeForm};
 use crate::toy::random_dataset;
 use crate::train::{Task, batch_gradients, worker_pools};
 
@@ -135,6 +135,8 @@ pub struct TrainBench {
     pub generator_params: usize,
     /// Classifier parameter count.
     pub classifier_params: usize,
+    /// The perceptrons' activation.
+    pub activation: Activation,
 }
 
 /// Greedy-decoding throughput.
@@ -146,10 +148,11 @@ pub struct InferBench {
     pub greedy_programs_per_sec_batch64: f32,
 }
 
-fn gen_config(edge: Option<EdgeForm>) -> GeneratorConfig {
+fn gen_config(edge: Option<EdgeForm>, activation: Activation) -> GeneratorConfig {
     GeneratorConfig::new(BENCH_CATEGORIES)
         .with_edge_attention(edge.is_some())
         .with_edge_form(edge.unwrap_or(EdgeForm::Factored))
+        .with_activation(activation)
 }
 
 /// Samples per second of `steps` optimiser steps (after one warm-up step)
@@ -178,45 +181,56 @@ fn time_steps<T: Task>(
     Ok((timed as f32 / start.elapsed().as_secs_f32(), params))
 }
 
-fn time_generator(
-    edge: Option<EdgeForm>,
-    steps: usize,
+/// Samples per second of one form at `workers` workers.
+fn time_form(
+    spec: &TrainSpec,
+    form: TrainForm,
     workers: usize,
     device: &Device,
 ) -> Result<(f32, usize)> {
-    let data = random_dataset(64 * (steps + 1), BENCH_CATEGORIES, 9);
-    time_steps::<GenTask>(&gen_config(edge), &data, 64, workers, device)
-}
-
-fn time_classifier(
-    edge: Option<EdgeForm>,
-    steps: usize,
-    batch: usize,
-    workers: usize,
-    device: &Device,
-) -> Result<(f32, usize)> {
+    let steps = spec.steps;
+    if form.is_generator() {
+        let data = random_dataset(64 * (steps + 1), BENCH_CATEGORIES, 9);
+        let c = gen_config(form.edge(), spec.activation);
+        return time_steps::<GenTask>(&c, &data, 64, workers, device);
+    }
     let c = ClassifierConfig::new(BENCH_CATEGORIES)
-        .with_edge_attention(edge.is_some())
-        .with_edge_form(edge.unwrap_or(EdgeForm::Factored));
-    let data: Vec<_> = random_dataset(batch * (steps + 1), BENCH_CATEGORIES, 10)
+        .with_edge_attention(form.edge().is_some())
+        .with_edge_form(form.edge().unwrap_or(EdgeForm::Factored))
+        .with_activation(spec.activation);
+    let data: Vec<_> = random_dataset(CLASSIFIER_BATCH * (steps + 1), BENCH_CATEGORIES, 10)
         .into_iter()
         .enumerate()
         .map(|(k, (s, _))| (s, k % 2 == 0))
         .collect();
-    time_steps::<ClsTask>(&c, &data, batch, workers, device)
+    time_steps::<ClsTask>(&c, &data, CLASSIFIER_BATCH, workers, device)
 }
 
-/// Training throughput of both models in the attention `forms` asked for
-/// (all three variants each by default), for each of `workers`. `steps` timed
-/// steps per figure (after a warm-up step); the classifier runs at batch 128
-/// like the reference.
-pub fn bench_train(steps: usize, workers: &[usize], forms: &[TrainForm]) -> Result<TrainBench> {
+/// What `placer bench train` times.
+#[derive(Debug, Clone)]
+pub struct TrainSpec {
+    /// Timed optimiser steps per figure (after a warm-up step).
+    pub steps: usize,
+    /// Worker counts, each a full set of figures.
+    pub workers: Vec<usize>,
+    /// The forms timed.
+    pub forms: Vec<TrainForm>,
+    /// The perceptrons' activation: GELU as the models ship, or ReLU as the
+    /// PyTorch reference networks are written.
+    pub activation: Activation,
+}
+
+/// The classifier's batch, as in the reference benchmark.
+const CLASSIFIER_BATCH: usize = 128;
+
+/// Training throughput of both models in the forms `spec` asks for, for each
+/// of its worker counts.
+pub fn bench_train(spec: &TrainSpec) -> Result<TrainBench> {
     let device = Device::flex().autodiff();
     device.seed(1);
-    let cb = 128;
     let mut by_workers = Vec::new();
     let (mut generator_params, mut classifier_params) = (0, 0);
-    for &w in workers {
+    for &w in &spec.workers {
         let mut figures = TrainFigures {
             workers: w,
             generator_literal: None,
@@ -226,12 +240,11 @@ pub fn bench_train(steps: usize, workers: &[usize], forms: &[TrainForm]) -> Resu
             classifier_factored: None,
             classifier_plain: None,
         };
-        for form in TrainForm::ALL.into_iter().filter(|f| forms.contains(f)) {
-            let (rate, params) = if form.is_generator() {
-                time_generator(form.edge(), steps, w, &device)?
-            } else {
-                time_classifier(form.edge(), steps, cb, w, &device)?
-            };
+        for form in TrainForm::ALL
+            .into_iter()
+            .filter(|f| spec.forms.contains(f))
+        {
+            let (rate, params) = time_form(spec, form, w, &device)?;
             *figures.slot(form) = Some(rate);
             if form.is_generator() {
                 generator_params = params;
@@ -243,9 +256,10 @@ pub fn bench_train(steps: usize, workers: &[usize], forms: &[TrainForm]) -> Resu
     }
     Ok(TrainBench {
         by_workers,
-        classifier_batch: cb,
+        classifier_batch: CLASSIFIER_BATCH,
         generator_params,
         classifier_params,
+        activation: spec.activation,
     })
 }
 
@@ -255,7 +269,7 @@ pub fn bench_train(steps: usize, workers: &[usize], forms: &[TrainForm]) -> Resu
 pub fn bench_infer(programs: usize) -> Result<InferBench> {
     let device = Device::flex();
     device.seed(2);
-    let c = gen_config(Some(EdgeForm::Factored));
+    let c = gen_config(Some(EdgeForm::Factored), Activation::Gelu);
     let model = GeneratorModel::new(&c, &device);
     let scenes: Vec<_> = random_dataset(programs.max(64) + 1, BENCH_CATEGORIES, 11)
         .into_iter()

@@ -255,4 +255,15 @@ mod tests {
             assert!(e.contains(needle) && !e.contains('\n'), "{field}: {e}");
         }
     }
+
+    #[test]
+    fn the_activation_is_read_and_defaults_to_gelu_for_older_checkpoints() {
+        use crate::nn::Activation;
+        let old = generator_config(|_| {}).unwrap();
+        assert_eq!(old.activation, Activation::Gelu);
+        let relu = generator_config(|m| m["activation"] = serde_json::json!("Relu")).unwrap();
+        assert_eq!(relu.activation, Activation::Relu);
+        let e = generator_config(|m| m["activation"] = serde_json::json!("Tanh")).unwrap_err();
+        assert!(e.to_string().contains("Tanh"), "{e}");
+    }
 }

@@ -10,7 +10,7 @@ use burn::tensor::Distribution;
 use crate::batch::*;
 
 use crate::features::{Frame, SceneInput};
-use crate::nn::{EdgeForm, Encoder, Mlp, ObjectEncoder};
+use crate::nn::{Activation, EdgeForm, Encoder, Mlp, ObjectEncoder};
 
 /// Architecture of the classifier (saved as JSON beside the weights).
 #[derive(Config, Debug, PartialEq)]
@@ -42,6 +42,10 @@ pub struct ClassifierConfig {
     /// which used the room's frame.
     #[config(default = "Frame::Room")]
     pub frame: Frame,
+    /// The perceptrons' hidden activation; absent in older checkpoints,
+    /// which used GELU.
+    #[config(default = "Activation::Gelu")]
+    pub activation: Activation,
 }
 
 /// The classifier's parameters.
@@ -58,7 +62,7 @@ impl ClassifierModel {
     pub fn new(c: &ClassifierConfig, device: &Device) -> Self {
         let d = c.d_model;
         Self {
-            objects: ObjectEncoder::new(c.num_categories, c.category_dim, d, device),
+            objects: ObjectEncoder::new(c.num_categories, c.category_dim, d, c.activation, device),
             query_embedding: Param::from_tensor(Tensor::random(
                 [d],
                 Distribution::Normal(0.0, 0.02),
@@ -70,9 +74,10 @@ impl ClassifierModel {
                 c.d_ff,
                 c.encoder_layers,
                 c.edge_attention,
+                c.activation,
                 device,
             ),
-            head: Mlp::new(2 * d, d, 1, device),
+            head: Mlp::new(2 * d, d, 1, c.activation, device),
         }
     }
 

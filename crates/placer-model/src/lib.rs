@@ -39,7 +39,7 @@ pub use classifier::ClassifierConfig;
 pub use error::{ModelError, Result};
 pub use features::{Frame, ObjectToken, SceneInput, Symmetry};
 pub use generator::{DecodeMode, GeneratorConfig};
-pub use nn::EdgeForm;
+pub use nn::{Activation, EdgeForm};
 pub use program::{GeneratedProgram, LeafGrammar, LeafTarget, ProgramTarget, StructToken};
 pub use scene_model::{SceneItem, SceneModel, SceneModelConfig, train_scene_model};
 pub use train::{EpochReport, TrainConfig, TrainProgress, best_epoch, epoch_text, stderr_progress};

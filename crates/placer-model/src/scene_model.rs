@@ -20,7 +20,7 @@ use crate::backend;
 use crate::batch::*;
 use crate::error::ModelError;
 use crate::features::{Frame, SceneInput, Symmetry};
-use crate::nn::{EdgeForm, Encoder, Mlp, ObjectEncoder};
+use crate::nn::{Activation, EdgeForm, Encoder, Mlp, ObjectEncoder};
 use crate::train::{EpochReport, Task, TrainConfig, TrainProgress, fit};
 
 /// Architecture of a scene model (saved as JSON beside the weights).
@@ -53,6 +53,10 @@ pub struct SceneModelConfig {
     /// Algebraic form of edge attention.
     #[config(default = "EdgeForm::Factored")]
     pub edge_form: EdgeForm,
+    /// The perceptrons' hidden activation; absent in older checkpoints,
+    /// which used GELU.
+    #[config(default = "Activation::Gelu")]
+    pub activation: Activation,
 }
 
 /// One training or scoring item: the scene (its query token is the slot),
@@ -77,7 +81,7 @@ impl SceneModelWeights {
     fn new(c: &SceneModelConfig, device: &Device) -> Self {
         let d = c.d_model;
         Self {
-            objects: ObjectEncoder::new(c.num_categories, c.category_dim, d, device),
+            objects: ObjectEncoder::new(c.num_categories, c.category_dim, d, c.activation, device),
             room_types: EmbeddingConfig::new(c.num_room_types, d).init(device),
             encoder: Encoder::new(
                 d,
@@ -85,9 +89,10 @@ impl SceneModelWeights {
                 c.d_ff,
                 c.encoder_layers,
                 c.edge_attention,
+                c.activation,
                 device,
             ),
-            head: Mlp::new(2 * d, d, c.num_classes, device),
+            head: Mlp::new(2 * d, d, c.num_classes, c.activation, device),
         }
     }
 

@@ -20,7 +20,9 @@ use burn::prelude::*;
 
 use crate::batch::*;
 use crate::features::{Frame, SceneInput};
-use crate::nn::{Decoder, EdgeForm, Encoder, MASK_BIAS, Mlp, ObjectEncoder, linear_rows};
+use crate::nn::{
+    Activation, Decoder, EdgeForm, Encoder, MASK_BIAS, Mlp, ObjectEncoder, linear_rows,
+};
 use crate::program::*;
 
 use targets::{direction_mask, reference_mask};
@@ -65,6 +67,10 @@ pub struct GeneratorConfig {
     /// checkpoints, which used the room's frame.
     #[config(default = "Frame::Room")]
     pub frame: Frame,
+    /// The perceptrons' hidden activation; absent in older checkpoints,
+    /// which used GELU.
+    #[config(default = "Activation::Gelu")]
+    pub activation: Activation,
 }
 
 /// How to pick tokens while decoding.
@@ -135,12 +141,13 @@ impl GeneratorModel {
                 c.d_ff,
                 c.encoder_layers,
                 c.edge_attention,
+                c.activation,
                 device,
             )
         };
-        let dec = || Decoder::new(d, c.n_heads, c.d_ff, c.decoder_layers, device);
+        let dec = || Decoder::new(d, c.n_heads, c.d_ff, c.decoder_layers, c.activation, device);
         Self {
-            objects: ObjectEncoder::new(c.num_categories, c.category_dim, d, device),
+            objects: ObjectEncoder::new(c.num_categories, c.category_dim, d, c.activation, device),
             enc1: enc(),
             struct_in: EmbeddingConfig::new(STRUCT_VOCAB, d).init(device),
             pos1: EmbeddingConfig::new(c.max_structure_len + 2, d).init(device),
@@ -157,9 +164,9 @@ impl GeneratorModel {
             dec2: dec(),
             kind_head: LinearConfig::new(d, g.num_kinds()).init(device),
             kind_cond: EmbeddingConfig::new(g.num_kinds(), d).init(device),
-            pointer: Mlp::new(d, d, d, device),
+            pointer: Mlp::new(d, d, d, c.activation, device),
             ref_cond: LinearConfig::new(d, d).init(device),
-            dir_head: Mlp::new(d, d, g.num_directions(), device),
+            dir_head: Mlp::new(d, d, g.num_directions(), c.activation, device),
         }
     }
 

@@ -21,7 +21,7 @@ pub use stacks::{Decoder, DecoderLayer, Encoder, EncoderLayer, KvCache, Memory};
 
 use burn::nn::{Embedding, EmbeddingConfig, Linear, LinearConfig};
 use burn::prelude::*;
-use burn::tensor::activation::gelu;
+use burn::tensor::activation::{gelu, relu};
 use serde::{Deserialize, Serialize};
 
 use crate::features::NUM_FEATURES;
@@ -38,24 +38,69 @@ pub enum EdgeForm {
     Factored,
 }
 
-/// Two-layer perceptron with GELU.
+/// The hidden activation of every perceptron of a model (recorded in its
+/// config; checkpoints that predate the field used GELU).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub enum Activation {
+    /// Exact GELU (through `erf`).
+    #[default]
+    Gelu,
+    /// ReLU, as the PyTorch reference networks use; cheaper, forward and backward.
+    Relu,
+}
+
+impl<'de> Deserialize<'de> for Activation {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        enum Record {
+            Gelu,
+            Relu,
+        }
+        // A missing field reaches an `Option` as `None`: a checkpoint
+        // written before the activation was recorded used GELU.
+        Ok(match Option::<Record>::deserialize(deserializer)? {
+            Some(Record::Relu) => Activation::Relu,
+            Some(Record::Gelu) | None => Activation::Gelu,
+        })
+    }
+}
+
+impl Activation {
+    fn apply<const D: usize>(self, x: Tensor<D>) -> Tensor<D> {
+        match self {
+            Activation::Gelu => gelu(x),
+            Activation::Relu => relu(x),
+        }
+    }
+}
+
+/// Two-layer perceptron.
 #[derive(Module, Debug)]
 pub struct Mlp {
     l1: Linear,
     l2: Linear,
+    #[module(skip)]
+    activation: Activation,
 }
 
 impl Mlp {
     /// `d_in → d_hidden → d_out`.
-    pub fn new(d_in: usize, d_hidden: usize, d_out: usize, device: &Device) -> Self {
+    pub fn new(
+        d_in: usize,
+        d_hidden: usize,
+        d_out: usize,
+        activation: Activation,
+        device: &Device,
+    ) -> Self {
         Self {
             l1: LinearConfig::new(d_in, d_hidden).init(device),
             l2: LinearConfig::new(d_hidden, d_out).init(device),
+            activation,
         }
     }
     /// Applies the MLP to the last dimension.
     pub fn forward<const D: usize>(&self, x: Tensor<D>) -> Tensor<D> {
-        linear_rows(&self.l2, gelu(linear_rows(&self.l1, x)))
+        linear_rows(&self.l2, self.activation.apply(linear_rows(&self.l1, x)))
     }
 }
 
@@ -91,11 +136,18 @@ impl ObjectEncoder {
         num_categories: usize,
         category_dim: usize,
         d_model: usize,
+        activation: Activation,
         device: &Device,
     ) -> Self {
         Self {
             category: EmbeddingConfig::new(num_categories, category_dim).init(device),
-            mlp: Mlp::new(category_dim + NUM_FEATURES, d_model, d_model, device),
+            mlp: Mlp::new(
+                category_dim + NUM_FEATURES,
+                d_model,
+                d_model,
+                activation,
+                device,
+            ),
         }
     }
     /// `categories [B,t]`, `features [B,t,NUM_FEATURES]` → `[B,t,d]`.

@@ -4,7 +4,7 @@
 use burn::nn::{LayerNorm, LayerNormConfig, Linear, LinearConfig};
 use burn::prelude::*;
 
-use super::{Attention, EdgeCtx, EdgeForm, MASK_BIAS, Mlp};
+use super::{Activation, Attention, EdgeCtx, EdgeForm, MASK_BIAS, Mlp};
 use crate::features::{EDGE_WIDTH, NUM_EDGE_FEATURES};
 
 /// Pre-LN transformer encoder layer.
@@ -33,6 +33,7 @@ impl Encoder {
         d_ff: usize,
         n_layers: usize,
         edges: bool,
+        activation: Activation,
         device: &Device,
     ) -> Self {
         let layers = (0..n_layers)
@@ -40,7 +41,7 @@ impl Encoder {
                 ln1: LayerNormConfig::new(d).init(device),
                 attn: Attention::new(d, n_heads, edges, device),
                 ln2: LayerNormConfig::new(d).init(device),
-                ff: Mlp::new(d, d_ff, d, device),
+                ff: Mlp::new(d, d_ff, d, activation, device),
             })
             .collect();
         Self {
@@ -136,7 +137,14 @@ pub struct KvCache {
 
 impl Decoder {
     /// `n_layers` layers of width `d`.
-    pub fn new(d: usize, n_heads: usize, d_ff: usize, n_layers: usize, device: &Device) -> Self {
+    pub fn new(
+        d: usize,
+        n_heads: usize,
+        d_ff: usize,
+        n_layers: usize,
+        activation: Activation,
+        device: &Device,
+    ) -> Self {
         let layers = (0..n_layers)
             .map(|_| DecoderLayer {
                 ln1: LayerNormConfig::new(d).init(device),
@@ -144,7 +152,7 @@ impl Decoder {
                 ln2: LayerNormConfig::new(d).init(device),
                 cross: Attention::new(d, n_heads, false, device),
                 ln3: LayerNormConfig::new(d).init(device),
-                ff: Mlp::new(d, d_ff, d, device),
+                ff: Mlp::new(d, d_ff, d, activation, device),
             })
             .collect();
         Self {
@@ -237,7 +245,7 @@ mod tests {
         let device = Device::flex();
         device.seed(7);
         let (b, t, d) = (2, 5, 16);
-        let enc = Encoder::new(d, 4, 32, 2, true, &device);
+        let enc = Encoder::new(d, 4, 32, 2, true, Activation::Gelu, &device);
         let x = Tensor::<3>::random([b, t, d], Distribution::Normal(0.0, 1.0), &device);
         let mut raw = Tensor::<4>::random(
             [b, t, t, EDGE_WIDTH],
@@ -273,7 +281,7 @@ mod tests {
         let device = Device::flex();
         device.seed(11);
         let (b, s, tm, d) = (2, 4, 3, 16);
-        let dec = Decoder::new(d, 4, 32, 2, &device);
+        let dec = Decoder::new(d, 4, 32, 2, Activation::Gelu, &device);
         let mem = Tensor::<3>::random([b, tm, d], Distribution::Normal(0.0, 1.0), &device);
         let memory = dec.memory(mem, None);
         let x = Tensor::<3>::random([b, s, d], Distribution::Normal(0.0, 1.0), &device);
@@ -284,5 +292,22 @@ mod tests {
             .collect();
         let diff = max_abs_diff(full, Tensor::cat(steps, 1));
         assert!(diff < 1e-5, "cached decoding differs by {diff}");
+    }
+
+    #[test]
+    fn the_perceptrons_use_the_configured_activation() {
+        let device = Device::flex();
+        let (b, t, d) = (2, 5, 16);
+        let gelu = Encoder::new(d, 4, 32, 1, false, Activation::Gelu, &device);
+        // The same weights (the activation is not a parameter), so only the
+        // activation differs.
+        let relu = Encoder::new(d, 4, 32, 1, false, Activation::Relu, &device)
+            .load_record(gelu.clone().into_record());
+        let x = Tensor::<3>::random([b, t, d], Distribution::Normal(0.0, 1.0), &device);
+        let run = |enc: &Encoder| enc.forward(x.clone(), None, None, EdgeForm::Factored);
+        assert!(max_abs_diff(run(&gelu), run(&relu)) > 1e-3);
+        let reloaded = Encoder::new(d, 4, 32, 1, false, Activation::Gelu, &device)
+            .load_record(gelu.clone().into_record());
+        assert_eq!(max_abs_diff(run(&gelu), run(&reloaded)), 0.0);
     }
 }
