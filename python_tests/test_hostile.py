@@ -414,6 +414,17 @@ def test_train_synth_checks_its_flags_before_writing(placer, tmp_path, flag, val
     assert not new.exists()
 
 
+def test_train_synth_never_writes_into_a_users_folder(placer, tmp_path):
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "sizes.json").write_text("mine")
+    before = snapshot(tmp_path)
+    for extra in [[], ["--resume"]]:
+        p = run(placer, "train-synth", "--out", mine, "--epochs", "1", "--d-model", "16", *extra)
+        assert_refused(p, str(mine), ".placer-run")
+    assert snapshot(tmp_path) == before
+
+
 def test_bootstrap_never_writes_into_a_users_folder(placer, tmp_path):
     proj = tmp_path / "proj"
     (proj / "generator").mkdir(parents=True)

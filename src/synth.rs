@@ -209,12 +209,25 @@ fn check_synth_flags(args: &TrainSynthArgs) -> Result<()> {
     Ok(())
 }
 
+/// Whether `dir` holds a placement model (a generator and a classifier):
+/// a model folder, as `bootstrap` makes, ships or a user copies one, that
+/// `train-synth` adds its parts to.
+fn holds_placement_model(dir: &ModelDir) -> bool {
+    [dir.generator(), dir.classifier()]
+        .iter()
+        .all(|part| part.join("config.json").is_file())
+}
+
 pub fn train_synth(args: TrainSynthArgs) -> Result<()> {
     check_synth_flags(&args)?;
     let d = dataset(&args.data)?;
     let dir = ModelDir::new(&args.out);
+    // Into a model folder, a run's folder or a new or empty one (then
+    // marked as a run's); never into a user's other folder.
+    if !holds_placement_model(&dir) {
+        dir.claim(args.resume)?;
+    }
     if !dir.categories().exists() {
-        std::fs::create_dir_all(dir.root()).with_context(|| args.out.display().to_string())?;
         dir.write_categories(&d.categories)?;
     }
     let options = SynthTraining {
