@@ -483,6 +483,27 @@ def test_a_full_stdout_is_an_error_not_a_bug(placer, tmp_path):
         assert "internal error" not in line, line
 
 
+def test_an_allocation_that_fails_prints_no_backtrace(placer, tmp_path):
+    # Within the limits nothing allocates near this much; a memory cap makes a
+    # 4000 x 4000 grid's first mask fail. Rust's own message stays, with its
+    # note, and no backtrace even where RUST_BACKTRACE asks for one.
+    import resource
+
+    def cap():
+        resource.setrlimit(resource.RLIMIT_AS, (150 << 20, 150 << 20))
+
+    big = dict(BEDROOM, floor=[[0, 0], [200, 0], [200, 200], [0, 200]], objects=[])
+    s = write_scene(tmp_path / "big.json", big)
+    p = subprocess.run([str(placer), "exec", str(s), "--object", "nightstand", "--program", PROGRAM,
+                        "--resolution", "0.05", "--out", str(tmp_path / "m.npy")],
+                       capture_output=True, timeout=120, preexec_fn=cap, env=os.environ | {"RUST_BACKTRACE": "1"})
+    lines = [l for l in p.stderr.decode("utf-8", "replace").splitlines() if l.strip()]
+    assert p.returncode != 0, lines
+    assert lines and lines[0].startswith("memory allocation of "), lines
+    assert len(lines) <= 2 and not any("backtrace:" in l for l in lines), lines
+    assert sorted(f.name for f in tmp_path.iterdir()) == ["big.json"]
+
+
 @pytest.mark.parametrize("args,flag", [
     (["eval", "--predictor", "free", "--tolerance", "1e308"], "--tolerance"),
     (["eval", "--predictor", "free", "--tolerance", "1000"], "--tolerance"),

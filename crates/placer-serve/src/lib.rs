@@ -21,7 +21,7 @@ pub mod wire;
 
 use std::net::{SocketAddr, TcpListener};
 use std::panic::{AssertUnwindSafe, catch_unwind};
-use std::sync::atomic::AtomicUsize;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::mpsc::{Receiver, TrySendError, sync_channel};
 use std::sync::{Arc, Mutex};
 
@@ -39,6 +39,31 @@ pub const WORKERS: usize = 3;
 /// Requests read whole and waiting for a worker; one more gets 503 at once
 /// rather than waiting behind them all.
 pub const MAX_WAITING: usize = 16;
+
+static RUNNING: AtomicBool = AtomicBool::new(false);
+
+/// Whether a [`Server`] is answering in this process. A panic then is one
+/// request's bug, caught and answered 500, so a panic hook must let the
+/// process go on (on whichever thread the request's work ran).
+pub fn is_running() -> bool {
+    RUNNING.load(Ordering::SeqCst)
+}
+
+/// Marks the process as serving while it lives.
+struct Running;
+
+impl Running {
+    fn start() -> Running {
+        RUNNING.store(true, Ordering::SeqCst);
+        Running
+    }
+}
+
+impl Drop for Running {
+    fn drop(&mut self) {
+        RUNNING.store(false, Ordering::SeqCst);
+    }
+}
 
 /// A bound server, not yet answering.
 pub struct Server {
@@ -70,6 +95,7 @@ impl Server {
         let queue = Mutex::new(rx);
         let open = Arc::new(AtomicUsize::new(0));
         let addr = self.addr;
+        let _running = Running::start();
         std::thread::scope(|scope| {
             for _ in 0..WORKERS {
                 scope.spawn(|| work(app, &queue));
