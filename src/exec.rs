@@ -4,7 +4,8 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
-use placer_dsl::{ExecContext, mask_to_npy_bytes, parse_program};
+use placer_dsl::{mask_to_npy_bytes, parse_program};
+use placer_infer::request::{PlaceRequest, size_pair};
 use placer_scene::{
     MAX_LINES_BYTES, Scene, StagedOutputs, bad_file_stem, read_limited, read_scene,
     refuse_inputs_as_outputs, scene_from_value,
@@ -12,7 +13,10 @@ use placer_scene::{
 use serde::Deserialize;
 
 use crate::args::{ExecArgs, ExecBatchArgs};
-use crate::inputs::{categories, program_arg, query, resolution, validity_config};
+use crate::inputs::{
+    category_table, model_categories, place_request, program_arg, request_error, resolution,
+    validity_config,
+};
 use crate::outputs::{mask_json, print_summary, refuse_overwriting_inputs, write_outputs};
 
 pub fn exec(args: ExecArgs) -> Result<()> {
@@ -24,24 +28,19 @@ pub fn exec(args: ExecArgs) -> Result<()> {
         .into_iter()
         .collect();
     refuse_overwriting_inputs(place, &program_file)?;
-    let table = categories(&place.grid)?;
-    let scene = read_scene(&place.scene)?;
-    let q = query(&table, &place.object, place.size.as_deref())?;
+    let table = model_categories()?;
+    let request = place_request(place)?;
     let program = program_arg(&args.program)?;
-    let ctx = ExecContext::new(
-        &scene,
-        &table,
-        &q,
-        resolution(&place.grid)?,
-        validity_config(&place.grid)?,
-    )
-    .with_context(|| place.scene.display().to_string())?;
-    let mask = ctx.execute(&program).with_context(|| program.to_string())?;
-    write_outputs(place, &scene, &ctx, &mask)?;
+    let placed = placer_infer::request::exec(&table, &request, program)
+        .map_err(|e| request_error(e, &place.scene))?;
+    write_outputs(place, &request.scene, &placed.ctx, &placed.mask)?;
     if place.json {
-        println!("{}", mask_json(&program, &mask, serde_json::json!({})));
+        println!(
+            "{}",
+            mask_json(&placed.program, &placed.mask, serde_json::json!({}))
+        );
     } else {
-        print_summary(&program, &mask);
+        print_summary(&placed.program, &placed.mask);
     }
     Ok(())
 }
@@ -105,7 +104,11 @@ pub fn exec_batch(args: ExecBatchArgs) -> Result<()> {
 /// Runs every job of `bytes` (the jobs file), staging its mask; refuses a
 /// target that names one of the batch's inputs.
 fn run_jobs(args: &ExecBatchArgs, bytes: &[u8]) -> Result<StagedOutputs> {
-    let table = categories(&args.grid)?;
+    // `--categories` in place of the model's table, for every job alike.
+    let table = match &args.grid.categories {
+        Some(path) => category_table(Some(path))?,
+        None => model_categories()?,
+    };
     let config = validity_config(&args.grid)?;
     let res = resolution(&args.grid)?;
     let base = args.jobs.parent().unwrap_or(Path::new(".")).to_path_buf();
@@ -134,13 +137,19 @@ fn run_jobs(args: &ExecBatchArgs, bytes: &[u8]) -> Result<StagedOutputs> {
         }
         let (scene, file) = job_scene(job.scene, &base, &origin)?;
         inputs.extend(file);
-        let q = query(&table, &job.object, job.size.as_deref()).with_context(|| origin.clone())?;
+        let size = size_pair(job.size.as_deref())
+            .map_err(anyhow::Error::msg)
+            .with_context(|| origin.clone())?;
         let program = parse_program(job.program.trim()).with_context(|| origin.clone())?;
-        let ctx =
-            ExecContext::new(&scene, &table, &q, res, config).with_context(|| origin.clone())?;
-        let mask = ctx
-            .execute(&program)
-            .with_context(|| format!("{origin}: {program}"))?;
+        let request = PlaceRequest {
+            size,
+            resolution: res,
+            validity: config,
+            ..PlaceRequest::new(scene, job.object)
+        };
+        let mask = placer_infer::request::exec(&table, &request, program)
+            .with_context(|| origin.clone())?
+            .mask;
         let target = args.out_dir.join(format!("{}.npy", job.id));
         let input_refs: Vec<&Path> = inputs.iter().map(|p| p.as_path()).collect();
         refuse_inputs_as_outputs(&[&target], &input_refs)?;

@@ -9,10 +9,11 @@ use placer_data::{
 };
 use placer_dsl::{Program, ValidityConfig, parse_program};
 use placer_infer::model::{ModelSource, PredictOptions, TrainedModel};
+use placer_infer::request::{PlaceRequest, RequestError, size_pair, table_of};
 use placer_infer::suggest_search::SuggestSearch;
-use placer_scene::{CategoryTable, DEFAULT_RESOLUTION, Query, read_categories};
+use placer_scene::{CategoryTable, DEFAULT_RESOLUTION, read_categories, read_scene};
 
-use crate::args::{BadLinesArg, DataArgs, GridArgs, ModelArgs};
+use crate::args::{BadLinesArg, DataArgs, GridArgs, ModelArgs, PlacementArgs};
 
 pub use placer_shipped::EMBEDDED_MODEL;
 
@@ -61,14 +62,39 @@ pub fn validity_config(grid: &GridArgs) -> Result<ValidityConfig> {
     })
 }
 
-/// The query `--object` (with `--size W D`, else its category's mean size).
-pub fn query(table: &CategoryTable, object: &str, size: Option<&[f64]>) -> Result<Query> {
-    let size = match size {
-        None => None,
-        Some(&[w, d]) => Some([w, d]),
-        Some(s) => bail!("size: expected width and depth, got {} numbers", s.len()),
-    };
-    Ok(table.query(object, size)?)
+/// The request of `place`: its scene, `--object` (with `--size W D`, else
+/// its category's mean size) and grid flags, `--categories` carried as the
+/// table in place of the model's.
+pub fn place_request(place: &PlacementArgs) -> Result<PlaceRequest> {
+    let scene = read_scene(&place.scene)?;
+    Ok(PlaceRequest {
+        size: size_pair(place.size.as_deref()).map_err(anyhow::Error::msg)?,
+        resolution: resolution(&place.grid)?,
+        validity: validity_config(&place.grid)?,
+        categories: place
+            .grid
+            .categories
+            .as_deref()
+            .map(|p| read_categories(p).context("--categories"))
+            .transpose()?,
+        ..PlaceRequest::new(scene, &place.object)
+    })
+}
+
+/// A request's failure as the command line says it: a scene the grid
+/// cannot be laid on is named by its file.
+pub fn request_error(e: RequestError, scene: &Path) -> anyhow::Error {
+    match e {
+        RequestError::Context(e) => anyhow::Error::new(e).context(scene.display().to_string()),
+        e => e.into(),
+    }
+}
+
+/// The category table of the model the binary uses (as [`model`] finds it,
+/// without loading it): what `exec` places with unless `--categories` says.
+pub fn model_categories() -> Result<CategoryTable> {
+    let source = ModelSource::find(None, EMBEDDED_MODEL.as_ref()).ok();
+    Ok(table_of(source.as_ref())?)
 }
 
 /// Program text, or the contents of `@FILE`.

@@ -64,6 +64,19 @@ impl LeafGrammar {
         LeafGrammar::of("v2", &ConstraintKind::V2)
     }
 
+    /// The names [`LeafGrammar::by_name`] knows, for messages.
+    pub const NAMES: [&'static str; 2] = ["paper", "v2"];
+
+    /// The grammar of that name ([`LeafGrammar::paper`] or
+    /// [`LeafGrammar::v2`]), as a request or a flag names it.
+    pub fn by_name(name: &str) -> Option<LeafGrammar> {
+        match name {
+            "paper" => Some(LeafGrammar::paper()),
+            "v2" => Some(LeafGrammar::v2()),
+            _ => None,
+        }
+    }
+
     fn of(name: &str, kinds: &[ConstraintKind]) -> LeafGrammar {
         let directions: Vec<Direction> = Direction::ALL.to_vec();
         LeafGrammar {
@@ -201,6 +214,19 @@ mod tests {
         // The ids the shipped model was trained with.
         assert_eq!(g.kind_id(ConstraintKind::Face), Some(3));
         assert_eq!(g.direction_id(Direction::Null), Some(4));
+    }
+
+    #[test]
+    fn every_name_gives_the_grammar_of_that_name() {
+        for name in LeafGrammar::NAMES {
+            assert_eq!(
+                LeafGrammar::by_name(name).map(|g| g.name),
+                Some(name.into())
+            );
+        }
+        assert_eq!(LeafGrammar::by_name("v2"), Some(LeafGrammar::v2()));
+        assert_eq!(LeafGrammar::by_name("paper"), Some(LeafGrammar::paper()));
+        assert_eq!(LeafGrammar::by_name("V2"), None);
     }
 
     #[test]

@@ -1,13 +1,16 @@
 //! Suggesting placements with a trained model, and nothing of training:
-//! reading a model folder (or the bytes a binary embeds), the bridge from
-//! scenes and programs to the models' tokens, the greedy predictor, and the
-//! candidate search the classifier judges at suggestion time (whose
-//! proposal machinery self-training, in `placer-train`, reuses).
+//! one placement request that every interface hands to the same `suggest`
+//! and `exec` ([`request`]), reading a model folder (or the bytes a binary
+//! embeds), the bridge from scenes and programs to the models' tokens, the
+//! greedy predictor, and the candidate search the classifier judges at
+//! suggestion time (whose proposal and accept rule self-training, in
+//! `placer-train`, reuses).
 
 pub mod encode;
 pub mod layout;
 pub mod model;
 pub mod predictor;
+pub mod request;
 pub mod search;
 pub mod suggest_search;
 

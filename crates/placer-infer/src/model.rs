@@ -8,7 +8,7 @@ use std::path::Path;
 use placer_data::{DataError, PredictTask, Predictor};
 use placer_dsl::{ExecContext, Mask, Program};
 use placer_model::{Classifier, Generator};
-use placer_scene::{Placement, Query, Scene};
+use placer_scene::{CategoryTable, Placement, Query, Scene};
 
 use crate::InferError;
 use crate::encode::Vocabulary;
@@ -64,6 +64,19 @@ impl<'a> ModelSource<'a> {
                 "this build ships no model: train one with `placer bootstrap` and pass --model DIR"
                     .into(),
             )),
+        }
+    }
+}
+
+impl ModelSource<'_> {
+    /// The category table the model was trained with, read without the
+    /// model itself.
+    pub fn categories(&self) -> Result<CategoryTable, InferError> {
+        match self {
+            ModelSource::Dir(dir) => dir
+                .read_categories()
+                .map_err(|e| InferError::Config(format!("model {}: {e}", dir.root().display()))),
+            ModelSource::Embedded(e) => embedded_categories(e.categories),
         }
     }
 }

@@ -9,12 +9,11 @@ use std::path::PathBuf;
 use std::sync::OnceLock;
 
 use numpy::{IntoPyArray, PyArray2, PyArray3};
-use placer_dsl::{ExecContext, Mask, Program, ValidityConfig, parse_program};
+use placer_dsl::{Mask, parse_program};
 use placer_infer::layout::ModelDir;
-use placer_infer::model::{PredictOptions, TrainedModel};
-use placer_scene::{
-    CategoryTable, DEFAULT_RESOLUTION, Grid, Query, Scene, parse_scene, read_scene,
-};
+use placer_infer::model::{ModelSource, PredictOptions, TrainedModel};
+use placer_infer::request::{self, PlaceRequest, Placed, table_of};
+use placer_scene::{CategoryTable, Grid, Scene, parse_scene, read_scene};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
@@ -61,6 +60,21 @@ fn shipped() -> PyResult<&'static TrainedModel> {
         .get_or_init(|| match placer_shipped::EMBEDDED_MODEL.as_ref() {
             Some(e) => TrainedModel::from_embedded(e).map_err(|e| e.to_string()),
             None => Err("this build ships no model: pass model=placer.Model.load(DIR)".into()),
+        })
+        .as_ref()
+        .map_err(error)
+}
+
+/// The shipped model's category table (read without the model itself):
+/// what `execute` places with when given no model.
+fn shipped_table() -> PyResult<&'static CategoryTable> {
+    static TABLE: OnceLock<Result<CategoryTable, String>> = OnceLock::new();
+    TABLE
+        .get_or_init(|| {
+            let source = placer_shipped::EMBEDDED_MODEL
+                .as_ref()
+                .map(ModelSource::Embedded);
+            table_of(source.as_ref()).map_err(|e| e.to_string())
         })
         .as_ref()
         .map_err(error)
@@ -145,14 +159,6 @@ fn scene_arg(scene: &Bound<'_, PyAny>) -> PyResult<Scene> {
     read_scene(&path).map_err(error)
 }
 
-fn query(
-    table: &CategoryTable,
-    category: &str,
-    size: Option<&Bound<'_, PyAny>>,
-) -> PyResult<Query> {
-    table.query(category, size_arg(size)?).map_err(error)
-}
-
 /// `size` as `(width, depth)`: two numbers a float holds (`10**400` is
 /// not one: a `PlacerError`, not an `OverflowError`).
 fn size_arg(size: Option<&Bound<'_, PyAny>>) -> PyResult<Option<[f64; 2]>> {
@@ -165,23 +171,23 @@ fn size_arg(size: Option<&Bound<'_, PyAny>>) -> PyResult<Option<[f64; 2]>> {
     Ok(Some([w, d]))
 }
 
-fn context(scene: &Scene, table: &CategoryTable, query: &Query) -> PyResult<ExecContext> {
-    ExecContext::new(
-        scene,
-        table,
-        query,
-        DEFAULT_RESOLUTION,
-        ValidityConfig::default(),
-    )
-    .map_err(error)
+/// The request for `category` (at `size`) in `scene`, on the default grid.
+fn place_request(
+    scene: &Bound<'_, PyAny>,
+    category: &str,
+    size: Option<&Bound<'_, PyAny>>,
+) -> PyResult<PlaceRequest> {
+    let scene = scene_arg(scene)?;
+    Ok(PlaceRequest {
+        size: size_arg(size)?,
+        ..PlaceRequest::new(scene, category)
+    })
 }
 
-fn placements(
-    py: Python<'_>,
-    ctx: &ExecContext,
-    program: &Program,
-    mask: Mask,
-) -> PyResult<Placements> {
+fn placements(py: Python<'_>, placed: Placed) -> PyResult<Placements> {
+    let Placed {
+        ctx, program, mask, ..
+    } = placed;
     let g = ctx.grid();
     let grid = PyDict::new(py);
     grid.set_item("xmin", g.xmin)?;
@@ -216,42 +222,39 @@ fn suggest(
         Some(m) => &m.inner,
         None => shipped()?,
     };
-    let scene = scene_arg(scene)?;
-    let q = query(&model.vocab.table, category, size)?;
-    let ctx = context(&scene, &model.vocab.table, &q)?;
+    let r = place_request(scene, category, size)?;
     let options = PredictOptions {
         vote_over_frames: true,
         search: None,
     };
-    let (program, mask) = py
-        .detach(|| {
-            let program = model.suggest(&scene, &q, &ctx, options)?;
-            let mask = ctx.executor().run(&program);
-            Ok::<_, placer_infer::InferError>((program, mask))
-        })
+    let placed = py
+        .detach(|| request::suggest(model, &r, options))
         .map_err(error)?;
-    placements(py, &ctx, &program, mask)
+    placements(py, placed)
 }
 
-/// Executes `program` (DSL text) for `category` in `scene` (as `suggest`).
+/// Executes `program` (DSL text) for `category` in `scene` (as `suggest`),
+/// with the category table of `model` (default: the shipped model's).
 #[pyfunction]
-#[pyo3(signature = (scene, program, category, size=None))]
+#[pyo3(signature = (scene, program, category, size=None, model=None))]
 fn execute(
     py: Python<'_>,
     scene: &Bound<'_, PyAny>,
     program: &str,
     category: &str,
     size: Option<&Bound<'_, PyAny>>,
+    model: Option<&Model>,
 ) -> PyResult<Placements> {
-    let table = CategoryTable::embedded();
-    let scene = scene_arg(scene)?;
-    let q = query(&table, category, size)?;
+    let table = match model {
+        Some(m) => &m.inner.vocab.table,
+        None => shipped_table()?,
+    };
+    let r = place_request(scene, category, size)?;
     let program = parse_program(program.trim()).map_err(|e| error(format!("program: {e}")))?;
-    let ctx = context(&scene, &table, &q)?;
-    let mask = py
-        .detach(|| ctx.execute(&program))
-        .map_err(|e| error(format!("{program}: {e}")))?;
-    placements(py, &ctx, &program, mask)
+    let placed = py
+        .detach(|| request::exec(table, &r, program))
+        .map_err(error)?;
+    placements(py, placed)
 }
 
 #[pymodule]

@@ -4,8 +4,9 @@
 
 use placer_data::{FitConfig, fit_program, score};
 use placer_dsl::report::{example_placements, mask_summary, with_fields};
-use placer_dsl::{ExecContext, LeafGrammar, Mask, Program, ValidityConfig, parse_program};
+use placer_dsl::{ExecContext, LeafGrammar, Mask, Program, parse_program};
 use placer_infer::model::PredictOptions;
+use placer_infer::request::{self, PlaceRequest, Placed, RequestError, grammar_named, size_pair};
 use placer_scene::{DEFAULT_RESOLUTION, Placement, Query, Rng, Scene};
 use serde_json::{Value, json};
 
@@ -19,24 +20,43 @@ pub struct Placing {
     pub query: Query,
     pub ctx: ExecContext,
     pub resolution: f64,
+    /// The grammar the body names (`/api/fit`).
+    pub grammar: LeafGrammar,
 }
 
 impl Placing {
     pub fn read(app: &App, body: &PlaceBody) -> Result<Placing, Refusal> {
-        let table = &app.model.placement().vocab.table;
-        let scene = wire::scene(body.scene.clone())?;
-        let query = wire::query(table, &body.object, body.size.as_deref())?;
-        let resolution = body.resolution.unwrap_or(DEFAULT_RESOLUTION);
-        wire::grid(&scene, resolution)?;
-        let ctx = ExecContext::new(&scene, table, &query, resolution, ValidityConfig::default())
-            .map_err(|e| Refusal::bad(e.to_string()))?;
+        let r = place_request(body)?;
+        let (query, ctx) = r
+            .context(&app.model.placement().vocab.table)
+            .map_err(refused)?;
         Ok(Placing {
-            scene,
+            scene: r.scene,
             query,
             ctx,
-            resolution,
+            resolution: r.resolution,
+            grammar: r.grammar,
         })
     }
+}
+
+/// The placement request of a body: its scene on a grid the API serves,
+/// the object and its size, and the grammar it names.
+pub fn place_request(body: &PlaceBody) -> Result<PlaceRequest, Refusal> {
+    let scene = wire::scene(body.scene.clone())?;
+    let size = size_pair(body.size.as_deref()).map_err(Refusal::bad)?;
+    let resolution = body.resolution.unwrap_or(DEFAULT_RESOLUTION);
+    wire::grid(&scene, resolution)?;
+    Ok(PlaceRequest {
+        size,
+        resolution,
+        grammar: grammar_named(body.grammar.as_deref()).map_err(Refusal::bad)?,
+        ..PlaceRequest::new(scene, &body.object)
+    })
+}
+
+fn refused(e: RequestError) -> Refusal {
+    Refusal::bad(e.to_string())
 }
 
 /// The fields every answer with a program carries: those of `placer exec
@@ -55,21 +75,18 @@ fn program_answer(ctx: &ExecContext, program: &Program, mask: &Mask, extra: Valu
 
 pub fn suggest(app: &App, body: &[u8]) -> Result<Value, Refusal> {
     let b: PlaceBody = wire::parse_body(body)?;
-    let p = Placing::read(app, &b)?;
+    let r = place_request(&b)?;
     let options = PredictOptions {
         vote_over_frames: true,
         search: None,
     };
-    let program = app
-        .model
-        .placement()
-        .suggest(&p.scene, &p.query, &p.ctx, options)
-        .map_err(|e| Refusal::bad(e.to_string()))?;
-    let mask = p.ctx.executor().run(&program);
+    let Placed {
+        ctx, program, mask, ..
+    } = request::suggest(app.model.placement(), &r, options).map_err(refused)?;
     let mut rng = Rng::new(b.seed.unwrap_or(0));
-    let placements = example_placements(p.ctx.grid(), &mask, 5, &mut rng);
+    let placements = example_placements(ctx.grid(), &mask, 5, &mut rng);
     Ok(program_answer(
-        &p.ctx,
+        &ctx,
         &program,
         &mask,
         json!({ "placements": placements }),
@@ -82,13 +99,13 @@ pub fn exec(app: &App, body: &[u8]) -> Result<Value, Refusal> {
         .program
         .as_deref()
         .ok_or_else(|| Refusal::bad("program: missing (the program text to execute)"))?;
-    let p = Placing::read(app, &b)?;
+    let r = place_request(&b)?;
     let program = parse_program(text.trim()).map_err(|e| Refusal::bad(format!("program: {e}")))?;
-    let mask = p
-        .ctx
-        .execute(&program)
-        .map_err(|e| Refusal::bad(format!("{program}: {e}")))?;
-    Ok(program_answer(&p.ctx, &program, &mask, json!({})))
+    let table = &app.model.placement().vocab.table;
+    let Placed {
+        ctx, program, mask, ..
+    } = request::exec(table, &r, program).map_err(refused)?;
+    Ok(program_answer(&ctx, &program, &mask, json!({})))
 }
 
 /// The drawn mask of a body, on the body's grid.
@@ -139,21 +156,13 @@ fn fit_budget(p: &Placing) -> Result<(), Refusal> {
 
 pub fn fit(app: &App, body: &[u8]) -> Result<Value, Refusal> {
     let b: PlaceBody = wire::parse_body(body)?;
-    let grammar = match b.grammar.as_deref() {
-        None | Some("paper") => LeafGrammar::paper(),
-        Some("v2") => LeafGrammar::v2(),
-        Some(other) => {
-            return Err(Refusal::bad(format!(
-                "grammar: {other:?} is not one of paper, v2"
-            )));
-        }
-    };
     let p = Placing::read(app, &b)?;
+    let grammar = &p.grammar;
     fit_budget(&p)?;
     let truth = body_mask(&b, &p)?;
     let original = original(&b, &p, &truth)?;
     let config = FitConfig::default();
-    let Some((program, mask)) = fit_program(&p.ctx, &truth, &grammar, &config) else {
+    let Some((program, mask)) = fit_program(&p.ctx, &truth, grammar, &config) else {
         return Ok(json!({
             "program": null,
             "f1": 0.0,

@@ -4,7 +4,7 @@
 use base64::Engine;
 use base64::engine::general_purpose::STANDARD;
 use placer_dsl::{Mask, Program, Reference};
-use placer_scene::{CategoryTable, Grid, Query, Scene, scene_from_value};
+use placer_scene::{Grid, Scene, scene_from_value};
 use serde::Deserialize;
 use serde_json::{Value, json};
 
@@ -82,23 +82,6 @@ pub fn parse_body<'a, T: Deserialize<'a>>(body: &'a [u8]) -> Result<T, Refusal> 
 
 pub fn scene(value: Value) -> Result<Scene, Refusal> {
     scene_from_value(value, "scene").map_err(|e| Refusal::bad(e.to_string()))
-}
-
-/// The query `object` with `size` (else its category's mean size).
-pub fn query(table: &CategoryTable, object: &str, size: Option<&[f64]>) -> Result<Query, Refusal> {
-    let size = match size {
-        None => None,
-        Some(&[w, d]) => Some([w, d]),
-        Some(s) => {
-            return Err(Refusal::bad(format!(
-                "size: expected width and depth, got {} numbers",
-                s.len()
-            )));
-        }
-    };
-    table
-        .query(object, size)
-        .map_err(|e| Refusal::bad(e.to_string()))
 }
 
 /// The grid of `scene` at `resolution`, refused past [`MAX_API_CELLS`].

@@ -53,5 +53,7 @@ def execute(
     program: str,
     category: str,
     size: Optional[Tuple[float, float]] = None,
+    model: Optional[Model] = None,
 ) -> Placements:
-    """Executes a DSL program for `category` in `scene`."""
+    """Executes a DSL program for `category` in `scene`, with the category
+    table of `model` (default: the shipped one), as `suggest` places."""
