@@ -1,5 +1,7 @@
-//! Public entry points: [`Generator`] and [`Classifier`] (load / save / infer) and the
-//! training functions [`train_generator`] and [`train_classifier`].
+//! Public entry points: [`Trained`], one wrapper of a model family's weights
+//! and config (load / save / train), and what each family adds for
+//! inference: [`Generator`] decodes programs, [`Classifier`] scores
+//! placements ([`SceneModel`](crate::SceneModel) is the third).
 
 use std::path::Path;
 
@@ -13,19 +15,26 @@ use crate::error::{ModelError, Result};
 use crate::features::{SceneInput, Symmetry};
 use crate::generator::{DecodeMode, GeneratorConfig, GeneratorModel, LossCounts};
 use crate::program::{GeneratedProgram, ProgramTarget};
-use crate::train::{EpochReport, Task, TrainConfig, TrainProgress, fit};
+use crate::train::{EpochReport, Task, TrainConfig, TrainData, TrainProgress, fit};
 
 const GENERATOR_KIND: &str = "generator";
 const CLASSIFIER_KIND: &str = "classifier";
 
-pub(crate) struct GenTask;
+/// The program generator's family ([`Generator`]).
+#[derive(Debug, Clone, Copy)]
+pub struct GenTask;
 impl Task for GenTask {
     const KIND: &'static str = GENERATOR_KIND;
+    const RECORDS_SYMMETRIES: bool = true;
     type Config = GeneratorConfig;
     type Model = GeneratorModel;
     type Item = (SceneInput, ProgramTarget);
     fn init(config: &GeneratorConfig, device: &Device) -> GeneratorModel {
-        GeneratorModel::new(config, device)
+        config.init(device)
+    }
+    /// A checkpoint in a grammar this build would execute differently.
+    fn check(config: &GeneratorConfig) -> std::result::Result<(), String> {
+        config.grammar.check()
     }
     type Counts = LossCounts;
     fn counts(items: &[&Self::Item]) -> LossCounts {
@@ -58,14 +67,17 @@ impl Task for GenTask {
     }
 }
 
-pub(crate) struct ClsTask;
+/// The placement classifier's family ([`Classifier`]).
+#[derive(Debug, Clone, Copy)]
+pub struct ClsTask;
 impl Task for ClsTask {
     const KIND: &'static str = CLASSIFIER_KIND;
+    const RECORDS_SYMMETRIES: bool = false;
     type Config = ClassifierConfig;
     type Model = ClassifierModel;
     type Item = (SceneInput, bool);
     fn init(config: &ClassifierConfig, device: &Device) -> ClassifierModel {
-        ClassifierModel::new(config, device)
+        config.init(device)
     }
     type Counts = usize;
     fn counts(items: &[&Self::Item]) -> usize {
@@ -87,138 +99,161 @@ impl Task for ClsTask {
     }
 }
 
-/// A model's weights and config from a checkpoint folder, on `device`
-/// without autodiff (what both `load_on`s share).
-/// Returns the weights, the model config, the device and whether the model
-/// was trained on random symmetries.
-pub(crate) fn load_checkpoint<T: Task>(
-    dir: &Path,
-    device: &Device,
-) -> Result<(T::Model, T::Config, Device, bool)> {
-    let (config, train): (T::Config, _) = read_config(dir, T::KIND)?;
-    let device = device.clone().without_autodiff();
-    let model = load_weights(dir, T::init(&config, &device), &device)?;
-    Ok((model, config, device, trained_on_symmetries(train.as_ref())))
-}
-
-/// [`load_checkpoint`] from the bytes of `config.json` and `model.bpk` (a
-/// model embedded in a binary), on the default inference device; `origin`
-/// names the folder in errors.
-pub(crate) fn checkpoint_from_bytes<T: Task>(
-    config: &[u8],
-    weights: &[u8],
-    origin: &Path,
-) -> Result<(T::Model, T::Config, Device, bool)> {
-    let text = std::str::from_utf8(config).map_err(|e| ModelError::BadConfig {
-        path: origin.join(CONFIG_FILE),
-        message: e.to_string(),
-    })?;
-    let (config, train): (T::Config, _) = parse_config(text, &origin.join(CONFIG_FILE), T::KIND)?;
-    let device = backend::inference_device().without_autodiff();
-    let model = load_weights_bytes(weights, &origin.join(MODEL_FILE), T::init(&config, &device))?;
-    Ok((model, config, device, trained_on_symmetries(train.as_ref())))
-}
-
-/// Refuses a checkpoint whose leaf grammar this build would execute differently.
-fn check_grammar(config: &GeneratorConfig, path: &Path) -> Result<()> {
-    config
-        .grammar
-        .check()
-        .map_err(|message| ModelError::BadConfig {
-            path: path.to_path_buf(),
-            message,
-        })
-}
-
-/// `TrainConfig::augment` in a checkpoint's train section; absent means no.
-fn trained_on_symmetries(train: Option<&serde_json::Value>) -> bool {
-    train
-        .and_then(|t| t.get("augment").and_then(|a| a.as_bool()))
-        .unwrap_or(false)
-}
-
-/// Writes `config.json` and `model.bpk` of a model into `dir`.
-pub(crate) fn save_checkpoint<T: Task>(
-    dir: &Path,
-    model: &T::Model,
-    config: &T::Config,
-    augmented: bool,
-) -> Result<()> {
-    let train = augmented.then(|| serde_json::json!({ "augment": true }));
-    write_config(dir, T::KIND, config, train)?;
-    save_weights(dir, model)
-}
-
-/// A program generator ready for inference.
+/// A model of family `T` ready for inference: its weights, its config, the
+/// device it runs on, and whether it was trained on random symmetries.
 #[derive(Debug, Clone)]
-pub struct Generator {
-    model: GeneratorModel,
-    config: GeneratorConfig,
-    device: Device,
+pub struct Trained<T: Task> {
+    pub(crate) model: T::Model,
+    pub(crate) config: T::Config,
+    pub(crate) device: Device,
     augmented: bool,
 }
 
-impl Generator {
-    /// Freshly initialised (untrained) generator on `device` (autodiff is stripped).
-    pub fn new(config: GeneratorConfig, device: &Device) -> Self {
+/// A program generator.
+pub type Generator = Trained<GenTask>;
+/// A placement classifier.
+pub type Classifier = Trained<ClsTask>;
+
+impl<T: Task> Trained<T> {
+    /// Freshly initialised (untrained) on `device` (autodiff is stripped).
+    pub fn new(config: T::Config, device: &Device) -> Self {
         let device = device.clone().without_autodiff();
         Self {
-            model: GeneratorModel::new(&config, &device),
+            model: T::init(&config, &device),
             config,
             device,
             augmented: false,
         }
     }
+
     /// Loads a checkpoint directory onto the default inference device.
     pub fn load(dir: impl AsRef<Path>) -> Result<Self> {
         Self::load_on(dir, &backend::inference_device())
     }
+
     /// Loads a checkpoint directory onto `device`.
     pub fn load_on(dir: impl AsRef<Path>, device: &Device) -> Result<Self> {
-        let (model, config, device, augmented) = load_checkpoint::<GenTask>(dir.as_ref(), device)?;
-        check_grammar(&config, &dir.as_ref().join(CONFIG_FILE))?;
-        Ok(Self {
-            model,
-            config,
-            device,
-            augmented,
-        })
+        let dir = dir.as_ref();
+        let (config, train): (T::Config, _) = read_config(dir, T::KIND)?;
+        Self::check(&config, dir)?;
+        let device = device.clone().without_autodiff();
+        let model = load_weights(dir, T::init(&config, &device), &device)?;
+        Ok(Self::loaded(model, config, device, train.as_ref()))
     }
-    /// Loads a checkpoint from the bytes of its `config.json` and `model.bpk` (a model
-    /// embedded in a binary), onto the default inference device; `origin` names it in errors.
+
+    /// Loads a checkpoint from the bytes of its `config.json` and `model.bpk`
+    /// (a model embedded in a binary), onto the default inference device;
+    /// `origin` names the folder in errors.
     pub fn from_bytes(config: &[u8], weights: &[u8], origin: &Path) -> Result<Self> {
-        let (model, config, device, augmented) =
-            checkpoint_from_bytes::<GenTask>(config, weights, origin)?;
-        check_grammar(&config, &origin.join(CONFIG_FILE))?;
-        Ok(Self {
+        let text = std::str::from_utf8(config).map_err(|e| ModelError::BadConfig {
+            path: origin.join(CONFIG_FILE),
+            message: e.to_string(),
+        })?;
+        let (config, train): (T::Config, _) =
+            parse_config(text, &origin.join(CONFIG_FILE), T::KIND)?;
+        Self::check(&config, origin)?;
+        let device = backend::inference_device().without_autodiff();
+        let model =
+            load_weights_bytes(weights, &origin.join(MODEL_FILE), T::init(&config, &device))?;
+        Ok(Self::loaded(model, config, device, train.as_ref()))
+    }
+
+    fn check(config: &T::Config, dir: &Path) -> Result<()> {
+        T::check(config).map_err(|message| ModelError::BadConfig {
+            path: dir.join(CONFIG_FILE),
+            message,
+        })
+    }
+
+    /// `TrainConfig::augment` in a checkpoint's train section; absent means no.
+    fn loaded(
+        model: T::Model,
+        config: T::Config,
+        device: Device,
+        train: Option<&serde_json::Value>,
+    ) -> Self {
+        let augmented = train
+            .and_then(|t| t.get("augment").and_then(|a| a.as_bool()))
+            .unwrap_or(false);
+        Self {
             model,
             config,
             device,
             augmented,
-        })
+        }
     }
+
     /// Writes `config.json` and `model.bpk` into `dir`.
     pub fn save(&self, dir: impl AsRef<Path>) -> Result<()> {
-        save_checkpoint::<GenTask>(dir.as_ref(), &self.model, &self.config, self.augmented)
+        let dir = dir.as_ref();
+        let train = self
+            .augmented
+            .then(|| serde_json::json!({ "augment": true }));
+        write_config(dir, T::KIND, &self.config, train)?;
+        save_weights(dir, &self.model)
     }
+
+    /// Trains one on the default training device. With `data.checkpoint`,
+    /// writes the checkpoint after every epoch; with `data.resume` too,
+    /// continues from what is there. `progress` hears of every batch and
+    /// epoch.
+    pub fn train(
+        config: &T::Config,
+        train_config: &TrainConfig,
+        data: TrainData<'_, T::Item>,
+        progress: &mut dyn FnMut(&TrainProgress),
+    ) -> Result<(Self, Vec<EpochReport>)> {
+        Self::train_on(
+            config,
+            train_config,
+            data,
+            &backend::training_device(),
+            progress,
+        )
+    }
+
+    /// [`train`](Self::train) on an explicit device.
+    pub fn train_on(
+        config: &T::Config,
+        train_config: &TrainConfig,
+        data: TrainData<'_, T::Item>,
+        device: &Device,
+        progress: &mut dyn FnMut(&TrainProgress),
+    ) -> Result<(Self, Vec<EpochReport>)> {
+        let (model, history) = fit::<T>(config, train_config, data, device, progress)?;
+        let trained = Self {
+            model: model.valid(),
+            config: config.clone(),
+            device: device.clone().without_autodiff(),
+            augmented: T::RECORDS_SYMMETRIES && train_config.augment,
+        };
+        Ok((trained, history))
+    }
+
     /// The architecture.
-    pub fn config(&self) -> &GeneratorConfig {
+    pub fn config(&self) -> &T::Config {
         &self.config
     }
+
     /// Whether it was trained on random turns and mirrors of its scenes
     /// (`TrainConfig::augment`), so that every frame of a scene is one it
-    /// knows.
+    /// knows (recorded for the generator, which votes over them).
     pub fn trained_on_symmetries(&self) -> bool {
         self.augmented
     }
+
     /// Trainable parameter count.
     pub fn num_params(&self) -> usize {
         self.model.num_params()
     }
+
     /// The underlying module (for custom evaluation).
-    pub fn model(&self) -> &GeneratorModel {
+    pub fn model(&self) -> &T::Model {
         &self.model
     }
+}
+
+impl Generator {
     /// Decodes one grammar-valid program per scene, batched.
     pub fn generate(
         &self,
@@ -230,6 +265,7 @@ impl Generator {
                 .generate(&self.config, scenes, mode, &self.device)
         })
     }
+
     /// Teacher-forced mean loss on `data` (for evaluation).
     pub fn loss(&self, data: &[(SceneInput, ProgramTarget)]) -> Result<f32> {
         crate::train::evaluate::<GenTask>(&self.model, &self.config, data, 64, &self.device)
@@ -237,59 +273,7 @@ impl Generator {
     }
 }
 
-/// A placement classifier ready for inference.
-#[derive(Debug, Clone)]
-pub struct Classifier {
-    model: ClassifierModel,
-    config: ClassifierConfig,
-    device: Device,
-}
-
 impl Classifier {
-    /// Freshly initialised classifier on `device`.
-    pub fn new(config: ClassifierConfig, device: &Device) -> Self {
-        let device = device.clone().without_autodiff();
-        Self {
-            model: ClassifierModel::new(&config, &device),
-            config,
-            device,
-        }
-    }
-    /// Loads a checkpoint directory onto the default inference device.
-    pub fn load(dir: impl AsRef<Path>) -> Result<Self> {
-        Self::load_on(dir, &backend::inference_device())
-    }
-    /// Loads a checkpoint directory onto `device`.
-    pub fn load_on(dir: impl AsRef<Path>, device: &Device) -> Result<Self> {
-        let (model, config, device, _) = load_checkpoint::<ClsTask>(dir.as_ref(), device)?;
-        Ok(Self {
-            model,
-            config,
-            device,
-        })
-    }
-    /// Loads a checkpoint from the bytes of its `config.json` and
-    /// `model.bpk` (see [`Generator::from_bytes`]).
-    pub fn from_bytes(config: &[u8], weights: &[u8], origin: &Path) -> Result<Self> {
-        let (model, config, device, _) = checkpoint_from_bytes::<ClsTask>(config, weights, origin)?;
-        Ok(Self {
-            model,
-            config,
-            device,
-        })
-    }
-    /// Writes `config.json` and `model.bpk` into `dir`.
-    pub fn save(&self, dir: impl AsRef<Path>) -> Result<()> {
-        save_checkpoint::<ClsTask>(dir.as_ref(), &self.model, &self.config, false)
-    }
-    /// The architecture.
-    pub fn config(&self) -> &ClassifierConfig {
-        &self.config
-    }
-    /// Trainable parameter count.
-    pub fn num_params(&self) -> usize {
-        self.model.num_params()
-    }
     /// Probability that each scene's query placement is real, batched.
     pub fn score(&self, scenes: &[SceneInput]) -> Result<Vec<f32>> {
         if scenes.is_empty() {
@@ -301,114 +285,4 @@ impl Classifier {
             crate::batch::to_host(burn::tensor::activation::sigmoid(z))
         })
     }
-}
-
-/// Trains a generator. With `checkpoint`, writes the checkpoint after every epoch; with
-/// `resume` too, continues from what is there. `progress` is called once per epoch.
-pub fn train_generator(
-    config: &GeneratorConfig,
-    train_config: &TrainConfig,
-    train: &[(SceneInput, ProgramTarget)],
-    val: &[(SceneInput, ProgramTarget)],
-    checkpoint: Option<&Path>,
-    resume: bool,
-    progress: &mut dyn FnMut(&TrainProgress),
-) -> Result<(Generator, Vec<EpochReport>)> {
-    train_generator_on(
-        config,
-        train_config,
-        train,
-        val,
-        checkpoint,
-        resume,
-        &backend::training_device(),
-        progress,
-    )
-}
-
-/// [`train_generator`] on an explicit device.
-#[allow(clippy::too_many_arguments)]
-pub fn train_generator_on(
-    config: &GeneratorConfig,
-    train_config: &TrainConfig,
-    train: &[(SceneInput, ProgramTarget)],
-    val: &[(SceneInput, ProgramTarget)],
-    checkpoint: Option<&Path>,
-    resume: bool,
-    device: &Device,
-    progress: &mut dyn FnMut(&TrainProgress),
-) -> Result<(Generator, Vec<EpochReport>)> {
-    let (model, history) = fit::<GenTask>(
-        config,
-        train_config,
-        train,
-        val,
-        checkpoint,
-        resume,
-        device,
-        progress,
-    )?;
-    Ok((
-        Generator {
-            model: model.valid(),
-            config: config.clone(),
-            device: device.clone().without_autodiff(),
-            augmented: train_config.augment,
-        },
-        history,
-    ))
-}
-
-/// Trains a classifier (same checkpoint/resume semantics as [`train_generator`]).
-pub fn train_classifier(
-    config: &ClassifierConfig,
-    train_config: &TrainConfig,
-    train: &[(SceneInput, bool)],
-    val: &[(SceneInput, bool)],
-    checkpoint: Option<&Path>,
-    resume: bool,
-    progress: &mut dyn FnMut(&TrainProgress),
-) -> Result<(Classifier, Vec<EpochReport>)> {
-    train_classifier_on(
-        config,
-        train_config,
-        train,
-        val,
-        checkpoint,
-        resume,
-        &backend::training_device(),
-        progress,
-    )
-}
-
-/// [`train_classifier`] on an explicit device.
-#[allow(clippy::too_many_arguments)]
-pub fn train_classifier_on(
-    config: &ClassifierConfig,
-    train_config: &TrainConfig,
-    train: &[(SceneInput, bool)],
-    val: &[(SceneInput, bool)],
-    checkpoint: Option<&Path>,
-    resume: bool,
-    device: &Device,
-    progress: &mut dyn FnMut(&TrainProgress),
-) -> Result<(Classifier, Vec<EpochReport>)> {
-    let (model, history) = fit::<ClsTask>(
-        config,
-        train_config,
-        train,
-        val,
-        checkpoint,
-        resume,
-        device,
-        progress,
-    )?;
-    Ok((
-        Classifier {
-            model: model.valid(),
-            config: config.clone(),
-            device: device.clone().without_autodiff(),
-        },
-        history,
-    ))
 }

@@ -57,6 +57,13 @@ pub struct ClassifierModel {
     head: Mlp,
 }
 
+impl ClassifierConfig {
+    /// Fresh parameters of this architecture on `device`.
+    pub fn init(&self, device: &Device) -> ClassifierModel {
+        ClassifierModel::new(self, device)
+    }
+}
+
 impl ClassifierModel {
     /// Fresh parameters for `c` on `device`.
     pub fn new(c: &ClassifierConfig, device: &Device) -> Self {

@@ -5,8 +5,8 @@
 //! * [`program`] — program targets (prefix structure + leaf attributes) and grammar rules.
 //! * [`nn`] — object encoder, edge attention (literal/factored), encoder/decoder stacks.
 //! * [`SceneModel`] — a whole scene and its room type → class logits (scene synthesis).
-//! * [`Generator`] / [`Classifier`] — inference, save/load; [`train_generator`] /
-//!   [`train_classifier`] — training with checkpoints.
+//! * [`Trained`] — one model family's weights and config: load / save / train with
+//!   checkpoints; [`Generator`] / [`Classifier`] / [`SceneModel`] add inference.
 //! * [`toy`] — the nightstand toy set and random shapes; [`bench`] — throughput figures.
 //!
 //! This crate knows nothing about scenes or the DSL's semantics: the caller converts to
@@ -30,10 +30,7 @@ pub mod scene_model;
 pub mod toy;
 pub mod train;
 
-pub use api::{
-    Classifier, Generator, train_classifier, train_classifier_on, train_generator,
-    train_generator_on,
-};
+pub use api::{Classifier, ClsTask, GenTask, Generator, Trained};
 pub use checkpoint::{CONFIG_FILE, FORMAT_VERSION, MODEL_FILE, OPTIMIZER_FILE, PROGRESS_FILE};
 pub use classifier::ClassifierConfig;
 pub use error::{ModelError, Result};
@@ -41,5 +38,8 @@ pub use features::{Frame, ObjectToken, SceneInput, Symmetry};
 pub use generator::{DecodeMode, GeneratorConfig};
 pub use nn::{Activation, EdgeForm};
 pub use program::{GeneratedProgram, LeafGrammar, LeafTarget, ProgramTarget, StructToken};
-pub use scene_model::{SceneItem, SceneModel, SceneModelConfig, train_scene_model};
-pub use train::{EpochReport, TrainConfig, TrainProgress, best_epoch, epoch_text, stderr_progress};
+pub use scene_model::{SceneItem, SceneModel, SceneModelConfig, SceneTask};
+pub use train::{
+    EpochReport, Task, TrainConfig, TrainData, TrainProgress, best_epoch, epoch_text,
+    stderr_progress,
+};

@@ -9,19 +9,15 @@
 //! the scene's query slot (see [`SceneInput::query`]), which carries a
 //! learned embedding of the room type: the slot asks the question.
 
-use std::path::Path;
-
-use burn::module::Module;
 use burn::nn::{Embedding, EmbeddingConfig};
 use burn::prelude::*;
 
-use crate::api::{checkpoint_from_bytes, load_checkpoint, save_checkpoint};
-use crate::backend;
+use crate::api::Trained;
 use crate::batch::*;
 use crate::error::ModelError;
 use crate::features::{Frame, SceneInput, Symmetry};
 use crate::nn::{Activation, EdgeForm, Encoder, Mlp, ObjectEncoder};
-use crate::train::{EpochReport, Task, TrainConfig, TrainProgress, fit};
+use crate::train::Task;
 
 /// Architecture of a scene model (saved as JSON beside the weights).
 #[derive(Config, Debug, PartialEq)]
@@ -75,6 +71,13 @@ pub struct SceneModelWeights {
     room_types: Embedding,
     encoder: Encoder,
     head: Mlp,
+}
+
+impl SceneModelConfig {
+    /// Fresh parameters of this architecture on `device`.
+    pub fn init(&self, device: &Device) -> SceneModelWeights {
+        SceneModelWeights::new(self, device)
+    }
 }
 
 impl SceneModelWeights {
@@ -134,15 +137,18 @@ impl SceneModelWeights {
     }
 }
 
-pub(crate) struct SceneTask;
+/// The scene model's family ([`SceneModel`]).
+#[derive(Debug, Clone, Copy)]
+pub struct SceneTask;
 
 impl Task for SceneTask {
     const KIND: &'static str = "scene-model";
+    const RECORDS_SYMMETRIES: bool = false;
     type Config = SceneModelConfig;
     type Model = SceneModelWeights;
     type Item = SceneItem;
     fn init(config: &SceneModelConfig, device: &Device) -> SceneModelWeights {
-        SceneModelWeights::new(config, device)
+        config.init(device)
     }
     type Counts = usize;
     fn counts(items: &[&SceneItem]) -> usize {
@@ -186,53 +192,10 @@ impl Task for SceneTask {
     }
 }
 
-/// A scene model ready for inference.
-#[derive(Debug, Clone)]
-pub struct SceneModel {
-    model: SceneModelWeights,
-    config: SceneModelConfig,
-    device: Device,
-}
+/// A scene model.
+pub type SceneModel = Trained<SceneTask>;
 
 impl SceneModel {
-    /// Freshly initialised (untrained) on `device`.
-    pub fn new(config: SceneModelConfig, device: &Device) -> Self {
-        let device = device.clone().without_autodiff();
-        Self {
-            model: SceneModelWeights::new(&config, &device),
-            config,
-            device,
-        }
-    }
-    /// Loads a checkpoint directory onto the default inference device.
-    pub fn load(dir: impl AsRef<Path>) -> crate::error::Result<Self> {
-        let (model, config, device, _) =
-            load_checkpoint::<SceneTask>(dir.as_ref(), &backend::inference_device())?;
-        Ok(Self {
-            model,
-            config,
-            device,
-        })
-    }
-    /// Loads a checkpoint from the bytes of its `config.json` and
-    /// `model.bpk` (a model embedded in a binary); `origin` names it in errors.
-    pub fn from_bytes(config: &[u8], weights: &[u8], origin: &Path) -> crate::error::Result<Self> {
-        let (model, config, device, _) =
-            checkpoint_from_bytes::<SceneTask>(config, weights, origin)?;
-        Ok(Self {
-            model,
-            config,
-            device,
-        })
-    }
-    /// Writes `config.json` and `model.bpk` into `dir`.
-    pub fn save(&self, dir: impl AsRef<Path>) -> crate::error::Result<()> {
-        save_checkpoint::<SceneTask>(dir.as_ref(), &self.model, &self.config, false)
-    }
-    /// The architecture.
-    pub fn config(&self) -> &SceneModelConfig {
-        &self.config
-    }
     /// Per item, the probability of every class (items' `class` is ignored).
     pub fn probabilities(&self, items: &[SceneItem]) -> crate::error::Result<Vec<Vec<f32>>> {
         if items.is_empty() {
@@ -244,35 +207,4 @@ impl SceneModel {
         let p = to_host(burn::tensor::activation::softmax(z, 1))?;
         Ok(p.chunks(v).map(<[f32]>::to_vec).collect())
     }
-}
-
-/// Trains a scene model (checkpoint and resume as [`crate::train_generator`]).
-pub fn train_scene_model(
-    config: &SceneModelConfig,
-    train_config: &TrainConfig,
-    train: &[SceneItem],
-    val: &[SceneItem],
-    checkpoint: Option<&Path>,
-    resume: bool,
-    progress: &mut dyn FnMut(&TrainProgress),
-) -> crate::error::Result<(SceneModel, Vec<EpochReport>)> {
-    let device = backend::training_device();
-    let (model, history) = fit::<SceneTask>(
-        config,
-        train_config,
-        train,
-        val,
-        checkpoint,
-        resume,
-        &device,
-        progress,
-    )?;
-    Ok((
-        SceneModel {
-            model: model.valid(),
-            config: config.clone(),
-            device: device.without_autodiff(),
-        },
-        history,
-    ))
 }

@@ -111,15 +111,26 @@ struct Progress {
     history: Vec<EpochReport>,
 }
 
-/// A trainable model family.
-pub(crate) trait Task {
+/// A trainable model family: the generator, the classifier, the scene
+/// model. Training ([`fit`]), checkpoints and [`Trained`](crate::Trained)
+/// are written once over it.
+pub trait Task {
+    /// The `kind` a checkpoint's `config.json` records.
     const KIND: &'static str;
-    type Config: Serialize + DeserializeOwned + PartialEq + Clone + Sync;
+    /// Whether inference votes over the symmetries of a scene when the model
+    /// was trained on them, so that a checkpoint records it (the generator's).
+    const RECORDS_SYMMETRIES: bool;
+    type Config: Serialize + DeserializeOwned + PartialEq + Clone + Sync + std::fmt::Debug;
     type Model: Module;
     type Item: Sync;
     /// What the loss of a batch divides its sums by (target counts).
     type Counts: Copy + Send + Sync;
     fn init(config: &Self::Config, device: &Device) -> Self::Model;
+    /// Refuses a loaded config this build cannot run as it was trained
+    /// (one line, without the path).
+    fn check(_config: &Self::Config) -> Result<(), String> {
+        Ok(())
+    }
     /// The counts of a batch.
     fn counts(items: &[&Self::Item]) -> Self::Counts;
     /// Loss scalar and (when asked) the number of correct items. The loss
@@ -173,19 +184,46 @@ pub(crate) fn evaluate<T: Task>(
     Ok((loss_sum / n, correct as f32 / n))
 }
 
-/// Trains from scratch or resumes from `checkpoint` (when `resume` and it holds progress).
+/// What a training run learns from, and where it keeps its checkpoint.
+#[derive(Debug, Clone, Copy)]
+pub struct TrainData<'a, I> {
+    /// The training items.
+    pub train: &'a [I],
+    /// Held-out items scored after every epoch (early stopping watches them).
+    pub val: &'a [I],
+    /// A folder the checkpoint is written to after every epoch.
+    pub checkpoint: Option<&'a Path>,
+    /// Continue from what `checkpoint` holds, when it holds progress.
+    pub resume: bool,
+}
+
+impl<'a, I> TrainData<'a, I> {
+    /// `train` and `val`, with no checkpoint.
+    pub fn new(train: &'a [I], val: &'a [I]) -> Self {
+        TrainData {
+            train,
+            val,
+            checkpoint: None,
+            resume: false,
+        }
+    }
+}
+
+/// Trains from scratch or resumes from the checkpoint (when `resume` and it holds progress).
 /// Returns the trained model (on the autodiff `device`) and every epoch's report.
-#[allow(clippy::too_many_arguments)]
 pub(crate) fn fit<T: Task>(
     config: &T::Config,
     tc: &TrainConfig,
-    train: &[T::Item],
-    val: &[T::Item],
-    checkpoint: Option<&Path>,
-    resume: bool,
+    data: TrainData<'_, T::Item>,
     device: &Device,
     progress: &mut dyn FnMut(&TrainProgress),
 ) -> crate::error::Result<(T::Model, Vec<EpochReport>)> {
+    let TrainData {
+        train,
+        val,
+        checkpoint,
+        resume,
+    } = data;
     if train.is_empty() {
         return Err(ModelError::InvalidInput("empty training set".into()));
     }

@@ -121,13 +121,15 @@ fn checkpoint_roundtrip_resume_and_errors() {
     let (train, val) = data.split_at(48);
     let config = tiny(TOY_NUM_CATEGORIES);
     let tc = TrainConfig::new().with_epochs(2).with_batch_size(16);
-    let (g, h) = train_generator_on(
+    let (g, h) = Generator::train_on(
         &config,
         &tc,
-        train,
-        val,
-        Some(&dir),
-        false,
+        TrainData {
+            train,
+            val,
+            checkpoint: Some(&dir),
+            resume: false,
+        },
         &device(),
         &mut |_| {},
     )
@@ -147,13 +149,15 @@ fn checkpoint_roundtrip_resume_and_errors() {
     assert!((loaded.loss(val).unwrap() - g.loss(val).unwrap()).abs() < 1e-4);
     // Resume continues at epoch 3 instead of starting over.
     let tc4 = tc.clone().with_epochs(4);
-    let (_, h2) = train_generator_on(
+    let (_, h2) = Generator::train_on(
         &config,
         &tc4,
-        train,
-        val,
-        Some(&dir),
-        true,
+        TrainData {
+            train,
+            val,
+            checkpoint: Some(&dir),
+            resume: true,
+        },
         &device(),
         &mut |_| {},
     )
@@ -224,13 +228,15 @@ fn classifier_learns_a_simple_rule_and_roundtrips() {
         .with_batch_size(32)
         .with_learning_rate(3e-3);
     let dir = std::env::temp_dir().join(format!("placer-model-cls-{}", std::process::id()));
-    let (c, h) = train_classifier_on(
+    let (c, h) = Classifier::train_on(
         &config,
         &tc,
-        train,
-        val,
-        Some(&dir),
-        false,
+        TrainData {
+            train,
+            val,
+            checkpoint: Some(&dir),
+            resume: false,
+        },
         &device(),
         &mut |r| stderr_progress(r),
     )
@@ -289,13 +295,15 @@ fn early_stopping_keeps_the_best_epoch_and_resumes_to_the_same_end() {
         .with_learning_rate(1e-2)
         .with_patience(2);
     let fit = |dir: &std::path::Path, resume: bool, progress: &mut dyn FnMut(&TrainProgress)| {
-        train_generator_on(
+        Generator::train_on(
             &config,
             &tc,
-            &train,
-            &val,
-            Some(dir),
-            resume,
+            TrainData {
+                train: &train,
+                val: &val,
+                checkpoint: Some(dir),
+                resume,
+            },
             &device(),
             progress,
         )
@@ -357,13 +365,15 @@ fn augmented_training_is_seeded_and_remembered_by_the_checkpoint() {
             .with_epochs(2)
             .with_batch_size(16)
             .with_augment(augment);
-        train_generator_on(
+        Generator::train_on(
             &config,
             &tc,
-            train,
-            val,
-            checkpoint,
-            false,
+            TrainData {
+                train,
+                val,
+                checkpoint,
+                resume: false,
+            },
             &device(),
             &mut |_| {},
         )

@@ -8,7 +8,7 @@ use std::time::Instant;
 use placer_dsl::{ConstraintKind, Direction};
 use placer_model::toy::{TOY_BED_INDEX, TOY_NUM_CATEGORIES, nightstand_dataset};
 use placer_model::toy::{paper_direction, paper_kind};
-use placer_model::{DecodeMode, GeneratorConfig, TrainConfig, train_generator_on};
+use placer_model::{DecodeMode, Generator, GeneratorConfig, TrainConfig, TrainData};
 
 /// Trains a small generator and returns the fraction of sampled programs that are exactly
 /// `attach(bed, free side)`.
@@ -31,11 +31,14 @@ fn free_side_rate(edge_attention: bool) -> f32 {
         .with_learning_rate(3e-3)
         .with_seed(3);
     let device = burn::prelude::Device::flex();
-    let (generator, history) =
-        train_generator_on(&config, &tc, &train, &[], None, false, &device, &mut |r| {
-            placer_model::stderr_progress(r)
-        })
-        .unwrap();
+    let (generator, history) = Generator::train_on(
+        &config,
+        &tc,
+        TrainData::new(&train, &[]),
+        &device,
+        &mut |r| placer_model::stderr_progress(r),
+    )
+    .unwrap();
     assert!(
         history.last().unwrap().train_loss < history[0].train_loss,
         "training must reduce the loss"

@@ -25,13 +25,10 @@ fn two_workers_follow_the_loss_trajectory_of_one() {
             .with_learning_rate(3e-3)
             .with_seed(3)
             .with_workers(workers);
-        let (g, h) = train_generator_on(
+        let (g, h) = Generator::train_on(
             &tiny(TOY_NUM_CATEGORIES),
             &tc,
-            train,
-            val,
-            None,
-            false,
+            TrainData::new(train, val),
             &device(),
             &mut |_| {},
         )
@@ -83,13 +80,10 @@ fn two_workers_follow_the_loss_trajectory_of_one() {
             .with_d_ff(32)
             .with_encoder_layers(1)
             .with_category_dim(4);
-        train_classifier_on(
+        Classifier::train_on(
             &config,
             &tc,
-            &cls_data,
-            &[],
-            None,
-            false,
+            TrainData::new(&cls_data, &[]),
             &device(),
             &mut |_| {},
         )
@@ -114,13 +108,10 @@ fn a_worker_count_out_of_range_is_an_error() {
     let data = nightstand_dataset(8, 5);
     for workers in [0, 17] {
         let tc = TrainConfig::new().with_epochs(1).with_workers(workers);
-        let Err(err) = train_generator_on(
+        let Err(err) = Generator::train_on(
             &tiny(TOY_NUM_CATEGORIES),
             &tc,
-            &data,
-            &[],
-            None,
-            false,
+            TrainData::new(&data, &[]),
             &device(),
             &mut |_| {},
         ) else {

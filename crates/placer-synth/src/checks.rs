@@ -20,7 +20,9 @@ use std::collections::{BTreeMap, BTreeSet};
 
 use placer_dsl::{ExecContext, ValidityConfig};
 use placer_infer::encode::Vocabulary;
-use placer_model::{SceneItem, SceneModelConfig, TrainConfig, TrainProgress, train_scene_model};
+use placer_model::{
+    SceneItem, SceneModel, SceneModelConfig, TrainConfig, TrainData, TrainProgress,
+};
 use placer_scene::{CategoryTable, Rng, Scene};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -234,7 +236,7 @@ fn scene_classifier(
         .with_epochs(20)
         .with_seed(seed)
         .with_augment(true);
-    let (model, _) = train_scene_model(&config, &tc, &train, &[], None, false, progress)?;
+    let (model, _) = SceneModel::train(&config, &tc, TrainData::new(&train, &[]), progress)?;
     let p = model.probabilities(&test)?;
     let correct = p
         .iter()

@@ -9,7 +9,7 @@ use placer_infer::encode::Vocabulary;
 use placer_infer::layout::ModelDir;
 use placer_infer::model::{EmbeddedModel, ModelSource, TrainedModel};
 use placer_model::{
-    EpochReport, SceneModel, SceneModelConfig, TrainConfig, TrainProgress, train_scene_model,
+    EpochReport, SceneModel, SceneModelConfig, TrainConfig, TrainData, TrainProgress,
 };
 use placer_scene::{Scene, read_document, replace_dir_with_copy};
 
@@ -203,13 +203,15 @@ pub fn train_synth(
         .with_seed(options.seed)
         .with_augment(true);
     let work = dir.work_next_category();
-    let (model, history) = train_scene_model(
+    let (model, history) = SceneModel::train(
         &config,
         &train_config,
-        &train,
-        &held_out,
-        Some(&work),
-        resume,
+        TrainData {
+            train: &train,
+            val: &held_out,
+            checkpoint: Some(&work),
+            resume,
+        },
         progress,
     )?;
     // The finished model replaces the folder whole, as the generator's

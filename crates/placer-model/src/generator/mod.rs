@@ -128,6 +128,13 @@ struct Encoded {
     t: usize,
 }
 
+impl GeneratorConfig {
+    /// Fresh parameters of this architecture on `device`.
+    pub fn init(&self, device: &Device) -> GeneratorModel {
+        GeneratorModel::new(self, device)
+    }
+}
+
 impl GeneratorModel {
     /// Fresh parameters for `c` on `device`.
     pub fn new(c: &GeneratorConfig, device: &Device) -> Self {

@@ -4,7 +4,7 @@
 use std::time::Instant;
 
 use placer_dsl::Program;
-use placer_model::{Classifier, Generator, train_generator};
+use placer_model::{Classifier, Generator, TrainData};
 use placer_scene::Rng;
 
 use super::config::train_config;
@@ -108,13 +108,15 @@ pub(super) fn run_iteration(
         first_epoch: generator_epochs + 1 - config.finetune_epochs.min(generator_epochs),
         epochs: config.finetune_epochs,
     };
-    let (generator, _) = train_generator(
+    let (generator, _) = Generator::train(
         &config.generator,
         &train_config(config, generator_epochs, config.generator_batch),
-        &data,
-        &[],
-        Some(&run.dir.work_generator()),
-        true,
+        TrainData {
+            train: &data,
+            val: &[],
+            checkpoint: Some(&run.dir.work_generator()),
+            resume: true,
+        },
         &mut finetune.watch(progress),
     )?;
     seconds.finetune = t.elapsed().as_secs_f64();

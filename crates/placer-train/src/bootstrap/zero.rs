@@ -9,7 +9,7 @@ use placer_data::{ExtractConfig, naive_program, training_pairs};
 use placer_dsl::{ExecContext, Program};
 use placer_infer::encode::{program_target, scene_input};
 use placer_infer::search::SearchCounts;
-use placer_model::{Classifier, ProgramTarget, SceneInput, train_classifier, train_generator};
+use placer_model::{Classifier, Generator, ProgramTarget, SceneInput, TrainData};
 use rayon::prelude::*;
 
 use super::config::train_config;
@@ -72,14 +72,16 @@ pub(super) fn iteration_zero(
         first_epoch: 1,
         epochs: config.generator_epochs,
     };
-    let (generator, history) = train_generator(
+    let (generator, history) = Generator::train(
         &config.generator,
         &train_config(config, config.generator_epochs, config.generator_batch)
             .with_patience(config.generator_patience),
-        &data,
-        &val_data,
-        Some(&work),
-        true,
+        TrainData {
+            train: &data,
+            val: &val_data,
+            checkpoint: Some(&work),
+            resume: true,
+        },
         &mut phase.watch(progress),
     )?;
     if history.len() < config.generator_epochs
@@ -182,13 +184,15 @@ fn train_the_classifier(
         first_epoch: 1,
         epochs: config.classifier_epochs,
     };
-    let (classifier, _): (Classifier, _) = train_classifier(
+    let (classifier, _): (Classifier, _) = Classifier::train(
         &config.classifier,
         &train_config(config, config.classifier_epochs, config.classifier_batch),
-        &train,
-        &val,
-        Some(&run.dir.classifier()),
-        true,
+        TrainData {
+            train: &train,
+            val: &val,
+            checkpoint: Some(&run.dir.classifier()),
+            resume: true,
+        },
         &mut phase.watch(progress),
     )?;
     let inputs: Vec<SceneInput> = val.iter().map(|v| v.0.clone()).collect();
