@@ -6,6 +6,7 @@
 //! suggestion time (whose proposal and accept rule self-training, in
 //! `placer-train`, reuses).
 
+pub mod accept;
 pub mod encode;
 pub mod layout;
 pub mod model;

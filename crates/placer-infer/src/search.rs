@@ -2,11 +2,11 @@
 //! relaxations (leaf deletions) of the current and sampled programs; those
 //! with empty or whole-room masks dropped; multi-orientation programs split
 //! into their single-orientation subtrees; then, after classifier scoring,
-//! the largest accepted candidate per orientation combined with `or`.
+//! the accepted ones combined ([`crate::accept`]). Self-training and the
+//! search at suggestion time share it.
 
 use std::collections::HashSet;
 
-use placer_data::mask_hits;
 use placer_dsl::{ExecContext, Executor, Mask, Program};
 use placer_model::{Classifier, SceneInput};
 use placer_scene::{Placement, Rng};
@@ -14,6 +14,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::InferError;
+use crate::accept::{AcceptRule, Origin};
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SearchConfig {
@@ -81,8 +82,8 @@ pub struct Candidate {
     pub orientation: usize,
     pub mask: Mask,
     pub cells: usize,
-    /// Carried over from the current program (not re-scored).
-    pub carried: bool,
+    /// Where it comes from, which decides how it is judged.
+    pub origin: Origin,
 }
 
 /// What the proposal step did, for the iteration record.
@@ -179,7 +180,7 @@ pub fn split_candidates(
                     orientation: k,
                     program,
                     mask,
-                    carried: false,
+                    origin: Origin::Proposed,
                 });
             }
         }
@@ -187,11 +188,13 @@ pub fn split_candidates(
     out
 }
 
-/// The current program's single-orientation parts, kept as pre-accepted
-/// modes so earlier discoveries survive an iteration that proposes less.
-pub fn carried_modes(executor: &mut Executor, current: &Program) -> Vec<Candidate> {
+/// A program's single-orientation parts (its modes, one per orientation),
+/// as candidates of `origin`: the current program's are carried, kept so
+/// that earlier discoveries survive an iteration that proposes less; the
+/// greedy program's are judged at suggestion time.
+pub fn modes(executor: &mut Executor, program: &Program, origin: Origin) -> Vec<Candidate> {
     let mut out: Vec<Candidate> = Vec::new();
-    for sub in current.subtrees() {
+    for sub in program.subtrees() {
         let mask = executor.run(sub);
         let ks = mask.orientations();
         if ks.len() == 1 && !out.iter().any(|c| c.orientation == ks[0]) {
@@ -200,93 +203,15 @@ pub fn carried_modes(executor: &mut Executor, current: &Program) -> Vec<Candidat
                 orientation: ks[0],
                 program: sub.clone(),
                 mask,
-                carried: true,
+                origin,
             });
         }
     }
     out
 }
 
-/// The one rule that decides which candidates enter the combined program:
-/// the classifier's mean real-probability over `samples` placements drawn
-/// from the candidate's judged cells must reach `threshold`. Carried modes
-/// of the current program are kept without a score.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct AcceptRule {
-    /// Placements drawn (with replacement) from the judged cells.
-    #[serde(rename = "score_samples")]
-    pub samples: usize,
-    pub threshold: f32,
-    /// Judge a candidate that grows the current program's mode of its
-    /// orientation on the cells it adds, not on its whole mask: a
-    /// relaxation must earn its new area, or a good old mode averages away
-    /// a bad new one (the precision loss of unguarded self-training).
-    #[serde(rename = "score_added_area", default)]
-    pub added_area_only: bool,
-    /// A candidate growing a carried mode must also score within this
-    /// margin of that mode's own cells: new area must look as real as the
-    /// area it extends. Carried modes are then scored too. Without it a
-    /// relaxation that drops the leaf tying a nightstand to its bed is
-    /// accepted whenever the classifier finds the rest of the wall
-    /// plausible, and the largest accepted mask wins. Absent in older
-    /// configs: off.
-    #[serde(rename = "score_relative_margin", default)]
-    pub relative_margin: Option<f32>,
-}
-
-impl AcceptRule {
-    /// The cells a candidate is judged on: with `added_area_only`, those it
-    /// adds to the carried mode of its orientation (all of them when it adds
-    /// none, or there is no such mode).
-    pub fn judged_cells(&self, candidate: &Candidate, carried: &[&Candidate]) -> Mask {
-        let mut area = candidate.mask.clone();
-        if self.added_area_only
-            && let Some(base) = carried
-                .iter()
-                .find(|c| c.orientation == candidate.orientation)
-        {
-            area.and_not_assign(&base.mask);
-            if area.is_empty() {
-                return candidate.mask.clone();
-            }
-        }
-        area
-    }
-
-    /// The `(orientation, row, column)` cells the classifier scores a
-    /// candidate on (none for a carried mode).
-    pub fn placements(
-        &self,
-        candidate: &Candidate,
-        carried: &[&Candidate],
-        rng: &mut Rng,
-    ) -> Vec<(usize, usize, usize)> {
-        if candidate.carried {
-            if self.relative_margin.is_none() {
-                return Vec::new();
-            }
-            return sample_cells(&candidate.mask, self.samples, rng);
-        }
-        sample_cells(&self.judged_cells(candidate, carried), self.samples, rng)
-    }
-
-    /// Whether a candidate with this mean score (over [`Self::placements`])
-    /// is kept; `base` is the mean score of the carried mode of its
-    /// orientation, where there is one. Carried modes are kept.
-    pub fn accepts(&self, candidate: &Candidate, mean_score: f32, base: Option<f32>) -> bool {
-        if candidate.carried {
-            return true;
-        }
-        let earned = match (self.relative_margin, base) {
-            (Some(margin), Some(base)) => mean_score >= base - margin,
-            _ => true,
-        };
-        mean_score >= self.threshold && earned
-    }
-}
-
 /// The classifier's mean real-probability over each group of placements
-/// (1 for an empty group: a carried mode is not judged), batched over all
+/// (1 for an empty group: a candidate not judged), batched over all
 /// groups.
 pub fn mean_scores(
     classifier: &Classifier,
@@ -332,107 +257,5 @@ pub fn sample_cells(mask: &Mask, n: usize, rng: &mut Rng) -> Vec<(usize, usize, 
     (0..n).map(|_| cells[rng.below(cells.len())]).collect()
 }
 
-/// The new program: per orientation the largest accepted candidate, the
-/// original's orientation restricted to candidates holding the original
-/// (falling back to the current program), or-ed together, cut to
-/// `max_leaves` by dropping the smallest other modes.
-pub fn combine(
-    current: &Program,
-    accepted: &[&Candidate],
-    original: Placement,
-    ctx: &ExecContext,
-    config: &SearchConfig,
-) -> Program {
-    let k0 = original.orientation();
-    let grid = *ctx.grid();
-    let holds = |c: &Candidate| {
-        mask_hits(
-            &c.mask,
-            &grid,
-            original.position,
-            config.hit_tolerance,
-            Some(k0),
-        )
-    };
-    // The order candidates are preferred in: largest mask first (fewer
-    // leaves on ties), or with `least_relaxed_first` the smallest.
-    let first = |a: &&Candidate, b: &&Candidate| {
-        let by_size = a
-            .cells
-            .cmp(&b.cells)
-            .then_with(|| b.program.num_leaves().cmp(&a.program.num_leaves()));
-        if config.least_relaxed_first {
-            by_size.reverse()
-        } else {
-            by_size
-        }
-    };
-    let largest = |pred: &dyn Fn(&Candidate) -> bool| {
-        accepted.iter().copied().filter(|c| pred(c)).max_by(first)
-    };
-    let main = largest(&|c| c.orientation == k0 && holds(c))
-        .map(|c| c.program.clone())
-        .unwrap_or_else(|| {
-            // Keep the current program's part that holds the original.
-            let mut ex = ctx.executor();
-            current
-                .subtrees()
-                .into_iter()
-                .find(|s| {
-                    let m = ex.run(s);
-                    m.orientations() == [k0]
-                        && mask_hits(&m, &grid, original.position, config.hit_tolerance, Some(k0))
-                })
-                .cloned()
-                .unwrap_or_else(|| current.clone())
-        });
-    let mut others: Vec<&Candidate> = (0..4)
-        .filter(|&k| k != k0)
-        .filter_map(|k| largest(&|c| c.orientation == k))
-        .collect();
-    others.sort_by_key(|c| std::cmp::Reverse(c.cells));
-    let mut leaves = main.num_leaves();
-    let mut program = main;
-    let mut add = |program: Program, c: &Candidate| {
-        if leaves + c.program.num_leaves() > config.max_leaves {
-            return (program, false);
-        }
-        leaves += c.program.num_leaves();
-        (Program::or(program, c.program.clone()), true)
-    };
-    for c in others {
-        program = add(program, c).0;
-    }
-    if config.modes_per_orientation > 1 {
-        // Further accepted candidates, largest first, where each still adds
-        // a tenth of its cells to what is covered.
-        let mut covered = ctx.executor().run(&program);
-        let mut rest: Vec<&Candidate> = accepted.to_vec();
-        if config.least_relaxed_first {
-            rest.sort_by(|a, b| first(b, a));
-        } else {
-            rest.sort_by_key(|c| std::cmp::Reverse(c.cells));
-        }
-        let mut per_k = [1usize; 4];
-        for c in rest {
-            if per_k[c.orientation] >= config.modes_per_orientation {
-                continue;
-            }
-            let mut new = c.mask.clone();
-            new.and_not_assign(&covered);
-            if new.count() * 10 < c.cells {
-                continue;
-            }
-            per_k[c.orientation] += 1;
-            let added;
-            (program, added) = add(program, c);
-            if added {
-                covered.or_assign(&c.mask);
-            }
-        }
-    }
-    program
-}
-
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;

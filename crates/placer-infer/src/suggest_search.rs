@@ -6,11 +6,8 @@
 //! orientation a greedy mode the classifier accepts is kept as it is; one it
 //! rejects, or a missing one, gives way to the best-scoring accepted
 //! candidate. A greedy mode is judged on its whole mask; a candidate that
-//! grows an accepted greedy mode on the cells it adds, as in training.
-//! (Keeping the largest accepted candidate, as training does, lost on dev:
-//! with no answer to hold, it trades too much precision for recall.)
-
-use std::borrow::Cow;
+//! grows an accepted greedy mode on the cells it adds, as in training (the
+//! rule and the choice: [`crate::accept`]).
 
 use placer_data::{DataError, PredictTask, Predictor};
 use placer_dsl::{Mask, Program};
@@ -20,11 +17,11 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::InferError;
+use crate::accept::{AcceptRule, Origin, choose};
 use crate::encode::scene_input;
 use crate::predictor::{ModelPredictor, run_programs};
 use crate::search::{
-    AcceptRule, Candidate, SearchConfig, carried_modes, cell_placement, mean_scores, propose,
-    sample_cells, split_candidates,
+    Candidate, SearchConfig, cell_placement, mean_scores, modes, propose, split_candidates,
 };
 
 /// Every count and threshold of the search (chosen on world-v1 dev).
@@ -69,6 +66,16 @@ impl SuggestSearch {
             ..SearchConfig::default()
         }
     }
+
+    /// The rule its candidates are judged by.
+    fn rule(&self) -> AcceptRule {
+        AcceptRule {
+            samples: self.score_samples,
+            threshold: self.threshold,
+            added_area_only: true,
+            relative_margin: None,
+        }
+    }
 }
 
 /// The model's greedy program, refined by search with its classifier.
@@ -78,7 +85,7 @@ pub struct SearchPredictor<'a> {
     pub search: SuggestSearch,
 }
 
-/// One task's candidates: the greedy modes (`carried`) first.
+/// One task's candidates: the greedy modes first.
 struct TaskCandidates {
     greedy: Option<Program>,
     candidates: Vec<Candidate>,
@@ -106,13 +113,13 @@ impl SearchPredictor<'_> {
                 let mut rng = Rng::new(self.search.seed).fork(i as u64);
                 let proposals = propose(base, &samples, &mut rng, &config);
                 let mut ex = t.ctx.executor();
-                let mut carried = carried_modes(&mut ex, base);
+                let mut greedy = modes(&mut ex, base, Origin::Greedy);
                 let mut fresh = split_candidates(&mut ex, &proposals, &config);
-                fresh.retain(|c| !carried.iter().any(|k| k.program == c.program));
-                carried.extend(fresh);
+                fresh.retain(|c| !greedy.iter().any(|k| k.program == c.program));
+                greedy.extend(fresh);
                 TaskCandidates {
                     greedy: Some(base.clone()),
-                    candidates: carried,
+                    candidates: greedy,
                 }
             })
             .collect();
@@ -120,7 +127,15 @@ impl SearchPredictor<'_> {
         Ok(per_task
             .iter()
             .zip(&scores)
-            .map(|(tc, s)| choose(tc, s, &self.search))
+            .map(|(tc, s)| {
+                choose(
+                    &tc.candidates,
+                    s,
+                    &self.search.rule(),
+                    self.search.max_leaves,
+                )
+                .or_else(|| tc.greedy.clone())
+            })
             .collect())
     }
 
@@ -146,68 +161,21 @@ impl SearchPredictor<'_> {
         Ok(out)
     }
 
-    /// Each candidate's mean classifier score: greedy modes on their whole
-    /// mask first, then the others on the cells they add to an accepted
-    /// greedy mode of their orientation (their whole mask when there is
-    /// none).
+    /// Each candidate's mean classifier score over the placements the rule
+    /// draws for it: the greedy modes first, then the proposals, judged on
+    /// what they add to an accepted greedy mode of their orientation.
     fn score(
         &self,
         tasks: &[PredictTask],
         per_task: &[TaskCandidates],
     ) -> Result<Vec<Vec<f32>>, InferError> {
-        let n = self.search.score_samples;
-        let rule = AcceptRule {
-            samples: n,
-            threshold: self.search.threshold,
-            added_area_only: true,
-            relative_margin: None,
-        };
-        let inputs = |pick: &(
-                           dyn for<'c> Fn(usize, &'c Candidate) -> Option<Cow<'c, Mask>> + Sync
-                       )|
-         -> Vec<Vec<SceneInput>> {
-            tasks
-                .par_iter()
-                .zip(per_task)
-                .enumerate()
-                .flat_map_iter(|(i, (t, tc))| {
-                    let mut rng = Rng::new(self.search.seed ^ 0x5c0e).fork(i as u64);
-                    tc.candidates
-                        .iter()
-                        .map(|c| {
-                            let Some(cells) = pick(i, c) else {
-                                return Vec::new();
-                            };
-                            sample_cells(&cells, n, &mut rng)
-                                .into_iter()
-                                .map(|(k, ci, cj)| {
-                                    let at = cell_placement(t.ctx, k, ci, cj);
-                                    scene_input(t.scene, self.model.vocab, t.query, Some(at))
-                                })
-                                .collect()
-                        })
-                        .collect::<Vec<_>>()
-                })
-                .collect()
-        };
-        let flat_index: Vec<(usize, usize)> = per_task
-            .iter()
-            .enumerate()
-            .flat_map(|(i, tc)| (0..tc.candidates.len()).map(move |j| (i, j)))
-            .collect();
+        let rule = self.search.rule();
         let mut scores: Vec<Vec<f32>> = per_task
             .iter()
             .map(|tc| vec![0.0; tc.candidates.len()])
             .collect();
-        let greedy_scores = mean_scores(
-            self.classifier,
-            inputs(&|_, c| c.carried.then_some(Cow::Borrowed(&c.mask))),
-        )?;
-        for (&(i, j), s) in flat_index.iter().zip(&greedy_scores) {
-            if per_task[i].candidates[j].carried {
-                scores[i][j] = *s;
-            }
-        }
+        let none = vec![Vec::new(); per_task.len()];
+        self.score_of(tasks, per_task, Origin::Greedy, &none, &mut scores)?;
         let accepted_greedy: Vec<Vec<&Candidate>> = per_task
             .iter()
             .zip(&scores)
@@ -215,63 +183,66 @@ impl SearchPredictor<'_> {
                 tc.candidates
                     .iter()
                     .zip(s)
-                    .filter(|(c, s)| c.carried && **s >= self.search.threshold)
+                    .filter(|(c, s)| c.origin == Origin::Greedy && rule.accepts(c, **s, None))
                     .map(|(c, _)| c)
                     .collect()
             })
             .collect();
-        let other_scores = mean_scores(
-            self.classifier,
-            inputs(&|i, c| {
-                (!c.carried).then(|| Cow::Owned(rule.judged_cells(c, &accepted_greedy[i])))
-            }),
+        self.score_of(
+            tasks,
+            per_task,
+            Origin::Proposed,
+            &accepted_greedy,
+            &mut scores,
         )?;
-        for (&(i, j), s) in flat_index.iter().zip(&other_scores) {
-            if !per_task[i].candidates[j].carried {
-                scores[i][j] = *s;
-            }
-        }
         Ok(scores)
     }
-}
 
-/// Per orientation: the greedy mode when the classifier accepts it, else
-/// the best-scoring accepted candidate (none when nothing is accepted); the
-/// picks or-ed, largest first, within `max_leaves`. The greedy program when
-/// nothing is picked.
-fn choose(tc: &TaskCandidates, scores: &[f32], search: &SuggestSearch) -> Option<Program> {
-    let t = search.threshold;
-    let mut picks: Vec<&Candidate> = (0..4)
-        .filter_map(|k| {
-            let of_k = || {
+    /// Scores the candidates of `origin` into `scores`, `bases` being each
+    /// task's modes they may grow; each task draws from its own fork.
+    fn score_of(
+        &self,
+        tasks: &[PredictTask],
+        per_task: &[TaskCandidates],
+        origin: Origin,
+        bases: &[Vec<&Candidate>],
+        scores: &mut [Vec<f32>],
+    ) -> Result<(), InferError> {
+        let rule = self.search.rule();
+        let groups: Vec<Vec<SceneInput>> = tasks
+            .par_iter()
+            .zip(per_task)
+            .zip(bases)
+            .enumerate()
+            .flat_map_iter(|(i, ((t, tc), bases))| {
+                let mut rng = Rng::new(self.search.seed ^ 0x5c0e).fork(i as u64);
                 tc.candidates
                     .iter()
-                    .zip(scores)
-                    .filter(move |(c, _)| c.orientation == k)
-            };
-            match of_k().find(|(c, _)| c.carried) {
-                Some((c, s)) if *s >= t => Some(c),
-                _ => of_k()
-                    .filter(|(_, s)| **s >= t)
-                    .max_by(|a, b| a.1.total_cmp(b.1))
-                    .map(|(c, _)| c),
+                    .map(|c| {
+                        if c.origin != origin {
+                            return Vec::new();
+                        }
+                        rule.placements(c, bases, &mut rng)
+                            .into_iter()
+                            .map(|(k, ci, cj)| {
+                                let at = cell_placement(t.ctx, k, ci, cj);
+                                scene_input(t.scene, self.model.vocab, t.query, Some(at))
+                            })
+                            .collect()
+                    })
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        let mut means = mean_scores(self.classifier, groups)?.into_iter();
+        for (tc, s) in per_task.iter().zip(scores) {
+            for ((c, s), mean) in tc.candidates.iter().zip(s).zip(means.by_ref()) {
+                if c.origin == origin {
+                    *s = mean;
+                }
             }
-        })
-        .collect();
-    picks.sort_by_key(|c| std::cmp::Reverse(c.cells));
-    let mut program: Option<Program> = None;
-    let mut leaves = 0;
-    for c in picks {
-        if leaves + c.program.num_leaves() > search.max_leaves {
-            continue;
         }
-        leaves += c.program.num_leaves();
-        program = Some(match program {
-            None => c.program.clone(),
-            Some(p) => Program::or(p, c.program.clone()),
-        });
+        Ok(())
     }
-    program.or_else(|| tc.greedy.clone())
 }
 
 fn data_error(e: InferError) -> DataError {
@@ -289,55 +260,5 @@ impl Predictor for SearchPredictor<'_> {
 
     fn predict_batch(&self, tasks: &[PredictTask]) -> Result<Vec<Mask>, DataError> {
         Ok(run_programs(tasks, self.programs(tasks)?))
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use placer_dsl::parse_program;
-
-    fn candidate(program: &str, orientation: usize, cells: usize, carried: bool) -> Candidate {
-        Candidate {
-            program: parse_program(program).unwrap(),
-            orientation,
-            mask: Mask::empty(4, 4),
-            cells,
-            carried,
-        }
-    }
-
-    fn chosen(candidates: Vec<Candidate>, scores: &[f32]) -> Option<String> {
-        let tc = TaskCandidates {
-            greedy: Some(parse_program("attach(wall0,up)").unwrap()),
-            candidates,
-        };
-        choose(&tc, scores, &SuggestSearch::default()).map(|p| p.to_string())
-    }
-
-    #[test]
-    fn accepted_greedy_modes_stay_and_rejected_ones_give_way() {
-        let c = || {
-            vec![
-                candidate("attach(wall0,up)", 0, 10, true),
-                candidate("attach(wall1,up)", 1, 30, true),
-                candidate("and(attach(wall1,up),align(wall1))", 1, 5, false),
-                candidate("and(attach(wall1,up),face(wall3))", 1, 8, false),
-                candidate("attach(wall2,up)", 2, 50, false),
-            ]
-        };
-        // Greedy 0 accepted; greedy 1 rejected, replaced by its best
-        // accepted candidate (not the largest); orientation 2 added.
-        assert_eq!(
-            chosen(c(), &[0.9, 0.2, 0.8, 0.6, 0.7]).as_deref(),
-            Some("or(or(attach(wall2,up),attach(wall0,up)),and(attach(wall1,up),align(wall1)))")
-        );
-        // An accepted greedy mode is kept even when a candidate scores higher.
-        assert_eq!(
-            chosen(c(), &[0.9, 0.6, 0.95, 0.1, 0.1]).as_deref(),
-            Some("or(attach(wall1,up),attach(wall0,up))")
-        );
-        // Nothing accepted: the greedy program as it was.
-        assert_eq!(chosen(c(), &[0.1; 5]).as_deref(), Some("attach(wall0,up)"));
     }
 }

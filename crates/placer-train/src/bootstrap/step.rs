@@ -9,11 +9,11 @@ use std::time::Instant;
 
 use placer_data::PredictTask;
 use placer_dsl::Program;
+use placer_infer::accept::{Origin, combine};
 use placer_infer::encode::{Vocabulary, scene_input};
 use placer_infer::predictor::ModelPredictor;
 use placer_infer::search::{
-    Candidate, SearchCounts, carried_modes, cell_placement, combine, mean_scores, propose,
-    split_candidates,
+    Candidate, SearchCounts, cell_placement, mean_scores, modes, propose, split_candidates,
 };
 use placer_model::{Classifier, DecodeMode, Generator, SceneInput};
 use placer_scene::Rng;
@@ -110,7 +110,7 @@ impl SearchStep<'_> {
                 let proposals = propose(current, s, &mut r, search);
                 let mut ex = task.ctx.executor();
                 let mut candidates = split_candidates(&mut ex, &proposals, search);
-                let carried = carried_modes(&mut ex, current);
+                let carried = modes(&mut ex, current, Origin::Carried);
                 candidates.retain(|c| !carried.iter().any(|k| k.program == c.program));
                 candidates.extend(carried);
                 PairCandidates {
@@ -135,7 +135,11 @@ impl SearchStep<'_> {
             .into_par_iter()
             .map(|(task, &i, pc)| {
                 let mut r = self.rng.fork(1_000_003 + i as u64);
-                let carried: Vec<&Candidate> = pc.candidates.iter().filter(|c| c.carried).collect();
+                let carried: Vec<&Candidate> = pc
+                    .candidates
+                    .iter()
+                    .filter(|c| c.origin == Origin::Carried)
+                    .collect();
                 pc.candidates
                     .iter()
                     .map(|c| {
@@ -173,10 +177,14 @@ impl SearchStep<'_> {
         let mut programs = Vec::with_capacity(tasks.len());
         for (((task, current), pc), s) in tasks.iter().zip(current).zip(per_pair).zip(scores) {
             counts.proposed += pc.proposed;
-            counts.kept += pc.candidates.iter().filter(|c| !c.carried).count();
+            counts.kept += pc
+                .candidates
+                .iter()
+                .filter(|c| c.origin != Origin::Carried)
+                .count();
             let mut base = [None; 4];
             for (c, s) in pc.candidates.iter().zip(s) {
-                if c.carried {
+                if c.origin == Origin::Carried {
                     base[c.orientation] = Some(*s);
                 }
             }
@@ -187,7 +195,10 @@ impl SearchStep<'_> {
                 .filter(|(c, s)| search.accept.accepts(c, **s, base[c.orientation]))
                 .map(|(c, _)| c)
                 .collect();
-            counts.accepted += accepted.iter().filter(|c| !c.carried).count();
+            counts.accepted += accepted
+                .iter()
+                .filter(|c| c.origin != Origin::Carried)
+                .count();
             programs.push(combine(current, &accepted, task.original, task.ctx, search));
         }
         (programs, counts)
