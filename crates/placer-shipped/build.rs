@@ -63,7 +63,7 @@ fn main() {
         )
     });
     let code = format!(
-        "/// The shipped model, when the build found one.\npub const EMBEDDED_MODEL: Option<EmbeddedModel> = {model};\n"
+        "/// The shipped model, when the build found one (a `static`: a `const`\n/// would put a copy of its bytes into every crate that names it).\npub static EMBEDDED_MODEL: Option<EmbeddedModel> = {model};\n"
     );
     let out = Path::new(&std::env::var("OUT_DIR").unwrap()).join("embedded_model.rs");
     std::fs::write(out, code).unwrap();
