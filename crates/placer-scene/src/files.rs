@@ -121,7 +121,7 @@ pub fn read_document(path: &Path) -> Result<String, PathError> {
 }
 
 /// The folder `path` is in (`.` for a bare name).
-fn dir_of(path: &Path) -> &Path {
+pub(crate) fn dir_of(path: &Path) -> &Path {
     path.parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."))
@@ -280,37 +280,6 @@ pub fn files_under(dir: &Path) -> Vec<PathBuf> {
     out
 }
 
-/// Replaces folder `to` with a copy of the files in folder `from` (not
-/// recursive): the copy is made beside `to` and renamed over it.
-pub fn replace_dir_with_copy(from: &Path, to: &Path) -> Result<(), PathError> {
-    use std::os::unix::fs::PermissionsExt;
-    // Created exclusively under a random name; removed when dropped.
-    let tmp = tempfile::Builder::new()
-        .prefix(".placer-")
-        .suffix(".tmp")
-        .permissions(std::fs::Permissions::from_mode(0o777))
-        .tempdir_in(dir_of(to))
-        .map_err(io_at(to))?;
-    for e in std::fs::read_dir(from).map_err(io_at(from))? {
-        let e = e.map_err(io_at(from))?;
-        let mut src = std::fs::File::open(e.path()).map_err(io_at(&e.path()))?;
-        let dst = tmp.path().join(e.file_name());
-        let mut out = std::fs::OpenOptions::new()
-            .write(true)
-            .create_new(true)
-            .open(&dst)
-            .map_err(io_at(&dst))?;
-        std::io::copy(&mut src, &mut out).map_err(io_at(&e.path()))?;
-    }
-    if std::fs::symlink_metadata(to).is_ok() {
-        std::fs::remove_dir_all(to).map_err(io_at(to))?;
-    }
-    std::fs::rename(tmp.path(), to).map_err(io_at(to))?;
-    // Renamed: nothing is left to clean up.
-    let _ = tmp.keep();
-    Ok(())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -344,19 +313,6 @@ mod tests {
         write_atomically(&long, b"ok").unwrap();
         assert_eq!(std::fs::read(&long).unwrap(), b"ok");
         assert!(temp_sibling(&long).file_name().unwrap().len() < 64);
-    }
-
-    #[test]
-    fn a_folder_is_replaced_by_a_copy() {
-        let d = scratch("dir");
-        let (from, to) = (d.join("from"), d.join("to"));
-        std::fs::create_dir_all(&from).unwrap();
-        std::fs::create_dir_all(&to).unwrap();
-        std::fs::write(from.join("x"), b"1").unwrap();
-        std::fs::write(to.join("stale"), b"0").unwrap();
-        replace_dir_with_copy(&from, &to).unwrap();
-        assert_eq!(std::fs::read(to.join("x")).unwrap(), b"1");
-        assert!(!to.join("stale").exists());
     }
 
     #[test]

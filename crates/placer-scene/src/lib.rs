@@ -14,6 +14,7 @@ mod geometry;
 mod grid;
 mod io;
 mod limits;
+mod replace;
 mod rng;
 mod scene;
 mod staged;
@@ -23,8 +24,7 @@ pub use error::SceneError;
 pub use files::{
     MAX_DOCUMENT_BYTES, MAX_FILE_STEM_BYTES, MAX_LINES_BYTES, PathError, bad_file_stem,
     files_under, io_at, read_document, read_limited, refuse_inputs_as_outputs,
-    refuse_special_input, replace_dir_with_copy, same_file, temp_sibling, write_all_or_nothing,
-    write_atomically,
+    refuse_special_input, same_file, temp_sibling, write_all_or_nothing, write_atomically,
 };
 pub use geometry::{
     AxisBox, OrientedBox, Polygon, half_extents, orientation_index, point_in_polygon,
@@ -36,6 +36,7 @@ pub use io::{
     scene_from_value, scene_to_json,
 };
 pub use limits::{MAX_COORDINATE, MAX_FLOOR_VERTICES, MAX_HEADING, MAX_OBJECTS, MAX_SIZE};
+pub use replace::{recover_replaced_dir, replace_dir_with_copy, set_aside_name};
 pub use rng::Rng;
 pub use scene::{Pair, Placement, Query, Scene, SceneObject, Wall};
 pub use staged::StagedOutputs;

@@ -1,6 +1,7 @@
 //! A bootstrap run interrupted after an iteration (with a half-trained
 //! generator left in `work/`) and resumed ends exactly where an
-//! uninterrupted run with the same seed ends: same programs, same metrics.
+//! uninterrupted run with the same seed ends: same programs, same metrics;
+//! so does one killed while it replaced its generator folder.
 
 use placer_data::{embedded_dataset, embedded_pairs};
 use placer_infer::encode::Vocabulary;
@@ -70,6 +71,9 @@ fn killed_and_resumed_equals_uninterrupted() {
         "{\"epochs_done\": 99, \"hist",
     )
     .unwrap();
+    // ... and had set iteration 1's generator aside to rename the next in.
+    let generator = b.join("generator");
+    std::fs::rename(&generator, placer_scene::set_aside_name(&generator)).unwrap();
     let resumed = bootstrap(&config, &d, &sets, &b, 2, true, quiet).unwrap();
     assert_eq!(straight.len(), 3);
     assert_eq!(without_times(&straight), without_times(&resumed));

@@ -36,7 +36,7 @@ use placer_infer::layout::ModelDir;
 use placer_infer::predictor::ModelPredictor;
 use placer_infer::write_json_atomic;
 use placer_model::{Classifier, Generator, ProgramTarget, SceneInput};
-use placer_scene::replace_dir_with_copy;
+use placer_scene::{recover_replaced_dir, replace_dir_with_copy};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -99,6 +99,12 @@ pub fn bootstrap(
         ),
     );
     let dir = &run.dir;
+    if resume {
+        // A run killed while it replaced a folder left the old one aside.
+        for d in [dir.generator(), dir.work_generator()] {
+            recover_replaced_dir(&d)?;
+        }
+    }
     let mut state = if resume && dir.state().exists() {
         let state = run.resumed_state()?;
         say(
