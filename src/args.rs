@@ -382,7 +382,8 @@ pub struct GridArgs {
     /// (chairs under tables; docs/dsl.md, Validity).
     #[arg(long)]
     pub no_tuck: bool,
-    /// Category table (placer-categories/1); default: the embedded world-v1 table.
+    /// Category table (placer-categories/1) in place of the model's own (`exec`, `exec-batch`; the
+    /// shipped model's is world-v1's); `eval --predictor free|naive`: the embedded world-v1 table.
     #[arg(long)]
     pub categories: Option<PathBuf>,
 }
