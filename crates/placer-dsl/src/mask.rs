@@ -54,7 +54,15 @@ impl Mask {
     /// Sets rows `i0..=i1`, columns `j0..=j1` of orientation k (inclusive,
     /// already clipped to the grid).
     pub fn fill_rect(&mut self, k: usize, i0: usize, i1: usize, j0: usize, j1: usize) {
-        debug_assert!(i1 < self.height && j1 < self.width && i0 <= i1 && j0 <= j1);
+        // Checked in release too: past the width a fill would set a row's
+        // padding bits, which `count` and `is_empty` would then see.
+        assert!(
+            k < 4 && i0 <= i1 && i1 < self.height && j0 <= j1 && j1 < self.width,
+            "Mask::fill_rect: orientation {k}, rows {i0}..={i1}, columns {j0}..={j1} \
+             outside a {}x{} mask",
+            self.width,
+            self.height
+        );
         let (w0, w1) = (j0 / 64, j1 / 64);
         let base = k * self.plane();
         for i in i0..=i1 {
@@ -97,8 +105,22 @@ impl Mask {
         &self.bits[at..at + self.words_per_row]
     }
 
+    /// Masks are combined only on one grid: a mask of another shape is a
+    /// bug in the caller (inputs are checked against the grid when read),
+    /// and word-wise combining would silently mix unrelated cells.
+    fn check_same_shape(&self, other: &Mask, op: &str) {
+        assert!(
+            self.width == other.width && self.height == other.height,
+            "Mask::{op}: a {}x{} mask combined with a {}x{} one",
+            self.width,
+            self.height,
+            other.width,
+            other.height
+        );
+    }
+
     pub fn and_assign(&mut self, other: &Mask) {
-        debug_assert_eq!(self.bits.len(), other.bits.len());
+        self.check_same_shape(other, "and_assign");
         self.bits
             .iter_mut()
             .zip(&other.bits)
@@ -106,7 +128,7 @@ impl Mask {
     }
 
     pub fn or_assign(&mut self, other: &Mask) {
-        debug_assert_eq!(self.bits.len(), other.bits.len());
+        self.check_same_shape(other, "or_assign");
         self.bits
             .iter_mut()
             .zip(&other.bits)
@@ -115,7 +137,7 @@ impl Mask {
 
     /// Clears the cells set in `other`.
     pub fn and_not_assign(&mut self, other: &Mask) {
-        debug_assert_eq!(self.bits.len(), other.bits.len());
+        self.check_same_shape(other, "and_not_assign");
         self.bits
             .iter_mut()
             .zip(&other.bits)
@@ -283,5 +305,28 @@ mod tests {
         assert_eq!(m.count(), 3 * 70 + 5 * 64 - 12);
         assert_eq!(Mask::from_bytes(130, 5, &m.to_bytes()), m);
         assert_eq!(m.cells().count(), m.count());
+    }
+
+    #[test]
+    #[should_panic(expected = "Mask::and_assign: a 65x2 mask combined with a 70x2 one")]
+    fn masks_of_two_shapes_are_not_combined() {
+        // The same number of words per row: only the shape check can tell.
+        Mask::empty(65, 2).and_assign(&Mask::empty(70, 2));
+    }
+
+    #[test]
+    fn out_of_range_fills_and_combinations_are_refused_in_release_too() {
+        let fill = |k, i1, j1| {
+            std::panic::catch_unwind(move || Mask::empty(70, 3).fill_rect(k, 0, i1, 0, j1))
+        };
+        assert!(fill(0, 2, 69).is_ok());
+        // Past the width but inside the row's last word.
+        assert!(fill(0, 2, 70).is_err());
+        assert!(fill(0, 3, 69).is_err());
+        assert!(fill(4, 2, 69).is_err());
+        let (a, b) = (Mask::empty(70, 3), Mask::empty(70, 2));
+        let or = std::panic::catch_unwind(|| a.clone().or_assign(&b));
+        let and_not = std::panic::catch_unwind(|| a.clone().and_not_assign(&b));
+        assert!(or.is_err() && and_not.is_err());
     }
 }
