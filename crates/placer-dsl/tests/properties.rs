@@ -86,14 +86,35 @@ fn program_text() -> impl Strategy<Value = String> {
     })
 }
 
+/// Any text: arbitrary characters, programs, and programs cut short at any
+/// character (so both the program and the error branch are exercised).
+fn any_text() -> impl Strategy<Value = String> {
+    let cut = (program_text(), any::<prop::sample::Index>()).prop_map(|(text, at)| {
+        let ends: Vec<usize> = (0..=text.len())
+            .filter(|&n| text.is_char_boundary(n))
+            .collect();
+        text[..ends[at.index(ends.len())]].to_string()
+    });
+    prop_oneof!["\\PC{0,80}", program_text(), cut]
+}
+
 const BOUND: Duration = Duration::from_secs(5);
 
 proptest! {
     #![proptest_config(ProptestConfig { cases: 200, failure_persistence: None, ..ProptestConfig::default() })]
 
     #[test]
-    fn any_text_parses_to_a_program_or_an_error(text in "\\PC{0,80}") {
-        let _ = parse_program(&text);
+    fn any_text_parses_to_a_program_or_an_error(text in any_text()) {
+        match parse_program(&text) {
+            Ok(p) => prop_assert_eq!(parse_program(&p.to_string()), Ok(p)),
+            Err(e) => {
+                // The offset points into the text, at a character.
+                prop_assert!(e.offset <= text.len(), "{e} past the end of {text:?}");
+                prop_assert!(text.is_char_boundary(e.offset), "{e} inside a character of {text:?}");
+                let line = e.to_string();
+                prop_assert!(!e.message.is_empty() && !line.contains('\n'), "{line:?}");
+            }
+        }
     }
 
     #[test]
