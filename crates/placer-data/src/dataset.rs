@@ -209,22 +209,23 @@ pub fn load_pairs(dir: &Path) -> Result<Vec<EvalPair>, DataError> {
 mod tests {
     use super::*;
 
-    fn temp(name: &str) -> PathBuf {
-        let d = std::env::temp_dir().join(format!("placer-data-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&d);
-        std::fs::create_dir_all(d.join("scenes")).unwrap();
+    /// A folder removed when the test ends, failed or not, with `scenes/`.
+    fn temp() -> tempfile::TempDir {
+        let d = tempfile::tempdir().unwrap();
+        std::fs::create_dir_all(d.path().join("scenes")).unwrap();
         d
     }
 
     #[test]
     fn missing_files_and_bad_lines_are_reported() {
-        let d = temp("missing");
+        let dir = temp();
+        let d = dir.path();
         std::fs::write(
             d.join("categories.json"),
             include_str!("../../../data/default/categories.json"),
         )
         .unwrap();
-        let e = load_dataset(&d, BadLines::Stop).unwrap_err().to_string();
+        let e = load_dataset(d, BadLines::Stop).unwrap_err().to_string();
         assert!(e.contains("train.jsonl") && e.contains("missing"), "{e}");
         let good = include_str!("../../../data/default/scenes/val.jsonl")
             .lines()
@@ -236,16 +237,16 @@ mod tests {
         )
         .unwrap();
         std::fs::write(d.join("scenes/val.jsonl"), format!("{good}\n")).unwrap();
-        let e = load_dataset(&d, BadLines::Stop).unwrap_err().to_string();
+        let e = load_dataset(d, BadLines::Stop).unwrap_err().to_string();
         assert!(e.contains("train.jsonl:2"), "{e}");
-        let ds = load_dataset(&d, BadLines::Skip).unwrap();
+        let ds = load_dataset(d, BadLines::Skip).unwrap();
         assert_eq!((ds.train.len(), ds.skipped_lines), (2, 1));
-        std::fs::remove_dir_all(&d).unwrap();
     }
 
     #[test]
     fn mask_shape_mismatch_is_an_error() {
-        let d = temp("shape");
+        let dir = temp();
+        let d = dir.path();
         let pair = include_str!("../../../data/default/pairs/val/bedroom-val-0000.json");
         std::fs::write(d.join("p.json"), pair).unwrap();
         let mask_name: String = serde_json::from_str::<serde_json::Value>(pair).unwrap()["mask"]
@@ -253,8 +254,7 @@ mod tests {
             .unwrap()
             .into();
         placer_dsl::write_mask_npy(&d.join(mask_name), &Mask::empty(3, 3)).unwrap();
-        let e = load_pairs(&d).unwrap_err().to_string();
+        let e = load_pairs(d).unwrap_err().to_string();
         assert!(e.contains("mask is [4, 3, 3]"), "{e}");
-        std::fs::remove_dir_all(&d).unwrap();
     }
 }

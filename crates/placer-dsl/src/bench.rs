@@ -336,8 +336,8 @@ mod tests {
 
     #[test]
     fn unknown_scene_names_the_line() {
-        let dir = std::env::temp_dir().join(format!("placer-bench-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path();
         std::fs::write(
             dir.join("scenes.jsonl"),
             r#"{"id":"a","scene":{"floor":[[0,0],[2,0],[2,2],[0,2]],"objects":[]},"object":"chair","size":[0.4,0.4]}"#,
@@ -348,8 +348,7 @@ mod tests {
             "{\"scene\":\"a\",\"program\":\"align(wall0)\"}\n\n{\"scene\":\"b\",\"program\":\"align(wall0)\"}\n",
         )
         .unwrap();
-        let err = bench_exec(&dir, 1).unwrap_err().to_string();
-        std::fs::remove_dir_all(&dir).unwrap();
+        let err = bench_exec(dir, 1).unwrap_err().to_string();
         assert!(
             err.ends_with("programs.jsonl:3: program names unknown scene \"b\""),
             "{err}"

@@ -120,17 +120,15 @@ mod tests {
         let mut m = Mask::empty(70, 3);
         m.fill_rect(1, 0, 2, 5, 66);
         m.set(3, 2, 69, true);
-        let dir = std::env::temp_dir().join(format!("placer-npy-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let path = dir.join("m.npy");
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("m.npy");
         write_mask_npy(&path, &m).unwrap();
         let bytes = std::fs::read(&path).unwrap();
         assert_eq!((bytes.len() - 4 * 70 * 3) % 64, 0);
         assert_eq!(read_mask_npy(&path).unwrap(), m);
         std::fs::write(&path, &bytes[..bytes.len() - 1]).unwrap();
         assert!(read_mask_npy(&path).is_err());
-        assert!(write_mask_npy(Path::new("/nonexistent-dir/m.npy"), &m).is_err());
-        std::fs::remove_dir_all(&dir).unwrap();
+        assert!(write_mask_npy(&dir.path().join("no-such-dir/m.npy"), &m).is_err());
     }
 
     fn with_shape(shape: &str, data: usize) -> Vec<u8> {

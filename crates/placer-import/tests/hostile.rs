@@ -43,7 +43,8 @@ fn sh3d_every_door_against_every_room_is_bounded() {
         xml.push_str(SH3D_DOOR);
     }
     xml.push_str("</home>");
-    let dir = scratch("hostile-sh3d");
+    let tmp = scratch();
+    let dir = tmp.path();
     let path = dir.join("home.sh3d");
     let mut zip = zip::ZipWriter::new(std::fs::File::create(&path).unwrap());
     let options = zip::write::SimpleFileOptions::default()
@@ -60,7 +61,6 @@ fn sh3d_every_door_against_every_room_is_bounded() {
     one_line(&e);
     assert!(e.contains("200000 doors and pieces"), "{e}");
     assert!(e.contains("the limit of 16777216 floor-edge tests"), "{e}");
-    let _ = std::fs::remove_dir_all(dir);
 }
 
 #[test]

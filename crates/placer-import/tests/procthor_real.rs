@@ -117,7 +117,8 @@ fn a_list_of_houses_and_jsonl_and_gzip() {
     assert_eq!(ids.len(), 2 * one_house);
     assert_eq!(ids[0], "houses-0-room2");
     assert_eq!(ids[one_house], "houses-1-room2");
-    let dir = scratch("procthor-jsonl");
+    let tmp = scratch();
+    let dir = tmp.path();
     let lines = format!("{}\n\n{}\n", house(), house());
     let jsonl = dir.join("train.jsonl");
     std::fs::write(&jsonl, &lines).unwrap();

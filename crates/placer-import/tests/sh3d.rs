@@ -49,8 +49,9 @@ fn xml() -> String {
 
 #[test]
 fn the_fixture_from_a_zip_in_placers_frame() {
-    let d = scratch("sh3d-fixture");
-    let path = home_sh3d(&d, &xml());
+    let tmp = scratch();
+    let d = tmp.path();
+    let path = home_sh3d(d, &xml());
     let out = import_file(Format::Sh3d, &path, None, &[]).unwrap();
     assert!(out.notes.is_empty(), "{:?}", out.notes);
     let scenes = out.values();
@@ -189,7 +190,8 @@ fn malformed_files_are_one_line_errors() {
     assert!(e.starts_with("home.sh3d: Home.xml: not valid XML"), "{e}");
     assert!(err("<plan/>").contains("expected <home>"));
     assert!(err("<home/>").starts_with("home.sh3d: no <room> in Home.xml (0 <wall> elements)"));
-    let d = scratch("sh3d-bad");
+    let tmp = scratch();
+    let d = tmp.path();
     let no_xml = d.join("old.sh3d");
     write_zip(&no_xml, &[("Home", b"java serialized")]);
     let e = import_file(Format::Sh3d, &no_xml, None, &[])
@@ -227,7 +229,8 @@ fn malformed_files_are_one_line_errors() {
 
 #[test]
 fn a_zip_bomb_stops_at_the_limit() {
-    let d = scratch("sh3d-bomb");
+    let tmp = scratch();
+    let d = tmp.path();
     let bomb = d.join("bomb.sh3d");
     let big = vec![b' '; (placer_import::MAX_HOME_XML_BYTES + (1 << 20)) as usize];
     write_zip(&bomb, &[("Home.xml", &big)]);

@@ -284,23 +284,17 @@ pub fn files_under(dir: &Path) -> Vec<PathBuf> {
 mod tests {
     use super::*;
 
-    fn scratch(name: &str) -> PathBuf {
-        let d = std::env::temp_dir().join(format!("placer-files-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&d);
-        std::fs::create_dir_all(&d).unwrap();
-        d
-    }
-
     #[test]
     fn a_failed_write_leaves_nothing_and_replaces_nothing() {
-        let d = scratch("fail");
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
         let a = d.join("a.txt");
         std::fs::write(&a, b"old").unwrap();
         let missing = d.join("no-such-folder").join("b.txt");
         let err = write_all_or_nothing(&[(&a, b"new"), (&missing, b"x")]).unwrap_err();
         assert!(err.to_string().contains("no-such-folder"), "{err}");
         assert_eq!(std::fs::read(&a).unwrap(), b"old");
-        let left: Vec<_> = std::fs::read_dir(&d).unwrap().collect();
+        let left: Vec<_> = std::fs::read_dir(d).unwrap().collect();
         assert_eq!(left.len(), 1, "only a.txt remains");
         write_all_or_nothing(&[(&a, b"new")]).unwrap();
         assert_eq!(std::fs::read(&a).unwrap(), b"new");
@@ -308,7 +302,8 @@ mod tests {
 
     #[test]
     fn a_name_at_the_length_limit_still_gets_a_temporary_name() {
-        let d = scratch("long");
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
         let long = d.join("n".repeat(250));
         write_atomically(&long, b"ok").unwrap();
         assert_eq!(std::fs::read(&long).unwrap(), b"ok");
@@ -317,7 +312,8 @@ mod tests {
 
     #[test]
     fn targets_are_all_checked_before_anything_is_written() {
-        let d = scratch("targets");
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
         let (a, b) = (d.join("a.npy"), d.join("b.png"));
         let e = write_all_or_nothing(&[(&a, b"1"), (&a, b"2")]).unwrap_err();
         assert!(e.to_string().contains("two outputs"), "{e}");
@@ -326,7 +322,7 @@ mod tests {
         let e = write_all_or_nothing(&[(&a, b"1"), (&folder, b"2")]).unwrap_err();
         assert!(e.to_string().contains("folder"), "{e}");
         assert!(!a.exists() && !b.exists());
-        let left: Vec<_> = std::fs::read_dir(&d).unwrap().collect();
+        let left: Vec<_> = std::fs::read_dir(d).unwrap().collect();
         assert_eq!(left.len(), 1, "only the folder");
     }
 
@@ -341,7 +337,8 @@ mod tests {
 
     #[test]
     fn an_input_is_never_an_output() {
-        let d = scratch("inputs");
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
         let input = d.join("scene.json");
         std::fs::write(&input, b"{}").unwrap();
         let via_dot = d.join(".").join("scene.json");
@@ -353,7 +350,8 @@ mod tests {
     fn endless_and_oversized_inputs_are_refused_after_the_limit() {
         let e = read_limited(Path::new("/dev/zero"), 1 << 20).unwrap_err();
         assert!(e.to_string().contains("limit of 1 MiB"), "{e}");
-        let d = scratch("read");
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
         let f = d.join("x.json");
         std::fs::write(&f, b"{}").unwrap();
         assert_eq!(read_document(&f).unwrap(), "{}");
@@ -363,7 +361,8 @@ mod tests {
 
     #[test]
     fn a_link_planted_at_a_temporary_name_is_never_followed() {
-        let d = scratch("links");
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
         let victim = d.join("victim.txt");
         std::fs::write(&victim, b"precious").unwrap();
         // The names the writer once used: `.placer-PID-N.tmp`, N counting up.
@@ -383,7 +382,8 @@ mod tests {
     #[test]
     fn a_new_file_is_readable_as_any_new_file() {
         use std::os::unix::fs::PermissionsExt;
-        let d = scratch("mode");
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
         let out = d.join("out.txt");
         write_atomically(&out, b"x").unwrap();
         let mode = std::fs::metadata(&out).unwrap().permissions().mode();
@@ -395,7 +395,8 @@ mod tests {
 
     #[test]
     fn a_failing_device_or_a_bad_name_replaces_nothing() {
-        let d = scratch("devfull");
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
         let a = d.join("m.npy");
         std::fs::write(&a, b"old").unwrap();
         let full = Path::new("/dev/full");
@@ -407,13 +408,14 @@ mod tests {
         let e = write_all_or_nothing(&[(&a, b"new"), (&nul, b"x")]).unwrap_err();
         assert!(e.to_string().contains("NUL"), "{e}");
         assert_eq!(std::fs::read(&a).unwrap(), b"old");
-        let left: Vec<_> = std::fs::read_dir(&d).unwrap().collect();
+        let left: Vec<_> = std::fs::read_dir(d).unwrap().collect();
         assert_eq!(left.len(), 1, "only m.npy remains");
     }
 
     #[test]
     fn a_fifo_or_a_folder_is_not_read() {
-        let d = scratch("fifo");
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
         let fifo = d.join("scene.json");
         let made = std::process::Command::new("mkfifo")
             .arg(&fifo)
@@ -422,7 +424,7 @@ mod tests {
         assert!(made.success());
         let e = read_document(&fifo).unwrap_err();
         assert!(e.to_string().contains("not a regular file"), "{e}");
-        let e = read_document(&d).unwrap_err();
+        let e = read_document(d).unwrap_err();
         assert!(e.to_string().contains("folder"), "{e}");
         assert!(read_limited(Path::new("/dev/null"), 10).unwrap().is_empty());
     }

@@ -173,9 +173,8 @@ mod tests {
 
     #[test]
     fn staged_outputs_are_all_put_in_place_or_none() {
-        let d = std::env::temp_dir().join(format!("placer-staged-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&d);
-        std::fs::create_dir_all(&d).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
         let (a, b) = (d.join("a.npy"), d.join("b.npy"));
         std::fs::write(&a, b"old").unwrap();
         let mut s = StagedOutputs::new();
@@ -190,14 +189,13 @@ mod tests {
         s.add(Path::new("/dev/null"), b"x").unwrap();
         drop(s);
         assert_eq!(std::fs::read(&a).unwrap(), b"old");
-        assert_eq!(std::fs::read_dir(&d).unwrap().count(), 1, "nothing left");
+        assert_eq!(std::fs::read_dir(d).unwrap().count(), 1, "nothing left");
         let mut s = StagedOutputs::new();
         s.add(&a, b"new a").unwrap();
         s.add(&b, b"new b").unwrap();
         s.commit().unwrap();
         assert_eq!(std::fs::read(&b).unwrap(), b"new b");
-        assert_eq!(std::fs::read_dir(&d).unwrap().count(), 2);
-        std::fs::remove_dir_all(&d).unwrap();
+        assert_eq!(std::fs::read_dir(d).unwrap().count(), 2);
     }
 
     #[test]

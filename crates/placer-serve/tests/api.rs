@@ -36,10 +36,12 @@ fn app(annotations: Option<PathBuf>) -> App {
     App::new(scenes, model, "test".into(), annotations).0
 }
 
-fn temp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("placer-serve-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
+/// Folder `name` (not made yet: the app makes it) in a temporary folder
+/// that the returned guard removes when the test ends, failed or not.
+fn temp(name: &str) -> (tempfile::TempDir, PathBuf) {
+    let root = tempfile::tempdir().unwrap();
+    let d = root.path().join(name);
+    (root, d)
 }
 
 /// Status and JSON answer of a request.
@@ -227,7 +229,7 @@ fn mask_body(m: &Mask) -> Value {
 #[test]
 fn annotations_are_saved_as_pairs_that_eval_reads() {
     let _s = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    let dir = temp("annotations");
+    let (_root, dir) = temp("annotations");
     let app = app(Some(dir.clone()));
     let scene = first_scene(&app);
     let grid = placer_scene::Grid::for_floor(app.scenes()[0].scene.floor(), 0.05).unwrap();
@@ -390,7 +392,8 @@ fn the_socket_refuses_large_foreign_and_cross_site_requests() {
 #[test]
 fn hostile_bodies_get_one_line_refusals_not_panics() {
     let _s = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    let app = app(Some(temp("hostile")));
+    let (_root, dir) = temp("hostile");
+    let app = app(Some(dir));
     let scene = first_scene(&app);
     let deep = format!("{}1{}", "[".repeat(100_000), "]".repeat(100_000));
     let huge_floor = json!({"floor": [[0, 0], [1e9, 0], [1e9, 1e9]], "objects": []});

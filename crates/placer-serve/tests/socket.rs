@@ -162,9 +162,8 @@ fn place_is_bounded_on_the_grid_it_computes_on() {
 
 #[test]
 fn a_saved_pair_whose_mask_is_a_fifo_or_a_crafted_shape_is_refused() {
-    let dir = std::env::temp_dir().join(format!("placer-serve-fifo-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
     let val = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/default/pairs/val");
     let mut pair: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(val.join("bedroom-val-0000.json")).unwrap())
@@ -190,14 +189,13 @@ fn a_saved_pair_whose_mask_is_a_fifo_or_a_crafted_shape_is_refused() {
     }
     let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/default");
     let model = LoadedModel::from_source(&ModelSource::Dir(ModelDir::new(model))).unwrap();
-    let app = App::new(Vec::new(), model, "test".into(), Some(dir.clone())).0;
+    let app = App::new(Vec::new(), model, "test".into(), Some(dir.to_path_buf())).0;
     for (id, needle) in [("fifo", "not a regular file"), ("crafted", "grid limits")] {
         let reply = placer_serve::handle(&app, "GET", &format!("/api/annotations/{id}"), b"");
         let text = String::from_utf8_lossy(&reply.body).to_string();
         assert_eq!(reply.status, 400, "{text}");
         assert!(text.contains(needle), "{text}");
     }
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]

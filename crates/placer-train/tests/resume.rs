@@ -59,8 +59,8 @@ fn killed_and_resumed_equals_uninterrupted() {
         real: None,
     };
     let config = tiny_config(Vocabulary::new(d.categories.clone()).num_categories());
-    let root = std::env::temp_dir().join(format!("placer-resume-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&root);
+    let tmp = tempfile::tempdir().unwrap();
+    let root = tmp.path();
     let (a, b) = (root.join("straight"), root.join("interrupted"));
     let quiet = &mut |_: &placer_train::bootstrap::RunEvent| {};
     let straight = bootstrap(&config, &d, &sets, &a, 2, false, quiet).unwrap();
@@ -119,5 +119,4 @@ fn killed_and_resumed_equals_uninterrupted() {
         "mine"
     );
     assert_eq!(std::fs::read_dir(&user).unwrap().count(), 1);
-    std::fs::remove_dir_all(&root).unwrap();
 }

@@ -19,11 +19,9 @@ pub fn fixture_json(name: &str) -> Value {
     serde_json::from_str(&fixture_text(name)).unwrap()
 }
 
-pub fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("placer-import-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+/// A folder for one test, removed when the test ends, failed or not.
+pub fn scratch() -> tempfile::TempDir {
+    tempfile::tempdir().unwrap()
 }
 
 pub fn scene<'a>(scenes: &'a [Value], id: &str) -> &'a Value {
