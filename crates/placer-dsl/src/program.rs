@@ -3,6 +3,8 @@
 
 use std::fmt;
 
+mod canonical;
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum ConstraintKind {
     Attach,

@@ -388,3 +388,28 @@ fn every_leaf_has_a_cache_slot_of_its_own() {
     }
     assert_eq!(seen.len(), c.leaf_slots(), "every slot is some leaf's");
 }
+
+#[test]
+fn a_program_and_its_canonical_form_run_to_the_same_mask() {
+    let s = bedroom();
+    let c = ctx(&s);
+    for text in [
+        "and(align(wall2),and(attach(wall2,up),attach(obj1,right)))",
+        "or(and(attach(obj1,left),attach(wall2,up)),or(attach(obj1,right),and(attach(wall0,up),attach(obj1,left))))",
+        "and(or(face(obj1),attach(wall3,up)),and(reachable_by_arm(obj1,up),or(attach(wall3,up),face(obj1))))",
+    ] {
+        let p = parse_program(text).unwrap();
+        let canonical = p.canonical();
+        assert_ne!(
+            canonical.to_string(),
+            text,
+            "a form that is not already canonical"
+        );
+        assert!(canonical.num_leaves() <= p.num_leaves());
+        assert_eq!(
+            c.execute(&canonical).unwrap(),
+            c.execute(&p).unwrap(),
+            "{text}"
+        );
+    }
+}

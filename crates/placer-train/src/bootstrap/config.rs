@@ -62,6 +62,12 @@ pub struct BootstrapConfig {
     /// pool they were trained with.
     #[serde(default = "one_worker")]
     pub workers: usize,
+    /// Teach the generator every target in its canonical form
+    /// ([`placer_dsl::Program::canonical`]), one way of writing each mask,
+    /// rather than as extraction and search wrote it. Absent in older
+    /// configs: off.
+    #[serde(default)]
+    pub canonical_targets: bool,
 }
 
 fn one_worker() -> usize {
@@ -132,6 +138,7 @@ impl BootstrapConfig {
             eval_tolerance: 0.10,
             augment: false,
             workers: DEFAULT_WORKERS,
+            canonical_targets: false,
         }
     }
 }
@@ -263,5 +270,17 @@ mod tests {
         assert_eq!(sparse.classifier_data.samples_per_scene, 28);
         assert!(sparse.augment);
         assert_eq!(full.holdout_fraction, HOLDOUT_FRACTION);
+    }
+
+    #[test]
+    fn the_shipped_runs_config_reads_with_its_absent_fields_off() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../models/default/bootstrap-config.json");
+        let text = std::fs::read_to_string(path).unwrap();
+        let config: BootstrapConfig = serde_json::from_str(&text).unwrap();
+        assert!(!text.contains("canonical_targets"));
+        assert!(!config.canonical_targets && !config.augment);
+        assert_eq!(config.workers, 1);
+        assert!(!BootstrapConfig::new(30, 0, 1.0).canonical_targets);
     }
 }

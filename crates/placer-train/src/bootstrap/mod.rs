@@ -292,11 +292,21 @@ impl<'a> Run<'a> {
                 prog.as_ref().map(|prog| {
                     (
                         scene_input(&p.partial, &self.vocab, &p.query, None),
-                        program_target(prog, &p.partial, &self.vocab.grammar),
+                        self.target(prog, &p.partial),
                     )
                 })
             })
             .collect()
+    }
+
+    /// What the generator is taught for `program` on `partial`: the program
+    /// as written, or its canonical form (`canonical_targets`).
+    fn target(&self, program: &Program, partial: &placer_scene::Scene) -> ProgramTarget {
+        if self.config.canonical_targets {
+            program_target(&program.canonical(), partial, &self.vocab.grammar)
+        } else {
+            program_target(program, partial, &self.vocab.grammar)
+        }
     }
 
     fn evaluate(

@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use placer_data::{ExtractConfig, naive_program, training_pairs};
 use placer_dsl::{ExecContext, Program};
-use placer_infer::encode::{program_target, scene_input};
+use placer_infer::encode::scene_input;
 use placer_infer::search::SearchCounts;
 use placer_model::{Classifier, Generator, ProgramTarget, SceneInput, TrainData};
 use rayon::prelude::*;
@@ -235,7 +235,7 @@ fn generator_val_data(run: &Run) -> Vec<(SceneInput, ProgramTarget)> {
             let e = naive_program(&ctx, &p.partial, p.original, &extract, &run.vocab.grammar)?;
             Some((
                 scene_input(&p.partial, &run.vocab, &p.query, None),
-                program_target(&e.program, &p.partial, &run.vocab.grammar),
+                run.target(&e.program, &p.partial),
             ))
         })
         .collect()
