@@ -1,6 +1,9 @@
 //! Reading JSON house files field by field, so that every error names the
-//! file and the field (`house.json: rooms[2].floorPolygon[0].x: ...`).
+//! file and the field (`house.json: rooms[2].floorPolygon[0].x: ...`); or,
+//! for a file of plain records (a model table), into typed records through
+//! `serde_path_to_error`, which names the field itself.
 
+use serde::de::DeserializeOwned;
 use serde_json::{Map, Value};
 
 use crate::ImportError;
@@ -10,6 +13,29 @@ pub(crate) fn parse(text: &str, origin: &str) -> Result<Value, ImportError> {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     serde_json::from_str(text)
         .map_err(|e| ImportError::file(origin, format!("not valid JSON: {e}")))
+}
+
+/// Parses a whole document into typed records, through
+/// `serde_path_to_error`, so that a wrong or missing field is named by its
+/// path (`[2]`, `m1.boundingBox.xLen`) as the scene reader names it; a
+/// syntax error gives its line and column, as [`parse`]'s does.
+pub(crate) fn parse_typed<T: DeserializeOwned>(text: &str, origin: &str) -> Result<T, ImportError> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let de = &mut serde_json::Deserializer::from_str(text);
+    let value = serde_path_to_error::deserialize(&mut *de).map_err(|e| {
+        let path = e.path().to_string();
+        let inner = e.into_inner();
+        if inner.is_syntax() || inner.is_eof() {
+            ImportError::file(origin, format!("not valid JSON: {inner}"))
+        } else if path == "." || path.is_empty() {
+            ImportError::file(origin, inner.to_string())
+        } else {
+            ImportError::field(origin, path, inner.to_string())
+        }
+    })?;
+    de.end()
+        .map_err(|e| ImportError::file(origin, format!("not valid JSON: {e}")))?;
+    Ok(value)
 }
 
 fn kind(v: &Value) -> String {

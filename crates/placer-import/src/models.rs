@@ -12,10 +12,12 @@
 //! Several files merge (a later one fills what an earlier one lacks), so the
 //! ToolBox's boxes and its category table can be given together.
 
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
+
+use serde::Deserialize;
 
 use crate::ImportError;
-use crate::json::{Node, parse};
+use crate::json::parse_typed;
 
 /// What the tables know of one model.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -32,6 +34,38 @@ pub struct Model {
 #[derive(Clone, Debug, Default)]
 pub struct ModelDb {
     pub models: HashMap<String, Model>,
+}
+
+/// An entry of 3D-FUTURE's list (other fields ignored; null is absent).
+#[derive(Deserialize)]
+struct FutureModel {
+    model_id: String,
+    #[serde(default)]
+    category: Option<String>,
+    #[serde(default, rename = "super-category")]
+    super_category: Option<String>,
+}
+
+/// An entry of the ToolBox's object, by model id.
+#[derive(Deserialize)]
+struct ToolboxModel {
+    #[serde(default)]
+    category: Option<String>,
+    #[serde(default, rename = "super-category")]
+    super_category: Option<String>,
+    #[serde(default, rename = "boundingBox")]
+    bounding_box: Option<Lengths>,
+}
+
+/// A ToolBox box, centimetres.
+#[derive(Deserialize)]
+struct Lengths {
+    #[serde(rename = "xLen")]
+    x_len: f64,
+    #[serde(rename = "yLen")]
+    y_len: f64,
+    #[serde(rename = "zLen")]
+    z_len: f64,
 }
 
 fn set(slot: &mut String, value: &str) {
@@ -64,40 +98,39 @@ impl ModelDb {
     }
 
     fn merge_json(&mut self, text: &str, origin: &str) -> Result<(), ImportError> {
-        let v = parse(text, origin)?;
-        let root = Node::root(&v, origin);
-        if v.is_array() {
-            for m in root.items()? {
-                let id = m.str_field("model_id")?;
-                let cat = m.opt_str("category")?.unwrap_or("");
-                let sup = m.opt_str("super-category")?.unwrap_or("");
-                let e = self.entry(id);
-                set(&mut e.category, cat);
-                set(&mut e.super_category, sup);
+        if text.trim_start().starts_with('[') {
+            for m in parse_typed::<Vec<FutureModel>>(text, origin)? {
+                let e = self.entry(&m.model_id);
+                set(&mut e.category, m.category.as_deref().unwrap_or(""));
+                set(
+                    &mut e.super_category,
+                    m.super_category.as_deref().unwrap_or(""),
+                );
             }
             return Ok(());
         }
-        for id in root.object()?.keys() {
-            let m = root.get(id)?;
-            let cat = m.opt_str("category")?.unwrap_or("").to_string();
-            let sup = m.opt_str("super-category")?.unwrap_or("").to_string();
-            let size = match m.opt("boundingBox")? {
+        // Sorted by id, so a file with two bad boxes always names the same.
+        for (id, m) in parse_typed::<BTreeMap<String, ToolboxModel>>(text, origin)? {
+            let size = match m.bounding_box {
                 Some(b) => {
-                    let s = [
-                        b.num_field("xLen")?,
-                        b.num_field("yLen")?,
-                        b.num_field("zLen")?,
-                    ];
+                    let s = [b.x_len, b.y_len, b.z_len];
                     if s.iter().any(|&x| x < 0.0) {
-                        return Err(b.err(format!("sizes must not be negative, got {s:?}")));
+                        return Err(ImportError::field(
+                            origin,
+                            format!("{id}.boundingBox"),
+                            format!("sizes must not be negative, got {s:?}"),
+                        ));
                     }
                     Some(s.map(|x| x / 100.0))
                 }
                 None => None,
             };
-            let e = self.entry(id);
-            set(&mut e.category, &cat);
-            set(&mut e.super_category, &sup);
+            let e = self.entry(&id);
+            set(&mut e.category, m.category.as_deref().unwrap_or(""));
+            set(
+                &mut e.super_category,
+                m.super_category.as_deref().unwrap_or(""),
+            );
             if e.size.is_none() {
                 e.size = size;
             }
@@ -201,5 +234,29 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.starts_with("x.csv: not a model table"), "{e}");
+    }
+
+    #[test]
+    fn a_bad_json_table_names_the_field() {
+        let err = |text: &str| ModelDb::parse(text, "m.json").unwrap_err().to_string();
+        let e = err(r#"{"m1": {"boundingBox": {"xLen": "2", "yLen": 1, "zLen": 1}}}"#);
+        assert!(
+            e.starts_with("m.json: m1.boundingBox.xLen: invalid type: string \"2\""),
+            "{e}"
+        );
+        let e = err(r#"{"m1": {"boundingBox": {"xLen": -2, "yLen": 1, "zLen": 1}}}"#);
+        assert_eq!(
+            e,
+            "m.json: m1.boundingBox: sizes must not be negative, got [-2.0, 1.0, 1.0]"
+        );
+        let e = err(r#"[{"model_id": "a", "category": 7}]"#);
+        assert!(
+            e.starts_with("m.json: [0].category: invalid type: integer `7`"),
+            "{e}"
+        );
+        assert!(err("[{]").starts_with("m.json: not valid JSON: "));
+        assert!(err("[] []").starts_with("m.json: not valid JSON: trailing"));
+        let db = ModelDb::parse(r#"[{"model_id": "a", "category": null}]"#, "m.json").unwrap();
+        assert_eq!(db.models["a"], Model::default());
     }
 }

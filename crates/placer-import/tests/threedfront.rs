@@ -193,7 +193,10 @@ fn malformed_files_name_the_field() {
     let e = ModelDb::parse(r#"[{"category": "Desk"}]"#, "model_info.json")
         .unwrap_err()
         .to_string();
-    assert_eq!(e, "model_info.json: [0].model_id: missing");
+    assert_eq!(
+        e,
+        "model_info.json: [0]: missing field `model_id` at line 1 column 21"
+    );
     let e = err("{\"scene\": {\"room\": [");
     assert!(e.starts_with("house.json: not valid JSON: EOF"), "{e}");
 }
