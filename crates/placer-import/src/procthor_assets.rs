@@ -1,10 +1,14 @@
 //! ProcTHOR's object types and room types as placer's, and `--assets`,
 //! the asset database (object boxes and types by asset id).
 
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
+
+use serde::Deserialize;
+use serde::de::value::MapAccessDeserializer;
+use serde::de::{Deserializer, MapAccess, SeqAccess, Visitor};
 
 use crate::ImportError;
-use crate::json::{Node, parse};
+use crate::json::{Node, parse_typed};
 
 /// How an objectType becomes a placer category.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -128,37 +132,110 @@ pub(crate) fn read_bbox(node: &Node) -> Result<[f64; 3], ImportError> {
     Ok(b)
 }
 
-fn read_asset(node: &Node) -> Result<Asset, ImportError> {
-    Ok(Asset {
-        bbox: read_bbox(&node.get("boundingBox")?)?,
-        object_type: node.opt_str("objectType")?.map(str::to_string),
-    })
+/// A box as the database writes it, `{x, y, z}`; a negative side is an
+/// error at the box's path.
+#[derive(Deserialize)]
+#[serde(try_from = "Xyz")]
+struct Bbox([f64; 3]);
+
+#[derive(Deserialize)]
+struct Xyz {
+    x: f64,
+    y: f64,
+    z: f64,
+}
+
+impl TryFrom<Xyz> for Bbox {
+    type Error = String;
+    fn try_from(v: Xyz) -> Result<Bbox, String> {
+        let b = [v.x, v.y, v.z];
+        if b.iter().any(|&s| s < 0.0) {
+            return Err(format!("sizes must not be negative, got {b:?}"));
+        }
+        Ok(Bbox(b))
+    }
+}
+
+/// An asset under its id (`{assetId: asset}`).
+#[derive(Deserialize)]
+struct RawAsset {
+    #[serde(rename = "boundingBox")]
+    bounding_box: Bbox,
+    #[serde(default, rename = "objectType")]
+    object_type: Option<String>,
+}
+
+/// An asset in a list, naming its id.
+#[derive(Deserialize)]
+struct ListedAsset {
+    #[serde(rename = "assetId")]
+    asset_id: String,
+    #[serde(rename = "boundingBox")]
+    bounding_box: Bbox,
+    #[serde(default, rename = "objectType")]
+    object_type: Option<String>,
+}
+
+fn asset(bbox: Bbox, object_type: Option<String>) -> Asset {
+    Asset {
+        bbox: bbox.0,
+        object_type,
+    }
+}
+
+/// A value of the top-level object: one asset, or a list of them. Told
+/// apart by the JSON itself (a visitor, not `untagged`, so that an error
+/// inside keeps its path).
+enum Entry {
+    One(RawAsset),
+    List(Vec<ListedAsset>),
+}
+
+impl<'de> Deserialize<'de> for Entry {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Entry, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = Entry;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("an asset or a list of assets")
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Entry, A::Error> {
+                let mut list = Vec::new();
+                while let Some(a) = seq.next_element()? {
+                    list.push(a);
+                }
+                Ok(Entry::List(list))
+            }
+            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<Entry, A::Error> {
+                RawAsset::deserialize(MapAccessDeserializer::new(map)).map(Entry::One)
+            }
+        }
+        d.deserialize_any(V)
+    }
 }
 
 impl AssetDb {
     /// Accepts `{assetId: asset}`, `{objectType: [asset with assetId]}` (the
     /// `procthor` package's `asset-database.json`) or `[asset with assetId]`.
     pub fn parse(text: &str, origin: &str) -> Result<AssetDb, ImportError> {
-        let v = parse(text, origin)?;
-        let root = Node::root(&v, origin);
-        let mut assets = HashMap::new();
-        fn add_list(list: &Node, assets: &mut HashMap<String, Asset>) -> Result<(), ImportError> {
-            for a in list.items()? {
-                let id = a.str_field("assetId")?.to_string();
-                assets.insert(id, read_asset(&a)?);
+        fn add_list(list: Vec<ListedAsset>, assets: &mut HashMap<String, Asset>) {
+            for a in list {
+                assets.insert(a.asset_id, asset(a.bounding_box, a.object_type));
             }
-            Ok(())
         }
-        if v.is_array() {
-            add_list(&root, &mut assets)?;
+        let mut assets = HashMap::new();
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+        if text.trim_start().starts_with('[') {
+            add_list(parse_typed(text, origin)?, &mut assets);
         } else {
-            for key in root.object()?.keys() {
-                let entry = root.get(key)?;
-                if entry.v.is_array() {
-                    add_list(&entry, &mut assets)?;
-                } else {
-                    let a = read_asset(&entry)?;
-                    assets.insert(key.clone(), a);
+            // Sorted keys, as the walk over the parsed value had them.
+            let entries: BTreeMap<String, Entry> = parse_typed(text, origin)?;
+            for (key, entry) in entries {
+                match entry {
+                    Entry::List(list) => add_list(list, &mut assets),
+                    Entry::One(a) => {
+                        assets.insert(key, asset(a.bounding_box, a.object_type));
+                    }
                 }
             }
         }

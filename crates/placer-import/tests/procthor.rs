@@ -312,5 +312,27 @@ fn malformed_files_name_the_file_and_the_field() {
     )
     .unwrap_err()
     .to_string();
-    assert_eq!(e, "assets.json: Bed[0].boundingBox.z: missing");
+    assert_eq!(
+        e,
+        "assets.json: Bed[0].boundingBox: missing field `z` at line 1 column 61"
+    );
+    let bad = |text: &str| AssetDb::parse(text, "assets.json").unwrap_err().to_string();
+    let e = bad(r#"{"Bed_1": {"boundingBox": {"x": 1, "y": -1, "z": 1}}}"#);
+    assert!(
+        e.starts_with("assets.json: Bed_1.boundingBox: sizes must not be negative"),
+        "{e}"
+    );
+    let e = bad(r#"[{"assetId": "a", "boundingBox": {"x": 1, "y": 1, "z": 1}}, {"assetId": 3}]"#);
+    assert!(
+        e.starts_with("assets.json: [1].assetId: invalid type"),
+        "{e}"
+    );
+    assert!(bad(r#"{"Bed": 3}"#).starts_with("assets.json: Bed: invalid type: integer `3`"));
+    let db = AssetDb::parse(
+        r#"{"Bed_1": {"boundingBox": {"x": 1, "y": 2, "z": 3}}, "Chair": [{"assetId": "Chair_1", "boundingBox": {"x": 0.5, "y": 1, "z": 0.5}, "objectType": "Chair"}]}"#,
+        "assets.json",
+    )
+    .unwrap();
+    assert_eq!(db.assets["Bed_1"].bbox, [1.0, 2.0, 3.0]);
+    assert_eq!(db.assets["Chair_1"].object_type.as_deref(), Some("Chair"));
 }
