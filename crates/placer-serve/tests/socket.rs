@@ -7,33 +7,9 @@ use std::net::{SocketAddr, TcpStream};
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use placer_data::embedded_dataset;
-use placer_infer::layout::ModelDir;
-use placer_infer::model::ModelSource;
-use placer_serve::{App, Listed, Server};
-use placer_synth::LoadedModel;
-
-/// A server on a free loopback port, answering on its own thread.
-fn serve() -> SocketAddr {
-    let (tx, rx) = std::sync::mpsc::channel();
-    std::thread::spawn(move || {
-        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/default");
-        let model = LoadedModel::from_source(&ModelSource::Dir(ModelDir::new(dir))).unwrap();
-        let scenes = embedded_dataset()
-            .val
-            .into_iter()
-            .map(|scene| Listed {
-                scene,
-                source: "val".into(),
-            })
-            .collect();
-        let app = App::new(scenes, model, "test".into(), None).0;
-        let server = Server::bind("127.0.0.1", 0).unwrap();
-        tx.send(server.addr()).unwrap();
-        let _ = server.run(&app);
-    });
-    rx.recv().unwrap()
-}
+mod common;
+use common::{serve, shipped_model};
+use placer_serve::App;
 
 fn connect(addr: SocketAddr) -> TcpStream {
     let s = TcpStream::connect(addr).unwrap();
@@ -139,9 +115,7 @@ fn a_client_holding_its_body_holds_up_nobody() {
 
 #[test]
 fn place_is_bounded_on_the_grid_it_computes_on() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/default");
-    let model = LoadedModel::from_source(&ModelSource::Dir(ModelDir::new(dir))).unwrap();
-    let app = App::new(Vec::new(), model, "test".into(), None).0;
+    let app = App::new(Vec::new(), shipped_model(), "test".into(), None).0;
     // 1 m cells pass the cell limit; synthesis's 0.05 m cells do not.
     let body = serde_json::json!({
         "scene": {"format": "placer-scene/1", "room_type": "bedroom",
@@ -187,9 +161,13 @@ fn a_saved_pair_whose_mask_is_a_fifo_or_a_crafted_shape_is_refused() {
             assert!(made.success());
         }
     }
-    let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/default");
-    let model = LoadedModel::from_source(&ModelSource::Dir(ModelDir::new(model))).unwrap();
-    let app = App::new(Vec::new(), model, "test".into(), Some(dir.to_path_buf())).0;
+    let app = App::new(
+        Vec::new(),
+        shipped_model(),
+        "test".into(),
+        Some(dir.to_path_buf()),
+    )
+    .0;
     for (id, needle) in [("fifo", "not a regular file"), ("crafted", "grid limits")] {
         let reply = placer_serve::handle(&app, "GET", &format!("/api/annotations/{id}"), b"");
         let text = String::from_utf8_lossy(&reply.body).to_string();
@@ -200,9 +178,7 @@ fn a_saved_pair_whose_mask_is_a_fifo_or_a_crafted_shape_is_refused() {
 
 #[test]
 fn fit_is_bounded_by_cells_times_references() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/default");
-    let model = LoadedModel::from_source(&ModelSource::Dir(ModelDir::new(dir))).unwrap();
-    let app = App::new(Vec::new(), model, "test".into(), None).0;
+    let app = App::new(Vec::new(), shipped_model(), "test".into(), None).0;
     // 950 x 950 cells (under the API's cell limit) and 14 references.
     let objects: Vec<serde_json::Value> = (0..10)
         .map(|k| {

@@ -3,36 +3,11 @@
 
 use std::io::{Read, Write};
 use std::net::{SocketAddr, TcpStream};
-use std::path::Path;
 use std::time::{Duration, Instant};
 
-use placer_data::embedded_dataset;
-use placer_infer::layout::ModelDir;
-use placer_infer::model::ModelSource;
-use placer_serve::{App, Listed, Server};
-use placer_synth::LoadedModel;
+mod common;
+use common::serve;
 use serde_json::json;
-
-fn serve() -> SocketAddr {
-    let (tx, rx) = std::sync::mpsc::channel();
-    std::thread::spawn(move || {
-        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/default");
-        let model = LoadedModel::from_source(&ModelSource::Dir(ModelDir::new(dir))).unwrap();
-        let scenes = embedded_dataset()
-            .val
-            .into_iter()
-            .map(|scene| Listed {
-                scene,
-                source: "val".into(),
-            })
-            .collect();
-        let app = App::new(scenes, model, "test".into(), None).0;
-        let server = Server::bind("127.0.0.1", 0).unwrap();
-        tx.send(server.addr()).unwrap();
-        let _ = server.run(&app);
-    });
-    rx.recv().unwrap()
-}
 
 /// Sends `request` and reads the answer to its end: its status, its text
 /// and when it was complete.

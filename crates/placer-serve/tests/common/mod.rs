@@ -1,0 +1,39 @@
+//! What the socket-level tests share: a real server on a free loopback
+//! port, with the shipped model and the embedded val scenes.
+
+use std::net::SocketAddr;
+use std::path::Path;
+
+use placer_data::embedded_dataset;
+use placer_infer::layout::ModelDir;
+use placer_infer::model::ModelSource;
+use placer_serve::{App, Listed, Server};
+use placer_synth::LoadedModel;
+
+/// The shipped model, read from its folder.
+pub fn shipped_model() -> LoadedModel {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/default");
+    LoadedModel::from_source(&ModelSource::Dir(ModelDir::new(dir))).unwrap()
+}
+
+/// A server on a free loopback port, answering on its own thread.
+#[allow(dead_code)] // each test file uses what it needs
+pub fn serve() -> SocketAddr {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let model = shipped_model();
+        let scenes = embedded_dataset()
+            .val
+            .into_iter()
+            .map(|scene| Listed {
+                scene,
+                source: "val".into(),
+            })
+            .collect();
+        let app = App::new(scenes, model, "test".into(), None).0;
+        let server = Server::bind("127.0.0.1", 0).unwrap();
+        tx.send(server.addr()).unwrap();
+        let _ = server.run(&app);
+    });
+    rx.recv().unwrap()
+}
