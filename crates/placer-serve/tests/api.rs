@@ -4,37 +4,23 @@
 
 use std::io::{Read, Write};
 use std::net::TcpStream;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::Mutex;
 
 use base64::Engine;
 use base64::engine::general_purpose::STANDARD;
-use placer_data::{embedded_dataset, load_pairs};
+use placer_data::load_pairs;
 use placer_dsl::{ExecContext, Mask, ValidityConfig, parse_program};
-use placer_infer::layout::ModelDir;
-use placer_infer::model::ModelSource;
 use placer_scene::{CategoryTable, Query, scene_to_json};
-use placer_serve::{App, Listed, Server, handle};
-use placer_synth::{LoadedModel, collides};
+use placer_serve::{App, Server, handle};
+use placer_synth::collides;
 use serde_json::{Value, json};
+
+mod common;
+use common::app;
 
 /// The models draw from the backend's one random generator.
 static SERIAL: Mutex<()> = Mutex::new(());
-
-fn app(annotations: Option<PathBuf>) -> App {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/default");
-    let model = LoadedModel::from_source(&ModelSource::Dir(ModelDir::new(dir))).unwrap();
-    let d = embedded_dataset();
-    let scenes = d
-        .val
-        .into_iter()
-        .map(|scene| Listed {
-            scene,
-            source: "val".into(),
-        })
-        .collect();
-    App::new(scenes, model, "test".into(), annotations).0
-}
 
 /// Folder `name` (not made yet: the app makes it) in a temporary folder
 /// that the returned guard removes when the test ends, failed or not.

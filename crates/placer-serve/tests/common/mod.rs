@@ -2,7 +2,7 @@
 //! port, with the shipped model and the embedded val scenes.
 
 use std::net::SocketAddr;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use placer_data::embedded_dataset;
 use placer_infer::layout::ModelDir;
@@ -16,21 +16,26 @@ pub fn shipped_model() -> LoadedModel {
     LoadedModel::from_source(&ModelSource::Dir(ModelDir::new(dir))).unwrap()
 }
 
-/// A server on a free loopback port, answering on its own thread.
+/// The app over the embedded val scenes with the shipped model; with
+/// `annotations`, annotating into that folder.
+pub fn app(annotations: Option<PathBuf>) -> App {
+    let scenes = embedded_dataset()
+        .val
+        .into_iter()
+        .map(|scene| Listed {
+            scene,
+            source: "val".into(),
+        })
+        .collect();
+    App::new(scenes, shipped_model(), "test".into(), annotations).0
+}
+
+/// A server of [`app`] on a free loopback port, answering on its own thread.
 #[allow(dead_code)] // each test file uses what it needs
 pub fn serve() -> SocketAddr {
     let (tx, rx) = std::sync::mpsc::channel();
     std::thread::spawn(move || {
-        let model = shipped_model();
-        let scenes = embedded_dataset()
-            .val
-            .into_iter()
-            .map(|scene| Listed {
-                scene,
-                source: "val".into(),
-            })
-            .collect();
-        let app = App::new(scenes, model, "test".into(), None).0;
+        let app = app(None);
         let server = Server::bind("127.0.0.1", 0).unwrap();
         tx.send(server.addr()).unwrap();
         let _ = server.run(&app);
