@@ -5,10 +5,10 @@
 //! the executor's validity pass already removes).
 
 use placer_data::naive_program;
-use placer_dsl::{ExecContext, ValidityConfig};
+use placer_dsl::{ExecContext, Mask, ValidityConfig};
 use placer_model::SceneInput;
 use placer_scene::Rng;
-use placer_scene::{Placement, Scene};
+use placer_scene::{Grid, Placement, Scene};
 use rayon::prelude::*;
 
 use placer_infer::encode::{Vocabulary, scene_input};
@@ -34,6 +34,21 @@ pub struct ClassifierDataConfig {
     /// Absent in older configs: the subset.
     #[serde(default)]
     pub prefix_context: bool,
+    /// With `prefix_context`, the fraction of samples that also see a random
+    /// subset of the objects placed after the query. A prefix alone teaches
+    /// the order the rooms were furnished in (chair k sees only chairs
+    /// before it); the later objects show the same spot among its
+    /// neighbours, while the anchors placed before (the bed) always stay.
+    /// Absent in older configs: none.
+    #[serde(default)]
+    pub later_context: f64,
+    /// No negative within `min_offset` of where another object of the
+    /// query's category stands in the full scene: a room's other chairs and
+    /// bookshelves show spots that are right, and a relaxation's mask, or a
+    /// prefix that lacks them, would otherwise label those spots fake.
+    /// Absent in older configs: off.
+    #[serde(default)]
+    pub spare_siblings: bool,
 }
 
 impl Default for ClassifierDataConfig {
@@ -43,6 +58,8 @@ impl Default for ClassifierDataConfig {
             min_offset: 0.3,
             hard_negatives: 0.0,
             prefix_context: false,
+            later_context: 0.0,
+            spare_siblings: false,
         }
     }
 }
@@ -81,18 +98,16 @@ pub fn classifier_samples(
                 else {
                     continue;
                 };
-                let far = |m: &placer_dsl::Mask| -> Vec<(usize, usize, usize)> {
-                    m.cells()
-                        .filter(|&(k, i, j)| {
-                            let (dx, dy) = (
-                                ctx.grid().x(j) - o.position[0],
-                                ctx.grid().y(i) - o.position[1],
-                            );
-                            k != original.orientation()
-                                || (dx * dx + dy * dy).sqrt() >= config.min_offset
-                        })
+                let spared: Vec<[f64; 2]> = if config.spare_siblings {
+                    (scene.objects.iter().enumerate())
+                        .filter(|&(i, s)| i != q && s.category == o.category)
+                        .map(|(_, s)| s.position)
                         .collect()
+                } else {
+                    Vec::new()
                 };
+                let far =
+                    |m: &Mask| negative_cells(m, ctx.grid(), original, &spared, config.min_offset);
                 let hard = (config.hard_negatives > 0.0 && rng.next_f64() < config.hard_negatives)
                     .then(|| {
                         relaxed_naive_mask(&ctx, &partial, original, vocab, validity, &mut rng)
@@ -115,19 +130,48 @@ pub fn classifier_samples(
         .collect()
 }
 
+/// The cells of `mask` a negative may take: none within `min_offset` of the
+/// original in its own orientation, nor of a `spared` spot in any.
+fn negative_cells(
+    mask: &Mask,
+    grid: &Grid,
+    original: Placement,
+    spared: &[[f64; 2]],
+    min_offset: f64,
+) -> Vec<(usize, usize, usize)> {
+    mask.cells()
+        .filter(|&(k, i, j)| {
+            let (x, y) = (grid.x(j), grid.y(i));
+            let near = |p: [f64; 2]| {
+                let (dx, dy) = (x - p[0], y - p[1]);
+                (dx * dx + dy * dy).sqrt() < min_offset
+            };
+            (k != original.orientation() || !near(original.position))
+                && !spared.iter().any(|&p| near(p))
+        })
+        .collect()
+}
+
 /// The scene object `q` is judged in: the objects placed before it with
-/// `prefix_context`, else a random subset of the others (doors always kept).
+/// `prefix_context` (and, for a `later_context` share of the samples, a
+/// random subset of those after it), else a random subset of the others
+/// (doors always kept).
 fn sample_context(scene: &Scene, q: usize, config: &ClassifierDataConfig, rng: &mut Rng) -> Scene {
-    if config.prefix_context {
-        return scene.prefix(q);
-    }
+    let kept_before = if config.prefix_context {
+        if config.later_context <= 0.0 || rng.next_f64() >= config.later_context {
+            return scene.prefix(q);
+        }
+        q
+    } else {
+        0
+    };
     let keep = 0.3 + 0.7 * rng.next_f64();
     let mut partial = scene.clone();
     partial.objects = scene
         .objects
         .iter()
         .enumerate()
-        .filter(|(i, o)| *i != q && (o.is_door() || rng.next_f64() < keep))
+        .filter(|(i, o)| *i != q && (*i < kept_before || o.is_door() || rng.next_f64() < keep))
         .map(|(_, o)| o.clone())
         .collect();
     partial
@@ -142,7 +186,7 @@ fn relaxed_naive_mask(
     vocab: &Vocabulary,
     validity: ValidityConfig,
     rng: &mut Rng,
-) -> Option<placer_dsl::Mask> {
+) -> Option<Mask> {
     let config = placer_data::ExtractConfig {
         resolution: ctx.grid().resolution,
         validity,
@@ -243,6 +287,48 @@ mod tests {
     }
 
     #[test]
+    fn negatives_keep_away_from_the_original_and_spared_spots() {
+        let grid = Grid {
+            xmin: 0.0,
+            ymin: 0.0,
+            resolution: 0.1,
+            width: 40,
+            height: 20,
+        };
+        let mut mask = Mask::empty(grid.width, grid.height);
+        (0..4).for_each(|k| mask.fill_orientation(k));
+        let original = Placement {
+            position: [1.0, 1.0],
+            heading: 90.0,
+        };
+        let spared = [[3.0, 1.0]];
+        let dist = |(i, j): (usize, usize), p: [f64; 2]| (grid.x(j) - p[0]).hypot(grid.y(i) - p[1]);
+        let plain = negative_cells(&mask, &grid, original, &[], 0.3);
+        let cells = negative_cells(&mask, &grid, original, &spared, 0.3);
+        for &(k, i, j) in &cells {
+            assert!(
+                dist((i, j), spared[0]) >= 0.3,
+                "spared in every orientation"
+            );
+            assert!(k != original.orientation() || dist((i, j), original.position) >= 0.3);
+        }
+        // The original's spot stays a negative in the other orientations,
+        // and sparing removes exactly the disk around the sibling.
+        assert!(
+            cells
+                .iter()
+                .any(|&(k, i, j)| k != original.orientation()
+                    && dist((i, j), original.position) < 0.1)
+        );
+        let disk = plain
+            .iter()
+            .filter(|&&(_, i, j)| dist((i, j), spared[0]) < 0.3)
+            .count();
+        assert!(disk > 0);
+        assert_eq!(cells.len() + disk, plain.len());
+    }
+
+    #[test]
     fn a_prefix_context_is_what_was_placed_before() {
         let d = embedded_dataset();
         let scene = &d.train[0];
@@ -256,6 +342,19 @@ mod tests {
             sample_context(scene, q, &prefix, &mut rng).objects,
             scene.objects[..q]
         );
+        let with_later = ClassifierDataConfig {
+            later_context: 1.0,
+            ..prefix
+        };
+        let big = d.train.iter().find(|s| s.objects.len() >= 8).unwrap();
+        let mut later_seen = 0;
+        for _ in 0..20 {
+            let c = sample_context(big, 3, &with_later, &mut rng);
+            assert_eq!(c.objects[..3], big.objects[..3], "the prefix always stays");
+            assert!(c.objects[3..].iter().all(|o| big.objects[4..].contains(o)));
+            later_seen += c.objects.len() - 3;
+        }
+        assert!(later_seen > 0, "later objects are shown");
         let subset = sample_context(scene, 0, &ClassifierDataConfig::default(), &mut rng);
         assert!(subset.objects.len() < scene.objects.len());
         assert!(
