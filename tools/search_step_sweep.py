@@ -6,6 +6,10 @@ written to --out (one `NAME.config.json` and `NAME.json` each), so the
 table can be rebuilt from the files with --table-only.
 
     python3 tools/search_step_sweep.py --out docs/runs/search-step [--pairs DIR] [--steps 3] [--table-only]
+    python3 tools/search_step_sweep.py --out docs/runs/judge-iteration-0 --table-only --names base base-seed1
+
+With --names the table shows those outputs of --out (any search-step
+`--json` files, such as the offline judge's) instead of the variants.
 
 A variant is the base config (--base, default the shipped run's
 models/default/bootstrap-config.json) with some `search` fields set.
@@ -48,10 +52,10 @@ def run(placer, base, pairs, steps, out):
         (out / f"{name}.json").write_text(p.stdout)
 
 
-def table(out):
-    head = ["variant", "F1 by step", "P", "R"] + CATEGORIES + ROOMS
+def table(out, names, categories):
+    head = ["variant", "F1 by step", "P", "R"] + categories + ROOMS
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    for name in VARIANTS:
+    for name in names:
         f = out / f"{name}.json"
         if not f.exists():
             continue
@@ -61,7 +65,7 @@ def table(out):
         room = {r["room_type"]: r["f1"] for r in last["rows"]}
         f1 = " → ".join(f"{s['table']['rows'][-1]['f1']:.3f}" for s in steps)
         row = [name, f1, f"{last['rows'][-1]['precision']:.3f}", f"{last['rows'][-1]['recall']:.3f}"]
-        row += [f"{cat[c]:.3f}" for c in CATEGORIES] + [f"{room[r]:.3f}" for r in ROOMS]
+        row += [f"{cat[c]:.3f}" for c in categories] + [f"{room[r]:.3f}" for r in ROOMS]
         lines.append("| " + " | ".join(row) + " |")
     print("\n".join(lines))
 
@@ -74,10 +78,12 @@ def main():
     ap.add_argument("--steps", type=int, default=3)
     ap.add_argument("--out", type=Path, required=True)
     ap.add_argument("--table-only", action="store_true")
+    ap.add_argument("--names", nargs="+", help="outputs of --out to tabulate (default: the variants)")
+    ap.add_argument("--categories", nargs="+", default=CATEGORIES)
     a = ap.parse_args()
     if not a.table_only:
         run(a.placer, a.base, a.pairs, a.steps, a.out)
-    table(a.out)
+    table(a.out, a.names or list(VARIANTS), a.categories)
 
 
 if __name__ == "__main__":

@@ -32,3 +32,15 @@ for v in hard0.3-prefix prefix; do
   cp -r runs/cls-$v/classifier runs/judge-$v/classifier
   $P search-step --model runs/judge-$v --config docs/runs/judge-iteration-0/config.json --pairs $DEV --steps 8 --json > docs/runs/judge-iteration-0/$v.json
 done
+
+# This session's variants (variant.sh trains a classifier, rule.sh changes only the search).
+SEED=1 docs/runs/judge-iteration-0/variant.sh base-seed1 'c["seed"] = 1'
+docs/runs/judge-iteration-0/variant.sh hard0.3 'c["classifier_data"]["hard_negatives"] = 0.3'
+SEED=1 docs/runs/judge-iteration-0/variant.sh hard0.3-prefix-seed1 'c["seed"] = 1; c["classifier_data"].update(hard_negatives=0.3, prefix_context=True)'
+docs/runs/judge-iteration-0/variant.sh hard0.3-prefix-later1 'c["classifier_data"].update(hard_negatives=0.3, prefix_context=True, later_context=1.0)'
+docs/runs/judge-iteration-0/variant.sh hard0.3-prefix-later0.5 'c["classifier_data"].update(hard_negatives=0.3, prefix_context=True, later_context=0.5)'
+docs/runs/judge-iteration-0/variant.sh hard0.3-prefix-spare 'c["classifier_data"].update(hard_negatives=0.3, prefix_context=True, spare_siblings=True)'
+SEED=1 docs/runs/judge-iteration-0/variant.sh hard0.3-prefix-spare-seed1 'c["seed"] = 1; c["classifier_data"].update(hard_negatives=0.3, prefix_context=True, spare_siblings=True)'
+docs/runs/judge-iteration-0/rule.sh base-rel-0.02 runs/judge-base 'c["search"]["score_relative_margin"] = -0.02'
+docs/runs/judge-iteration-0/rule.sh base-rel-0 runs/judge-base 'c["search"]["score_relative_margin"] = 0.0'
+docs/runs/judge-iteration-0/rule.sh base-seed1-rel-0.02 runs/judge-base-seed1 'c["search"]["score_relative_margin"] = -0.02'
