@@ -45,6 +45,15 @@ pub struct SearchConfig {
     /// mode cannot replace it. Absent in older configs: largest first.
     #[serde(default)]
     pub least_relaxed_first: bool,
+    /// Self-training only: the accept threshold set per step from the
+    /// classifier itself, as this quantile of its scores at the searched
+    /// pairs' own placements (where the objects stood). Classifiers of two
+    /// seeds differ in how high they score the same plausible cells, so a
+    /// fixed threshold makes one accept far less than the other; a
+    /// quantile asks each for the same confidence relative to real
+    /// placements. Absent in older configs: the fixed threshold.
+    #[serde(default)]
+    pub threshold_quantile: Option<f32>,
 }
 
 fn one() -> usize {
@@ -69,6 +78,7 @@ impl Default for SearchConfig {
             hit_tolerance: 0.10,
             modes_per_orientation: 1,
             least_relaxed_first: false,
+            threshold_quantile: None,
         }
     }
 }
@@ -95,6 +105,10 @@ pub struct SearchCounts {
     pub kept: usize,
     /// Kept candidates the classifier accepted.
     pub accepted: usize,
+    /// The threshold they were accepted at, where `threshold_quantile` set
+    /// it (over several steps: the last one's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub threshold: Option<f32>,
 }
 
 /// The bases and their random relaxations, deduplicated, in a fixed order.

@@ -92,8 +92,13 @@ pub(super) fn run_iteration(
     say(
         progress,
         &format!(
-            "iteration {iteration}: {} proposed, {} candidates, {} accepted, {changed} programs changed",
-            counts.proposed, counts.kept, counts.accepted
+            "iteration {iteration}: {} proposed, {} candidates, {} accepted{}, {changed} programs changed",
+            counts.proposed,
+            counts.kept,
+            counts.accepted,
+            counts
+                .threshold
+                .map_or_else(String::new, |t| format!(" at threshold {t:.3}"))
         ),
     );
     let t = Instant::now();

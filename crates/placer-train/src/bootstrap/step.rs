@@ -9,7 +9,7 @@ use std::time::Instant;
 
 use placer_data::PredictTask;
 use placer_dsl::Program;
-use placer_infer::accept::{Origin, combine};
+use placer_infer::accept::{AcceptRule, Origin, combine};
 use placer_infer::encode::{Vocabulary, scene_input};
 use placer_infer::predictor::ModelPredictor;
 use placer_infer::search::{
@@ -66,8 +66,15 @@ impl SearchStep<'_> {
         let search_s = t.elapsed().as_secs_f64();
         let t = Instant::now();
         let scores = self.score(tasks, ids, &per_pair)?;
+        let rule = self.rule(tasks)?;
         let score_s = t.elapsed().as_secs_f64();
-        let (programs, counts) = self.accept_and_combine(tasks, current, &per_pair, &scores);
+        let (programs, mut counts) =
+            self.accept_and_combine(tasks, current, &per_pair, &scores, &rule);
+        counts.threshold = self
+            .config
+            .search
+            .threshold_quantile
+            .map(|_| rule.threshold);
         Ok(Searched {
             programs,
             counts,
@@ -163,14 +170,34 @@ impl SearchStep<'_> {
             .collect())
     }
 
-    /// Keeps the candidates the accept rule passes and combines them into
-    /// each pair's new program.
+    /// The step's accept rule: the config's, with `threshold_quantile` its
+    /// threshold set to that quantile of the classifier's scores at the
+    /// tasks' own placements.
+    fn rule(&self, tasks: &[PredictTask]) -> Result<AcceptRule, TrainError> {
+        let rule = self.config.search.accept;
+        let Some(q) = self.config.search.threshold_quantile else {
+            return Ok(rule);
+        };
+        let originals: Vec<Vec<SceneInput>> = tasks
+            .par_iter()
+            .map(|t| vec![scene_input(t.scene, self.vocab, t.query, Some(t.original))])
+            .collect();
+        let scores = mean_scores(self.classifier, originals)?;
+        Ok(AcceptRule {
+            threshold: quantile(scores, q).unwrap_or(rule.threshold),
+            ..rule
+        })
+    }
+
+    /// Keeps the candidates `rule` passes and combines them into each
+    /// pair's new program.
     fn accept_and_combine(
         &self,
         tasks: &[PredictTask],
         current: &[&Program],
         per_pair: &[PairCandidates],
         scores: &[Vec<f32>],
+        rule: &AcceptRule,
     ) -> (Vec<Program>, SearchCounts) {
         let search = &self.config.search;
         let mut counts = SearchCounts::default();
@@ -192,7 +219,7 @@ impl SearchStep<'_> {
                 .candidates
                 .iter()
                 .zip(s)
-                .filter(|(c, s)| search.accept.accepts(c, **s, base[c.orientation]))
+                .filter(|(c, s)| rule.accepts(c, **s, base[c.orientation]))
                 .map(|(c, _)| c)
                 .collect();
             counts.accepted += accepted
@@ -202,5 +229,29 @@ impl SearchStep<'_> {
             programs.push(combine(current, &accepted, task.original, task.ctx, search));
         }
         (programs, counts)
+    }
+}
+
+/// The `q`-quantile of `values` (the lower one of two neighbours; `q`
+/// clamped to 0..=1), `None` for no values.
+fn quantile(mut values: Vec<f32>, q: f32) -> Option<f32> {
+    values.sort_by(f32::total_cmp);
+    let last = values.len().checked_sub(1)?;
+    Some(values[(q.clamp(0.0, 1.0) * last as f32).floor() as usize])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::quantile;
+
+    #[test]
+    fn quantiles_of_scores() {
+        let v = vec![0.9, 0.1, 0.5, 0.7, 0.3];
+        assert_eq!(quantile(v.clone(), 0.0), Some(0.1));
+        assert_eq!(quantile(v.clone(), 0.25), Some(0.3));
+        assert_eq!(quantile(v.clone(), 0.5), Some(0.5));
+        assert_eq!(quantile(v.clone(), 1.0), Some(0.9));
+        assert_eq!(quantile(v, 2.0), Some(0.9));
+        assert_eq!(quantile(Vec::new(), 0.5), None);
     }
 }
