@@ -44,3 +44,16 @@ SEED=1 docs/runs/judge-iteration-0/variant.sh hard0.3-prefix-spare-seed1 'c["see
 docs/runs/judge-iteration-0/rule.sh base-rel-0.02 runs/judge-base 'c["search"]["score_relative_margin"] = -0.02'
 docs/runs/judge-iteration-0/rule.sh base-rel-0 runs/judge-base 'c["search"]["score_relative_margin"] = 0.0'
 docs/runs/judge-iteration-0/rule.sh base-seed1-rel-0.02 runs/judge-base-seed1 'c["search"]["score_relative_margin"] = -0.02'
+# Thresholds from the classifier's own quantile (threshold_quantile).
+for m in base base-seed1 hard0.3-prefix-spare hard0.3-prefix-spare-seed1; do
+  for q in 0.2 0.1 0.05; do
+    docs/runs/judge-iteration-0/rule.sh $m-q$q runs/judge-$m "c[\"search\"][\"threshold_quantile\"] = $q"
+  done
+done
+# The classifier of the full run docs/runs/world-v1-spare-relu (runs/wv1-spare) beside the same generator.
+rm -rf runs/judge-wv1-spare; mkdir -p runs/judge-wv1-spare
+cp -r runs/it0-base/generator runs/it0-base/categories.json runs/it0-base/config.json runs/wv1-spare/classifier runs/judge-wv1-spare/
+docs/runs/judge-iteration-0/rule.sh wv1-spare-relu runs/judge-wv1-spare 'pass'
+for q in 0.2 0.1; do
+  docs/runs/judge-iteration-0/rule.sh wv1-spare-relu-q$q runs/judge-wv1-spare "c[\"search\"][\"threshold_quantile\"] = $q"
+done
