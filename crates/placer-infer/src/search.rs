@@ -51,7 +51,8 @@ pub struct SearchConfig {
     /// seeds differ in how high they score the same plausible cells, so a
     /// fixed threshold makes one accept far less than the other; a
     /// quantile asks each for the same confidence relative to real
-    /// placements. Absent in older configs: the fixed threshold.
+    /// placements. Clamped to 0..=1. Absent in older configs: the fixed
+    /// threshold.
     #[serde(default)]
     pub threshold_quantile: Option<f32>,
 }
