@@ -63,18 +63,24 @@ def child(mode: str, threads: int, calls: int, scene_path: Path, category: str) 
         start.wait()
     except threading.BrokenBarrierError:
         pass
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     try:
         done.wait()
     except threading.BrokenBarrierError:
         pass
-    seconds = time.perf_counter() - t0
+    seconds, cpu = time.perf_counter() - t0, time.process_time() - c0
     for w in workers:
         w.join()
     if errors:
         raise errors[0]
+    # The process's CPU time per call, every thread counted (the model runs
+    # on a pool thread of each caller): where it grows with the threads,
+    # the calls contend or spin; where it stays and the rate does not
+    # double, they wait for each other (a lock, the interpreter) or for
+    # the host.
     return {"mode": mode, "threads": threads, "calls": threads * calls, "seconds": seconds,
-            "calls_per_s": threads * calls / seconds}
+            "calls_per_s": threads * calls / seconds,
+            "cpu_ms_per_call": 1000 * cpu / (threads * calls)}
 
 
 def measure(mode: str, threads: int, args: argparse.Namespace) -> dict:
@@ -108,7 +114,7 @@ def main() -> None:
 
     print(f"cores: {os.cpu_count()}, RAYON_NUM_THREADS={os.environ.get('RAYON_NUM_THREADS', '(unset)')}, "
           f"{args.calls} calls per thread, {args.scene.name}, {args.category}")
-    print(f"{'mode':<5} {'threads':>7} {'calls/s':>9} {'vs 1 thread':>12}")
+    print(f"{'mode':<5} {'threads':>7} {'calls/s':>9} {'vs 1 thread':>12} {'CPU ms/call':>12}")
     speedup = {}
     for mode in ("cold", "warm"):
         base = None
@@ -117,7 +123,7 @@ def main() -> None:
             base = base or (r["calls_per_s"] if t == 1 else None)
             ratio = r["calls_per_s"] / base if base else float("nan")
             speedup[(mode, t)] = ratio
-            print(f"{mode:<5} {t:>7} {r['calls_per_s']:>9.1f} {ratio:>11.2f}x")
+            print(f"{mode:<5} {t:>7} {r['calls_per_s']:>9.1f} {ratio:>11.2f}x {r['cpu_ms_per_call']:>12.2f}")
     if args.require is not None:
         got = speedup[("warm", counts[-1])]
         if not got >= args.require:
