@@ -280,9 +280,11 @@ mod tests {
     }
 
     #[test]
-    fn the_shipped_runs_config_reads_with_its_absent_fields_off() {
+    fn an_older_runs_config_reads_with_its_absent_fields_off() {
+        // The run config of the model shipped before 2026-12-23, written
+        // before these fields existed.
         let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../../models/default/bootstrap-config.json");
+            .join("../../docs/runs/shipped/bootstrap-config.json");
         let text = std::fs::read_to_string(path).unwrap();
         let config: BootstrapConfig = serde_json::from_str(&text).unwrap();
         assert!(!text.contains("canonical_targets"));
