@@ -4,7 +4,8 @@
 use burn::prelude::*;
 use placer_scene::Rng;
 
-use super::{DecodeMode, GeneratorConfig, GeneratorModel};
+use super::targets::StructBatch;
+use super::{DecodeMode, GeneratorConfig, GeneratorModel, PrevLeaves};
 use crate::batch::*;
 use crate::error::ModelError;
 use crate::features::SceneInput;
@@ -47,25 +48,16 @@ impl GeneratorModel {
         let mut picker = Picker {
             temperature,
             rng: Rng::new(seed),
+            log_probs: vec![0f32; scenes.len()],
         };
         let refs: Vec<&SceneInput> = scenes.iter().collect();
         let e = self.encode_objects(c, &refs, device);
-        let mut log_probs = vec![0f32; scenes.len()];
-        let structures =
-            self.decode_structures(c, &refs, &e, &mut picker, &mut log_probs, device)?;
-        let leaves = self.decode_leaves(
-            c,
-            &refs,
-            &e,
-            &structures,
-            &mut picker,
-            &mut log_probs,
-            device,
-        )?;
+        let structures = self.decode_structures(c, &refs, &e, &mut picker, device)?;
+        let leaves = self.decode_leaves(c, &refs, &e, &structures, &mut picker, device)?;
         Ok(structures
             .into_iter()
             .zip(leaves)
-            .zip(log_probs)
+            .zip(picker.log_probs)
             .map(|((structure, leaves), log_prob)| GeneratedProgram {
                 structure,
                 leaves,
@@ -81,7 +73,6 @@ impl GeneratorModel {
         scenes: &[&SceneInput],
         e: &super::Encoded,
         picker: &mut Picker,
-        log_probs: &mut [f32],
         device: &Device,
     ) -> crate::error::Result<Vec<Vec<StructToken>>> {
         let b = scenes.len();
@@ -113,7 +104,7 @@ impl GeneratorModel {
                 }
                 let row = &logits[bi * STRUCT_VOCAB..(bi + 1) * STRUCT_VOCAB];
                 let (tok, lp) = picker.pick(row, |v| grammars[bi].allowed(v as u32));
-                log_probs[bi] += lp;
+                picker.log_probs[bi] += lp;
                 grammars[bi].push(tok as u32);
                 if let Some(st) = StructToken::from_id(tok as u32) {
                     structures[bi].push(st);
@@ -128,7 +119,6 @@ impl GeneratorModel {
     }
 
     /// Stage 2: each leaf's kind, then reference, then direction, one leaf a step.
-    #[allow(clippy::too_many_arguments)]
     fn decode_leaves(
         &self,
         c: &GeneratorConfig,
@@ -136,25 +126,22 @@ impl GeneratorModel {
         e: &super::Encoded,
         structures: &[Vec<StructToken>],
         picker: &mut Picker,
-        log_probs: &mut [f32],
         device: &Device,
     ) -> crate::error::Result<Vec<Vec<LeafTarget>>> {
         let b = scenes.len();
         let g = &c.grammar;
         let s = structures.iter().map(Vec::len).max().unwrap_or(1).max(1);
-        let mut struct_ids = vec![STRUCT_PAD as i64; b * s];
-        let mut struct_pad = vec![true; b * s];
+        let mut structure = StructBatch::new(b, s);
         let mut leaf_positions: Vec<Vec<usize>> = vec![Vec::new(); b];
         for (bi, st) in structures.iter().enumerate() {
             for (k, tok) in st.iter().enumerate() {
-                struct_ids[bi * s + k] = tok.id() as i64;
-                struct_pad[bi * s + k] = false;
+                structure.set(bi, k, *tok);
                 if *tok == StructToken::Leaf {
                     leaf_positions[bi].push(k);
                 }
             }
         }
-        let (mem2, x2, bias2) = self.pair2(c, scenes, e, struct_ids, &struct_pad, s, device);
+        let (mem2, x2, bias2) = self.pair2(c, scenes, e, &structure, device);
         let memory2 = self.dec2.memory(mem2.clone(), Some(bias2));
         let n_steps = leaf_positions.iter().map(Vec::len).max().unwrap_or(0);
         let mut leaves: Vec<Vec<LeafTarget>> = vec![Vec::new(); b];
@@ -175,12 +162,13 @@ impl GeneratorModel {
                 x2.clone(),
                 e.t,
                 &lp,
-                pk.clone(),
-                pd.clone(),
-                &pr,
-                pv.clone(),
-                k,
-                1,
+                PrevLeaves {
+                    kind: pk.clone(),
+                    dir: pd.clone(),
+                    refs: &pr,
+                    valid: pv.clone(),
+                },
+                k..k + 1,
             );
             let h = self.dec2.step(x, &memory2, &mut cache);
             let active: Vec<bool> = leaf_positions.iter().map(|v| k < v.len()).collect();
@@ -193,7 +181,7 @@ impl GeneratorModel {
                             let row = &logits[bi * width..(bi + 1) * width];
                             let (v, p) = picker.pick(row, |v| allowed(bi, v));
                             if active[bi] {
-                                log_probs[bi] += p;
+                                picker.log_probs[bi] += p;
                             }
                             v
                         })
@@ -229,10 +217,12 @@ impl GeneratorModel {
     }
 }
 
-/// Picks tokens greedily or by sampling, from one seeded stream.
+/// Picks tokens greedily or by sampling, from one seeded stream, and sums
+/// each row's log-probability of what it picked.
 struct Picker {
     temperature: Option<f32>,
     rng: Rng,
+    log_probs: Vec<f32>,
 }
 
 impl Picker {

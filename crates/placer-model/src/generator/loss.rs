@@ -3,7 +3,7 @@
 use burn::prelude::*;
 
 use super::targets::targets;
-use super::{GeneratorConfig, GeneratorLoss, GeneratorModel};
+use super::{GeneratorConfig, GeneratorLoss, GeneratorModel, PrevLeaves};
 use crate::batch::*;
 use crate::features::SceneInput;
 use crate::nn::linear_rows;
@@ -93,15 +93,7 @@ impl GeneratorModel {
             n_struct,
         );
         // Pair 2.
-        let (mem2, x2, bias2) = self.pair2(
-            c,
-            &scenes,
-            &e,
-            tg.struct_ids.clone(),
-            &tg.struct_pad,
-            tg.s,
-            device,
-        );
+        let (mem2, x2, bias2) = self.pair2(c, &scenes, &e, &tg.structure, device);
         let lf = tg.lf;
         let mut prev_kind = vec![c.grammar.num_kinds() as i64; b * lf];
         let mut prev_dir = vec![c.grammar.num_directions() as i64; b * lf];
@@ -120,12 +112,13 @@ impl GeneratorModel {
             x2.clone(),
             e.t,
             &tg.leaf_pos,
-            prev_kind,
-            prev_dir,
-            &prev_ref,
-            prev_valid,
-            0,
-            lf,
+            PrevLeaves {
+                kind: prev_kind,
+                dir: prev_dir,
+                refs: &prev_ref,
+                valid: prev_valid,
+            },
+            0..lf,
         );
         let memory2 = self.dec2.memory(mem2, Some(bias2));
         let h = self.dec2.forward(input, &memory2);

@@ -25,7 +25,7 @@ use crate::features::SceneInput;
 use crate::nn::{Decoder, Encoder, MASK_BIAS, Mlp, ObjectEncoder, linear_rows};
 use crate::program::*;
 
-use targets::{direction_mask, reference_mask};
+use targets::{StructBatch, direction_mask, reference_mask};
 
 /// Architecture of the generator (saved as JSON beside the weights, the
 /// encoder settings flat among the others: [`crate::encoder`]).
@@ -127,6 +127,16 @@ pub struct GeneratorLoss {
     pub exact: usize,
 }
 
+/// The previous leaf of each decoder-2 input row (`[B, l]` flattened): its
+/// kind, direction and reference, and whether there was one (0 before the
+/// first leaf, whose reference is then ignored).
+struct PrevLeaves<'a> {
+    kind: Vec<i64>,
+    dir: Vec<i64>,
+    refs: &'a [usize],
+    valid: Vec<f32>,
+}
+
 /// Encoder-side state shared by training and decoding.
 struct Encoded {
     x0: Tensor<3>,
@@ -209,21 +219,20 @@ impl GeneratorModel {
         self.dec1.memory(mem1, Some(e.obj_bias.clone()))
     }
 
-    #[allow(clippy::too_many_arguments)]
     /// Pair-2 encoder over objects ‖ structure; returns (all states, object states, bias).
     fn pair2(
         &self,
         c: &GeneratorConfig,
         scenes: &[&SceneInput],
         e: &Encoded,
-        struct_ids: Vec<i64>,
-        struct_pad: &[bool],
-        s: usize,
+        structure: &StructBatch,
         device: &Device,
     ) -> (Tensor<3>, Tensor<3>, Tensor<4>) {
         let b = scenes.len();
         let d = c.encoder.d_model;
-        let ids = int_tensor(struct_ids, [b, s], device);
+        let s = structure.len;
+        let struct_pad = &structure.pad;
+        let ids = int_tensor(structure.ids.clone(), [b, s], device);
         let pos = self
             .pos2
             .weight
@@ -249,21 +258,24 @@ impl GeneratorModel {
         (mem2, x2, bias)
     }
 
-    #[allow(clippy::too_many_arguments)]
-    /// Decoder-2 input for leaf step(s): structure state + previous leaf's attributes + position.
+    /// Decoder-2 input for leaf steps `steps` (`l` of them): structure
+    /// state + previous leaf's attributes + position.
     fn leaf_inputs(
         &self,
         mem2: Tensor<3>,
         x2: Tensor<3>,
         t_obj: usize,
         leaf_pos: &[usize],
-        prev_kind: Vec<i64>,
-        prev_dir: Vec<i64>,
-        prev_ref: &[usize],
-        prev_valid: Vec<f32>,
-        first_pos: usize,
-        l: usize,
+        prev: PrevLeaves<'_>,
+        steps: std::ops::Range<usize>,
     ) -> Tensor<3> {
+        let PrevLeaves {
+            kind: prev_kind,
+            dir: prev_dir,
+            refs: prev_ref,
+            valid: prev_valid,
+        } = prev;
+        let (first_pos, l) = (steps.start, steps.len());
         let [b, _, d] = mem2.dims();
         let device = mem2.device();
         let at: Vec<usize> = leaf_pos.iter().map(|p| t_obj + p).collect();

@@ -4,6 +4,31 @@
 use crate::features::SceneInput;
 use crate::program::*;
 
+/// A batch's structure tokens as the second encoder reads them: ids
+/// `[B, len]` padded with `STRUCT_PAD`, and which of them are padding.
+pub(super) struct StructBatch {
+    pub(super) ids: Vec<i64>,
+    pub(super) pad: Vec<bool>,
+    pub(super) len: usize,
+}
+
+impl StructBatch {
+    /// `b` rows of `len` padding tokens.
+    pub(super) fn new(b: usize, len: usize) -> StructBatch {
+        StructBatch {
+            ids: vec![STRUCT_PAD as i64; b * len],
+            pad: vec![true; b * len],
+            len,
+        }
+    }
+
+    /// Token `k` of row `bi`.
+    pub(super) fn set(&mut self, bi: usize, k: usize, token: StructToken) {
+        self.ids[bi * self.len + k] = token.id() as i64;
+        self.pad[bi * self.len + k] = false;
+    }
+}
+
 /// Teacher-forcing tensors built on the host.
 pub(super) struct Targets {
     pub(super) s: usize,
@@ -11,8 +36,7 @@ pub(super) struct Targets {
     pub(super) struct_in: Vec<i64>,
     pub(super) struct_tgt: Vec<usize>,
     pub(super) struct_w: Vec<f32>,
-    pub(super) struct_ids: Vec<i64>,
-    pub(super) struct_pad: Vec<bool>,
+    pub(super) structure: StructBatch,
     pub(super) leaf_pos: Vec<usize>,
     pub(super) kinds: Vec<usize>,
     pub(super) refs: Vec<usize>,
@@ -45,8 +69,7 @@ pub(super) fn targets(programs: &[&ProgramTarget], grammar: &LeafGrammar) -> Tar
         struct_in: vec![STRUCT_PAD as i64; b * (s + 1)],
         struct_tgt: vec![STRUCT_PAD as usize; b * (s + 1)],
         struct_w: vec![0.0; b * (s + 1)],
-        struct_ids: vec![STRUCT_PAD as i64; b * s],
-        struct_pad: vec![true; b * s],
+        structure: StructBatch::new(b, s),
         leaf_pos: vec![0; b * lf],
         kinds: vec![0; b * lf],
         refs: vec![0; b * lf],
@@ -60,8 +83,7 @@ pub(super) fn targets(programs: &[&ProgramTarget], grammar: &LeafGrammar) -> Tar
             t.struct_in[bi * (s + 1) + k + 1] = tok.id() as i64;
             t.struct_tgt[bi * (s + 1) + k] = tok.id() as usize;
             t.struct_w[bi * (s + 1) + k] = 1.0;
-            t.struct_ids[bi * s + k] = tok.id() as i64;
-            t.struct_pad[bi * s + k] = false;
+            t.structure.set(bi, k, *tok);
             if *tok == StructToken::Leaf {
                 t.leaf_pos[bi * lf + leaf] = k;
                 leaf += 1;
