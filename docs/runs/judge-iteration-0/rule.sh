@@ -8,10 +8,5 @@ cd "$(dirname "$0")/../../.."
 P=${P:-./target/release/placer}
 V=$1
 OUT=docs/runs/judge-iteration-0
-python3 - "$3" > $OUT/$V.config.json <<'PY'
-import json, sys
-c = json.load(open("docs/runs/judge-iteration-0/config.json"))
-exec(sys.argv[1])
-print(json.dumps(c, indent=1))
-PY
+$OUT/config.sh $V "$3"
 $P search-step --model $2 --config $OUT/$V.config.json --pairs ../shared/data/world-v1/pairs/dev --steps 8 --json > $OUT/$V.json

@@ -10,12 +10,7 @@ cd "$(dirname "$0")/../../.."
 P=${P:-./target/release/placer}
 V=$1
 OUT=docs/runs/judge-iteration-0
-python3 - "$2" > $OUT/$V.config.json <<'PY'
-import json, sys
-c = json.load(open("docs/runs/judge-iteration-0/config.json"))
-exec(sys.argv[1])
-print(json.dumps(c, indent=1))
-PY
+$OUT/config.sh $V "$2"
 rm -rf runs/cls-$V runs/judge-$V
 $P train --data ../shared/data/world-v1 --config $OUT/$V.config.json --epochs 1 ${SEED:+--seed $SEED} --out runs/cls-$V > runs/cls-$V.log 2>&1
 cp runs/cls-$V/metrics.jsonl $OUT/$V.train-metrics.jsonl
