@@ -57,3 +57,7 @@ docs/runs/judge-iteration-0/rule.sh wv1-spare-relu runs/judge-wv1-spare 'pass'
 for q in 0.2 0.1; do
   docs/runs/judge-iteration-0/rule.sh wv1-spare-relu-q$q runs/judge-wv1-spare "c[\"search\"][\"threshold_quantile\"] = $q"
 done
+# Two modes per orientation on top (both sides of a bed in one program).
+for m in hard0.3-prefix-spare hard0.3-prefix-spare-seed1; do
+  docs/runs/judge-iteration-0/rule.sh $m-q0.1-modes2 runs/judge-$m 'c["search"].update(threshold_quantile=0.1, modes_per_orientation=2)'
+done
