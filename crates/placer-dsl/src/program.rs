@@ -351,6 +351,24 @@ impl Program {
         go(self, &mut i)
     }
 
+    /// The program with leaf `index` (in-order) replaced by `leaf`; the
+    /// program unchanged when it has no such leaf.
+    pub fn with_leaf(&self, index: usize, leaf: Constraint) -> Program {
+        fn go(p: &Program, index: &mut usize, leaf: Constraint) -> Program {
+            match p {
+                Program::Leaf(c) => {
+                    let here = *index == 0;
+                    *index = index.wrapping_sub(1);
+                    Program::Leaf(if here { leaf } else { *c })
+                }
+                Program::And(a, b) => Program::and(go(a, index, leaf), go(b, index, leaf)),
+                Program::Or(a, b) => Program::or(go(a, index, leaf), go(b, index, leaf)),
+            }
+        }
+        let mut i = index;
+        go(self, &mut i, leaf)
+    }
+
     /// Every subtree, root first, then breadth-first (each node's left
     /// child before its right); the search relies on the root coming first.
     pub fn subtrees(&self) -> Vec<&Program> {
@@ -373,6 +391,17 @@ mod tests {
 
     fn attach(i: usize) -> Program {
         Program::leaf(ConstraintKind::Attach, Reference::Wall(i), Direction::Up)
+    }
+
+    #[test]
+    fn a_leaf_is_replaced_in_place() {
+        let p = Program::and(attach(0), Program::or(attach(1), attach(2)));
+        let q = p.with_leaf(1, attach(5).leaves()[0]);
+        assert_eq!(
+            q.to_string(),
+            "and(attach(wall0,up),or(attach(wall5,up),attach(wall2,up)))"
+        );
+        assert_eq!(p.with_leaf(3, attach(5).leaves()[0]), p);
     }
 
     #[test]

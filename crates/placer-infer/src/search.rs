@@ -8,11 +8,14 @@
 use std::collections::HashSet;
 
 use placer_dsl::{ExecContext, Executor, Mask, Program};
-use placer_scene::{Placement, Rng};
+use placer_scene::{Placement, Rng, Scene};
 use serde::{Deserialize, Serialize};
 
 use crate::accept::{AcceptRule, Origin};
 pub use crate::score::mean_scores;
+pub use substitute::{Substitute, substitutions};
+
+mod substitute;
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SearchConfig {
@@ -55,6 +58,15 @@ pub struct SearchConfig {
     /// threshold.
     #[serde(default)]
     pub threshold_quantile: Option<f32>,
+    /// Random single substitutions proposed beside each base and
+    /// relaxation ([`substitutions`]): another wall, another object of the
+    /// same category, or the other side of a leaf's reference. Absent in
+    /// older configs: none.
+    #[serde(default)]
+    pub substitutions: usize,
+    /// Which of the three substitutions are drawn. Absent: all.
+    #[serde(default)]
+    pub substitute: Substitute,
 }
 
 fn one() -> usize {
@@ -80,6 +92,8 @@ impl Default for SearchConfig {
             modes_per_orientation: 1,
             least_relaxed_first: false,
             threshold_quantile: None,
+            substitutions: 0,
+            substitute: Substitute::default(),
         }
     }
 }
@@ -112,10 +126,12 @@ pub struct SearchCounts {
     pub threshold: Option<f32>,
 }
 
-/// The bases and their random relaxations, deduplicated, in a fixed order.
+/// The bases, their random relaxations and the substitutions of both in
+/// `scene`, deduplicated, in a fixed order.
 pub fn propose(
     current: &Program,
     samples: &[Program],
+    scene: &Scene,
     rng: &mut Rng,
     config: &SearchConfig,
 ) -> Vec<Program> {
@@ -142,6 +158,13 @@ pub fn propose(
                 p = p.without_leaf(leaf).expect("more than one leaf");
             }
             push(p, &mut out);
+        }
+    }
+    if config.substitutions > 0 {
+        for p in out.clone() {
+            for q in substitutions(&p, scene, config.substitute, config.substitutions, rng) {
+                push(q, &mut out);
+            }
         }
     }
     out

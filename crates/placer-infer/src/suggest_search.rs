@@ -111,7 +111,7 @@ impl SearchPredictor<'_> {
                     };
                 };
                 let mut rng = Rng::new(self.search.seed).fork(i as u64);
-                let proposals = propose(base, &samples, &mut rng, &config);
+                let proposals = propose(base, &samples, t.scene, &mut rng, &config);
                 let mut ex = t.ctx.executor();
                 let mut greedy = modes(&mut ex, base, Origin::Greedy);
                 let mut fresh = split_candidates(&mut ex, &proposals, &config);

@@ -8,7 +8,7 @@ use placer_dsl::{ValidityConfig, parse_program};
 use placer_scene::{CategoryTable, parse_scene};
 
 /// A 4 m x 3 m room with a door, for a wardrobe.
-pub(crate) fn room() -> (placer_scene::Scene, ExecContext) {
+pub(crate) fn room() -> (Scene, ExecContext) {
     let scene = parse_scene(
         r#"{"floor":[[0,0],[4,0],[4,3],[0,3]],"objects":[{"category":"door","size":[0.9,0.9],"position":[0.6,0.45],"heading":0}]}"#,
         "t",
@@ -27,14 +27,20 @@ pub(crate) fn room() -> (placer_scene::Scene, ExecContext) {
 
 #[test]
 fn relaxations_split_and_combine_into_more_modes() {
-    let (_, ctx) = room();
+    let (scene, ctx) = room();
     let config = SearchConfig::default();
     // A wardrobe against the north wall, facing south.
     let current =
         parse_program("and(and(attach(wall2,up),align(wall2)),attach(wall1,up))").unwrap();
     let sample = parse_program("and(attach(wall3,up),align(wall3))").unwrap();
     let mut rng = Rng::new(1);
-    let proposals = propose(&current, std::slice::from_ref(&sample), &mut rng, &config);
+    let proposals = propose(
+        &current,
+        std::slice::from_ref(&sample),
+        &scene,
+        &mut rng,
+        &config,
+    );
     assert!(proposals.contains(&current) && proposals.contains(&sample));
     assert!(proposals.len() > 2);
     let mut ex = ctx.executor();
@@ -58,4 +64,26 @@ fn relaxations_split_and_combine_into_more_modes() {
     assert!(m.orientations().len() >= 2, "{combined}");
     assert!(m.count() > ctx.execute(&current).unwrap().count());
     assert!(combined.num_leaves() <= config.max_leaves);
+}
+
+#[test]
+fn substitutions_add_proposals_and_none_change_nothing() {
+    let (scene, _) = room();
+    let current = parse_program("and(attach(wall2,up),align(wall2))").unwrap();
+    let plain = SearchConfig::default();
+    let proposals =
+        |config: &SearchConfig| propose(&current, &[], &scene, &mut Rng::new(1), config);
+    let before = proposals(&plain);
+    let more = proposals(&SearchConfig {
+        substitutions: 2,
+        ..plain
+    });
+    assert_eq!(more[..before.len()], before[..]);
+    assert!(more.len() > before.len());
+    // Another wall is the only substitution a wall-only program has.
+    assert!(more[before.len()..].iter().all(|p| {
+        p.leaves()
+            .iter()
+            .any(|c| c.reference != placer_dsl::Reference::Wall(2))
+    }));
 }

@@ -114,7 +114,7 @@ impl SearchStep<'_> {
             .into_par_iter()
             .map(|(task, &i, current, s)| {
                 let mut r = self.rng.fork(1 + i as u64);
-                let proposals = propose(current, s, &mut r, search);
+                let proposals = propose(current, s, task.scene, &mut r, search);
                 let mut ex = task.ctx.executor();
                 let mut candidates = split_candidates(&mut ex, &proposals, search);
                 let carried = modes(&mut ex, current, Origin::Carried);

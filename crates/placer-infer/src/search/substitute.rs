@@ -1,0 +1,145 @@
+//! Substitutions: a proposed program with one leaf moved to another
+//! reference of the same kind, or to the mirrored side of its reference.
+//! Relaxations only delete leaves, so a search that starts from one
+//! placement's program cannot reach the room's other walls (a desk or a
+//! sofa stands against any of several) or the other side of a bed (the
+//! second nightstand) unless the generator happens to sample them.
+
+use placer_dsl::{Constraint, Direction, Program, Reference};
+use placer_scene::{Rng, Scene};
+use serde::{Deserialize, Serialize};
+
+/// Which substitutions are drawn.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Substitute {
+    /// Another wall for a wall.
+    pub walls: bool,
+    /// Another object of the same category for an object.
+    pub objects: bool,
+    /// The other side, left or right, of the same reference.
+    pub sides: bool,
+}
+
+impl Default for Substitute {
+    fn default() -> Self {
+        Substitute {
+            walls: true,
+            objects: true,
+            sides: true,
+        }
+    }
+}
+
+/// Every single substitution of leaf `c` of the `kinds` asked for.
+fn alternatives(c: Constraint, scene: &Scene, kinds: Substitute) -> Vec<Constraint> {
+    let mut out: Vec<Constraint> = match c.reference {
+        Reference::Wall(_) if !kinds.walls => Vec::new(),
+        Reference::Object(_) if !kinds.objects => Vec::new(),
+        Reference::Wall(i) => (0..scene.walls().len())
+            .filter(|&j| j != i)
+            .map(|j| Constraint {
+                reference: Reference::Wall(j),
+                ..c
+            })
+            .collect(),
+        Reference::Object(i) => match scene.objects.get(i) {
+            Some(of) => (0..scene.objects.len())
+                .filter(|&j| j != i && scene.objects[j].category == of.category)
+                .map(|j| Constraint {
+                    reference: Reference::Object(j),
+                    ..c
+                })
+                .collect(),
+            None => Vec::new(),
+        },
+    };
+    if kinds.sides && matches!(c.direction, Direction::Left | Direction::Right) {
+        out.push(Constraint {
+            direction: c.direction.mirrored(),
+            ..c
+        });
+    }
+    out
+}
+
+/// Up to `n` distinct random single substitutions of `program` in `scene`
+/// (fewer where it has fewer).
+pub fn substitutions(
+    program: &Program,
+    scene: &Scene,
+    kinds: Substitute,
+    n: usize,
+    rng: &mut Rng,
+) -> Vec<Program> {
+    let all: Vec<(usize, Constraint)> = program
+        .leaves()
+        .into_iter()
+        .enumerate()
+        .flat_map(|(i, c)| {
+            alternatives(c, scene, kinds)
+                .into_iter()
+                .map(move |a| (i, a))
+        })
+        .collect();
+    let mut picked: Vec<usize> = Vec::new();
+    while picked.len() < n.min(all.len()) {
+        let k = rng.below(all.len());
+        if !picked.contains(&k) {
+            picked.push(k);
+        }
+    }
+    picked
+        .into_iter()
+        .map(|k| program.with_leaf(all[k].0, all[k].1))
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use placer_dsl::parse_program;
+    use placer_scene::parse_scene;
+
+    #[test]
+    fn substitutes_walls_same_category_objects_and_sides() {
+        let scene = parse_scene(
+            r#"{"floor":[[0,0],[4,0],[4,3],[0,3]],"objects":[
+                {"category":"double_bed","size":[1.6,2.0],"position":[2,1.0],"heading":0},
+                {"category":"wardrobe","size":[1.2,0.6],"position":[0.6,2.7],"heading":180},
+                {"category":"double_bed","size":[1.6,2.0],"position":[3,1.0],"heading":0}]}"#,
+            "t",
+        )
+        .unwrap();
+        let p = parse_program("and(attach(obj0,left),attach(wall1,up))").unwrap();
+        let every = Substitute::default();
+        let all = substitutions(&p, &scene, every, 100, &mut Rng::new(3));
+        let mut got: Vec<String> = all.iter().map(ToString::to_string).collect();
+        got.sort();
+        // obj2 is the only other bed; wall1 has three other walls.
+        assert_eq!(
+            got,
+            [
+                "and(attach(obj0,left),attach(wall0,up))",
+                "and(attach(obj0,left),attach(wall2,up))",
+                "and(attach(obj0,left),attach(wall3,up))",
+                "and(attach(obj0,right),attach(wall1,up))",
+                "and(attach(obj2,left),attach(wall1,up))",
+            ]
+        );
+        let two = substitutions(&p, &scene, every, 2, &mut Rng::new(3));
+        assert_eq!(two.len(), 2);
+        assert!(two.iter().all(|q| all.contains(q)));
+        assert_eq!(two, substitutions(&p, &scene, every, 2, &mut Rng::new(3)));
+        let sides = Substitute {
+            walls: false,
+            objects: false,
+            sides: true,
+        };
+        let only = substitutions(&p, &scene, sides, 100, &mut Rng::new(3));
+        assert_eq!(only.len(), 1);
+        assert_eq!(
+            only[0].to_string(),
+            "and(attach(obj0,right),attach(wall1,up))"
+        );
+    }
+}
