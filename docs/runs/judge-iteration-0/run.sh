@@ -61,3 +61,12 @@ done
 for m in hard0.3-prefix-spare hard0.3-prefix-spare-seed1; do
   docs/runs/judge-iteration-0/rule.sh $m-q0.1-modes2 runs/judge-$m 'c["search"].update(threshold_quantile=0.1, modes_per_orientation=2)'
 done
+# Substitutions (another wall, another object of the category, the other side), all three or some.
+m=hard0.3-prefix-spare
+R=docs/runs/judge-iteration-0/rule.sh
+for n in 2 4; do
+  $R $m-q0.1-subs$n runs/judge-$m "c['search'].update(threshold_quantile=0.1, substitutions=$n)"
+  $R $m-q0.1-modes2-subs$n runs/judge-$m "c['search'].update(threshold_quantile=0.1, modes_per_orientation=2, substitutions=$n)"
+done
+$R $m-q0.1-subs4-walls runs/judge-$m "c['search'].update(threshold_quantile=0.1, substitutions=4, substitute=dict(walls=True, objects=False, sides=False))"
+$R $m-q0.1-subs4-objsides runs/judge-$m "c['search'].update(threshold_quantile=0.1, substitutions=4, substitute=dict(walls=False, objects=True, sides=True))"
