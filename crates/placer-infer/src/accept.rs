@@ -31,6 +31,9 @@ pub enum Origin {
     /// A sample or relaxation: judged on the cells it adds to the mode of
     /// its orientation (see [`AcceptRule::judged_cells`]).
     Proposed,
+    /// A substitution of a proposal ([`crate::search::substitute`]): judged
+    /// as a proposal, at [`AcceptRule::substituted_threshold`] where set.
+    Substituted,
 }
 
 /// The one rule that decides which candidates enter the combined program:
@@ -57,6 +60,13 @@ pub struct AcceptRule {
     /// the largest accepted mask wins. Absent in older configs: off.
     #[serde(rename = "score_relative_margin", default)]
     pub relative_margin: Option<f32>,
+    /// The threshold of substituted candidates; absent: `threshold`.
+    #[serde(
+        rename = "score_substituted_threshold",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub substituted_threshold: Option<f32>,
 }
 
 impl AcceptRule {
@@ -91,7 +101,7 @@ impl AcceptRule {
         match candidate.origin {
             Origin::Carried if self.relative_margin.is_none() => Vec::new(),
             Origin::Carried | Origin::Greedy => sample_cells(&candidate.mask, self.samples, rng),
-            Origin::Proposed => {
+            Origin::Proposed | Origin::Substituted => {
                 sample_cells(&self.judged_cells(candidate, bases), self.samples, rng)
             }
         }
@@ -101,11 +111,15 @@ impl AcceptRule {
     /// is kept; `base` is the mean score of the carried mode of its
     /// orientation, where there is one. Carried modes are kept.
     pub fn accepts(&self, candidate: &Candidate, mean_score: f32, base: Option<f32>) -> bool {
-        let passes = mean_score >= self.threshold;
+        let threshold = match candidate.origin {
+            Origin::Substituted => self.substituted_threshold.unwrap_or(self.threshold),
+            _ => self.threshold,
+        };
+        let passes = mean_score >= threshold;
         match candidate.origin {
             Origin::Carried => true,
             Origin::Greedy => passes,
-            Origin::Proposed => {
+            Origin::Proposed | Origin::Substituted => {
                 let earned = match (self.relative_margin, base) {
                     (Some(margin), Some(base)) => mean_score >= base - margin,
                     _ => true,

@@ -58,15 +58,22 @@ pub struct SearchConfig {
     /// threshold.
     #[serde(default)]
     pub threshold_quantile: Option<f32>,
-    /// Random single substitutions proposed beside each base and
-    /// relaxation ([`substitutions`]): another wall, another object of the
-    /// same category, or the other side of a leaf's reference. Absent in
-    /// older configs: none.
+    /// Self-training only: random single substitutions proposed beside
+    /// each base and relaxation ([`substitutions`]): another wall, another
+    /// object of the same category, or the other side of a leaf's
+    /// reference. Absent in older configs: none.
     #[serde(default)]
     pub substitutions: usize,
     /// Which of the three substitutions are drawn. Absent: all.
     #[serde(default)]
     pub substitute: Substitute,
+    /// Self-training only: substituted candidates are accepted at this
+    /// quantile of the classifier's scores at the pairs' own placements
+    /// (as `threshold_quantile`), so that a move to another wall can be
+    /// asked to look more real than a relaxation in place. Absent: the
+    /// step's threshold.
+    #[serde(default)]
+    pub substituted_quantile: Option<f32>,
 }
 
 fn one() -> usize {
@@ -86,6 +93,7 @@ impl Default for SearchConfig {
                 threshold: 0.7,
                 added_area_only: true,
                 relative_margin: None,
+                substituted_threshold: None,
             },
             max_leaves: 8,
             hit_tolerance: 0.10,
@@ -94,6 +102,7 @@ impl Default for SearchConfig {
             threshold_quantile: None,
             substitutions: 0,
             substitute: Substitute::default(),
+            substituted_quantile: None,
         }
     }
 }
@@ -126,12 +135,10 @@ pub struct SearchCounts {
     pub threshold: Option<f32>,
 }
 
-/// The bases, their random relaxations and the substitutions of both in
-/// `scene`, deduplicated, in a fixed order.
+/// The bases and their random relaxations, deduplicated, in a fixed order.
 pub fn propose(
     current: &Program,
     samples: &[Program],
-    scene: &Scene,
     rng: &mut Rng,
     config: &SearchConfig,
 ) -> Vec<Program> {
@@ -160,14 +167,29 @@ pub fn propose(
             push(p, &mut out);
         }
     }
-    if config.substitutions > 0 {
-        for p in out.clone() {
-            for q in substitutions(&p, scene, config.substitute, config.substitutions, rng) {
-                push(q, &mut out);
-            }
+    out
+}
+
+/// `config.substitutions` random substitutions of each proposal in
+/// `scene`, deduplicated and none of them a proposal, in a fixed order.
+pub fn substitute(
+    proposals: &[Program],
+    scene: &Scene,
+    rng: &mut Rng,
+    config: &SearchConfig,
+) -> Vec<Program> {
+    let mut seen: HashSet<&Program> = proposals.iter().collect();
+    let all: Vec<Program> = proposals
+        .iter()
+        .flat_map(|p| substitutions(p, scene, config.substitute, config.substitutions, rng))
+        .collect();
+    let mut out = Vec::new();
+    for (i, p) in all.iter().enumerate() {
+        if seen.insert(p) {
+            out.push(i);
         }
     }
-    out
+    out.into_iter().map(|i| all[i].clone()).collect()
 }
 
 fn usable(mask: &Mask, ctx: &ExecContext, k: usize, config: &SearchConfig) -> bool {
@@ -176,12 +198,13 @@ fn usable(mask: &Mask, ctx: &ExecContext, k: usize, config: &SearchConfig) -> bo
 }
 
 /// Executes proposals, drops empty and whole-room ones, and splits the
-/// rest into single-orientation candidates (the program itself when it has
-/// one orientation, else its single-orientation subtrees).
+/// rest into single-orientation candidates of `origin` (the program itself
+/// when it has one orientation, else its single-orientation subtrees).
 pub fn split_candidates(
     executor: &mut Executor,
     programs: &[Program],
     config: &SearchConfig,
+    origin: Origin,
 ) -> Vec<Candidate> {
     let ctx = executor.context();
     let total_valid = ctx.validity().count() as f64;
@@ -216,7 +239,7 @@ pub fn split_candidates(
                     orientation: k,
                     program,
                     mask,
-                    origin: Origin::Proposed,
+                    origin,
                 });
             }
         }

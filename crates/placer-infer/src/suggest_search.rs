@@ -74,6 +74,7 @@ impl SuggestSearch {
             threshold: self.threshold,
             added_area_only: true,
             relative_margin: None,
+            substituted_threshold: None,
         }
     }
 }
@@ -111,10 +112,10 @@ impl SearchPredictor<'_> {
                     };
                 };
                 let mut rng = Rng::new(self.search.seed).fork(i as u64);
-                let proposals = propose(base, &samples, t.scene, &mut rng, &config);
+                let proposals = propose(base, &samples, &mut rng, &config);
                 let mut ex = t.ctx.executor();
                 let mut greedy = modes(&mut ex, base, Origin::Greedy);
-                let mut fresh = split_candidates(&mut ex, &proposals, &config);
+                let mut fresh = split_candidates(&mut ex, &proposals, &config, Origin::Proposed);
                 fresh.retain(|c| !greedy.iter().any(|k| k.program == c.program));
                 greedy.extend(fresh);
                 TaskCandidates {

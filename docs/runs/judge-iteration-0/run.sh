@@ -70,3 +70,7 @@ for n in 2 4; do
 done
 $R $m-q0.1-subs4-walls runs/judge-$m "c['search'].update(threshold_quantile=0.1, substitutions=4, substitute=dict(walls=True, objects=False, sides=False))"
 $R $m-q0.1-subs4-objsides runs/judge-$m "c['search'].update(threshold_quantile=0.1, substitutions=4, substitute=dict(walls=False, objects=True, sides=True))"
+# Substitutions asked to look more real than a relaxation: their own quantile.
+for sq in 0.3 0.5; do
+  $R $m-q0.1-subs4-sq$sq runs/judge-$m "c['search'].update(threshold_quantile=0.1, substitutions=4, substituted_quantile=$sq)"
+done

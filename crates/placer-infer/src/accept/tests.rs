@@ -112,6 +112,18 @@ fn each_origin_is_accepted_by_its_own_rule() {
     assert!(plain.accepts(&proposed, t, None) && !plain.accepts(&proposed, below, None));
     assert!(plain.accepts(&greedy, t, None) && !plain.accepts(&greedy, below, None));
     assert!(plain.accepts(&carried, 0.0, None));
+    // A substitution answers to its own threshold where one is set.
+    let substituted = of(Origin::Substituted);
+    assert!(plain.accepts(&substituted, t, None) && !plain.accepts(&substituted, below, None));
+    let strict = AcceptRule {
+        substituted_threshold: Some(t + 0.1),
+        ..plain
+    };
+    assert!(
+        !strict.accepts(&substituted, t + 0.09, None)
+            && strict.accepts(&substituted, t + 0.1, None)
+    );
+    assert!(strict.accepts(&proposed, t, None));
     // Carried modes are drawn from only when the relative margin needs
     // their score; greedy modes always, on their whole mask.
     assert!(plain.placements(&carried, &[], &mut Rng::new(1)).is_empty());
@@ -207,7 +219,7 @@ fn several_modes_of_one_orientation_are_or_ed_when_asked() {
     ]
     .map(|p| parse_program(p).unwrap());
     let mut ex = ctx.executor();
-    let candidates = split_candidates(&mut ex, &ends, &SearchConfig::default());
+    let candidates = split_candidates(&mut ex, &ends, &SearchConfig::default(), Origin::Proposed);
     assert_eq!(candidates.len(), 2);
     assert_eq!(candidates[0].orientation, candidates[1].orientation);
     let refs: Vec<&Candidate> = candidates.iter().collect();
@@ -241,7 +253,8 @@ fn end_and_wall(ctx: &ExecContext) -> (Program, Vec<Candidate>) {
     let end = parse_program("and(and(attach(wall2,up),align(wall2)),attach(wall1,up))").unwrap();
     let wall = parse_program("and(attach(wall2,up),align(wall2))").unwrap();
     let mut ex = ctx.executor();
-    let mut candidates = split_candidates(&mut ex, &[wall], &SearchConfig::default());
+    let mut candidates =
+        split_candidates(&mut ex, &[wall], &SearchConfig::default(), Origin::Proposed);
     candidates.extend(modes(&mut ex, &end, Origin::Carried));
     assert_eq!(candidates.len(), 2);
     assert!(candidates[0].cells > candidates[1].cells && candidates[1].origin == Origin::Carried);
@@ -327,6 +340,7 @@ fn chosen(candidates: &[Candidate], scores: &[f32]) -> Option<String> {
         threshold: 0.5,
         added_area_only: true,
         relative_margin: None,
+        substituted_threshold: None,
     };
     choose(candidates, scores, &rule, 8).map(|p| p.to_string())
 }

@@ -27,24 +27,18 @@ pub(crate) fn room() -> (Scene, ExecContext) {
 
 #[test]
 fn relaxations_split_and_combine_into_more_modes() {
-    let (scene, ctx) = room();
+    let (_, ctx) = room();
     let config = SearchConfig::default();
     // A wardrobe against the north wall, facing south.
     let current =
         parse_program("and(and(attach(wall2,up),align(wall2)),attach(wall1,up))").unwrap();
     let sample = parse_program("and(attach(wall3,up),align(wall3))").unwrap();
     let mut rng = Rng::new(1);
-    let proposals = propose(
-        &current,
-        std::slice::from_ref(&sample),
-        &scene,
-        &mut rng,
-        &config,
-    );
+    let proposals = propose(&current, std::slice::from_ref(&sample), &mut rng, &config);
     assert!(proposals.contains(&current) && proposals.contains(&sample));
     assert!(proposals.len() > 2);
     let mut ex = ctx.executor();
-    let candidates = split_candidates(&mut ex, &proposals, &config);
+    let candidates = split_candidates(&mut ex, &proposals, &config, Origin::Proposed);
     assert!(
         candidates
             .iter()
@@ -67,23 +61,27 @@ fn relaxations_split_and_combine_into_more_modes() {
 }
 
 #[test]
-fn substitutions_add_proposals_and_none_change_nothing() {
+fn substitutions_are_new_programs_of_other_walls() {
     let (scene, _) = room();
     let current = parse_program("and(attach(wall2,up),align(wall2))").unwrap();
-    let plain = SearchConfig::default();
-    let proposals =
-        |config: &SearchConfig| propose(&current, &[], &scene, &mut Rng::new(1), config);
-    let before = proposals(&plain);
-    let more = proposals(&SearchConfig {
+    let config = SearchConfig {
         substitutions: 2,
-        ..plain
-    });
-    assert_eq!(more[..before.len()], before[..]);
-    assert!(more.len() > before.len());
-    // Another wall is the only substitution a wall-only program has.
-    assert!(more[before.len()..].iter().all(|p| {
-        p.leaves()
-            .iter()
-            .any(|c| c.reference != placer_dsl::Reference::Wall(2))
-    }));
+        ..SearchConfig::default()
+    };
+    let mut rng = Rng::new(1);
+    let proposals = propose(&current, &[], &mut rng, &config);
+    let substituted = substitute(&proposals, &scene, &mut rng, &config);
+    assert!(!substituted.is_empty());
+    let mut seen = HashSet::new();
+    for p in &substituted {
+        assert!(!proposals.contains(p) && seen.insert(p), "{p}");
+        // Another wall is the only substitution a wall-only program has.
+        assert!(
+            p.leaves()
+                .iter()
+                .any(|c| c.reference != placer_dsl::Reference::Wall(2))
+        );
+    }
+    let none = SearchConfig::default();
+    assert!(substitute(&proposals, &scene, &mut rng, &none).is_empty());
 }

@@ -14,6 +14,7 @@ use placer_infer::encode::{Vocabulary, scene_input};
 use placer_infer::predictor::ModelPredictor;
 use placer_infer::search::{
     Candidate, SearchCounts, cell_placement, mean_scores, modes, propose, split_candidates,
+    substitute,
 };
 use placer_model::{Classifier, DecodeMode, Generator, SceneInput};
 use placer_scene::Rng;
@@ -114,15 +115,21 @@ impl SearchStep<'_> {
             .into_par_iter()
             .map(|(task, &i, current, s)| {
                 let mut r = self.rng.fork(1 + i as u64);
-                let proposals = propose(current, s, task.scene, &mut r, search);
+                let proposals = propose(current, s, &mut r, search);
+                let substituted = substitute(&proposals, task.scene, &mut r, search);
                 let mut ex = task.ctx.executor();
-                let mut candidates = split_candidates(&mut ex, &proposals, search);
+                let mut candidates =
+                    split_candidates(&mut ex, &proposals, search, Origin::Proposed);
+                let mut moved =
+                    split_candidates(&mut ex, &substituted, search, Origin::Substituted);
+                moved.retain(|c| !candidates.iter().any(|k| k.program == c.program));
+                candidates.extend(moved);
                 let carried = modes(&mut ex, current, Origin::Carried);
                 candidates.retain(|c| !carried.iter().any(|k| k.program == c.program));
                 candidates.extend(carried);
                 PairCandidates {
                     candidates,
-                    proposed: proposals.len(),
+                    proposed: proposals.len() + substituted.len(),
                 }
             })
             .collect()
@@ -171,20 +178,24 @@ impl SearchStep<'_> {
     }
 
     /// The step's accept rule: the config's, with `threshold_quantile` its
-    /// threshold set to that quantile of the classifier's scores at the
-    /// tasks' own placements.
+    /// threshold (and `substituted_quantile` that of substitutions) set to
+    /// that quantile of the classifier's scores at the tasks' own
+    /// placements.
     fn rule(&self, tasks: &[PredictTask]) -> Result<AcceptRule, TrainError> {
-        let rule = self.config.search.accept;
-        let Some(q) = self.config.search.threshold_quantile else {
+        let search = &self.config.search;
+        let rule = search.accept;
+        if search.threshold_quantile.is_none() && search.substituted_quantile.is_none() {
             return Ok(rule);
-        };
+        }
         let originals: Vec<Vec<SceneInput>> = tasks
             .par_iter()
             .map(|t| vec![scene_input(t.scene, self.vocab, t.query, Some(t.original))])
             .collect();
         let scores = mean_scores(self.classifier, originals)?;
+        let at = |q: Option<f32>| q.and_then(|q| quantile(scores.clone(), q));
         Ok(AcceptRule {
-            threshold: quantile(scores, q).unwrap_or(rule.threshold),
+            threshold: at(search.threshold_quantile).unwrap_or(rule.threshold),
+            substituted_threshold: at(search.substituted_quantile).or(rule.substituted_threshold),
             ..rule
         })
     }
