@@ -106,16 +106,20 @@ def test_the_page_suggests_annotates_saves_and_furnishes(server, browser, tmp_pa
     settle(d)
     scenes = Select(d.find_element(By.ID, "scene-list"))
     assert len(scenes.options) > 10
-    scenes.select_by_index(6)
-    settle(d)
-    Select(d.find_element(By.ID, "category")).select_by_value("nightstand")
-    settle(d)
-
-    # The drawn suggestion is the API's answer for the same scene and object.
-    scene = d.execute_script("return window.placer.state.scene")
-    size = [float(d.find_element(By.ID, "width").get_attribute("value")),
-            float(d.find_element(By.ID, "depth").get_attribute("value"))]
-    answer = post(url, "/api/suggest", {"scene": scene, "object": "nightstand", "size": size})
+    # From the seventh room on, the first where a nightstand has a place
+    # (a bed with a nightstand on each side leaves none for a third).
+    for index in range(6, len(scenes.options)):
+        scenes.select_by_index(index)
+        settle(d)
+        Select(d.find_element(By.ID, "category")).select_by_value("nightstand")
+        settle(d)
+        # The drawn suggestion is the API's answer for the same scene and object.
+        scene = d.execute_script("return window.placer.state.scene")
+        size = [float(d.find_element(By.ID, "width").get_attribute("value")),
+                float(d.find_element(By.ID, "depth").get_attribute("value"))]
+        answer = post(url, "/api/suggest", {"scene": scene, "object": "nightstand", "size": size})
+        if answer["total"] > 0:
+            break
     assert answer["total"] > 0
     assert d.find_element(By.ID, "program").get_attribute("value") == answer["program"]
     assert int(d.execute_script("return document.body.dataset.maskCells")) == answer["total"]
