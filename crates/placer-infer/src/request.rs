@@ -99,7 +99,9 @@ pub enum RequestError {
     CategoriesWithModel,
 }
 
-/// The model's program for the request, executed.
+/// The model's program for the request in its canonical form, executed.
+/// The generator may write a term twice (`or(a,a)`); the canonical form
+/// says the same mask once, as a user reads it.
 pub fn suggest(
     model: &TrainedModel,
     request: &PlaceRequest,
@@ -109,7 +111,9 @@ pub fn suggest(
         return Err(RequestError::CategoriesWithModel);
     }
     let (query, ctx) = request.context(&model.vocab.table)?;
-    let program = model.suggest(&request.scene, &query, &ctx, options)?;
+    let program = model
+        .suggest(&request.scene, &query, &ctx, options)?
+        .canonical();
     let mask = ctx.executor().run(&program);
     Ok(Placed {
         query,
@@ -290,7 +294,7 @@ mod tests {
         let program = model
             .suggest(&request.scene, &query, &ctx, options)
             .unwrap();
-        assert_eq!(placed.program, program);
+        assert_eq!(placed.program, program.canonical());
         assert_eq!(placed.mask, ctx.executor().run(&program));
         let other = PlaceRequest {
             categories: Some(other_table()),
