@@ -1,5 +1,6 @@
 //! Candidate programs for one pair (paper §6): generator samples and random
-//! relaxations (leaf deletions) of the current and sampled programs; those
+//! relaxations (leaf deletions) of the current and sampled programs, in
+//! self-training optionally their substitutions ([`substitute`]); those
 //! with empty or whole-room masks dropped; multi-orientation programs split
 //! into their single-orientation subtrees; then, after classifier scoring,
 //! the accepted ones combined ([`crate::accept`]). Self-training and the
@@ -178,18 +179,16 @@ pub fn substitute(
     rng: &mut Rng,
     config: &SearchConfig,
 ) -> Vec<Program> {
-    let mut seen: HashSet<&Program> = proposals.iter().collect();
-    let all: Vec<Program> = proposals
-        .iter()
-        .flat_map(|p| substitutions(p, scene, config.substitute, config.substitutions, rng))
-        .collect();
+    let mut seen: HashSet<Program> = proposals.iter().cloned().collect();
     let mut out = Vec::new();
-    for (i, p) in all.iter().enumerate() {
-        if seen.insert(p) {
-            out.push(i);
+    for p in proposals {
+        for q in substitutions(p, scene, config.substitute, config.substitutions, rng) {
+            if seen.insert(q.clone()) {
+                out.push(q);
+            }
         }
     }
-    out.into_iter().map(|i| all[i].clone()).collect()
+    out
 }
 
 fn usable(mask: &Mask, ctx: &ExecContext, k: usize, config: &SearchConfig) -> bool {
