@@ -218,8 +218,10 @@ def test_search_step_starts_from_the_naive_programs_and_searches(placer, tmp_pat
     """`search-step`'s step 0 is the naive programs of the pairs' original
     placements, so its table is `eval --predictor naive`'s, pair for pair;
     a step with the shipped model's generator and classifier changes some
-    targets, and the same seed gives the same figures; a model without a
-    classifier is refused in one line."""
+    targets, and the same seed gives the same figures; the step's audit
+    scores the classifier on the cells it judged against the pairs' masks
+    (the shipped classifier ranks them better than chance); a model
+    without a classifier is refused in one line."""
     paper = ["--config", str(REPO / "models/default/bootstrap-config.json")]
     p = run(placer, "search-step", "--steps", "1", "--json", *paper)
     assert p.returncode == 0, p.stderr
@@ -237,6 +239,13 @@ def test_search_step_starts_from_the_naive_programs_and_searches(placer, tmp_pat
     one = steps[1]
     assert one["changed"] > 0 and one["candidates"]["accepted"] > 0
     assert one["table"]["rows"][-1]["f1"] != got["rows"][-1]["f1"]
+    assert "classifier" not in steps[0]
+    audit = one["classifier"]
+    assert audit["cells"] > 0 and 0 < audit["inside"] < 1
+    assert audit["candidates"] > 0 and audit["cells"] >= audit["candidates"]
+    assert sum(v[0] for v in audit["by_category"].values()) == audit["cells"]
+    assert set(audit["by_category"]) <= {r["category"] for r in got["per_category"]}
+    assert 0.5 < audit["cell_auc"] <= 1 and 0.5 < audit["candidate_auc"] <= 1
     again = run(placer, "search-step", "--steps", "1", "--json", *paper)
     assert json.loads(again.stdout) == steps
     bare = tmp_path / "bare"

@@ -47,6 +47,16 @@ pub fn search_step(args: SearchStepArgs) -> Result<()> {
             s.candidates.kept,
             s.candidates.accepted
         );
+        if let Some(c) = &s.classifier {
+            println!(
+                "        classifier on {} judged cells ({:.0}% inside the masks): cell AUC {:.3}, candidate AUC {:.3} ({} candidates)",
+                c.cells,
+                100.0 * c.inside,
+                c.cell_auc,
+                c.candidate_auc,
+                c.candidates
+            );
+        }
     }
     if let Some(last) = steps.last() {
         print!(

@@ -10,6 +10,10 @@ table can be rebuilt from the files with --table-only.
 
 With --names the table shows those outputs of --out (any search-step
 `--json` files, such as the offline judge's) instead of the variants.
+With --audit a second table shows the classifier's cell audit: cell and
+candidate ROC-AUC at step 1 and at the last step, and the cell AUC of
+each category at step 1 (outputs written before the audit existed are
+left out of it).
 
 A variant is the base config (--base, default the shipped run's
 models/default/bootstrap-config.json) with some `search` fields set.
@@ -70,6 +74,25 @@ def table(out, names, categories):
     print("\n".join(lines))
 
 
+def audit_table(out, names, categories):
+    head = ["variant", "cell AUC 1 / last", "candidate AUC 1 / last"] + categories
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for name in names:
+        f = out / f"{name}.json"
+        if not f.exists():
+            continue
+        audits = [s["classifier"] for s in json.loads(f.read_text()) if "classifier" in s]
+        if not audits:
+            continue
+        first, last = audits[0], audits[-1]
+        cat = first["by_category"]
+        row = [name, f"{first['cell_auc']:.3f} / {last['cell_auc']:.3f}",
+               f"{first['candidate_auc']:.3f} / {last['candidate_auc']:.3f}"]
+        row += [f"{cat[c][2]:.3f}" if c in cat else "-" for c in categories]
+        lines.append("| " + " | ".join(row) + " |")
+    print("\n".join(lines))
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--placer", default=str(REPO / "target/release/placer"))
@@ -80,10 +103,15 @@ def main():
     ap.add_argument("--table-only", action="store_true")
     ap.add_argument("--names", nargs="+", help="outputs of --out to tabulate (default: the variants)")
     ap.add_argument("--categories", nargs="+", default=CATEGORIES)
+    ap.add_argument("--audit", action="store_true", help="also the classifier's cell audit")
     a = ap.parse_args()
     if not a.table_only:
         run(a.placer, a.base, a.pairs, a.steps, a.out)
-    table(a.out, a.names or list(VARIANTS), a.categories)
+    names = a.names or list(VARIANTS)
+    table(a.out, names, a.categories)
+    if a.audit:
+        print()
+        audit_table(a.out, names, a.categories)
 
 
 if __name__ == "__main__":

@@ -21,6 +21,24 @@ pub fn mean_scores(
     classifier: &Classifier,
     groups: Vec<Vec<SceneInput>>,
 ) -> Result<Vec<f32>, InferError> {
+    Ok(group_scores(classifier, groups)?
+        .iter()
+        .map(|g| {
+            if g.is_empty() {
+                1.0
+            } else {
+                g.iter().sum::<f32>() / g.len() as f32
+            }
+        })
+        .collect())
+}
+
+/// The classifier's real-probability of every placement of each group,
+/// batched over all groups.
+pub fn group_scores(
+    classifier: &Classifier,
+    groups: Vec<Vec<SceneInput>>,
+) -> Result<Vec<Vec<f32>>, InferError> {
     let sizes: Vec<usize> = groups.iter().map(Vec::len).collect();
     let (distinct, of_input) = distinct(groups.into_iter().flatten());
     let probs = scores(classifier, distinct)?;
@@ -30,11 +48,7 @@ pub fn mean_scores(
         .map(|n| {
             let group = &of_input[at..at + n];
             at += n;
-            if n == 0 {
-                1.0
-            } else {
-                group.iter().map(|&d| probs[d]).sum::<f32>() / n as f32
-            }
+            group.iter().map(|&d| probs[d]).collect()
         })
         .collect())
 }

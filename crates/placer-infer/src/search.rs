@@ -13,7 +13,7 @@ use placer_scene::{Placement, Rng, Scene};
 use serde::{Deserialize, Serialize};
 
 use crate::accept::{AcceptRule, Origin};
-pub use crate::score::mean_scores;
+pub use crate::score::{group_scores, mean_scores};
 pub use substitute::{Substitute, substitutions};
 
 mod substitute;
@@ -59,6 +59,15 @@ pub struct SearchConfig {
     /// threshold.
     #[serde(default)]
     pub threshold_quantile: Option<f32>,
+    /// Self-training only: with `threshold_quantile` (and
+    /// `substituted_quantile`), each query category whose step searches at
+    /// least this many pairs takes the quantile of its own placements'
+    /// scores; the others take the step's. The classifier scores real
+    /// nightstands higher than real desks, so one threshold for all asks
+    /// too little of the one and too much of the other.
+    /// Absent in older configs: one quantile for all.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub quantile_per_category: Option<usize>,
     /// Self-training only: random single substitutions proposed beside
     /// each base and relaxation ([`substitutions`]): another wall, another
     /// object of the same category, or the other side of a leaf's
@@ -101,6 +110,7 @@ impl Default for SearchConfig {
             modes_per_orientation: 1,
             least_relaxed_first: false,
             threshold_quantile: None,
+            quantile_per_category: None,
             substitutions: 0,
             substitute: Substitute::default(),
             substituted_quantile: None,

@@ -79,6 +79,9 @@ impl Task for ClsTask {
     fn init(config: &ClassifierConfig, device: &Device) -> ClassifierModel {
         config.init(device)
     }
+    fn check(config: &ClassifierConfig) -> std::result::Result<(), String> {
+        config.raster.as_ref().map_or(Ok(()), |r| r.check())
+    }
     type Counts = usize;
     fn counts(items: &[&Self::Item]) -> usize {
         items.len()
@@ -220,6 +223,7 @@ impl<T: Task> Trained<T> {
         device: &Device,
         progress: &mut dyn FnMut(&TrainProgress),
     ) -> Result<(Self, Vec<EpochReport>)> {
+        T::check(config).map_err(ModelError::InvalidInput)?;
         let (model, history) = fit::<T>(config, train_config, data, device, progress)?;
         let trained = Self {
             model: model.valid(),

@@ -1,7 +1,9 @@
 //! The object-placement classifier (paper §6 and appendix): the §5 object encoder, a learned
 //! vector added to the query (placed) object's encoding, a transformer encoder (edge attention
 //! per config), masked mean pooling concatenated with the query state, and an MLP giving the
-//! logit of "real".
+//! logit of "real". Optionally a convolutional branch over a top-down raster around the
+//! placed object (the appendix's CNN classifier, [`RasterNet`]) adds its features to the
+//! head's input.
 
 use burn::module::Param;
 use burn::prelude::*;
@@ -11,7 +13,7 @@ use serde::{Deserialize, Serialize};
 use crate::batch::*;
 use crate::encoder::{EncoderConfig, flat_or_nested};
 use crate::features::SceneInput;
-use crate::nn::{Encoder, Mlp, ObjectEncoder};
+use crate::nn::{Encoder, Mlp, ObjectEncoder, RasterConfig, RasterNet};
 
 /// Architecture of the classifier (saved as JSON beside the weights, the
 /// encoder settings flat among the others: [`crate::encoder`]).
@@ -22,6 +24,9 @@ pub struct ClassifierConfig {
     /// The object encoder and the transformer encoder.
     #[serde(flatten, deserialize_with = "flat_or_nested")]
     pub encoder: EncoderConfig,
+    /// The raster branch. Absent (and in older configs): none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub raster: Option<RasterConfig>,
 }
 
 impl ClassifierConfig {
@@ -30,6 +35,7 @@ impl ClassifierConfig {
         Self {
             num_categories,
             encoder: EncoderConfig::new(),
+            raster: None,
         }
     }
 
@@ -45,6 +51,7 @@ pub struct ClassifierModel {
     objects: ObjectEncoder,
     query_embedding: Param<Tensor<1>>,
     encoder: Encoder,
+    raster: Option<RasterNet>,
     head: Mlp,
 }
 
@@ -68,7 +75,15 @@ impl ClassifierModel {
                 device,
             )),
             encoder: e.stack(device),
-            head: Mlp::new(2 * d, d, 1, e.activation, device),
+            raster: (c.raster.as_ref())
+                .map(|r| RasterNet::new(r, c.num_categories, e.activation, device)),
+            head: Mlp::new(
+                2 * d + c.raster.as_ref().map_or(0, |r| r.out),
+                d,
+                1,
+                e.activation,
+                device,
+            ),
         }
     }
 
@@ -92,10 +107,11 @@ impl ClassifierModel {
         let h = self
             .encoder
             .forward(x, Some(bias), edges, c.encoder.edge_form);
-        Ok(self
-            .head
-            .forward(pooled_with_query(h, &pad, &batch.lens, scenes, device))
-            .reshape([b]))
+        let mut pooled = pooled_with_query(h, &pad, &batch.lens, scenes, device);
+        if let Some(raster) = &self.raster {
+            pooled = Tensor::cat(vec![pooled, raster.forward(scenes, device)], 1);
+        }
+        Ok(self.head.forward(pooled).reshape([b]))
     }
 
     /// Binary cross-entropy with logits (numerically stable form) and the count of correct

@@ -3,7 +3,8 @@
 //!
 //! * [`features`] — object-token feature columns and edge features (defined once).
 //! * [`program`] — program targets (prefix structure + leaf attributes) and grammar rules.
-//! * [`nn`] — object encoder, edge attention (literal/factored), encoder/decoder stacks.
+//! * [`nn`] — object encoder, edge attention (literal/factored), encoder/decoder stacks, the
+//!   classifier's convolutional branch over a [`raster`] of the scene around its query.
 //! * [`EncoderConfig`] — the encoder settings every family's config nests (flat in its JSON).
 //! * [`SceneModel`] — a whole scene and its room type → class logits (scene synthesis).
 //! * [`Trained`] — one model family's weights and config: load / save / train with
@@ -28,6 +29,7 @@ pub mod features;
 pub mod generator;
 pub mod nn;
 pub mod program;
+pub mod raster;
 pub mod scene_model;
 pub mod toy;
 pub mod train;
@@ -39,7 +41,7 @@ pub use encoder::EncoderConfig;
 pub use error::{ModelError, Result};
 pub use features::{Frame, ObjectToken, SceneInput, Symmetry};
 pub use generator::{DecodeMode, GeneratorConfig};
-pub use nn::{Activation, EdgeForm};
+pub use nn::{Activation, EdgeForm, RasterConfig};
 pub use program::{GeneratedProgram, LeafGrammar, LeafTarget, ProgramTarget, StructToken};
 pub use scene_model::{SceneItem, SceneModel, SceneModelConfig, SceneTask};
 pub use train::{

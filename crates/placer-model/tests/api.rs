@@ -205,6 +205,45 @@ fn checkpoint_roundtrip_resume_and_errors() {
 #[test]
 fn classifier_learns_a_simple_rule_and_roundtrips() {
     let _serial = serial();
+    learns_the_toy_rule_and_roundtrips(None);
+}
+
+/// The raster branch trains beside the encoder, is saved in the config and
+/// scores the same after loading; a raster the network cannot halve four
+/// times is refused before training.
+#[test]
+fn classifier_with_a_raster_learns_it_too() {
+    let _serial = serial();
+    let raster = RasterConfig {
+        width: 8,
+        out: 32,
+        ..RasterConfig::default()
+    };
+    learns_the_toy_rule_and_roundtrips(Some(raster.clone()));
+    let mut config = ClassifierConfig::new(TOY_NUM_CATEGORIES);
+    config.raster = Some(RasterConfig {
+        grid: raster::RasterGrid {
+            cells: 40,
+            resolution: 0.1,
+        },
+        ..raster
+    });
+    let data: Vec<(SceneInput, bool)> = nightstand_dataset(4, 1)
+        .into_iter()
+        .map(|(s, _)| (s, true))
+        .collect();
+    let train = TrainData {
+        train: &data,
+        val: &data,
+        checkpoint: None,
+        resume: false,
+    };
+    let err = Classifier::train_on(&config, &TrainConfig::new(), train, &device(), &mut |_| {})
+        .unwrap_err();
+    assert!(err.to_string().contains("multiple of 16"), "{err}");
+}
+
+fn learns_the_toy_rule_and_roundtrips(raster: Option<RasterConfig>) {
     // "Real" iff the query nightstand sits near the bed (a geometric rule on the query token).
     let mut data = Vec::new();
     for (k, (mut s, _)) in nightstand_dataset(160, 3).into_iter().enumerate() {
@@ -218,13 +257,14 @@ fn classifier_learns_a_simple_rule_and_roundtrips() {
         data.push((s, real));
     }
     let (train, val) = data.split_at(128);
-    let config = ClassifierConfig::new(TOY_NUM_CATEGORIES).with_encoder(
+    let mut config = ClassifierConfig::new(TOY_NUM_CATEGORIES).with_encoder(
         EncoderConfig::new()
             .with_d_model(32)
             .with_d_ff(64)
             .with_encoder_layers(2)
             .with_category_dim(8),
     );
+    config.raster = raster;
     let tc = TrainConfig::new()
         .with_epochs(15)
         .with_batch_size(32)
@@ -253,6 +293,7 @@ fn classifier_learns_a_simple_rule_and_roundtrips() {
     let p = c.score(&scenes).unwrap();
     assert!(p.iter().all(|v| (0.0..=1.0).contains(v)));
     let loaded = Classifier::load_on(&dir, &device()).unwrap();
+    assert_eq!(loaded.config(), &config);
     let q = loaded.score(&scenes).unwrap();
     assert!(p.iter().zip(&q).all(|(a, b)| (a - b).abs() < 1e-5));
 }

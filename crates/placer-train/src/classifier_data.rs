@@ -5,14 +5,14 @@
 //! the executor's validity pass already removes).
 
 use placer_data::naive_program;
-use placer_dsl::{ExecContext, Mask, ValidityConfig};
+use placer_dsl::{ExecContext, Mask, Program, ValidityConfig};
 use placer_model::SceneInput;
 use placer_scene::Rng;
 use placer_scene::{Grid, Placement, Scene};
 use rayon::prelude::*;
 
 use placer_infer::encode::{Vocabulary, scene_input};
-use placer_infer::search::cell_placement;
+use placer_infer::search::{Substitute, cell_placement, substitutions};
 
 #[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize, PartialEq)]
 pub struct ClassifierDataConfig {
@@ -49,6 +49,14 @@ pub struct ClassifierDataConfig {
     /// Absent in older configs: off.
     #[serde(default)]
     pub spare_siblings: bool,
+    /// Fraction of negatives drawn from a substitution of the original's
+    /// naive program (one leaf moved to another wall, another object of its
+    /// category, or the other side of its reference): the spots the
+    /// search's substitutions propose, the wall away from the bed. Drawn
+    /// before `hard_negatives`, which take the next share.
+    /// Absent in older configs: none.
+    #[serde(default)]
+    pub substituted_negatives: f64,
 }
 
 impl Default for ClassifierDataConfig {
@@ -60,6 +68,7 @@ impl Default for ClassifierDataConfig {
             prefix_context: false,
             later_context: 0.0,
             spare_siblings: false,
+            substituted_negatives: 0.0,
         }
     }
 }
@@ -108,11 +117,12 @@ pub fn classifier_samples(
                 };
                 let far =
                     |m: &Mask| negative_cells(m, ctx.grid(), original, &spared, config.min_offset);
-                let hard = (config.hard_negatives > 0.0 && rng.next_f64() < config.hard_negatives)
-                    .then(|| {
-                        relaxed_naive_mask(&ctx, &partial, original, vocab, validity, &mut rng)
+                let hard = negative_source(config, &mut rng)
+                    .and_then(|source| {
+                        let program = naive(&ctx, &partial, original, vocab, validity)?;
+                        let near = source.program(&program, &partial, &mut rng)?;
+                        Some(ctx.executor().run(&near))
                     })
-                    .flatten()
                     .map(|m| far(&m))
                     .filter(|c| !c.is_empty());
                 let cells = hard.unwrap_or_else(|| far(ctx.validity()));
@@ -177,27 +187,67 @@ fn sample_context(scene: &Scene, q: usize, config: &ClassifierDataConfig, rng: &
     partial
 }
 
-/// The mask of the original's naive program with one random constraint
-/// deleted (`None` when it has fewer than two).
-fn relaxed_naive_mask(
+/// Where a negative comes from, when not from every valid cell.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum NegativeSource {
+    /// The naive program with one random leaf deleted.
+    Relaxed,
+    /// The naive program with one random leaf substituted.
+    Substituted,
+}
+
+/// The source of the next negative: one draw decides between a
+/// substitution, a relaxation and any valid cell (no draw when neither
+/// share is set, so older configs draw as they did).
+fn negative_source(config: &ClassifierDataConfig, rng: &mut Rng) -> Option<NegativeSource> {
+    let (sub, hard) = (config.substituted_negatives, config.hard_negatives);
+    if sub <= 0.0 && hard <= 0.0 {
+        return None;
+    }
+    let u = rng.next_f64();
+    if u < sub {
+        Some(NegativeSource::Substituted)
+    } else if u < sub + hard {
+        Some(NegativeSource::Relaxed)
+    } else {
+        None
+    }
+}
+
+impl NegativeSource {
+    /// `program` changed by this source (`None` when it cannot be: a
+    /// single leaf to delete, nothing to substitute).
+    fn program(self, program: &Program, partial: &Scene, rng: &mut Rng) -> Option<Program> {
+        match self {
+            NegativeSource::Relaxed => {
+                if program.num_leaves() < 2 {
+                    return None;
+                }
+                program.without_leaf(rng.below(program.num_leaves()))
+            }
+            NegativeSource::Substituted => {
+                substitutions(program, partial, Substitute::default(), 1, rng)
+                    .into_iter()
+                    .next()
+            }
+        }
+    }
+}
+
+/// The original's naive program in the partial scene.
+fn naive(
     ctx: &ExecContext,
     partial: &Scene,
     original: Placement,
     vocab: &Vocabulary,
     validity: ValidityConfig,
-    rng: &mut Rng,
-) -> Option<Mask> {
+) -> Option<Program> {
     let config = placer_data::ExtractConfig {
         resolution: ctx.grid().resolution,
         validity,
         ..placer_data::ExtractConfig::default()
     };
-    let program = naive_program(ctx, partial, original, &config, &vocab.grammar)?.program;
-    if program.num_leaves() < 2 {
-        return None;
-    }
-    let relaxed = program.without_leaf(rng.below(program.num_leaves()))?;
-    Some(ctx.executor().run(&relaxed))
+    Some(naive_program(ctx, partial, original, &config, &vocab.grammar)?.program)
 }
 
 /// Area under the ROC curve of scores for labels (ties count half).
@@ -284,6 +334,50 @@ mod tests {
         );
         assert_eq!(h.iter().filter(|s| s.1).count(), 80);
         assert_ne!(h, a);
+        let substituted = ClassifierDataConfig {
+            substituted_negatives: 1.0,
+            hard_negatives: 0.0,
+            ..hard
+        };
+        let s = classifier_samples(
+            &d.train[..20],
+            &vocab,
+            ValidityConfig::default(),
+            0.05,
+            &substituted,
+            3,
+        );
+        assert_eq!(s.iter().filter(|s| s.1).count(), 80);
+        assert!(s.len() - 80 >= 70, "negatives {}", s.len() - 80);
+        assert_ne!(s, h);
+    }
+
+    /// One draw splits negatives into substituted, relaxed and any-cell
+    /// shares; with neither share set nothing is drawn.
+    #[test]
+    fn negative_sources_take_their_shares() {
+        let mut rng = Rng::new(5);
+        let none = ClassifierDataConfig::default();
+        assert_eq!(negative_source(&none, &mut rng), None);
+        assert_eq!(rng.next_f64(), Rng::new(5).next_f64(), "no draw");
+        let config = ClassifierDataConfig {
+            substituted_negatives: 0.2,
+            hard_negatives: 0.3,
+            ..none
+        };
+        let n = 10_000;
+        let mut counts = [0usize; 3];
+        for _ in 0..n {
+            counts[match negative_source(&config, &mut rng) {
+                Some(NegativeSource::Substituted) => 0,
+                Some(NegativeSource::Relaxed) => 1,
+                None => 2,
+            }] += 1;
+        }
+        let share = |c: usize| c as f64 / n as f64;
+        assert!((share(counts[0]) - 0.2).abs() < 0.02, "{counts:?}");
+        assert!((share(counts[1]) - 0.3).abs() < 0.02, "{counts:?}");
+        assert!((share(counts[2]) - 0.5).abs() < 0.02, "{counts:?}");
     }
 
     #[test]

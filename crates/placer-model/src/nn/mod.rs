@@ -14,9 +14,11 @@
 //! `(Σ_j a_ij ẽ_ij)(W_e W_ev)`. Nothing of size `[B,t,t,d]` is ever built.
 
 mod attention;
+mod cnn;
 mod stacks;
 
 pub use attention::{Attention, EdgeCtx, EdgeProj};
+pub use cnn::{RasterConfig, RasterNet};
 pub use stacks::{Decoder, DecoderLayer, Encoder, EncoderLayer, KvCache, Memory};
 
 use burn::nn::{Embedding, EmbeddingConfig, Linear, LinearConfig};
@@ -66,7 +68,7 @@ impl<'de> Deserialize<'de> for Activation {
 }
 
 impl Activation {
-    fn apply<const D: usize>(self, x: Tensor<D>) -> Tensor<D> {
+    pub(crate) fn apply<const D: usize>(self, x: Tensor<D>) -> Tensor<D> {
         match self {
             Activation::Gelu => gelu(x),
             Activation::Relu => relu(x),

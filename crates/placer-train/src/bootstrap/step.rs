@@ -5,6 +5,7 @@
 //! the pairs it chose; `placer search-step` runs it offline on evaluation
 //! pairs, so a change to the rule is judged without a retrain.
 
+use std::collections::HashMap;
 use std::time::Instant;
 
 use placer_data::PredictTask;
@@ -13,8 +14,8 @@ use placer_infer::accept::{AcceptRule, Origin, combine};
 use placer_infer::encode::{Vocabulary, scene_input};
 use placer_infer::predictor::ModelPredictor;
 use placer_infer::search::{
-    Candidate, SearchCounts, cell_placement, mean_scores, modes, propose, split_candidates,
-    substitute,
+    Candidate, SearchCounts, cell_placement, group_scores, mean_scores, modes, propose,
+    split_candidates, substitute,
 };
 use placer_model::{Classifier, DecodeMode, Generator, SceneInput};
 use placer_scene::Rng;
@@ -43,6 +44,30 @@ pub struct Searched {
     pub counts: SearchCounts,
     /// Seconds spent sampling and proposing, and scoring.
     pub seconds: (f64, f64),
+    /// Per pair, the cells each judged candidate was scored on and their
+    /// scores: what `placer search-step` labels with the pairs' masks.
+    pub judged: Vec<Vec<Judged>>,
+}
+
+/// One candidate's scored placements.
+pub struct Judged {
+    pub origin: Origin,
+    /// `(orientation, row, column)` of each placement scored.
+    pub cells: Vec<(usize, usize, usize)>,
+    /// The classifier's real-probability at each.
+    pub scores: Vec<f32>,
+}
+
+impl Judged {
+    /// The mean score the accept rule compares (1 for a candidate not
+    /// judged).
+    fn mean(&self) -> f32 {
+        if self.scores.is_empty() {
+            1.0
+        } else {
+            self.scores.iter().sum::<f32>() / self.scores.len() as f32
+        }
+    }
 }
 
 /// A pair's candidates (carried modes of its current program included) and
@@ -66,20 +91,20 @@ impl SearchStep<'_> {
         let per_pair = self.propose_and_split(tasks, ids, current, &samples);
         let search_s = t.elapsed().as_secs_f64();
         let t = Instant::now();
-        let scores = self.score(tasks, ids, &per_pair)?;
-        let rule = self.rule(tasks)?;
+        let judged = self.score(tasks, ids, &per_pair)?;
+        let scores: Vec<Vec<f32>> = (judged.iter())
+            .map(|pair| pair.iter().map(Judged::mean).collect())
+            .collect();
+        let (rules, all) = self.rules(tasks)?;
         let score_s = t.elapsed().as_secs_f64();
         let (programs, mut counts) =
-            self.accept_and_combine(tasks, current, &per_pair, &scores, &rule);
-        counts.threshold = self
-            .config
-            .search
-            .threshold_quantile
-            .map(|_| rule.threshold);
+            self.accept_and_combine(tasks, current, &per_pair, &scores, &rules);
+        counts.threshold = self.config.search.threshold_quantile.map(|_| all.threshold);
         Ok(Searched {
             programs,
             counts,
             seconds: (search_s, score_s),
+            judged,
         })
     }
 
@@ -135,85 +160,119 @@ impl SearchStep<'_> {
             .collect()
     }
 
-    /// Each candidate's mean classifier score over the placements the
-    /// accept rule draws for it (1 for carried modes), batched over all
-    /// pairs.
+    /// Each candidate's placements the accept rule draws for it (none for
+    /// carried modes) and their classifier scores, batched over all pairs.
     fn score(
         &self,
         tasks: &[PredictTask],
         ids: &[usize],
         per_pair: &[PairCandidates],
-    ) -> Result<Vec<Vec<f32>>, TrainError> {
+    ) -> Result<Vec<Vec<Judged>>, TrainError> {
         let rule = &self.config.search.accept;
-        let inputs: Vec<Vec<Vec<SceneInput>>> = (tasks, ids, per_pair)
+        let cells: Vec<Vec<Vec<(usize, usize, usize)>>> = (ids, per_pair)
             .into_par_iter()
-            .map(|(task, &i, pc)| {
+            .map(|(&i, pc)| {
                 let mut r = self.rng.fork(1_000_003 + i as u64);
                 let carried: Vec<&Candidate> = pc
                     .candidates
                     .iter()
                     .filter(|c| c.origin == Origin::Carried)
                     .collect();
-                pc.candidates
-                    .iter()
-                    .map(|c| {
-                        rule.placements(c, &carried, &mut r)
-                            .into_iter()
-                            .map(|(k, ci, cj)| {
-                                let at = cell_placement(task.ctx, k, ci, cj);
-                                scene_input(task.scene, self.vocab, task.query, Some(at))
-                            })
-                            .collect()
-                    })
+                (pc.candidates.iter())
+                    .map(|c| rule.placements(c, &carried, &mut r))
                     .collect()
             })
             .collect();
-        let per_pair_counts: Vec<usize> = inputs.iter().map(Vec::len).collect();
-        let groups: Vec<Vec<SceneInput>> = inputs.into_iter().flatten().collect();
-        let mut means = mean_scores(self.classifier, groups)?.into_iter();
-        Ok(per_pair_counts
-            .into_iter()
-            .map(|n| means.by_ref().take(n).collect())
+        let groups: Vec<Vec<SceneInput>> = (tasks, &cells)
+            .into_par_iter()
+            .flat_map_iter(|(task, pair)| {
+                pair.iter().map(|cells| {
+                    (cells.iter())
+                        .map(|&(k, ci, cj)| {
+                            let at = cell_placement(task.ctx, k, ci, cj);
+                            scene_input(task.scene, self.vocab, task.query, Some(at))
+                        })
+                        .collect()
+                })
+            })
+            .collect();
+        let mut scores = group_scores(self.classifier, groups)?.into_iter();
+        Ok((cells.into_iter().zip(per_pair))
+            .map(|(pair, pc)| {
+                (pair.into_iter().zip(&pc.candidates))
+                    .map(|(cells, c)| Judged {
+                        origin: c.origin,
+                        cells,
+                        scores: scores.next().unwrap_or_default(),
+                    })
+                    .collect()
+            })
             .collect())
     }
 
-    /// The step's accept rule: the config's, with `threshold_quantile` its
-    /// threshold (and `substituted_quantile` that of substitutions) set to
-    /// that quantile of the classifier's scores at the tasks' own
-    /// placements.
-    fn rule(&self, tasks: &[PredictTask]) -> Result<AcceptRule, TrainError> {
+    /// The step's accept rule for each task: the config's, with
+    /// `threshold_quantile` its threshold (and `substituted_quantile` that
+    /// of substitutions) set to that quantile of the classifier's scores at
+    /// the tasks' own placements, per category with
+    /// `quantile_per_category`; and the rule of all tasks.
+    fn rules(&self, tasks: &[PredictTask]) -> Result<(Vec<AcceptRule>, AcceptRule), TrainError> {
         let search = &self.config.search;
         let rule = search.accept;
         if search.threshold_quantile.is_none() && search.substituted_quantile.is_none() {
-            return Ok(rule);
+            return Ok((vec![rule; tasks.len()], rule));
         }
         let originals: Vec<Vec<SceneInput>> = tasks
             .par_iter()
             .map(|t| vec![scene_input(t.scene, self.vocab, t.query, Some(t.original))])
             .collect();
         let scores = mean_scores(self.classifier, originals)?;
-        let at = |q: Option<f32>| q.and_then(|q| quantile(scores.clone(), q));
-        Ok(AcceptRule {
-            threshold: at(search.threshold_quantile).unwrap_or(rule.threshold),
-            substituted_threshold: at(search.substituted_quantile).or(rule.substituted_threshold),
-            ..rule
-        })
+        let rule_of = |scores: Vec<f32>| {
+            let at = |q: Option<f32>| q.and_then(|q| quantile(scores.clone(), q));
+            AcceptRule {
+                threshold: at(search.threshold_quantile).unwrap_or(rule.threshold),
+                substituted_threshold: at(search.substituted_quantile)
+                    .or(rule.substituted_threshold),
+                ..rule
+            }
+        };
+        let all = rule_of(scores.clone());
+        let Some(min) = search.quantile_per_category else {
+            return Ok((vec![all; tasks.len()], all));
+        };
+        let mut by_category: HashMap<&str, Vec<f32>> = HashMap::new();
+        for (t, s) in tasks.iter().zip(&scores) {
+            by_category.entry(&t.query.category).or_default().push(*s);
+        }
+        let own: HashMap<&str, AcceptRule> = (by_category.into_iter())
+            .filter(|(_, s)| s.len() >= min.max(1))
+            .map(|(c, s)| (c, rule_of(s)))
+            .collect();
+        let rules = (tasks.iter())
+            .map(|t| own.get(t.query.category.as_str()).copied().unwrap_or(all))
+            .collect();
+        Ok((rules, all))
     }
 
-    /// Keeps the candidates `rule` passes and combines them into each
-    /// pair's new program.
+    /// Keeps the candidates each pair's rule passes and combines them into
+    /// each pair's new program.
     fn accept_and_combine(
         &self,
         tasks: &[PredictTask],
         current: &[&Program],
         per_pair: &[PairCandidates],
         scores: &[Vec<f32>],
-        rule: &AcceptRule,
+        rules: &[AcceptRule],
     ) -> (Vec<Program>, SearchCounts) {
         let search = &self.config.search;
         let mut counts = SearchCounts::default();
         let mut programs = Vec::with_capacity(tasks.len());
-        for (((task, current), pc), s) in tasks.iter().zip(current).zip(per_pair).zip(scores) {
+        let each = tasks
+            .iter()
+            .zip(current)
+            .zip(per_pair)
+            .zip(scores)
+            .zip(rules);
+        for ((((task, current), pc), s), rule) in each {
             counts.proposed += pc.proposed;
             counts.kept += pc
                 .candidates

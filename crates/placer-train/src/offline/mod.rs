@@ -19,6 +19,9 @@ use crate::TrainError;
 use crate::bootstrap::BootstrapConfig;
 use crate::bootstrap::step::SearchStep;
 
+mod audit;
+pub use audit::{CellAudit, audit};
+
 /// The targets after each step (step 0: the naive programs).
 #[derive(Debug, serde::Serialize)]
 pub struct TargetStep {
@@ -27,6 +30,9 @@ pub struct TargetStep {
     pub changed: usize,
     pub candidates: SearchCounts,
     pub table: EvalTable,
+    /// The classifier on the cells this step judged (none at step 0).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub classifier: Option<CellAudit>,
 }
 
 /// Runs `steps` search steps with `model`'s generator and classifier over
@@ -60,6 +66,7 @@ pub fn target_steps(
         changed: 0,
         candidates: SearchCounts::default(),
         table: table(&programs),
+        classifier: None,
     }];
     for step in 1..=steps {
         let ids: Vec<usize> = (0..pairs.len())
@@ -78,6 +85,7 @@ pub fn target_steps(
             rng: &rng,
         }
         .run(&chosen, &ids, &current)?;
+        let classifier = Some(audit(pairs, &ids, &searched.judged));
         let mut changed = 0;
         for (&i, new) in ids.iter().zip(searched.programs) {
             if programs[i].as_ref() != Some(&new) {
@@ -90,6 +98,7 @@ pub fn target_steps(
             changed,
             candidates: searched.counts,
             table: table(&programs),
+            classifier,
         });
     }
     Ok(out)
