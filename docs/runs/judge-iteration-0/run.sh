@@ -74,3 +74,31 @@ $R $m-q0.1-subs4-objsides runs/judge-$m "c['search'].update(threshold_quantile=0
 for sq in 0.3 0.5; do
   $R $m-q0.1-subs4-sq$sq runs/judge-$m "c['search'].update(threshold_quantile=0.1, substitutions=4, substituted_quantile=$sq)"
 done
+# The cell audit (search-step's `classifier` field) of the recipe's two classifiers, under the shipped rule.
+for m in hard0.3-prefix-spare hard0.3-prefix-spare-seed1; do
+  $R $m-q0.1-modes2 runs/judge-$m 'c["search"]["modes_per_orientation"] = 2; c["search"]["threshold_quantile"] = 0.1'
+done
+# Classifier variants under the shipped rule (classifier.sh: the recipe's classifier data, a statement on top).
+C=docs/runs/judge-iteration-0/classifier.sh
+$C hard0.3-prefix-spare-sub0.3 'd["substituted_negatives"] = 0.3'
+$C hard0.6-prefix-spare 'd["hard_negatives"] = 0.6'
+RASTER='c["classifier"]["raster"] = {"grid": {"cells": 48, "resolution": 0.125}, "category_dim": 8, "width": 16, "out": 128}'
+$C hard0.3-prefix-spare-raster "$RASTER"
+SEED=1 ./docs/runs/judge-iteration-0/variant.sh hard0.3-prefix-spare-raster-seed1 "d = c['classifier_data']; d.update(hard_negatives=0.3, prefix_context=True, spare_siblings=True); $RASTER"
+# Their thresholds, and one quantile per category (quantile_per_category).
+for q in 0.03 0.05; do
+  $R hard0.6-prefix-spare-q$q-modes2 runs/judge-hard0.6-prefix-spare "c['search']['modes_per_orientation'] = 2; c['search']['threshold_quantile'] = $q"
+done
+for q in 0.02 0.05 0.07; do
+  $R hard0.3-prefix-spare-raster-q$q-modes2 runs/judge-hard0.3-prefix-spare-raster "c['search']['modes_per_orientation'] = 2; c['search']['threshold_quantile'] = $q"
+done
+$R hard0.3-prefix-spare-raster-seed1-q0.05-modes2 runs/judge-hard0.3-prefix-spare-raster-seed1 "c['search']['modes_per_orientation'] = 2; c['search']['threshold_quantile'] = 0.05"
+for m in hard0.3-prefix-spare hard0.6-prefix-spare; do
+  for k in 5 10; do
+    $R $m-q0.1-modes2-percat$k runs/judge-$m "c['search']['modes_per_orientation'] = 2; c['search']['threshold_quantile'] = 0.1; c['search']['quantile_per_category'] = $k"
+  done
+done
+for q in 0.02 0.05; do
+  $R hard0.3-prefix-spare-q$q-modes2-percat5 runs/judge-hard0.3-prefix-spare "c['search']['modes_per_orientation'] = 2; c['search']['threshold_quantile'] = $q; c['search']['quantile_per_category'] = 5"
+done
+$R hard0.3-prefix-spare-raster-q0.05-modes2-percat5 runs/judge-hard0.3-prefix-spare-raster "c['search']['modes_per_orientation'] = 2; c['search']['threshold_quantile'] = 0.05; c['search']['quantile_per_category'] = 5"

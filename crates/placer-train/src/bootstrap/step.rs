@@ -236,20 +236,17 @@ impl SearchStep<'_> {
             }
         };
         let all = rule_of(scores.clone());
-        let Some(min) = search.quantile_per_category else {
-            return Ok((vec![all; tasks.len()], all));
+        let rules = match search.quantile_per_category {
+            None => vec![all; tasks.len()],
+            Some(min) => {
+                let categories: Vec<&str> =
+                    tasks.iter().map(|t| t.query.category.as_str()).collect();
+                score_groups(&categories, &scores, min)
+                    .into_iter()
+                    .map(|own| own.map_or(all, rule_of))
+                    .collect()
+            }
         };
-        let mut by_category: HashMap<&str, Vec<f32>> = HashMap::new();
-        for (t, s) in tasks.iter().zip(&scores) {
-            by_category.entry(&t.query.category).or_default().push(*s);
-        }
-        let own: HashMap<&str, AcceptRule> = (by_category.into_iter())
-            .filter(|(_, s)| s.len() >= min.max(1))
-            .map(|(c, s)| (c, rule_of(s)))
-            .collect();
-        let rules = (tasks.iter())
-            .map(|t| own.get(t.query.category.as_str()).copied().unwrap_or(all))
-            .collect();
         Ok((rules, all))
     }
 
@@ -302,6 +299,18 @@ impl SearchStep<'_> {
     }
 }
 
+/// For each task, the scores of the tasks of its category where at least
+/// `min` share it (`None` for the others).
+fn score_groups(categories: &[&str], scores: &[f32], min: usize) -> Vec<Option<Vec<f32>>> {
+    let mut by_category: HashMap<&str, Vec<f32>> = HashMap::new();
+    for (c, s) in categories.iter().zip(scores) {
+        by_category.entry(c).or_default().push(*s);
+    }
+    (categories.iter())
+        .map(|c| Some(by_category[c].clone()).filter(|s| s.len() >= min.max(1)))
+        .collect()
+}
+
 /// The `q`-quantile of `values` (the lower one of two neighbours; `q`
 /// clamped to 0..=1), `None` for no values.
 fn quantile(mut values: Vec<f32>, q: f32) -> Option<f32> {
@@ -312,7 +321,18 @@ fn quantile(mut values: Vec<f32>, q: f32) -> Option<f32> {
 
 #[cfg(test)]
 mod tests {
-    use super::quantile;
+    use super::{quantile, score_groups};
+
+    #[test]
+    fn categories_with_enough_pairs_take_their_own_scores() {
+        let groups = score_groups(&["desk", "bed", "desk", "chair"], &[0.1, 0.9, 0.3, 0.5], 2);
+        assert_eq!(
+            groups,
+            vec![Some(vec![0.1, 0.3]), None, Some(vec![0.1, 0.3]), None]
+        );
+        let all_own = score_groups(&["desk", "bed"], &[0.1, 0.9], 0);
+        assert_eq!(all_own, vec![Some(vec![0.1]), Some(vec![0.9])]);
+    }
 
     #[test]
     fn quantiles_of_scores() {
