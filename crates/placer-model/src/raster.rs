@@ -64,35 +64,21 @@ impl RasterGrid {
         let (lines, pieces): (Vec<_>, Vec<_>) = others.partition(|(_, t)| thin(t));
         for (_, t) in pieces.into_iter().chain(lines) {
             let turn = t.heading_rad - q.heading_rad;
-            self.paint(
-                q,
-                t,
-                |cell, raster: &mut Raster| {
-                    raster.ids[cell] = i64::from(t.category) + 1;
-                    raster.channels[n * n + cell] = turn.cos();
-                    raster.channels[2 * n * n + cell] = turn.sin();
-                },
-                &mut raster,
-            );
+            for cell in self.covered(q, t) {
+                raster.ids[cell] = i64::from(t.category) + 1;
+                raster.channels[n * n + cell] = turn.cos();
+                raster.channels[2 * n * n + cell] = turn.sin();
+            }
         }
-        self.paint(
-            q,
-            q,
-            |cell, raster: &mut Raster| raster.channels[cell] = 1.0,
-            &mut raster,
-        );
+        for cell in self.covered(q, q) {
+            raster.channels[cell] = 1.0;
+        }
         raster
     }
 
-    /// Calls `mark` for every cell whose centre lies in token `t`'s
-    /// footprint (at least a cell wide and deep), in the frame of `q`.
-    fn paint(
-        &self,
-        q: &ObjectToken,
-        t: &ObjectToken,
-        mut mark: impl FnMut(usize, &mut Raster),
-        raster: &mut Raster,
-    ) {
+    /// The cells whose centres lie in token `t`'s footprint (at least a
+    /// cell wide and deep), in the frame of `q`.
+    fn covered(&self, q: &ObjectToken, t: &ObjectToken) -> Vec<usize> {
         let n = self.cells as i64;
         let res = self.resolution;
         let (qf, qr) = axes(q.heading_rad);
@@ -105,6 +91,7 @@ impl RasterGrid {
         let row = (d[0] * qf[0] + d[1] * qf[1]) / res + n as f32 / 2.0;
         let reach = half[0].hypot(half[1]) / res + 1.0;
         let span = |c: f32| ((c - reach).floor() as i64).max(0)..((c + reach).ceil() as i64).min(n);
+        let mut cells = Vec::new();
         for i in span(row) {
             for j in span(col) {
                 // The cell centre relative to the token's centre, in metres.
@@ -114,10 +101,11 @@ impl RasterGrid {
                 let u = p[0] * tr[0] + p[1] * tr[1];
                 let v = p[0] * tf[0] + p[1] * tf[1];
                 if u.abs() <= half[0] && v.abs() <= half[1] {
-                    mark((i * n + j) as usize, raster);
+                    cells.push((i * n + j) as usize);
                 }
             }
         }
+        cells
     }
 }
 

@@ -47,7 +47,7 @@ impl RasterConfig {
     /// An error naming what makes the raster unusable.
     pub fn check(&self) -> Result<(), String> {
         let step = 1 << LAYERS;
-        if self.grid.cells == 0 || self.grid.cells % step != 0 || self.grid.cells > 256 {
+        if self.grid.cells == 0 || !self.grid.cells.is_multiple_of(step) || self.grid.cells > 256 {
             return Err(format!(
                 "raster cells {} is not a multiple of {step} up to 256",
                 self.grid.cells
