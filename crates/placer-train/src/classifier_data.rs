@@ -298,24 +298,19 @@ mod tests {
     fn samples_are_balanced_and_deterministic() {
         let d = embedded_dataset();
         let vocab = Vocabulary::new(d.categories.clone());
+        let samples = |cfg: &ClassifierDataConfig| {
+            classifier_samples(
+                &d.train[..20],
+                &vocab,
+                ValidityConfig::default(),
+                0.05,
+                cfg,
+                3,
+            )
+        };
         let cfg = ClassifierDataConfig::default();
-        let a = classifier_samples(
-            &d.train[..20],
-            &vocab,
-            ValidityConfig::default(),
-            0.05,
-            &cfg,
-            3,
-        );
-        let b = classifier_samples(
-            &d.train[..20],
-            &vocab,
-            ValidityConfig::default(),
-            0.05,
-            &cfg,
-            3,
-        );
-        assert_eq!(a, b);
+        let a = samples(&cfg);
+        assert_eq!(a, samples(&cfg));
         let pos = a.iter().filter(|s| s.1).count();
         assert_eq!(pos, 80);
         assert!(a.len() - pos >= 70, "negatives {}", a.len() - pos);
@@ -324,14 +319,7 @@ mod tests {
             prefix_context: true,
             ..cfg
         };
-        let h = classifier_samples(
-            &d.train[..20],
-            &vocab,
-            ValidityConfig::default(),
-            0.05,
-            &hard,
-            3,
-        );
+        let h = samples(&hard);
         assert_eq!(h.iter().filter(|s| s.1).count(), 80);
         assert_ne!(h, a);
         let substituted = ClassifierDataConfig {
@@ -339,14 +327,7 @@ mod tests {
             hard_negatives: 0.0,
             ..hard
         };
-        let s = classifier_samples(
-            &d.train[..20],
-            &vocab,
-            ValidityConfig::default(),
-            0.05,
-            &substituted,
-            3,
-        );
+        let s = samples(&substituted);
         assert_eq!(s.iter().filter(|s| s.1).count(), 80);
         assert!(s.len() - 80 >= 70, "negatives {}", s.len() - 80);
         assert_ne!(s, h);
