@@ -4,8 +4,8 @@
 
 use placer_data::{DataError, PredictTask, Predictor};
 use placer_dsl::{Mask, Program};
+use placer_model::backend::side_by_side;
 use placer_model::{DecodeMode, Generator, SceneInput, Symmetry};
-use rayon::prelude::*;
 
 use crate::encode::{Vocabulary, program_from_generated, scene_input};
 
@@ -74,10 +74,13 @@ impl<'a> ModelPredictor<'a> {
         // would in turn (its own seeded draws), so the order of finishing
         // changes nothing, and a core runs a whole chunk rather than
         // waiting on its share of every small op.
-        let chunks: Vec<Vec<Option<Program>>> = tasks
-            .par_chunks((DECODE_BATCH / frames.len()).max(1))
-            .map(|chunk| self.decode_chunk(chunk, mode, frames, grammar))
-            .collect::<Result<_, _>>()?;
+        let chunks: Vec<&[PredictTask]> =
+            tasks.chunks((DECODE_BATCH / frames.len()).max(1)).collect();
+        let chunks: Vec<Vec<Option<Program>>> = side_by_side(&chunks, |chunk| {
+            self.decode_chunk(chunk, mode, frames, grammar)
+        })
+        .into_iter()
+        .collect::<Result<_, _>>()?;
         Ok(chunks.into_iter().flatten().collect())
     }
 

@@ -6,8 +6,8 @@
 
 use std::collections::HashMap;
 
+use placer_model::backend::side_by_side;
 use placer_model::{Classifier, ObjectToken, SceneInput};
-use rayon::prelude::*;
 
 use crate::InferError;
 
@@ -60,9 +60,9 @@ fn scores(classifier: &Classifier, inputs: Vec<SceneInput>) -> Result<Vec<f32>, 
     order.sort_by_key(|&i| inputs[i].tokens.len());
     let mut slots: Vec<Option<SceneInput>> = inputs.into_iter().map(Some).collect();
     let by_length: Vec<SceneInput> = order.iter().filter_map(|&i| slots[i].take()).collect();
-    let sorted: Vec<f32> = by_length
-        .par_chunks(CHUNK)
-        .map(|chunk| classifier.score(chunk))
+    let chunks: Vec<&[SceneInput]> = by_length.chunks(CHUNK).collect();
+    let sorted: Vec<f32> = side_by_side(&chunks, |chunk| classifier.score(chunk))
+        .into_iter()
         .collect::<Result<Vec<Vec<f32>>, _>>()?
         .concat();
     let mut probs = vec![0.0; order.len()];
