@@ -102,3 +102,7 @@ for q in 0.02 0.05; do
   $R hard0.3-prefix-spare-q$q-modes2-percat5 runs/judge-hard0.3-prefix-spare "c['search']['modes_per_orientation'] = 2; c['search']['threshold_quantile'] = $q; c['search']['quantile_per_category'] = 5"
 done
 $R hard0.3-prefix-spare-raster-q0.05-modes2-percat5 runs/judge-hard0.3-prefix-spare-raster "c['search']['modes_per_orientation'] = 2; c['search']['threshold_quantile'] = 0.05; c['search']['quantile_per_category'] = 5"
+# A coarser raster: the same 6 m in 32 cells a side.
+RASTER32='c["classifier"]["raster"] = {"grid": {"cells": 32, "resolution": 0.1875}, "category_dim": 8, "width": 16, "out": 128}'
+./docs/runs/judge-iteration-0/variant.sh hard0.3-prefix-spare-raster32 "d = c['classifier_data']; d.update(hard_negatives=0.3, prefix_context=True, spare_siblings=True); $RASTER32"
+$R hard0.3-prefix-spare-raster32-q0.05-modes2 runs/judge-hard0.3-prefix-spare-raster32 "c['search']['modes_per_orientation'] = 2; c['search']['threshold_quantile'] = 0.05"
