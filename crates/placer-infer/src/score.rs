@@ -23,14 +23,18 @@ pub fn mean_scores(
 ) -> Result<Vec<f32>, InferError> {
     Ok(group_scores(classifier, groups)?
         .iter()
-        .map(|g| {
-            if g.is_empty() {
-                1.0
-            } else {
-                g.iter().sum::<f32>() / g.len() as f32
-            }
-        })
+        .map(|g| mean_score(g))
         .collect())
+}
+
+/// The mean of one candidate's placement scores, which the accept rule
+/// compares (1 for none: a candidate not judged).
+pub fn mean_score(scores: &[f32]) -> f32 {
+    if scores.is_empty() {
+        1.0
+    } else {
+        scores.iter().sum::<f32>() / scores.len() as f32
+    }
 }
 
 /// The classifier's real-probability of every placement of each group,

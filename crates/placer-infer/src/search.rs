@@ -13,7 +13,7 @@ use placer_scene::{Placement, Rng, Scene};
 use serde::{Deserialize, Serialize};
 
 use crate::accept::{AcceptRule, Origin};
-pub use crate::score::{group_scores, mean_scores};
+pub use crate::score::{group_scores, mean_score, mean_scores};
 pub use substitute::{Substitute, substitutions};
 
 mod substitute;

@@ -14,7 +14,7 @@ use placer_infer::accept::{AcceptRule, Origin, combine};
 use placer_infer::encode::{Vocabulary, scene_input};
 use placer_infer::predictor::ModelPredictor;
 use placer_infer::search::{
-    Candidate, SearchCounts, cell_placement, group_scores, mean_scores, modes, propose,
+    Candidate, SearchCounts, cell_placement, group_scores, mean_score, mean_scores, modes, propose,
     split_candidates, substitute,
 };
 use placer_model::{Classifier, DecodeMode, Generator, SceneInput};
@@ -58,18 +58,6 @@ pub struct Judged {
     pub scores: Vec<f32>,
 }
 
-impl Judged {
-    /// The mean score the accept rule compares (1 for a candidate not
-    /// judged).
-    fn mean(&self) -> f32 {
-        if self.scores.is_empty() {
-            1.0
-        } else {
-            self.scores.iter().sum::<f32>() / self.scores.len() as f32
-        }
-    }
-}
-
 /// A pair's candidates (carried modes of its current program included) and
 /// how many programs were proposed for it.
 struct PairCandidates {
@@ -93,7 +81,7 @@ impl SearchStep<'_> {
         let t = Instant::now();
         let judged = self.score(tasks, ids, &per_pair)?;
         let scores: Vec<Vec<f32>> = (judged.iter())
-            .map(|pair| pair.iter().map(Judged::mean).collect())
+            .map(|pair| pair.iter().map(|j| mean_score(&j.scores)).collect())
             .collect();
         let (rules, all) = self.rules(tasks)?;
         let score_s = t.elapsed().as_secs_f64();

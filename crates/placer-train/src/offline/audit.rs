@@ -8,6 +8,7 @@ use std::collections::BTreeMap;
 
 use placer_data::EvalPair;
 use placer_infer::accept::Origin;
+use placer_infer::search::mean_score;
 use serde::Serialize;
 
 use crate::bootstrap::step::Judged;
@@ -46,7 +47,7 @@ pub fn audit(pairs: &[EvalPair], ids: &[usize], judged: &[Vec<Judged>]) -> CellA
                 continue;
             }
             at.0.extend(&j.scores);
-            means.push(j.scores.iter().sum::<f32>() / j.scores.len() as f32);
+            means.push(mean_score(&j.scores));
             majority.push(2 * inside.iter().filter(|&&b| b).count() > inside.len());
             at.1.extend(inside);
         }
