@@ -214,6 +214,36 @@ def test_bad_search_settings_are_refused(placer, tmp_path, flag):
     assert not out.exists()
 
 
+def check_target_lines(placer, tmp_path, lines, steps):
+    """`--programs`: a line per pair and step whose program, executed with
+    `exec` and scored by the NumPy metric, gives the line's scores; the
+    lines of a step average to its table."""
+    import reference_metric as M
+
+    rows = [json.loads(l) for l in lines.read_text().splitlines()]
+    pairs_dir = REPO / "data/default/pairs/val"
+    n = steps[0]["table"]["rows"][-1]["pairs"]
+    assert [r["step"] for r in rows] == [0] * n + [1] * n
+    for s in steps:
+        mine = [r["scores"]["f1"] for r in rows if r["step"] == s["step"]]
+        assert abs(np.mean(mine) - s["table"]["rows"][-1]["f1"]) < 1e-9
+    moved = [(a, b) for a, b in zip(rows[:n], rows[n:]) if a["program"] != b["program"]]
+    assert len(moved) == steps[1]["changed"] > 0
+    for _, row in moved[:4]:
+        pair = json.loads((pairs_dir / f"{row['pair']}.json").read_text())
+        assert pair["query"]["category"] == row["category"]
+        scene = tmp_path / "scene.json"
+        scene.write_text(json.dumps(pair["scene"]))
+        out = tmp_path / "m.npy"
+        e = run(placer, "exec", str(scene), "--object", row["category"], "--size",
+                *map(str, pair["query"]["size"]), "--resolution", str(pair["resolution"]),
+                "--program", row["program"], "--out", str(out))
+        assert e.returncode == 0, e.stderr
+        truth = np.load(pairs_dir / pair["mask"]).astype(bool)
+        got = M.score_pair(pair, np.load(out).astype(bool), truth)
+        assert abs(got.f1 - row["scores"]["f1"]) < 1e-9, (row, got)
+
+
 def test_search_step_starts_from_the_naive_programs_and_searches(placer, tmp_path):
     """`search-step`'s step 0 is the naive programs of the pairs' original
     placements, so its table is `eval --predictor naive`'s, pair for pair;
@@ -221,7 +251,8 @@ def test_search_step_starts_from_the_naive_programs_and_searches(placer, tmp_pat
     targets, and the same seed gives the same figures; the step's audit
     scores the classifier on the cells it judged against the pairs' masks
     (the shipped classifier ranks them better than chance); a model
-    without a classifier is refused in one line."""
+    without a classifier is refused in one line; `--programs` writes each
+    pair's target after each step."""
     paper = ["--config", str(REPO / "models/default/bootstrap-config.json")]
     p = run(placer, "search-step", "--steps", "1", "--json", *paper)
     assert p.returncode == 0, p.stderr
@@ -246,8 +277,10 @@ def test_search_step_starts_from_the_naive_programs_and_searches(placer, tmp_pat
     assert sum(v[0] for v in audit["by_category"].values()) == audit["cells"]
     assert set(audit["by_category"]) <= {r["category"] for r in got["per_category"]}
     assert 0.5 < audit["cell_auc"] <= 1 and 0.5 < audit["candidate_auc"] <= 1
-    again = run(placer, "search-step", "--steps", "1", "--json", *paper)
+    lines = tmp_path / "targets.jsonl"
+    again = run(placer, "search-step", "--steps", "1", "--json", *paper, "--programs", str(lines))
     assert json.loads(again.stdout) == steps
+    check_target_lines(placer, tmp_path, lines, steps)
     bare = tmp_path / "bare"
     shutil.copytree(REPO / "models/default", bare, ignore=shutil.ignore_patterns("classifier"))
     p = run(placer, "search-step", "--model", str(bare))

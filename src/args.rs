@@ -374,6 +374,10 @@ pub struct SearchStepArgs {
     /// Metric tolerance t, metres, 0 to 1.
     #[arg(long, default_value_t = 0.10, allow_negative_numbers = true)]
     pub tolerance: f64,
+    /// Also write every pair's target after every step, one JSON object a
+    /// line (step, pair, category, program, its scores).
+    #[arg(long)]
+    pub programs: Option<PathBuf>,
     #[arg(long)]
     pub json: bool,
 }

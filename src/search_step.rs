@@ -4,9 +4,11 @@
 use std::path::Path;
 
 use anyhow::{Context, Result};
+use placer_data::EvalPair;
 use placer_infer::layout::ModelDir;
+use placer_scene::{refuse_inputs_as_outputs, write_all_or_nothing};
 use placer_train::bootstrap::BootstrapConfig;
-use placer_train::offline::target_steps;
+use placer_train::offline::{TargetStep, target_steps};
 
 use crate::args::SearchStepArgs;
 use crate::inputs::{eval_pairs, model, tolerance};
@@ -21,6 +23,9 @@ pub fn search_step(args: SearchStepArgs) -> Result<()> {
         }
         _ => BootstrapConfig::new(trained.vocab.num_categories(), 0, 1.0),
     };
+    if let (Some(out), Some(config)) = (&args.programs, &args.config) {
+        refuse_inputs_as_outputs(&[out.as_path()], &[config.as_path()])?;
+    }
     let pairs = eval_pairs(args.pairs.as_deref())?;
     let steps = target_steps(
         &pairs,
@@ -29,6 +34,9 @@ pub fn search_step(args: SearchStepArgs) -> Result<()> {
         args.steps as usize,
         args.tolerance,
     )?;
+    if let Some(out) = &args.programs {
+        write_all_or_nothing(&[(out.as_path(), program_lines(&pairs, &steps)?.as_bytes())])?;
+    }
     if args.json {
         println!("{}", serde_json::to_string(&steps)?);
         return Ok(());
@@ -68,6 +76,25 @@ pub fn search_step(args: SearchStepArgs) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// One line per pair and step: the target the step left it and its scores.
+fn program_lines(pairs: &[EvalPair], steps: &[TargetStep]) -> Result<String> {
+    let mut text = String::new();
+    for s in steps {
+        for ((pair, program), (_, scores)) in pairs.iter().zip(&s.programs).zip(&s.table.per_pair) {
+            let line = serde_json::json!({
+                "step": s.step,
+                "pair": pair.pair.id,
+                "category": pair.pair.query.category,
+                "program": program.as_ref().map(|p| p.to_string()),
+                "scores": scores,
+            });
+            text.push_str(&serde_json::to_string(&line)?);
+            text.push('\n');
+        }
+    }
+    Ok(text)
 }
 
 fn read_config(path: &Path) -> Result<BootstrapConfig> {

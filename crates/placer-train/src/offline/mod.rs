@@ -33,6 +33,10 @@ pub struct TargetStep {
     /// The classifier on the cells this step judged (none at step 0).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub classifier: Option<CellAudit>,
+    /// Each pair's target after this step, in input order (its scores are
+    /// `table.per_pair`).
+    #[serde(skip)]
+    pub programs: Vec<Option<Program>>,
 }
 
 /// Runs `steps` search steps with `model`'s generator and classifier over
@@ -67,6 +71,7 @@ pub fn target_steps(
         candidates: SearchCounts::default(),
         table: table(&programs),
         classifier: None,
+        programs: programs.clone(),
     }];
     for step in 1..=steps {
         let ids: Vec<usize> = (0..pairs.len())
@@ -99,6 +104,7 @@ pub fn target_steps(
             candidates: searched.counts,
             table: table(&programs),
             classifier,
+            programs: programs.clone(),
         });
     }
     Ok(out)
