@@ -132,8 +132,9 @@ impl AcceptRule {
 
 /// Self-training's new program: per orientation the largest accepted
 /// candidate, the original's orientation restricted to candidates holding
-/// the original (falling back to the current program), or-ed together, cut
-/// to `max_leaves` by dropping the smallest other modes.
+/// the original (falling back to the current program's part that holds
+/// it), or-ed together, cut to `max_leaves` by dropping the smallest other
+/// modes; a mode adding no cell to what is covered is left out.
 pub fn combine(
     current: &Program,
     accepted: &[&Candidate],
@@ -170,25 +171,13 @@ pub fn combine(
     };
     let main = largest(&|c| c.orientation == k0 && holds(c))
         .map(|c| c.program.clone())
-        .unwrap_or_else(|| {
-            // Keep the current program's part that holds the original.
-            let mut ex = ctx.executor();
-            current
-                .subtrees()
-                .into_iter()
-                .find(|s| {
-                    let m = ex.run(s);
-                    m.orientations() == [k0]
-                        && mask_hits(&m, &grid, original.position, config.hit_tolerance, Some(k0))
-                })
-                .cloned()
-                .unwrap_or_else(|| current.clone())
-        });
+        .unwrap_or_else(|| held_part(current, original, ctx, config));
     let mut others: Vec<&Candidate> = (0..4)
         .filter(|&k| k != k0)
         .filter_map(|k| largest(&|c| c.orientation == k))
         .collect();
     others.sort_by_key(|c| std::cmp::Reverse(c.cells));
+    let mut covered = ctx.executor().run(&main);
     let mut leaves = main.num_leaves();
     let mut program = main;
     let mut add = |program: Program, c: &Candidate| {
@@ -199,12 +188,22 @@ pub fn combine(
         (Program::or(program, c.program.clone()), true)
     };
     for c in others {
-        program = add(program, c).0;
+        // A mode the main part already covers (a carried mode of a
+        // multi-orientation current program) would only repeat itself.
+        let mut new = c.mask.clone();
+        new.and_not_assign(&covered);
+        if new.is_empty() {
+            continue;
+        }
+        let added;
+        (program, added) = add(program, c);
+        if added {
+            covered.or_assign(&c.mask);
+        }
     }
     if config.modes_per_orientation > 1 {
         // Further accepted candidates, largest first, where each still adds
         // a tenth of its cells to what is covered.
-        let mut covered = ctx.executor().run(&program);
         let mut rest: Vec<&Candidate> = accepted.to_vec();
         if config.least_relaxed_first {
             rest.sort_by(|a, b| first(b, a));
@@ -230,6 +229,33 @@ pub fn combine(
         }
     }
     program
+}
+
+/// The current program's part that holds the original (when no accepted
+/// candidate of its orientation does): a single-orientation subtree, else
+/// the smallest subtree that holds it in its orientation, else all of it.
+/// Not the whole program when a part will do: its other modes are
+/// candidates of their own and would be or-ed in twice.
+fn held_part(
+    current: &Program,
+    original: Placement,
+    ctx: &ExecContext,
+    config: &SearchConfig,
+) -> Program {
+    let k0 = original.orientation();
+    let grid = *ctx.grid();
+    let mut ex = ctx.executor();
+    let holding: Vec<(&Program, Mask)> = current
+        .subtrees()
+        .into_iter()
+        .map(|s| (s, ex.run(s)))
+        .filter(|(_, m)| mask_hits(m, &grid, original.position, config.hit_tolerance, Some(k0)))
+        .collect();
+    let single = holding.iter().find(|(_, m)| m.orientations() == [k0]);
+    single
+        .or_else(|| holding.iter().min_by_key(|(_, m)| m.count()))
+        .map(|(s, _)| (*s).clone())
+        .unwrap_or_else(|| current.clone())
 }
 
 /// Suggestion time's program: per orientation the greedy mode when the rule

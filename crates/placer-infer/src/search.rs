@@ -84,6 +84,13 @@ pub struct SearchConfig {
     /// step's threshold.
     #[serde(default)]
     pub substituted_quantile: Option<f32>,
+    /// Self-training only: a candidate's score is this quantile of its
+    /// sampled placements' scores, not their mean, so a relaxation whose
+    /// added area is partly implausible (a TV stand anywhere along the wall
+    /// its sofa faces) scores that part. Clamped to 0..=1. Absent: the
+    /// mean.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sample_quantile: Option<f32>,
 }
 
 fn one() -> usize {
@@ -114,6 +121,7 @@ impl Default for SearchConfig {
             substitutions: 0,
             substitute: Substitute::default(),
             substituted_quantile: None,
+            sample_quantile: None,
         }
     }
 }

@@ -210,6 +210,34 @@ fn combine_falls_back_to_the_current_mode_that_holds_the_original() {
 }
 
 #[test]
+fn a_multi_orientation_current_part_is_kept_alone_and_modes_are_not_repeated() {
+    let (_, ctx) = room();
+    // The north-east corner in any orientation (attach leaves do not fix
+    // one) holds the original; the south wall is a mode of its own.
+    let corner = "and(attach(wall2,up),attach(wall1,up))";
+    let south = "and(attach(wall0,up),align(wall0))";
+    let current = parse_program(&format!("or({corner},{south})")).unwrap();
+    let mut ex = ctx.executor();
+    assert!(ex.run(&parse_program(corner).unwrap()).orientations().len() > 1);
+    let carried = modes(&mut ex, &current, Origin::Carried);
+    assert!(carried.iter().any(|c| c.program.to_string() == south));
+    // A proposal inside the corner, in another orientation than the
+    // original's: it adds nothing.
+    let inside = split_candidates(
+        &mut ex,
+        &[parse_program(&format!("and({corner},align(wall1))")).unwrap()],
+        &SearchConfig::default(),
+        Origin::Proposed,
+    );
+    assert_eq!(inside.len(), 1);
+    assert_ne!(inside[0].orientation, ORIGINAL.orientation());
+    let accepted: Vec<&Candidate> = carried.iter().chain(&inside).collect();
+    let combined = combine(&current, &accepted, ORIGINAL, &ctx, &SearchConfig::default());
+    assert_eq!(combined.to_string(), format!("or({corner},{south})"));
+    assert_eq!(ex.run(&combined), ex.run(&current));
+}
+
+#[test]
 fn several_modes_of_one_orientation_are_or_ed_when_asked() {
     let (_, ctx) = room();
     // The two ends of the north wall, facing the same way.

@@ -81,7 +81,7 @@ impl SearchStep<'_> {
         let t = Instant::now();
         let judged = self.score(tasks, ids, &per_pair)?;
         let scores: Vec<Vec<f32>> = (judged.iter())
-            .map(|pair| pair.iter().map(|j| mean_score(&j.scores)).collect())
+            .map(|pair| pair.iter().map(|j| self.candidate_score(&j.scores)).collect())
             .collect();
         let (rules, all) = self.rules(tasks)?;
         let score_s = t.elapsed().as_secs_f64();
@@ -94,6 +94,15 @@ impl SearchStep<'_> {
             seconds: (search_s, score_s),
             judged,
         })
+    }
+
+    /// What the accept rule compares for a candidate: its placements' mean
+    /// score, or their `sample_quantile` (1 when none was scored).
+    fn candidate_score(&self, scores: &[f32]) -> f32 {
+        match self.config.search.sample_quantile {
+            Some(q) => quantile(scores.to_vec(), q).unwrap_or(1.0),
+            None => mean_score(scores),
+        }
     }
 
     /// `search.samples` generator samples for each task.
