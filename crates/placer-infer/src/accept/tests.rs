@@ -232,7 +232,13 @@ fn a_multi_orientation_current_part_is_kept_alone_and_modes_are_not_repeated() {
     assert_eq!(inside.len(), 1);
     assert_ne!(inside[0].orientation, ORIGINAL.orientation());
     let accepted: Vec<&Candidate> = carried.iter().chain(&inside).collect();
-    let combined = combine(&current, &accepted, ORIGINAL, &ctx, &SearchConfig::default());
+    let combined = combine(
+        &current,
+        &accepted,
+        ORIGINAL,
+        &ctx,
+        &SearchConfig::default(),
+    );
     assert_eq!(combined.to_string(), format!("or({corner},{south})"));
     assert_eq!(ex.run(&combined), ex.run(&current));
 }

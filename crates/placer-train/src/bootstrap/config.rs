@@ -291,11 +291,17 @@ mod tests {
         assert!(!config.canonical_targets && !config.augment);
         assert_eq!(config.workers, 1);
         assert!(!BootstrapConfig::new(30, 0, 1.0).canonical_targets);
-        for absent in ["raster", "substituted_negatives", "quantile_per_category"] {
+        for absent in [
+            "raster",
+            "substituted_negatives",
+            "quantile_per_category",
+            "sample_quantile",
+        ] {
             assert!(!text.contains(absent), "{absent}");
         }
         assert!(config.classifier.raster.is_none());
         assert_eq!(config.classifier_data.substituted_negatives, 0.0);
         assert_eq!(config.search.quantile_per_category, None);
+        assert_eq!(config.search.sample_quantile, None);
     }
 }

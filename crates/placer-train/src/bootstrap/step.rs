@@ -81,7 +81,11 @@ impl SearchStep<'_> {
         let t = Instant::now();
         let judged = self.score(tasks, ids, &per_pair)?;
         let scores: Vec<Vec<f32>> = (judged.iter())
-            .map(|pair| pair.iter().map(|j| self.candidate_score(&j.scores)).collect())
+            .map(|pair| {
+                (pair.iter())
+                    .map(|j| candidate_score(&j.scores, self.config.search.sample_quantile))
+                    .collect()
+            })
             .collect();
         let (rules, all) = self.rules(tasks)?;
         let score_s = t.elapsed().as_secs_f64();
@@ -94,15 +98,6 @@ impl SearchStep<'_> {
             seconds: (search_s, score_s),
             judged,
         })
-    }
-
-    /// What the accept rule compares for a candidate: its placements' mean
-    /// score, or their `sample_quantile` (1 when none was scored).
-    fn candidate_score(&self, scores: &[f32]) -> f32 {
-        match self.config.search.sample_quantile {
-            Some(q) => quantile(scores.to_vec(), q).unwrap_or(1.0),
-            None => mean_score(scores),
-        }
     }
 
     /// `search.samples` generator samples for each task.
@@ -310,6 +305,15 @@ fn score_groups(categories: &[&str], scores: &[f32], min: usize) -> Vec<Option<V
 
 /// The `q`-quantile of `values` (the lower one of two neighbours; `q`
 /// clamped to 0..=1), `None` for no values.
+/// What the accept rule compares for a candidate: its placements' mean
+/// score, or their quantile `q` (1 when none was scored).
+fn candidate_score(scores: &[f32], q: Option<f32>) -> f32 {
+    match q {
+        Some(q) => quantile(scores.to_vec(), q).unwrap_or(1.0),
+        None => mean_score(scores),
+    }
+}
+
 fn quantile(mut values: Vec<f32>, q: f32) -> Option<f32> {
     values.sort_by(f32::total_cmp);
     let last = values.len().checked_sub(1)?;
@@ -318,7 +322,18 @@ fn quantile(mut values: Vec<f32>, q: f32) -> Option<f32> {
 
 #[cfg(test)]
 mod tests {
-    use super::{quantile, score_groups};
+    use super::{candidate_score, quantile, score_groups};
+
+    #[test]
+    fn a_candidate_scores_its_mean_or_a_quantile_of_its_placements() {
+        let s = [0.9, 0.2, 0.7, 0.6];
+        assert!((candidate_score(&s, None) - 0.6).abs() < 1e-6);
+        assert_eq!(candidate_score(&s, Some(0.0)), 0.2);
+        assert_eq!(candidate_score(&s, Some(0.5)), 0.6);
+        // A carried mode is not scored: it passes either way.
+        assert_eq!(candidate_score(&[], None), 1.0);
+        assert_eq!(candidate_score(&[], Some(0.25)), 1.0);
+    }
 
     #[test]
     fn categories_with_enough_pairs_take_their_own_scores() {
