@@ -57,6 +57,14 @@ pub struct ClassifierDataConfig {
     /// Absent in older configs: none.
     #[serde(default)]
     pub substituted_negatives: f64,
+    /// Which substitutions give those negatives: a TV stand's other walls
+    /// are wrong where a nightstand's other side is right. Absent: all.
+    #[serde(default, skip_serializing_if = "is_all")]
+    pub substitute: Substitute,
+}
+
+fn is_all(kinds: &Substitute) -> bool {
+    *kinds == Substitute::default()
 }
 
 impl Default for ClassifierDataConfig {
@@ -69,6 +77,7 @@ impl Default for ClassifierDataConfig {
             later_context: 0.0,
             spare_siblings: false,
             substituted_negatives: 0.0,
+            substitute: Substitute::default(),
         }
     }
 }
@@ -120,7 +129,8 @@ pub fn classifier_samples(
                 let hard = negative_source(config, &mut rng)
                     .and_then(|source| {
                         let program = naive(&ctx, &partial, original, vocab, validity)?;
-                        let near = source.program(&program, &partial, &mut rng)?;
+                        let near =
+                            source.program(&program, &partial, config.substitute, &mut rng)?;
                         Some(ctx.executor().run(&near))
                     })
                     .map(|m| far(&m))
@@ -217,7 +227,13 @@ fn negative_source(config: &ClassifierDataConfig, rng: &mut Rng) -> Option<Negat
 impl NegativeSource {
     /// `program` changed by this source (`None` when it cannot be: a
     /// single leaf to delete, nothing to substitute).
-    fn program(self, program: &Program, partial: &Scene, rng: &mut Rng) -> Option<Program> {
+    fn program(
+        self,
+        program: &Program,
+        partial: &Scene,
+        kinds: Substitute,
+        rng: &mut Rng,
+    ) -> Option<Program> {
         match self {
             NegativeSource::Relaxed => {
                 if program.num_leaves() < 2 {
@@ -225,11 +241,9 @@ impl NegativeSource {
                 }
                 program.without_leaf(rng.below(program.num_leaves()))
             }
-            NegativeSource::Substituted => {
-                substitutions(program, partial, Substitute::default(), 1, rng)
-                    .into_iter()
-                    .next()
-            }
+            NegativeSource::Substituted => substitutions(program, partial, kinds, 1, rng)
+                .into_iter()
+                .next(),
         }
     }
 }
@@ -331,6 +345,50 @@ mod tests {
         assert_eq!(s.iter().filter(|s| s.1).count(), 80);
         assert!(s.len() - 80 >= 70, "negatives {}", s.len() - 80);
         assert_ne!(s, h);
+    }
+
+    /// Substituted negatives draw only the substitutions asked for.
+    #[test]
+    fn substituted_negatives_draw_the_kinds_asked_for() {
+        let d = embedded_dataset();
+        let scene = &d.train[0];
+        assert!(scene.walls().len() > 1 && !scene.objects.is_empty());
+        let program = placer_dsl::parse_program("and(attach(wall0,up),attach(obj0,left))").unwrap();
+        let drawn = |kinds: Substitute| -> Vec<String> {
+            let mut rng = Rng::new(3);
+            (0..40)
+                .filter_map(|_| {
+                    NegativeSource::Substituted.program(&program, scene, kinds, &mut rng)
+                })
+                .map(|p| p.to_string())
+                .collect()
+        };
+        let none = Substitute {
+            walls: false,
+            objects: false,
+            sides: false,
+        };
+        let walls = drawn(Substitute {
+            walls: true,
+            ..none
+        });
+        assert!(!walls.is_empty());
+        assert!(
+            walls
+                .iter()
+                .all(|p| p.contains("attach(obj0,left)") && !p.contains("wall0"))
+        );
+        let sides = drawn(Substitute {
+            sides: true,
+            ..none
+        });
+        assert!(!sides.is_empty());
+        assert!(
+            sides
+                .iter()
+                .all(|p| p.contains("attach(wall0,up)") && !p.contains("obj0,left"))
+        );
+        assert!(drawn(none).is_empty());
     }
 
     /// One draw splits negatives into substituted, relaxed and any-cell
