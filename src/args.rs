@@ -146,9 +146,10 @@ pub struct DataArgs {
     /// Dataset folder (or a folder of scene files); default: the embedded sample.
     #[arg(long)]
     pub data: Option<PathBuf>,
-    /// Fraction of training scenes to use (seeded).
-    #[arg(long, default_value_t = 1.0)]
-    pub train_fraction: f64,
+    /// Fraction of training scenes to use (seeded); default: a `--config`
+    /// file's where the command takes one, else 1.
+    #[arg(long)]
+    pub train_fraction: Option<f64>,
     /// What to do with a JSON line that does not parse.
     #[arg(long, value_enum, default_value_t = BadLinesArg::Stop)]
     pub bad_lines: BadLinesArg,
@@ -218,8 +219,9 @@ pub struct RunArgs {
     /// Run folder: checkpoints, config, metrics.
     #[arg(long, default_value = "runs/bootstrap")]
     pub out: PathBuf,
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
+    /// Seed; default: the `--config` file's, else 0.
+    #[arg(long)]
+    pub seed: Option<u64>,
     /// Continue from the last finished iteration in --out.
     #[arg(long)]
     pub resume: bool,

@@ -22,7 +22,7 @@ pub fn extract(args: ExtractArgs) -> Result<()> {
     refuse_inputs_as_outputs(&[&args.out], &inputs)?;
     let ex = extract_all(
         &d,
-        args.data.train_fraction,
+        args.data.train_fraction.unwrap_or(1.0),
         args.seed,
         &ExtractConfig::default(),
         &args.grammar.grammar(),

@@ -118,8 +118,9 @@ pub fn bad_lines(arg: BadLinesArg) -> BadLines {
 
 /// `--data DIR`, else the embedded sample; reports skipped lines.
 pub fn dataset(args: &DataArgs) -> Result<Dataset> {
-    let f = args.train_fraction;
-    if !(f > 0.0 && f <= 1.0) {
+    if let Some(f) = args.train_fraction
+        && !(f > 0.0 && f <= 1.0)
+    {
         bail!("--train-fraction: must be in (0, 1], got {f}");
     }
     let d = match &args.data {

@@ -29,13 +29,13 @@ pub fn bootstrap_command(args: BootstrapArgs) -> Result<()> {
     if args.iters > MAX_ITERS {
         bail!("--iters: at most {MAX_ITERS}, got {}", args.iters);
     }
-    let d = run_iterations(&args.run, args.iters)?;
+    let (d, seed) = run_iterations(&args.run, args.iters)?;
     let dir = ModelDir::new(&args.run.out);
     if args.run.resume && dir.next_category().is_dir() && dir.sizes().exists() {
         return Ok(());
     }
     let options = SynthTraining {
-        seed: args.run.seed,
+        seed,
         ..SynthTraining::default()
     };
     let start = std::time::Instant::now();
@@ -68,8 +68,9 @@ fn refuse_inputs_in_run_folder(run: &RunArgs, d: &Dataset, pairs: Option<&Path>)
     Ok(refuse_inputs_as_outputs(&outputs, &inputs)?)
 }
 
-/// The run's iterations; returns the dataset they trained on.
-fn run_iterations(run: &RunArgs, iterations: usize) -> Result<Dataset> {
+/// The run's iterations; returns the dataset they trained on and the
+/// run's seed.
+fn run_iterations(run: &RunArgs, iterations: usize) -> Result<(Dataset, u64)> {
     let d = dataset(&run.data)?;
     let mut config =
         BootstrapConfig::for_run(&d, run.seed, run.data.train_fraction, run.config.as_deref())?;
@@ -129,5 +130,5 @@ fn run_iterations(run: &RunArgs, iterations: usize) -> Result<Dataset> {
         plot.display(),
         start.elapsed().as_secs_f64()
     );
-    Ok(d)
+    Ok((d, config.seed))
 }

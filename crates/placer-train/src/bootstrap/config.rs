@@ -199,12 +199,13 @@ impl BootstrapConfig {
 impl BootstrapConfig {
     /// The settings of a run on `dataset`: read from `file` (the format of
     /// a run's `config.json`) when given, else the defaults scaled for the
-    /// run's pairs and scenes; `seed` and `train_fraction` are the caller's
-    /// either way.
+    /// run's pairs and scenes; `seed` and `train_fraction`, where given,
+    /// replace the file's (without a file: 0 and 1). A file's own seed is
+    /// kept when none is given: a config written for seed 1 runs seed 1.
     pub fn for_run(
         dataset: &Dataset,
-        seed: u64,
-        train_fraction: f64,
+        seed: Option<u64>,
+        train_fraction: Option<f64>,
         file: Option<&Path>,
     ) -> Result<BootstrapConfig, TrainError> {
         let mut config: BootstrapConfig = match file {
@@ -215,6 +216,7 @@ impl BootstrapConfig {
                 })?
             }
             None => {
+                let (seed, train_fraction) = (seed.unwrap_or(0), train_fraction.unwrap_or(1.0));
                 let vocab = Vocabulary::new(dataset.categories.clone());
                 let split = split_scenes(&dataset.train, HOLDOUT_FRACTION, seed);
                 let pairs = training_pairs(&split.train, train_fraction, seed);
@@ -224,8 +226,14 @@ impl BootstrapConfig {
                     .scaled_for(pairs.len(), scenes.len())
             }
         };
-        config.seed = seed;
-        config.train_fraction = train_fraction;
+        config.seed = seed.unwrap_or(config.seed);
+        config.train_fraction = train_fraction.unwrap_or(config.train_fraction);
+        if !(config.train_fraction > 0.0 && config.train_fraction <= 1.0) {
+            return Err(TrainError::Config(format!(
+                "train_fraction: must be in (0, 1], got {}",
+                config.train_fraction
+            )));
+        }
         Ok(config)
     }
 }
@@ -277,6 +285,30 @@ mod tests {
         assert_eq!(sparse.classifier_data.samples_per_scene, 28);
         assert!(sparse.augment);
         assert_eq!(full.holdout_fraction, HOLDOUT_FRACTION);
+    }
+
+    #[test]
+    fn a_config_files_seed_and_fraction_hold_unless_the_caller_gives_others() {
+        let d = placer_data::embedded_dataset();
+        let dir = std::env::temp_dir().join(format!("placer-for-run-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("config.json");
+        let n = Vocabulary::new(d.categories.clone()).num_categories();
+        let mut written = BootstrapConfig::new(n, 3, 0.5);
+        written.generator_epochs = 7;
+        std::fs::write(&file, serde_json::to_string(&written).unwrap()).unwrap();
+        let read = |seed, fraction| BootstrapConfig::for_run(&d, seed, fraction, Some(&file));
+        let own = read(None, None).unwrap();
+        assert_eq!(
+            (own.seed, own.train_fraction, own.generator_epochs),
+            (3, 0.5, 7)
+        );
+        let given = read(Some(5), Some(0.25)).unwrap();
+        assert_eq!((given.seed, given.train_fraction), (5, 0.25));
+        assert!(read(None, Some(0.0)).is_err());
+        let bare = BootstrapConfig::for_run(&d, None, None, None).unwrap();
+        assert_eq!((bare.seed, bare.train_fraction), (0, 1.0));
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
