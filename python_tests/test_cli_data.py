@@ -242,6 +242,13 @@ def check_target_lines(placer, tmp_path, lines, steps):
         truth = np.load(pairs_dir / pair["mask"]).astype(bool)
         got = M.score_pair(pair, np.load(out).astype(bool), truth)
         assert abs(got.f1 - row["scores"]["f1"]) < 1e-9, (row, got)
+    # tools/target_changes.py reads the file: every changed pair counted once.
+    import sys
+    t = subprocess.run([sys.executable, str(REPO / "tools/target_changes.py"), str(lines), "--min-pairs", "1"],
+                       capture_output=True, text=True, timeout=60)
+    assert t.returncode == 0, t.stderr
+    kinds = t.stdout.split("changed programs")[1].splitlines()[1:]
+    assert sum(int(k.split()[-5]) for k in kinds) == steps[1]["changed"], t.stdout
 
 
 def test_search_step_starts_from_the_naive_programs_and_searches(placer, tmp_path):
