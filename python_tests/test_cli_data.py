@@ -292,3 +292,23 @@ def test_search_step_starts_from_the_naive_programs_and_searches(placer, tmp_pat
     shutil.copytree(REPO / "models/default", bare, ignore=shutil.ignore_patterns("classifier"))
     p = run(placer, "search-step", "--model", str(bare))
     assert_one_line_error(p, "classifier")
+
+
+def test_ensemble_eval_of_a_model_with_itself_is_the_model(placer, tmp_path):
+    """tools/ensemble_eval.py: the shipped model voting with itself scores
+    what it scores alone, under every vote, and that is `eval`'s F1."""
+    import sys
+    shipped = str(REPO / "models/default")
+    p = subprocess.run([sys.executable, str(REPO / "tools/ensemble_eval.py"), "--pairs", str(REPO / "data/default/pairs/val"),
+                        "--models", f"{shipped},{shipped}", "--cache", str(tmp_path), "--placer", str(placer)],
+                       capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    lines = p.stdout.splitlines()
+    alone = float(lines[1].split()[-1])
+    votes = [l for l in lines if ">=" in l]
+    assert len(votes) == 2
+    for v in votes:
+        assert float(v.split(":")[1].split()[0]) == alone and "(+0.000," in v, v
+    e = run(placer, "eval", "--json")
+    assert e.returncode == 0, e.stderr
+    assert abs(json.loads(e.stdout)["rows"][-1]["f1"] - alone) < 5e-4

@@ -282,6 +282,33 @@ impl Program {
         programs.into_iter().reduce(Program::or)
     }
 
+    /// The cells at least `need` of `programs` set: the `or` of the `and`
+    /// of every `need` of them (masks are cell-wise, so this is the vote
+    /// exactly), in canonical form, which drops the repeats of programs
+    /// that agree. `None` when `need` is 0 or more than there are programs.
+    pub fn at_least(need: usize, programs: &[Program]) -> Option<Program> {
+        if need == 0 || need > programs.len() {
+            return None;
+        }
+        let mut terms = Vec::new();
+        let mut pick: Vec<usize> = (0..need).collect();
+        loop {
+            terms.push(Program::all_of(pick.iter().map(|&i| programs[i].clone()))?);
+            // The next `need`-subset in lexicographic order.
+            let Some(i) = (0..need)
+                .rev()
+                .find(|&i| pick[i] < programs.len() - need + i)
+            else {
+                break;
+            };
+            pick[i] += 1;
+            for j in i + 1..need {
+                pick[j] = pick[j - 1] + 1;
+            }
+        }
+        Program::any_of(terms).map(|p| p.canonical())
+    }
+
     /// Leaves in order of appearance (in-order = prefix order for leaves).
     pub fn leaves(&self) -> Vec<Constraint> {
         let mut out = Vec::new();

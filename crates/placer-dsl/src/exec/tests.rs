@@ -413,3 +413,40 @@ fn a_program_and_its_canonical_form_run_to_the_same_mask() {
         );
     }
 }
+
+#[test]
+fn at_least_is_the_vote_of_the_programs_masks() {
+    let s = bedroom();
+    let c = ctx(&s);
+    let texts = [
+        "attach(wall2,up)",
+        "and(attach(obj1,left),align(obj1))",
+        "reachable_by_arm(obj1,left)",
+        "attach(wall1,up)",
+    ];
+    let programs: Vec<Program> = texts.iter().map(|t| parse_program(t).unwrap()).collect();
+    let masks: Vec<Mask> = texts.iter().map(|t| run(&c, t)).collect();
+    let (w, h) = (c.grid().width, c.grid().height);
+    for need in 1..=4 {
+        let voted = c
+            .execute(&Program::at_least(need, &programs).unwrap())
+            .unwrap();
+        let mut want = Mask::empty(w, h);
+        for k in 0..4 {
+            for i in 0..h {
+                for j in 0..w {
+                    if masks.iter().filter(|m| m.get(k, i, j)).count() >= need {
+                        want.set(k, i, j, true);
+                    }
+                }
+            }
+        }
+        assert_eq!(voted, want, "at least {need}");
+    }
+    assert!(masks.iter().all(|m| !m.is_empty()));
+    assert_eq!(Program::at_least(0, &programs), None);
+    assert_eq!(Program::at_least(5, &programs), None);
+    // Programs that agree are kept once.
+    let same = [programs[0].clone(), programs[0].clone()];
+    assert_eq!(Program::at_least(1, &same), Some(programs[0].canonical()));
+}
