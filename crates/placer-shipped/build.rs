@@ -27,6 +27,29 @@ fn embedded_files(
     format!("Some({})", wrap(&parts))
 }
 
+/// `Some((include_str!(vote.json), &[(config, weights), ...]))` of a voting
+/// model: `voters/1/`, `voters/2/`, … up to the first one missing.
+fn embedded_vote(dir: &Path) -> String {
+    println!("cargo:rerun-if-changed={}", dir.join("vote.json").display());
+    let files = [("config.json", false), ("model.bpk", false)];
+    let mut voters = Vec::new();
+    for i in 1.. {
+        let voter = dir.join("voters").join(i.to_string());
+        println!("cargo:rerun-if-changed={}", voter.display());
+        for (f, _) in &files {
+            println!("cargo:rerun-if-changed={}", voter.join(f).display());
+        }
+        let files = embedded_files(&voter, &files, |p| format!("({}, {})", p[0], p[1]));
+        if files == "None" {
+            break;
+        }
+        voters.push(files.trim_start_matches("Some").to_string());
+    }
+    embedded_files(dir, &[("vote.json", true)], |p| {
+        format!("({}, &[{}])", p[0], voters.join(", "))
+    })
+}
+
 fn main() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/default");
     println!("cargo:rerun-if-changed={}", dir.display());
@@ -56,9 +79,10 @@ fn main() {
             p[0], p[1], p[2]
         )
     });
+    let vote = embedded_vote(&dir);
     let model = embedded_files(&dir, &generator, |p| {
         format!(
-            "EmbeddedModel {{ config: {}, weights: {}, categories: {}, classifier: {classifier}, synth: {synth} }}",
+            "EmbeddedModel {{ config: {}, weights: {}, categories: {}, classifier: {classifier}, synth: {synth}, vote: {vote} }}",
             p[0], p[1], p[2]
         )
     });

@@ -6,6 +6,8 @@
 //! DIR/
 //!   generator/        the generator's checkpoint (config.json, model.bpk)
 //!   classifier/       the classifier's checkpoint (bootstrap runs)
+//!   vote.json         when there: generators voting ([`crate::vote`])
+//!   voters/1/, …      the further generators that vote (like generator/)
 //!   next-category/    the next-category model of scene synthesis
 //!   sizes.json        the sizes synthesis gives new furniture
 //!   categories.json   the category table the models were trained with
@@ -57,6 +59,27 @@ impl ModelDir {
 
     pub fn classifier(&self) -> PathBuf {
         self.root.join("classifier")
+    }
+
+    /// How many generators must agree ([`crate::vote`]); absent: the
+    /// generator alone.
+    pub fn vote(&self) -> PathBuf {
+        self.root.join("vote.json")
+    }
+
+    /// The `i`-th further generator that votes (from 1; `generator/` is the
+    /// first voter).
+    pub fn voter(&self, i: usize) -> PathBuf {
+        self.root.join("voters").join(i.to_string())
+    }
+
+    /// The further voters present: `voters/1/`, `voters/2/`, … up to the
+    /// first one missing.
+    pub fn voters(&self) -> Vec<PathBuf> {
+        (1..)
+            .map(|i| self.voter(i))
+            .take_while(|d| d.is_dir())
+            .collect()
     }
 
     pub fn next_category(&self) -> PathBuf {

@@ -2,7 +2,7 @@
 //! one placement request that every interface hands to the same `suggest`
 //! and `exec` ([`request`]), reading a model folder (or the bytes a binary
 //! embeds), the bridge from scenes and programs to the models' tokens, the
-//! greedy predictor, and the candidate search the classifier judges at
+//! greedy predictor (or several generators voting), and the candidate search the classifier judges at
 //! suggestion time (whose proposal and accept rule self-training, in
 //! `placer-train`, reuses).
 
@@ -15,6 +15,7 @@ pub mod request;
 mod score;
 pub mod search;
 pub mod suggest_search;
+pub mod vote;
 
 use std::path::Path;
 

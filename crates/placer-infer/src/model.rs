@@ -15,6 +15,7 @@ use crate::encode::Vocabulary;
 use crate::layout::{ModelDir, embedded_categories};
 use crate::predictor::ModelPredictor;
 use crate::suggest_search::{SearchPredictor, SuggestSearch};
+use crate::vote::{VotePredictor, parse_vote};
 
 /// The files of a model folder's `generator/config.json`,
 /// `generator/model.bpk` and `categories.json`, as a binary embeds them.
@@ -26,6 +27,9 @@ pub struct EmbeddedModel {
     pub classifier: Option<(&'static [u8], &'static [u8])>,
     /// What scene synthesis adds, when shipped.
     pub synth: Option<EmbeddedSynth>,
+    /// `vote.json` and each `voters/N/`'s `config.json` and `model.bpk`,
+    /// when the shipped model votes.
+    pub vote: Option<(&'static str, &'static [(&'static [u8], &'static [u8])])>,
 }
 
 /// `next-category/config.json`, `next-category/model.bpk` and `sizes.json`
@@ -79,6 +83,10 @@ impl ModelSource<'_> {
 
 pub struct TrainedModel {
     pub generator: Generator,
+    /// The further generators that vote with it (`voters/`; none: it
+    /// alone), and how many of all must agree.
+    pub voters: Vec<Generator>,
+    pub need: usize,
     /// Absent in a folder without `classifier/`: then no search.
     pub classifier: Option<Classifier>,
     pub vocab: Vocabulary,
@@ -97,6 +105,7 @@ pub struct PredictOptions {
 /// The greedy predictor, or it refined by search.
 pub enum TrainedPredictor<'a> {
     Greedy(ModelPredictor<'a>),
+    Vote(VotePredictor<'a>),
     Search(SearchPredictor<'a>),
 }
 
@@ -105,6 +114,7 @@ impl TrainedPredictor<'_> {
     pub fn programs(&self, tasks: &[PredictTask]) -> Result<Vec<Option<Program>>, DataError> {
         match self {
             TrainedPredictor::Greedy(p) => p.greedy_programs(tasks),
+            TrainedPredictor::Vote(p) => p.programs(tasks),
             TrainedPredictor::Search(p) => p.programs(tasks),
         }
     }
@@ -114,6 +124,7 @@ impl Predictor for TrainedPredictor<'_> {
     fn name(&self) -> &str {
         match self {
             TrainedPredictor::Greedy(p) => p.name(),
+            TrainedPredictor::Vote(p) => p.name(),
             TrainedPredictor::Search(p) => p.name(),
         }
     }
@@ -125,6 +136,7 @@ impl Predictor for TrainedPredictor<'_> {
     fn predict_batch(&self, tasks: &[PredictTask]) -> Result<Vec<Mask>, DataError> {
         match self {
             TrainedPredictor::Greedy(p) => p.predict_batch(tasks),
+            TrainedPredictor::Vote(p) => p.predict_batch(tasks),
             TrainedPredictor::Search(p) => p.predict_batch(tasks),
         }
     }
@@ -147,9 +159,37 @@ impl TrainedModel {
         } else {
             None
         };
+        let (voters, need) = if dir.vote().is_file() {
+            let voters = (dir.voters().into_iter())
+                .map(|d| Generator::load(d).map_err(|e| origin(e.into())))
+                .collect::<Result<Vec<_>, _>>()?;
+            let text = placer_scene::read_document(&dir.vote()).map_err(|e| origin(e.into()))?;
+            let need = parse_vote(&text, voters.len() + 1).map_err(origin)?;
+            (voters, need)
+        } else {
+            (Vec::new(), 1)
+        };
+        TrainedModel::new(generator, voters, need, classifier, table).map_err(origin)
+    }
+
+    /// The parts, checked: every voter must write the generator's grammar.
+    fn new(
+        generator: Generator,
+        voters: Vec<Generator>,
+        need: usize,
+        classifier: Option<Classifier>,
+        table: CategoryTable,
+    ) -> Result<TrainedModel, InferError> {
         let grammar = generator.config().grammar.clone();
+        if voters.iter().any(|v| v.config().grammar != grammar) {
+            return Err(InferError::Config(
+                "voters/: a voter writes another grammar than generator/".into(),
+            ));
+        }
         Ok(TrainedModel {
             generator,
+            voters,
+            need,
             classifier,
             vocab: Vocabulary::with_grammar(table, grammar),
         })
@@ -166,12 +206,21 @@ impl TrainedModel {
             )?),
             None => None,
         };
-        let grammar = generator.config().grammar.clone();
-        Ok(TrainedModel {
-            generator,
-            classifier,
-            vocab: Vocabulary::with_grammar(embedded_categories(model.categories)?, grammar),
-        })
+        let (voters, need) = match model.vote {
+            Some((text, voters)) => {
+                let voters = (voters.iter().enumerate())
+                    .map(|(i, (config, weights))| {
+                        let origin = format!("<shipped model>/voters/{}", i + 1);
+                        Generator::from_bytes(config, weights, Path::new(&origin))
+                    })
+                    .collect::<Result<Vec<_>, _>>()?;
+                let need = parse_vote(text, voters.len() + 1)?;
+                (voters, need)
+            }
+            None => (Vec::new(), 1),
+        };
+        let table = embedded_categories(model.categories)?;
+        TrainedModel::new(generator, voters, need, classifier, table)
     }
 
     /// The model [`ModelSource::find`] finds.
@@ -189,10 +238,23 @@ impl TrainedModel {
         }
     }
 
-    /// The predictor `options` ask for; search needs the model's classifier.
+    /// The predictor `options` ask for; search needs the model's classifier
+    /// and refines the first generator's program alone.
     pub fn predictor(&self, options: PredictOptions) -> Result<TrainedPredictor<'_>, InferError> {
-        let mut greedy = ModelPredictor::new(&self.generator, &self.vocab);
-        greedy.vote_over_frames &= options.vote_over_frames;
+        let greedy_of = |g| {
+            let mut p = ModelPredictor::new(g, &self.vocab);
+            p.vote_over_frames &= options.vote_over_frames;
+            p
+        };
+        let greedy = greedy_of(&self.generator);
+        if options.search.is_none() && !self.voters.is_empty() {
+            let mut voters = vec![greedy];
+            voters.extend(self.voters.iter().map(greedy_of));
+            return Ok(TrainedPredictor::Vote(VotePredictor {
+                voters,
+                need: self.need,
+            }));
+        }
         match (options.search, &self.classifier) {
             (Some(search), Some(classifier)) => Ok(TrainedPredictor::Search(SearchPredictor {
                 model: greedy,

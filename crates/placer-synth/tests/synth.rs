@@ -156,6 +156,8 @@ fn untrained_model() -> SynthModel {
     SynthModel {
         placement: TrainedModel {
             generator: Generator::new(g, &device),
+            voters: Vec::new(),
+            need: 1,
             classifier: None,
             vocab,
         },
