@@ -1,4 +1,5 @@
-//! A trained model ready to predict: the generator, the classifier that
+//! A trained model ready to predict: the generator (and those that vote
+//! with it, [`crate::vote`]), the classifier that
 //! judges its candidates at suggestion time, and the category table they
 //! were trained with, from a model folder or from the bytes a binary
 //! embeds (loaded in memory, never unpacked to disk).
@@ -102,7 +103,8 @@ pub struct PredictOptions {
     pub search: Option<SuggestSearch>,
 }
 
-/// The greedy predictor, or it refined by search.
+/// The greedy predictor, the generators voting, or the greedy refined by
+/// search.
 pub enum TrainedPredictor<'a> {
     Greedy(ModelPredictor<'a>),
     Vote(VotePredictor<'a>),
