@@ -40,10 +40,13 @@ fn embedded_vote(dir: &Path) -> String {
             println!("cargo:rerun-if-changed={}", voter.join(f).display());
         }
         let files = embedded_files(&voter, &files, |p| format!("({}, {})", p[0], p[1]));
-        if files == "None" {
-            break;
+        match files
+            .strip_prefix("Some(")
+            .and_then(|f| f.strip_suffix(')'))
+        {
+            Some(pair) => voters.push(pair.to_string()),
+            None => break,
         }
-        voters.push(files.trim_start_matches("Some").to_string());
     }
     embedded_files(dir, &[("vote.json", true)], |p| {
         format!("({}, &[{}])", p[0], voters.join(", "))

@@ -18,6 +18,9 @@ use crate::predictor::ModelPredictor;
 use crate::suggest_search::{SearchPredictor, SuggestSearch};
 use crate::vote::{VotePredictor, parse_vote};
 
+/// A checkpoint's `config.json` and `model.bpk`, as a binary embeds them.
+pub type EmbeddedCheckpoint = (&'static [u8], &'static [u8]);
+
 /// The files of a model folder's `generator/config.json`,
 /// `generator/model.bpk` and `categories.json`, as a binary embeds them.
 pub struct EmbeddedModel {
@@ -25,12 +28,12 @@ pub struct EmbeddedModel {
     pub weights: &'static [u8],
     pub categories: &'static str,
     /// `classifier/config.json` and `classifier/model.bpk`, when shipped.
-    pub classifier: Option<(&'static [u8], &'static [u8])>,
+    pub classifier: Option<EmbeddedCheckpoint>,
     /// What scene synthesis adds, when shipped.
     pub synth: Option<EmbeddedSynth>,
     /// `vote.json` and each `voters/N/`'s `config.json` and `model.bpk`,
     /// when the shipped model votes.
-    pub vote: Option<(&'static str, &'static [(&'static [u8], &'static [u8])])>,
+    pub vote: Option<(&'static str, &'static [EmbeddedCheckpoint])>,
 }
 
 /// `next-category/config.json`, `next-category/model.bpk` and `sizes.json`
