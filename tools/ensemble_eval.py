@@ -5,8 +5,8 @@ mask on every pair, then for each subset of the models and each vote
 pairs' exhaustive masks, with the NumPy reference metric
 (python_tests/reference_metric.py). Prints each subset's mean F1 and its
 paired difference from the first model, with a bootstrap 95 % interval
-over the pairs. A vote of programs is itself a program (an `or` of `and`s),
-so a winning vote could ship as one.
+over the pairs. A vote of programs is itself a program (an `or` of `and`s):
+a model folder with `vote.json` and `voters/` answers with it.
 
     python3 tools/ensemble_eval.py --pairs ../shared/data/world-v1/pairs/dev \\
         --models models/default,runs/wv1-spq-m2-s1,runs/wv1-spq-m2-12 --cache /tmp/ensemble
