@@ -143,16 +143,7 @@ pub fn combine(
     config: &SearchConfig,
 ) -> Program {
     let k0 = original.orientation();
-    let grid = *ctx.grid();
-    let holds = |c: &Candidate| {
-        mask_hits(
-            &c.mask,
-            &grid,
-            original.position,
-            config.hit_tolerance,
-            Some(k0),
-        )
-    };
+    let holds = |c: &Candidate| holds_original(&c.mask, original, ctx, config);
     // The order candidates are preferred in: largest mask first (fewer
     // leaves on ties), or with `least_relaxed_first` the smallest.
     let first = |a: &&Candidate, b: &&Candidate| {
@@ -231,6 +222,18 @@ pub fn combine(
     program
 }
 
+/// Whether `mask` holds the original placement, in its orientation,
+/// within the search's hit tolerance.
+fn holds_original(
+    mask: &Mask,
+    original: Placement,
+    ctx: &ExecContext,
+    config: &SearchConfig,
+) -> bool {
+    let k = Some(original.orientation());
+    mask_hits(mask, ctx.grid(), original.position, config.hit_tolerance, k)
+}
+
 /// The current program's part that holds the original (when no accepted
 /// candidate of its orientation does): a single-orientation subtree, else
 /// the smallest subtree that holds it in its orientation, else all of it.
@@ -242,16 +245,14 @@ fn held_part(
     ctx: &ExecContext,
     config: &SearchConfig,
 ) -> Program {
-    let k0 = original.orientation();
-    let grid = *ctx.grid();
     let mut ex = ctx.executor();
     let holding: Vec<(&Program, Mask)> = current
         .subtrees()
         .into_iter()
         .map(|s| (s, ex.run(s)))
-        .filter(|(_, m)| mask_hits(m, &grid, original.position, config.hit_tolerance, Some(k0)))
+        .filter(|(_, m)| holds_original(m, original, ctx, config))
         .collect();
-    let single = holding.iter().find(|(_, m)| m.orientations() == [k0]);
+    let single = (holding.iter()).find(|(_, m)| m.orientations() == [original.orientation()]);
     single
         .or_else(|| holding.iter().min_by_key(|(_, m)| m.count()))
         .map(|(s, _)| (*s).clone())

@@ -368,26 +368,32 @@ mod tests {
             objects: false,
             sides: false,
         };
-        let walls = drawn(Substitute {
-            walls: true,
-            ..none
-        });
-        assert!(!walls.is_empty());
-        assert!(
-            walls
-                .iter()
-                .all(|p| p.contains("attach(obj0,left)") && !p.contains("wall0"))
-        );
-        let sides = drawn(Substitute {
-            sides: true,
-            ..none
-        });
-        assert!(!sides.is_empty());
-        assert!(
-            sides
-                .iter()
-                .all(|p| p.contains("attach(wall0,up)") && !p.contains("obj0,left"))
-        );
+        // Walls only keep the object's leaf; sides only keep the wall's.
+        for (kinds, kept, moved) in [
+            (
+                Substitute {
+                    walls: true,
+                    ..none
+                },
+                "attach(obj0,left)",
+                "wall0",
+            ),
+            (
+                Substitute {
+                    sides: true,
+                    ..none
+                },
+                "attach(wall0,up)",
+                "obj0,left",
+            ),
+        ] {
+            let got = drawn(kinds);
+            assert!(!got.is_empty(), "{kinds:?}");
+            assert!(
+                got.iter().all(|p| p.contains(kept) && !p.contains(moved)),
+                "{got:?}"
+            );
+        }
         assert!(drawn(none).is_empty());
     }
 

@@ -303,8 +303,6 @@ fn score_groups(categories: &[&str], scores: &[f32], min: usize) -> Vec<Option<V
         .collect()
 }
 
-/// The `q`-quantile of `values` (the lower one of two neighbours; `q`
-/// clamped to 0..=1), `None` for no values.
 /// What the accept rule compares for a candidate: its placements' mean
 /// score, or their quantile `q` (1 when none was scored).
 fn candidate_score(scores: &[f32], q: Option<f32>) -> f32 {
@@ -314,6 +312,8 @@ fn candidate_score(scores: &[f32], q: Option<f32>) -> f32 {
     }
 }
 
+/// The `q`-quantile of `values` (the lower one of two neighbours; `q`
+/// clamped to 0..=1), `None` for no values.
 fn quantile(mut values: Vec<f32>, q: f32) -> Option<f32> {
     values.sort_by(f32::total_cmp);
     let last = values.len().checked_sub(1)?;
