@@ -64,6 +64,22 @@ impl<'a> ModelPredictor<'a> {
         mode: DecodeMode,
         frames: &[Symmetry],
     ) -> Result<Vec<Option<Program>>, DataError> {
+        Ok(self
+            .frame_programs(tasks, mode, frames)?
+            .into_iter()
+            .map(most_frames)
+            .collect())
+    }
+
+    /// Every task decoded in every one of `frames`, each program read back
+    /// into the scene's own frame with its log-probability (`None` where a
+    /// frame gave nothing executable): per task, one entry per frame.
+    pub fn frame_programs(
+        &self,
+        tasks: &[PredictTask],
+        mode: DecodeMode,
+        frames: &[Symmetry],
+    ) -> Result<Vec<Vec<Option<(Program, f32)>>>, DataError> {
         // A decoding runs to its end once started, so a request's deadline
         // (`placer serve`; the chunks' threads do not look at it) is looked
         // at before it.
@@ -76,7 +92,7 @@ impl<'a> ModelPredictor<'a> {
         // waiting on its share of every small op.
         let chunks: Vec<&[PredictTask]> =
             tasks.chunks((DECODE_BATCH / frames.len()).max(1)).collect();
-        let chunks: Vec<Vec<Option<Program>>> = side_by_side(&chunks, |chunk| {
+        let chunks: Vec<Vec<Vec<Option<(Program, f32)>>>> = side_by_side(&chunks, |chunk| {
             self.decode_chunk(chunk, mode, frames, grammar)
         })
         .into_iter()
@@ -84,15 +100,14 @@ impl<'a> ModelPredictor<'a> {
         Ok(chunks.into_iter().flatten().collect())
     }
 
-    /// [`Self::decode_in_frames`] of one batch of tasks.
+    /// [`Self::frame_programs`] of one batch of tasks.
     fn decode_chunk(
         &self,
         chunk: &[PredictTask],
         mode: DecodeMode,
         frames: &[Symmetry],
         grammar: &placer_dsl::LeafGrammar,
-    ) -> Result<Vec<Option<Program>>, DataError> {
-        let mut out = Vec::with_capacity(chunk.len());
+    ) -> Result<Vec<Vec<Option<(Program, f32)>>>, DataError> {
         let inputs: Vec<SceneInput> = chunk
             .iter()
             .flat_map(|t| {
@@ -104,36 +119,45 @@ impl<'a> ModelPredictor<'a> {
             .generator
             .generate(&inputs, mode)
             .map_err(|e| DataError::Other(format!("generator: {e}")))?;
-        for (t, decoded) in chunk.iter().zip(generated.chunks(frames.len())) {
-            let mut votes: Vec<(Program, usize, f32)> = Vec::new();
-            for (g, s) in decoded.iter().zip(frames) {
-                let g = if s.mirror {
-                    g.mirrored(grammar)
-                } else {
-                    g.clone()
-                };
-                let Some(p) =
-                    program_from_generated(&g, t.scene, grammar).filter(|p| t.ctx.check(p).is_ok())
-                else {
-                    continue;
-                };
-                match votes.iter_mut().find(|v| v.0 == p) {
-                    Some(v) => {
-                        v.1 += 1;
-                        v.2 += g.log_prob;
-                    }
-                    None => votes.push((p, 1, g.log_prob)),
-                }
-            }
-            out.push(
-                votes
-                    .into_iter()
-                    .max_by(|a, b| a.1.cmp(&b.1).then(a.2.total_cmp(&b.2)))
-                    .map(|v| v.0),
-            );
-        }
-        Ok(out)
+        Ok(chunk
+            .iter()
+            .zip(generated.chunks(frames.len()))
+            .map(|(t, decoded)| {
+                decoded
+                    .iter()
+                    .zip(frames)
+                    .map(|(g, s)| {
+                        let g = if s.mirror {
+                            g.mirrored(grammar)
+                        } else {
+                            g.clone()
+                        };
+                        program_from_generated(&g, t.scene, grammar)
+                            .filter(|p| t.ctx.check(p).is_ok())
+                            .map(|p| (p, g.log_prob))
+                    })
+                    .collect()
+            })
+            .collect())
     }
+}
+
+/// The program most frames gave (ties: the highest summed log-probability).
+fn most_frames(frames: Vec<Option<(Program, f32)>>) -> Option<Program> {
+    let mut votes: Vec<(Program, usize, f32)> = Vec::new();
+    for (p, log_prob) in frames.into_iter().flatten() {
+        match votes.iter_mut().find(|v| v.0 == p) {
+            Some(v) => {
+                v.1 += 1;
+                v.2 += log_prob;
+            }
+            None => votes.push((p, 1, log_prob)),
+        }
+    }
+    votes
+        .into_iter()
+        .max_by(|a, b| a.1.cmp(&b.1).then(a.2.total_cmp(&b.2)))
+        .map(|v| v.0)
 }
 
 impl Predictor for ModelPredictor<'_> {

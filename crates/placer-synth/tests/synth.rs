@@ -5,6 +5,7 @@
 use placer_data::embedded_dataset;
 use placer_infer::encode::Vocabulary;
 use placer_infer::model::TrainedModel;
+use placer_infer::vote::VoteRule;
 use placer_model::{Generator, GeneratorConfig, SceneModel, SceneModelConfig, backend};
 use placer_scene::{CategoryTable, Polygon, Rng, Scene, SceneObject};
 use placer_synth::{
@@ -157,7 +158,7 @@ fn untrained_model() -> SynthModel {
         placement: TrainedModel {
             generator: Generator::new(g, &device),
             voters: Vec::new(),
-            need: 1,
+            vote: VoteRule::ALONE,
             classifier: None,
             vocab,
         },
