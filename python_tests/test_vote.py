@@ -1,9 +1,7 @@
 """The shipped model's generators vote (models/default/vote.json,
 voters/): what `suggest` answers is, cell for cell, the cells at least
-`need` of the voters' own masks set (for the categories `sampled` names,
-those and what the voters draw besides), and the program it prints
-executes to that mask; a vote file the voters cannot meet is refused in
-one line."""
+`need` of the voters' own masks set, and the program it prints executes to
+that mask; a vote file the voters cannot meet is refused in one line."""
 
 from __future__ import annotations
 
@@ -55,57 +53,28 @@ def suggest(placer: Path, tmp: Path, pair: dict, model: Path | None, name: str) 
     return np.load(out).astype(bool), json.loads(p.stdout)["program"]
 
 
-def exec_mask(placer: Path, tmp: Path, pair: dict, program: str) -> np.ndarray:
-    scene = tmp / "scene.json"
-    scene.write_text(json.dumps(pair["scene"]))
-    again = tmp / "again.npy"
-    q = pair["query"]
-    e = run(placer, "exec", str(scene), "--object", q["category"], "--size", *map(str, q["size"]),
-            "--resolution", str(pair["resolution"]), "--program", program, "--out", str(again))
-    assert e.returncode == 0, e.stderr
-    return np.load(again).astype(bool)
-
-
 def test_the_shipped_answer_is_the_vote_of_its_generators(placer, tmp_path):
-    vote = json.loads((SHIPPED / "vote.json").read_text())
-    need = vote["need"]
-    sampled = set(vote.get("sampled", {}).get("categories", []))
+    need = json.loads((SHIPPED / "vote.json").read_text())["need"]
     gens = voters()
     assert 1 <= need <= len(gens) and len(gens) > 1
     folders = [one_voter_folder(tmp_path, g, i) for i, g in enumerate(gens)]
     pairs_dir = REPO / "data/default/pairs/val"
     disagreed = 0
-    pairs = [json.loads(f.read_text()) for f in sorted(pairs_dir.glob("*.json"))]
-    plain = [p for p in pairs if p["query"]["category"] not in sampled][:8]
-    for pair in plain:
+    for f in sorted(pairs_dir.glob("*.json"))[:8]:
+        pair = json.loads(f.read_text())
         own = [suggest(placer, tmp_path, pair, d, d.name)[0] for d in folders]
         shipped, program = suggest(placer, tmp_path, pair, None, "shipped")
         want = np.sum(own, axis=0) >= need
-        assert (shipped == want).all(), pair["id"]
+        assert (shipped == want).all(), f.name
         disagreed += any((m != own[0]).any() for m in own)
-        assert (exec_mask(placer, tmp_path, pair, program) == shipped).all(), program
+        scene = tmp_path / "scene.json"
+        again = tmp_path / "again.npy"
+        q = pair["query"]
+        e = run(placer, "exec", str(scene), "--object", q["category"], "--size", *map(str, q["size"]),
+                "--resolution", str(pair["resolution"]), "--program", program, "--out", str(again))
+        assert e.returncode == 0, e.stderr
+        assert (np.load(again).astype(bool) == shipped).all(), program
     assert disagreed > 0, "the voters agree everywhere: the vote was not tested"
-
-
-def test_a_sampled_category_adds_what_the_voters_draw_to_their_vote(placer, tmp_path):
-    vote = json.loads((SHIPPED / "vote.json").read_text())
-    sampled = set(vote["sampled"]["categories"])
-    folders = [one_voter_folder(tmp_path, g, i) for i, g in enumerate(voters())]
-    pairs_dir = REPO / "data/default/pairs/val"
-    pairs = [json.loads(f.read_text()) for f in sorted(pairs_dir.glob("*.json"))]
-    chosen = [p for p in pairs if p["query"]["category"] in sampled][:3]
-    assert chosen, "no val pair of a sampled category"
-    grew = 0
-    for pair in chosen:
-        own = [suggest(placer, tmp_path, pair, d, d.name)[0] for d in folders]
-        shipped, program = suggest(placer, tmp_path, pair, None, "shipped")
-        again, program_again = suggest(placer, tmp_path, pair, None, "shipped-again")
-        assert program == program_again and (shipped == again).all(), "drawing is not seeded"
-        vote_mask = np.sum(own, axis=0) >= vote["need"]
-        assert (shipped >= vote_mask).all(), pair["id"]
-        grew += int(shipped.sum() > vote_mask.sum())
-        assert (exec_mask(placer, tmp_path, pair, program) == shipped).all(), program
-    assert grew > 0, "the draws never added a cell: the rule was not tested"
 
 
 def test_a_vote_the_voters_cannot_meet_is_refused(placer, tmp_path):

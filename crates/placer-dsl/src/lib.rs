@@ -24,7 +24,7 @@ pub use grammar::{LeafGrammar, LeafKind};
 pub use mask::Mask;
 pub use npy::{NpyError, mask_to_npy_bytes, read_mask_npy, read_mask_npy_bytes, write_mask_npy};
 pub use program::{Constraint, ConstraintKind, Direction, Program, Reference};
-pub use text::{MAX_LEAVES, ParseError, parse_program};
+pub use text::{ParseError, parse_program};
 
 /// Attach distance: the query's near face is within this of the named side.
 pub const ATTACH_DISTANCE: f64 = 0.15;

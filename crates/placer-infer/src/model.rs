@@ -16,7 +16,7 @@ use crate::encode::Vocabulary;
 use crate::layout::{ModelDir, embedded_categories};
 use crate::predictor::ModelPredictor;
 use crate::suggest_search::{SearchPredictor, SuggestSearch};
-use crate::vote::{VotePredictor, VoteRule, parse_vote};
+use crate::vote::{VotePredictor, parse_vote};
 
 /// A checkpoint's `config.json` and `model.bpk`, as a binary embeds them.
 pub type EmbeddedCheckpoint = (&'static [u8], &'static [u8]);
@@ -88,9 +88,9 @@ impl ModelSource<'_> {
 pub struct TrainedModel {
     pub generator: Generator,
     /// The further generators that vote with it (`voters/`; none: it
-    /// alone), and how they answer together.
+    /// alone), and how many of all must agree.
     pub voters: Vec<Generator>,
-    pub vote: VoteRule,
+    pub need: usize,
     /// Absent in a folder without `classifier/`: then no search.
     pub classifier: Option<Classifier>,
     pub vocab: Vocabulary,
@@ -164,24 +164,24 @@ impl TrainedModel {
         } else {
             None
         };
-        let (voters, vote) = if dir.vote().is_file() {
+        let (voters, need) = if dir.vote().is_file() {
             let voters = (dir.voters().into_iter())
                 .map(|d| Generator::load(d).map_err(|e| origin(e.into())))
                 .collect::<Result<Vec<_>, _>>()?;
             let text = placer_scene::read_document(&dir.vote()).map_err(|e| origin(e.into()))?;
-            let vote = parse_vote(&text, voters.len() + 1, &table).map_err(origin)?;
-            (voters, vote)
+            let need = parse_vote(&text, voters.len() + 1).map_err(origin)?;
+            (voters, need)
         } else {
-            (Vec::new(), VoteRule::ALONE)
+            (Vec::new(), 1)
         };
-        TrainedModel::new(generator, voters, vote, classifier, table).map_err(origin)
+        TrainedModel::new(generator, voters, need, classifier, table).map_err(origin)
     }
 
     /// The parts, checked: every voter must write the generator's grammar.
     fn new(
         generator: Generator,
         voters: Vec<Generator>,
-        vote: VoteRule,
+        need: usize,
         classifier: Option<Classifier>,
         table: CategoryTable,
     ) -> Result<TrainedModel, InferError> {
@@ -194,7 +194,7 @@ impl TrainedModel {
         Ok(TrainedModel {
             generator,
             voters,
-            vote,
+            need,
             classifier,
             vocab: Vocabulary::with_grammar(table, grammar),
         })
@@ -211,8 +211,7 @@ impl TrainedModel {
             )?),
             None => None,
         };
-        let table = embedded_categories(model.categories)?;
-        let (voters, vote) = match model.vote {
+        let (voters, need) = match model.vote {
             Some((text, voters)) => {
                 let voters = (voters.iter().enumerate())
                     .map(|(i, (config, weights))| {
@@ -220,12 +219,13 @@ impl TrainedModel {
                         Generator::from_bytes(config, weights, Path::new(&origin))
                     })
                     .collect::<Result<Vec<_>, _>>()?;
-                let vote = parse_vote(text, voters.len() + 1, &table)?;
-                (voters, vote)
+                let need = parse_vote(text, voters.len() + 1)?;
+                (voters, need)
             }
-            None => (Vec::new(), VoteRule::ALONE),
+            None => (Vec::new(), 1),
         };
-        TrainedModel::new(generator, voters, vote, classifier, table)
+        let table = embedded_categories(model.categories)?;
+        TrainedModel::new(generator, voters, need, classifier, table)
     }
 
     /// The model [`ModelSource::find`] finds.
@@ -252,12 +252,12 @@ impl TrainedModel {
             p
         };
         let greedy = greedy_of(&self.generator);
-        if options.search.is_none() && (!self.voters.is_empty() || self.vote.sampled.is_some()) {
+        if options.search.is_none() && !self.voters.is_empty() {
             let mut voters = vec![greedy];
             voters.extend(self.voters.iter().map(greedy_of));
             return Ok(TrainedPredictor::Vote(VotePredictor {
                 voters,
-                rule: self.vote.clone(),
+                need: self.need,
             }));
         }
         match (options.search, &self.classifier) {

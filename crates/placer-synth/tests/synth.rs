@@ -5,7 +5,6 @@
 use placer_data::embedded_dataset;
 use placer_infer::encode::Vocabulary;
 use placer_infer::model::TrainedModel;
-use placer_infer::vote::VoteRule;
 use placer_model::{Generator, GeneratorConfig, SceneModel, SceneModelConfig, backend};
 use placer_scene::{CategoryTable, Polygon, Rng, Scene, SceneObject};
 use placer_synth::{
@@ -158,7 +157,7 @@ fn untrained_model() -> SynthModel {
         placement: TrainedModel {
             generator: Generator::new(g, &device),
             voters: Vec::new(),
-            vote: VoteRule::ALONE,
+            need: 1,
             classifier: None,
             vocab,
         },
