@@ -259,7 +259,7 @@ pub fn split_candidates(
                     (m.orientations().len() == 1).then(|| (sub.clone(), m))
                 })
                 .collect();
-            if config.split_by_orientation {
+            if config.split_by_orientation && only_wall_attachments(p) {
                 let slices = orientation_slices(ctx, p, &orientations);
                 parts.extend(slices.into_iter().map(|q| {
                     let m = executor.run(&q);
@@ -282,6 +282,14 @@ pub fn split_candidates(
         }
     }
     out
+}
+
+/// Whether every leaf of `program` attaches the query to a wall.
+fn only_wall_attachments(program: &Program) -> bool {
+    program
+        .leaves()
+        .iter()
+        .all(|c| c.kind == ConstraintKind::Attach && matches!(c.reference, Reference::Wall(_)))
 }
 
 /// `program` restricted to each of `orientations`: `and(program,
