@@ -2,9 +2,10 @@
 """Wall time of `placer suggest` per call, as a user runs it: a fresh
 process each time, so the model load counts. Without and with `--search`, over
 the fixture scenes and a few objects each; prints the median and the 90th
-percentile in milliseconds (JSON with --json).
+percentile in milliseconds (JSON with --json). `--objects` keeps the cases
+of those objects only.
 
-    python3 tools/bench_suggest.py [--placer target/release/placer] [--model DIR] [--repeats 5]
+    python3 tools/bench_suggest.py [--placer target/release/placer] [--model DIR] [--repeats 5] [--objects desk,...]
 """
 
 import argparse
@@ -39,16 +40,22 @@ def main():
     ap.add_argument("--model")
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--objects", help="only these objects' cases (comma-separated)")
     a = ap.parse_args()
     model = ["--model", a.model] if a.model else []
+    keep = set(a.objects.split(",")) if a.objects else None
+    cases = [(s, [o for o in objs if keep is None or o in keep]) for s, objs in CASES]
+    cases = [(s, objs) for s, objs in cases if objs]
+    if not cases:
+        raise SystemExit(f"--objects {a.objects}: no case has these objects")
     out = {}
     for name, flags in [("greedy", []), ("search", ["--search"])]:
         # One warm-up call so the binary is in the page cache for both.
-        one_call(a.placer, CASES[0][0], CASES[0][1][0], model + flags)
+        one_call(a.placer, cases[0][0], cases[0][1][0], model + flags)
         times = [
             one_call(a.placer, scene, obj, model + flags)
             for _ in range(a.repeats)
-            for scene, objs in CASES
+            for scene, objs in cases
             for obj in objs
         ]
         times.sort()

@@ -12,6 +12,10 @@ use crate::encode::{Vocabulary, program_from_generated, scene_input};
 /// Greedy decoding in batches of this many scenes.
 pub const DECODE_BATCH: usize = 64;
 
+/// Per task, per frame: the program decoded there with its
+/// log-probability (`None` where the frame gave nothing executable).
+pub type FramePrograms = Vec<Vec<Option<(Program, f32)>>>;
+
 pub struct ModelPredictor<'a> {
     pub generator: &'a Generator,
     pub vocab: &'a Vocabulary,
@@ -79,7 +83,7 @@ impl<'a> ModelPredictor<'a> {
         tasks: &[PredictTask],
         mode: DecodeMode,
         frames: &[Symmetry],
-    ) -> Result<Vec<Vec<Option<(Program, f32)>>>, DataError> {
+    ) -> Result<FramePrograms, DataError> {
         // A decoding runs to its end once started, so a request's deadline
         // (`placer serve`; the chunks' threads do not look at it) is looked
         // at before it.
@@ -92,7 +96,7 @@ impl<'a> ModelPredictor<'a> {
         // waiting on its share of every small op.
         let chunks: Vec<&[PredictTask]> =
             tasks.chunks((DECODE_BATCH / frames.len()).max(1)).collect();
-        let chunks: Vec<Vec<Vec<Option<(Program, f32)>>>> = side_by_side(&chunks, |chunk| {
+        let chunks: Vec<FramePrograms> = side_by_side(&chunks, |chunk| {
             self.decode_chunk(chunk, mode, frames, grammar)
         })
         .into_iter()
@@ -107,7 +111,7 @@ impl<'a> ModelPredictor<'a> {
         mode: DecodeMode,
         frames: &[Symmetry],
         grammar: &placer_dsl::LeafGrammar,
-    ) -> Result<Vec<Vec<Option<(Program, f32)>>>, DataError> {
+    ) -> Result<FramePrograms, DataError> {
         let inputs: Vec<SceneInput> = chunk
             .iter()
             .flat_map(|t| {
