@@ -68,6 +68,17 @@ pub enum Command {
     Import(ImportArgs),
     /// Scenes as a binary glTF file (.glb): furniture boxes, floor, walls with door openings, a mask's tiles.
     Export(ExportArgs),
+    /// A copy of a model folder with its weights in half precision (half the bytes; the same predictions up to rounding).
+    HalfPrecision(HalfPrecisionArgs),
+}
+
+#[derive(Args)]
+pub struct HalfPrecisionArgs {
+    /// The model folder (from `placer train` / `placer bootstrap`, or models/default).
+    pub model: PathBuf,
+    /// The new folder to write; must not exist.
+    #[arg(long)]
+    pub out: PathBuf,
 }
 
 #[derive(Args)]

@@ -108,6 +108,18 @@ fn run(cli: args::Cli) -> anyhow::Result<()> {
         args::Command::Serve(a) => serve::serve(a),
         args::Command::Import(a) => import::import(a),
         args::Command::Export(a) => export::export(a),
+        args::Command::HalfPrecision(a) => {
+            let n = placer_infer::half::write_half_precision(
+                &placer_infer::layout::ModelDir::new(&a.model),
+                &a.out,
+            )?;
+            println!(
+                "{}: {n} checkpoints in half precision, from {}",
+                a.out.display(),
+                a.model.display()
+            );
+            Ok(())
+        }
         args::Command::Grammar(a) => {
             use std::io::Write;
             let text = serde_json::to_string(&a.grammar.grammar())?;

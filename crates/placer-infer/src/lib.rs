@@ -8,6 +8,7 @@
 
 pub mod accept;
 pub mod encode;
+pub mod half;
 pub mod layout;
 pub mod model;
 pub mod predictor;

@@ -290,3 +290,27 @@ impl Classifier {
         })
     }
 }
+
+/// Copies the checkpoint in `from` into `to` (`config.json` as it is) with
+/// its weights in half precision, whatever its kind: half the bytes for a
+/// model that ships inside the binary. It loads like any checkpoint and
+/// computes in single precision; only the stored numbers are rounded.
+pub fn copy_in_half_precision(from: &Path, to: &Path) -> Result<()> {
+    fn copy<T: Task>(from: &Path, to: &Path) -> Result<()> {
+        let trained = Trained::<T>::load_on(from, &backend::inference_device())?;
+        let config = from.join(CONFIG_FILE);
+        let text = std::fs::read(&config).map_err(placer_scene::io_at(&config))?;
+        std::fs::create_dir_all(to).map_err(placer_scene::io_at(to))?;
+        write_atomic(&to.join(CONFIG_FILE), &text)?;
+        save_weights_half(to, &trained.model)
+    }
+    match checkpoint_kind(from)?.as_str() {
+        GENERATOR_KIND => copy::<GenTask>(from, to),
+        CLASSIFIER_KIND => copy::<ClsTask>(from, to),
+        crate::scene_model::SCENE_MODEL_KIND => copy::<crate::SceneTask>(from, to),
+        other => Err(ModelError::BadConfig {
+            path: from.join(CONFIG_FILE),
+            message: format!("kind {other:?}: not a checkpoint this build knows"),
+        }),
+    }
+}

@@ -1,12 +1,15 @@
 //! Checkpoint directories: `config.json` (format version, model kind, the `#[derive(Config)]`
-//! model config and the training config), `model.bpk` (Burn burnpack weights),
+//! model config and the training config), `model.bpk` (Burn burnpack weights, in single or,
+//! for a shipped model, half precision: they load either way),
 //! `optimizer.bpk` (Adam state, training checkpoints only) and `progress.json` (epochs done and
 //! per-epoch reports, for resuming). Every failure is a [`ModelError`], never a panic.
 
 use std::path::Path;
 
-use burn::module::Module;
+use burn::module::{Module, ModuleMapper, Param};
 use burn::prelude::Device;
+use burn::store::ModuleRecord;
+use burn::tensor::{DType, Tensor};
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
@@ -88,6 +91,27 @@ pub(crate) fn read_config<C: DeserializeOwned>(
     }
     let text = placer_scene::read_document(&path)?;
     parse_config(&text, &path, kind)
+}
+
+/// The `kind` a checkpoint's `config.json` names.
+pub(crate) fn checkpoint_kind(dir: &Path) -> Result<String> {
+    let path = dir.join(CONFIG_FILE);
+    if !path.exists() {
+        return Err(ModelError::MissingFile { path });
+    }
+    let text = placer_scene::read_document(&path)?;
+    let value: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| ModelError::BadConfig {
+            path: path.clone(),
+            message: e.to_string(),
+        })?;
+    match value.get("kind").and_then(|k| k.as_str()) {
+        Some(kind) => Ok(kind.to_string()),
+        None => Err(ModelError::BadConfig {
+            path,
+            message: "no \"kind\"".into(),
+        }),
+    }
 }
 
 /// Checks the text of a `config.json` (read from `path`, or embedded and named by it):
@@ -189,6 +213,25 @@ pub(crate) fn save_weights_as<M: Module>(dir: &Path, file: &str, model: &M) -> R
     save_via_temp(&dir.join(file), |tmp| model.clone().save_file(tmp))
 }
 
+/// Saves weights atomically with every float parameter stored in half
+/// precision (half the file; the model computes in single precision
+/// again once loaded).
+pub(crate) fn save_weights_half<M: Module>(dir: &Path, model: &M) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(io_at(dir))?;
+    let half = model.clone().map(&mut CastFloats(DType::F16));
+    save_via_temp(&dir.join(MODEL_FILE), |tmp| half.save_file(tmp))
+}
+
+/// Casts every float parameter of a module to one dtype.
+struct CastFloats(DType);
+
+impl ModuleMapper for CastFloats {
+    fn map_float<const D: usize>(&mut self, param: Param<Tensor<D>>) -> Param<Tensor<D>> {
+        let dtype = self.0;
+        param.map(|t| t.cast(dtype))
+    }
+}
+
 /// Loads weights into `model` (freshly initialised from the saved config).
 pub(crate) fn load_weights<M: Module>(dir: &Path, model: M, device: &Device) -> Result<M> {
     load_weights_from(dir, MODEL_FILE, model, device)
@@ -205,22 +248,54 @@ pub(crate) fn load_weights_from<M: Module>(
     if !path.exists() {
         return Err(ModelError::MissingFile { path });
     }
-    model.try_load_file(&path).map_err(|e| ModelError::Weights {
-        path,
-        message: format!("{e:?}"),
-    })
+    let bytes = std::fs::read(&path).map_err(io_at(&path))?;
+    load_weights_bytes(&bytes, &path, model)
 }
 
 /// Loads burnpack `bytes` (named `origin` in errors) into `model`.
 pub(crate) fn load_weights_bytes<M: Module>(bytes: &[u8], origin: &Path, model: M) -> Result<M> {
-    let weights = |e: burn::store::RecordError| ModelError::Weights {
+    let weights = |message: String| ModelError::Weights {
         path: origin.to_path_buf(),
-        message: format!("{e:?}"),
+        message,
     };
-    let record =
-        burn::store::ModuleRecord::from_bytes(burn::tensor::Bytes::from_bytes_vec(bytes.to_vec()))
-            .map_err(weights)?;
-    model.try_load_record(record).map_err(weights)
+    let record = single_precision(bytes)
+        .map_err(|e| weights(e.to_string()))
+        .and_then(|b| ModuleRecord::from_bytes(b).map_err(|e| weights(format!("{e:?}"))))?;
+    model
+        .try_load_record(record)
+        .map_err(|e| weights(format!("{e:?}")))
+}
+
+/// The burnpack `bytes` with every half-precision tensor (a shipped
+/// model's) widened to single precision, all in one pass over slices:
+/// Burn's own cast on load takes a call per number.
+fn single_precision(bytes: &[u8]) -> std::result::Result<burn::tensor::Bytes, burn_pack::Error> {
+    use half::slice::HalfFloatSliceExt;
+    let reader = burn_pack::Reader::from_bytes(burn_pack::Bytes::from_bytes_vec(bytes.to_vec()))?;
+    let mut tensors = Vec::new();
+    for t in reader.into_tensors()? {
+        let (name, dtype, shape, id, data) = t.into_parts()?;
+        let t = if dtype == DType::F16 {
+            let half: Vec<half::f16> = data
+                .chunks_exact(2)
+                .map(|b| half::f16::from_le_bytes([b[0], b[1]]))
+                .collect();
+            let mut wide = vec![0f32; half.len()];
+            half.convert_to_f32_slice(&mut wide);
+            let raw: Vec<u8> = wide.iter().flat_map(|v| v.to_le_bytes()).collect();
+            burn_pack::Tensor::new(
+                name,
+                DType::F32,
+                shape,
+                id,
+                burn_pack::Bytes::from_bytes_vec(raw),
+            )
+        } else {
+            burn_pack::Tensor::new(name, dtype, shape, id, data)
+        };
+        tensors.push(t);
+    }
+    burn_pack::Writer::new(tensors).into_bytes()
 }
 
 #[cfg(test)]

@@ -34,7 +34,7 @@ pub mod scene_model;
 pub mod toy;
 pub mod train;
 
-pub use api::{Classifier, ClsTask, GenTask, Generator, Trained};
+pub use api::{Classifier, ClsTask, GenTask, Generator, Trained, copy_in_half_precision};
 pub use checkpoint::{CONFIG_FILE, FORMAT_VERSION, MODEL_FILE, OPTIMIZER_FILE, PROGRESS_FILE};
 pub use classifier::ClassifierConfig;
 pub use encoder::EncoderConfig;

@@ -136,8 +136,11 @@ impl SceneModelWeights {
 #[derive(Debug, Clone, Copy)]
 pub struct SceneTask;
 
+/// The `kind` of a next-category model's `config.json`.
+pub const SCENE_MODEL_KIND: &str = "scene-model";
+
 impl Task for SceneTask {
-    const KIND: &'static str = "scene-model";
+    const KIND: &'static str = SCENE_MODEL_KIND;
     const RECORDS_SYMMETRIES: bool = false;
     type Config = SceneModelConfig;
     type Model = SceneModelWeights;

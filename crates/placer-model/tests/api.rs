@@ -538,3 +538,52 @@ fn a_relative_frame_model_does_not_see_a_quarter_turn() {
             .any(|(x, y)| (x.log_prob - y.log_prob).abs() > 1e-3)
     );
 }
+
+#[test]
+fn half_precision_weights_take_half_the_bytes_and_load_to_nearly_the_same_model() {
+    let _serial = serial();
+    let tmp = tempfile::tempdir().unwrap();
+    let data = nightstand_dataset(48, 5);
+    let g = Generator::new(GeneratorConfig::new(TOY_NUM_CATEGORIES), &device());
+    let (full, half) = (tmp.path().join("full"), tmp.path().join("half"));
+    g.save(&full).unwrap();
+    copy_in_half_precision(&full, &half).unwrap();
+    assert_eq!(
+        std::fs::read(full.join(CONFIG_FILE)).unwrap(),
+        std::fs::read(half.join(CONFIG_FILE)).unwrap()
+    );
+    let bytes = |d: &std::path::Path| std::fs::metadata(d.join(MODEL_FILE)).unwrap().len();
+    let ratio = bytes(&half) as f64 / bytes(&full) as f64;
+    assert!((0.45..0.55).contains(&ratio), "half / full = {ratio}");
+    let (a, b) = (
+        Generator::load_on(&full, &device()).unwrap(),
+        Generator::load_on(&half, &device()).unwrap(),
+    );
+    let (la, lb) = (a.loss(&data).unwrap(), b.loss(&data).unwrap());
+    assert!(
+        la == g.loss(&data).unwrap(),
+        "single precision loads exactly"
+    );
+    assert!(
+        (la - lb).abs() < 1e-3 * la.abs().max(1.0),
+        "{la} against {lb}"
+    );
+    assert!(la != lb, "the half-precision file holds other numbers");
+    // The bytes a binary embeds load the same way.
+    let embedded = Generator::from_bytes(
+        &std::fs::read(half.join(CONFIG_FILE)).unwrap(),
+        &std::fs::read(half.join(MODEL_FILE)).unwrap(),
+        &half,
+    )
+    .unwrap();
+    assert_eq!(embedded.loss(&data).unwrap(), lb);
+    // A classifier's checkpoint the same way; a folder without one is refused.
+    let c = tmp.path().join("classifier");
+    Classifier::new(ClassifierConfig::new(TOY_NUM_CATEGORIES), &device())
+        .save(&c)
+        .unwrap();
+    copy_in_half_precision(&c, &tmp.path().join("c-half")).unwrap();
+    Classifier::load_on(tmp.path().join("c-half"), &device()).unwrap();
+    let e = copy_in_half_precision(tmp.path(), &tmp.path().join("none")).unwrap_err();
+    assert!(e.to_string().contains(CONFIG_FILE), "{e}");
+}
