@@ -312,3 +312,42 @@ def test_ensemble_eval_of_a_model_with_itself_is_the_model(placer, tmp_path):
     e = run(placer, "eval", "--json")
     assert e.returncode == 0, e.stderr
     assert abs(json.loads(e.stdout)["rows"][-1]["f1"] - alone) < 5e-4
+
+
+def test_paired_eval_is_the_difference_of_the_two_models_eval(placer, tmp_path):
+    """tools/paired_eval.py: its mean paired difference is what `eval`
+    says of B minus what it says of A."""
+    import shutil
+    import sys
+    b = tmp_path / "any-one"
+    shutil.copytree(REPO / "models/default", b)
+    (b / "vote.json").write_text(json.dumps({"format": "placer-vote/1", "need": 1}))
+    pairs = str(REPO / "data/default/pairs/val")
+    p = subprocess.run([sys.executable, str(REPO / "tools/paired_eval.py"), "--pairs", pairs,
+                        "--a", str(REPO / "models/default"), "--b", str(b), "--placer", str(placer)],
+                       capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    diff = float(p.stdout.split("B - A ")[1].split()[0])
+    f1 = {}
+    for m in (REPO / "models/default", b):
+        e = run(placer, "eval", "--pairs", pairs, "--model", str(m), "--json")
+        assert e.returncode == 0, e.stderr
+        f1[m] = json.loads(e.stdout)["rows"][-1]["f1"]
+    assert diff != 0 and abs(diff - (f1[b] - f1[REPO / "models/default"])) < 5e-4, (diff, f1)
+
+
+def test_wall_rules_any_orientation_holds_what_back_to_the_wall_holds(placer):
+    """tools/wall_rules.py: the rule without `align` sets every cell the
+    rule with it sets, so its recall is never lower."""
+    import sys
+    p = subprocess.run([sys.executable, str(REPO / "tools/wall_rules.py"), "--pairs", str(REPO / "data/default/pairs/val"),
+                        "--categories", "desk,bookshelf", "--placer", str(placer)],
+                       capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    recall = {}
+    for line in p.stdout.splitlines():
+        cat, rule = line.split()[0], "any" if "any orientation" in line else "back"
+        recall[(cat, rule)] = float(line.split("R ")[1])
+    assert {c for c, _ in recall} == {"desk", "bookshelf"}, p.stdout
+    for cat in ("desk", "bookshelf"):
+        assert recall[(cat, "any")] >= recall[(cat, "back")], p.stdout

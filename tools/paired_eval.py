@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
@@ -24,19 +23,7 @@ import numpy as np
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO / "python_tests"))
 import reference_metric as M  # noqa: E402
-
-
-def suggested(placer: str, model: str, pair: dict, work: Path) -> np.ndarray:
-    scene = work / "scene.json"
-    scene.write_text(json.dumps(pair["scene"]))
-    out = work / "mask.npy"
-    q = pair["query"]
-    cmd = [placer, "suggest", str(scene), "--object", q["category"], "--size", *map(str, q["size"]),
-           "--resolution", str(pair["resolution"]), "--model", model, "--out", str(out)]
-    p = subprocess.run(cmd, capture_output=True, text=True)
-    if p.returncode != 0:
-        sys.exit(f"{model} on {pair['id']}: {p.stderr.strip()}")
-    return np.load(out).astype(bool)
+from ensemble_eval import suggested  # noqa: E402
 
 
 def main() -> None:
@@ -57,8 +44,9 @@ def main() -> None:
                 diffs.append(0.0)
                 continue
             truth = np.load(pairs_dir / pair["mask"]).astype(bool)
-            a, b = (M.score_pair(pair, suggested(args.placer, m, pair, Path(tmp)), truth).f1
-                    for m in (args.a, args.b))
+            a, b = (M.score_pair(pair, suggested(args.placer, m, pair, Path(tmp) / f"{side}-{f.stem}.npy",
+                                                 Path(tmp)), truth).f1
+                    for side, m in (("a", args.a), ("b", args.b)))
             diffs.append(b - a)
             changed.append(b - a)
     d = np.array(diffs)
