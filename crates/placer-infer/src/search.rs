@@ -8,7 +8,7 @@
 
 use std::collections::HashSet;
 
-use placer_dsl::{ConstraintKind, Direction, ExecContext, Executor, Mask, Program, Reference};
+use placer_dsl::{ExecContext, Executor, Mask, Program};
 use placer_scene::{Placement, Rng, Scene};
 use serde::{Deserialize, Serialize};
 
@@ -91,16 +91,6 @@ pub struct SearchConfig {
     /// mean.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sample_quantile: Option<f32>,
-    /// A multi-orientation proposal also becomes one candidate per
-    /// orientation it holds, itself `and` the `align` of a wall of that
-    /// orientation ([`orientation_slices`]), besides its single-orientation
-    /// subtrees. Without it a relaxation that deletes the `align` of
-    /// `and(attach(wall2,up),align(wall2))` (a desk with its back to the
-    /// wall) has no single-orientation part and is dropped, so the loop
-    /// never proposes the same wall in another orientation (a desk side
-    /// on). Absent in older configs: off.
-    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
-    pub split_by_orientation: bool,
 }
 
 fn one() -> usize {
@@ -132,7 +122,6 @@ impl Default for SearchConfig {
             substitute: Substitute::default(),
             substituted_quantile: None,
             sample_quantile: None,
-            split_by_orientation: false,
         }
     }
 }
@@ -250,23 +239,14 @@ pub fn split_candidates(
         let parts: Vec<(Program, Mask)> = if orientations.len() == 1 {
             vec![(p.clone(), mask.clone())]
         } else {
-            let mut parts: Vec<(Program, Mask)> = p
-                .subtrees()
+            p.subtrees()
                 .into_iter()
                 .skip(1)
                 .filter_map(|sub| {
                     let m = executor.run(sub);
                     (m.orientations().len() == 1).then(|| (sub.clone(), m))
                 })
-                .collect();
-            if config.split_by_orientation {
-                let slices = orientation_slices(ctx, p, &orientations);
-                parts.extend(slices.into_iter().map(|q| {
-                    let m = executor.run(&q);
-                    (q, m)
-                }));
-            }
-            parts
+                .collect()
         };
         for (program, mask) in parts {
             let k = mask.orientations()[0];
@@ -282,21 +262,6 @@ pub fn split_candidates(
         }
     }
     out
-}
-
-/// `program` restricted to each of `orientations`: `and(program,
-/// align(wallN))` with wall N the first of that orientation (a closed
-/// rectilinear room has walls of all four).
-pub fn orientation_slices(ctx: &ExecContext, program: &Program, orientations: &[usize]) -> Vec<Program> {
-    orientations
-        .iter()
-        .filter_map(|&k| {
-            let wall = (0..ctx.num_walls())
-                .find(|&w| ctx.reference_box(Reference::Wall(w)).map(|(_, o)| o) == Some(k))?;
-            let align = Program::leaf(ConstraintKind::Align, Reference::Wall(wall), Direction::Null);
-            Some(Program::and(program.clone(), align))
-        })
-        .collect()
 }
 
 /// A program's single-orientation parts (its modes, one per orientation),

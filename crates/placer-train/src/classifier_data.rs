@@ -5,7 +5,7 @@
 //! the executor's validity pass already removes).
 
 use placer_data::naive_program;
-use placer_dsl::{ConstraintKind, ExecContext, Mask, Program, ValidityConfig};
+use placer_dsl::{ExecContext, Mask, Program, ValidityConfig};
 use placer_model::SceneInput;
 use placer_scene::Rng;
 use placer_scene::{Grid, Placement, Scene};
@@ -61,18 +61,6 @@ pub struct ClassifierDataConfig {
     /// are wrong where a nightstand's other side is right. Absent: all.
     #[serde(default, skip_serializing_if = "is_all")]
     pub substitute: Substitute,
-    /// Fraction of negatives drawn from the original's naive program
-    /// without its `align` leaves, in the orientations other than the
-    /// original's: the piece turned where it stands (a TV stand side-on to
-    /// its wall). Where a room shows such a turn for real (a desk side-on),
-    /// other rooms' positives outweigh it. Drawn after substitutions,
-    /// before `hard_negatives`. Absent in older configs: none.
-    #[serde(default, skip_serializing_if = "is_zero")]
-    pub turned_negatives: f64,
-}
-
-fn is_zero(x: &f64) -> bool {
-    *x == 0.0
 }
 
 fn is_all(kinds: &Substitute) -> bool {
@@ -90,7 +78,6 @@ impl Default for ClassifierDataConfig {
             spare_siblings: false,
             substituted_negatives: 0.0,
             substitute: Substitute::default(),
-            turned_negatives: 0.0,
         }
     }
 }
@@ -144,11 +131,7 @@ pub fn classifier_samples(
                         let program = naive(&ctx, &partial, original, vocab, validity)?;
                         let near =
                             source.program(&program, &partial, config.substitute, &mut rng)?;
-                        let mut m = ctx.executor().run(&near);
-                        if source == NegativeSource::Turned {
-                            m.and_not_assign(&m.only_orientation(original.orientation()));
-                        }
-                        Some(m)
+                        Some(ctx.executor().run(&near))
                     })
                     .map(|m| far(&m))
                     .filter(|c| !c.is_empty());
@@ -221,28 +204,20 @@ enum NegativeSource {
     Relaxed,
     /// The naive program with one random leaf substituted.
     Substituted,
-    /// The naive program without its `align` leaves, other orientations.
-    Turned,
 }
 
 /// The source of the next negative: one draw decides between a
 /// substitution, a relaxation and any valid cell (no draw when neither
 /// share is set, so older configs draw as they did).
 fn negative_source(config: &ClassifierDataConfig, rng: &mut Rng) -> Option<NegativeSource> {
-    let (sub, turned, hard) = (
-        config.substituted_negatives,
-        config.turned_negatives,
-        config.hard_negatives,
-    );
-    if sub <= 0.0 && turned <= 0.0 && hard <= 0.0 {
+    let (sub, hard) = (config.substituted_negatives, config.hard_negatives);
+    if sub <= 0.0 && hard <= 0.0 {
         return None;
     }
     let u = rng.next_f64();
     if u < sub {
         Some(NegativeSource::Substituted)
-    } else if u < sub + turned {
-        Some(NegativeSource::Turned)
-    } else if u < sub + turned + hard {
+    } else if u < sub + hard {
         Some(NegativeSource::Relaxed)
     } else {
         None
@@ -269,17 +244,6 @@ impl NegativeSource {
             NegativeSource::Substituted => substitutions(program, partial, kinds, 1, rng)
                 .into_iter()
                 .next(),
-            NegativeSource::Turned => {
-                let aligns: Vec<usize> = (program.leaves().iter().enumerate())
-                    .filter(|(_, c)| c.kind == ConstraintKind::Align)
-                    .map(|(i, _)| i)
-                    .collect();
-                // Last first, so the indices before stay where they were.
-                aligns
-                    .iter()
-                    .rev()
-                    .try_fold(program.clone(), |p, &i| p.without_leaf(i))
-            }
         }
     }
 }
