@@ -29,6 +29,24 @@ pub fn write_half_precision(from: &ModelDir, to: &Path) -> Result<usize, InferEr
             to.display()
         )));
     }
+    // A copy inside the folder it copies would copy itself.
+    let parent = to
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let (root, parent) = (
+        std::fs::canonicalize(from.root()),
+        std::fs::canonicalize(parent),
+    );
+    if let (Ok(root), Ok(parent)) = (root, parent)
+        && parent.starts_with(&root)
+    {
+        return Err(InferError::Config(format!(
+            "{}: inside the model folder {}; name a folder outside it",
+            to.display(),
+            from.root().display()
+        )));
+    }
     let temp = placer_scene::temp_sibling(to);
     let written = copy_tree(from.root(), &temp, true).and_then(|n| {
         TrainedModel::load(&ModelDir::new(&temp))?;
