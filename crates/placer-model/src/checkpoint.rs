@@ -266,9 +266,11 @@ pub(crate) fn load_weights_bytes<M: Module>(bytes: &[u8], origin: &Path, model: 
         .map_err(|e| weights(format!("{e:?}")))
 }
 
-/// The burnpack `bytes` with every half-precision tensor (a shipped
-/// model's) widened to single precision, all in one pass over slices:
-/// Burn's own cast on load takes a call per number.
+/// The burnpack `bytes` repacked into a fresh buffer, every half-precision
+/// tensor (a shipped model's) widened to single precision a slice at a
+/// time. A record read from the bytes as they come (a model embedded in
+/// the binary) loaded far more slowly than this, and Burn's own cast on
+/// load goes one number at a time.
 fn single_precision(bytes: &[u8]) -> std::result::Result<burn::tensor::Bytes, burn_pack::Error> {
     use half::slice::HalfFloatSliceExt;
     let reader = burn_pack::Reader::from_bytes(burn_pack::Bytes::from_bytes_vec(bytes.to_vec()))?;
