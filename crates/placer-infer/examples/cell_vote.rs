@@ -98,7 +98,7 @@ fn vote_of(
         let frames: Vec<Symmetry> = (0..8).map(Symmetry::from_index).collect();
         let per_task = p
             .frame_programs(tasks, DecodeMode::Greedy, &frames)
-            .unwrap();
+            .unwrap_or_else(|e| fail(e));
         for f in 0..frames.len() {
             counts.add(
                 tasks,
@@ -110,7 +110,7 @@ fn vote_of(
             n += 1;
         }
     } else {
-        counts.add(tasks, p.greedy_programs(tasks).unwrap());
+        counts.add(tasks, p.greedy_programs(tasks).unwrap_or_else(|e| fail(e)));
         n += 1;
     }
     for s in 0..a.samples {
@@ -118,7 +118,7 @@ fn vote_of(
             temperature: a.temperature,
             seed: 1000 + s as u64,
         };
-        counts.add(tasks, p.programs(tasks, mode).unwrap());
+        counts.add(tasks, p.programs(tasks, mode).unwrap_or_else(|e| fail(e)));
         n += 1;
     }
     n
@@ -161,17 +161,21 @@ fn row(counts: &Counts, tasks: &[PredictTask], pairs: &[EvalPair], need: usize) 
     )
 }
 
+/// One line on stderr and exit 2, as the binary does.
+fn fail(e: impl std::fmt::Display) -> ! {
+    eprintln!("cell_vote: {e}");
+    std::process::exit(2)
+}
+
 fn main() {
-    let a = args().unwrap_or_else(|e| {
-        eprintln!("cell_vote: {e}");
-        std::process::exit(2)
-    });
-    let pairs = load_pairs(Path::new(&a.pairs)).unwrap();
+    let a = args().unwrap_or_else(|e| fail(e));
+    let pairs = load_pairs(Path::new(&a.pairs)).unwrap_or_else(|e| fail(e));
     let models: Vec<TrainedModel> = (a.models.iter())
-        .map(|d| TrainedModel::load(&ModelDir::new(d)).unwrap())
+        .map(|d| TrainedModel::load(&ModelDir::new(d)).unwrap_or_else(|e| fail(e)))
         .collect();
     let table = models[0].vocab.table.clone();
-    let contexts = eval_contexts(&pairs, &table, ExtractConfig::default().validity).unwrap();
+    let contexts = eval_contexts(&pairs, &table, ExtractConfig::default().validity)
+        .unwrap_or_else(|e| fail(e));
     let tasks = eval_tasks(&pairs, &contexts, &table);
     let mut counts = Counts(
         (tasks.iter())
