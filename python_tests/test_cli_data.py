@@ -351,3 +351,29 @@ def test_wall_rules_any_orientation_holds_what_back_to_the_wall_holds(placer):
     assert {c for c, _ in recall} == {"desk", "bookshelf"}, p.stdout
     for cat in ("desk", "bookshelf"):
         assert recall[(cat, "any")] >= recall[(cat, "back")], p.stdout
+
+
+def test_wall_relations_names_how_each_piece_stands(tmp_path):
+    """tools/wall_relations.py on a 4 x 3 m room: a piece with its back
+    to the north wall, one with its side to the west wall, one facing the
+    east wall, one in the middle, one turned 30 degrees."""
+    import sys
+    room = {"format": "placer-scene/1", "id": "r", "room_type": "bedroom",
+            "floor": [[0, 0], [4, 0], [4, 3], [0, 3]],
+            "objects": [
+                {"category": "nightstand", "size": [0.5, 0.4], "position": [2.0, 2.78], "heading": 180.0},
+                {"category": "desk", "size": [1.2, 0.6], "position": [0.62, 1.5], "heading": 0.0},
+                {"category": "wardrobe", "size": [1.0, 0.6], "position": [3.68, 1.5], "heading": 90.0},
+                {"category": "coffee_table", "size": [1.0, 0.6], "position": [2.0, 1.5], "heading": 0.0},
+                {"category": "armchair", "size": [0.8, 0.8], "position": [1.0, 0.6], "heading": 30.0},
+            ]}
+    scenes = tmp_path / "rooms.jsonl"
+    scenes.write_text(json.dumps(room) + "\n")
+    p = subprocess.run([sys.executable, str(REPO / "tools/wall_relations.py"), str(scenes)],
+                       capture_output=True, text=True, timeout=60)
+    assert p.returncode == 0, p.stderr
+    header, *rows = p.stdout.splitlines()
+    names = header.split()[2:]
+    got = {r.split()[0]: names[[float(v) for v in r.split()[2:]].index(1.0)] for r in rows}
+    assert got == {"nightstand": "back", "desk": "side", "wardrobe": "front",
+                   "coffee_table": "free", "armchair": "off-axis"}, p.stdout
