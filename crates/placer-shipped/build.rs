@@ -3,28 +3,34 @@
 
 use std::path::Path;
 
-/// `Some((include_bytes!(a), include_bytes!(b)...))` of the files when all
-/// are present, else `None`; a file marked `true` is embedded as text.
+/// `include_bytes!(path)` of each of the files when all are present, else
+/// `None`; a file marked `true` is embedded as text (`include_str!`).
+fn included(dir: &Path, files: &[(&str, bool)]) -> Option<Vec<String>> {
+    if !files.iter().all(|(f, _)| dir.join(f).exists()) {
+        return None;
+    }
+    Some(
+        files
+            .iter()
+            .map(|(f, text)| {
+                let macro_name = if *text {
+                    "include_str"
+                } else {
+                    "include_bytes"
+                };
+                format!("{macro_name}!({:?})", dir.join(f).display())
+            })
+            .collect(),
+    )
+}
+
+/// `Some(wrap(included files))` when all are present, else `None`, as code.
 fn embedded_files(
     dir: &Path,
     files: &[(&str, bool)],
     wrap: impl Fn(&[String]) -> String,
 ) -> String {
-    if !files.iter().all(|(f, _)| dir.join(f).exists()) {
-        return "None".to_string();
-    }
-    let parts: Vec<String> = files
-        .iter()
-        .map(|(f, text)| {
-            let macro_name = if *text {
-                "include_str"
-            } else {
-                "include_bytes"
-            };
-            format!("{macro_name}!({:?})", dir.join(f).display())
-        })
-        .collect();
-    format!("Some({})", wrap(&parts))
+    included(dir, files).map_or("None".to_string(), |p| format!("Some({})", wrap(&p)))
 }
 
 /// `Some((include_str!(vote.json), &[(config, weights), ...]))` of a voting
@@ -39,12 +45,8 @@ fn embedded_vote(dir: &Path) -> String {
         for (f, _) in &files {
             println!("cargo:rerun-if-changed={}", voter.join(f).display());
         }
-        let files = embedded_files(&voter, &files, |p| format!("({}, {})", p[0], p[1]));
-        match files
-            .strip_prefix("Some(")
-            .and_then(|f| f.strip_suffix(')'))
-        {
-            Some(pair) => voters.push(pair.to_string()),
+        match included(&voter, &files) {
+            Some(p) => voters.push(format!("({}, {})", p[0], p[1])),
             None => break,
         }
     }
