@@ -63,10 +63,12 @@ def test_an_existing_out_or_a_folder_without_a_model_is_refused(placer, tmp_path
     shutil.copytree(SHIPPED, inside)
     for model, out, needle in [(SHIPPED, taken, "already exists"),
                                (tmp_path / "nothing", tmp_path / "new", "model folder not found"),
-                               (inside, inside / "voters" / "half", "inside the model folder")]:
+                               (inside, inside / "voters" / "half", "inside the model folder"),
+                               (inside, inside / "new" / "deeper", "inside the model folder")]:
         p = run(placer, "half-precision", str(model), "--out", str(out))
         lines = [l for l in p.stderr.splitlines() if l.strip()]
         assert p.returncode == 2 and len(lines) == 1 and needle in lines[0], p.stderr
         assert "panicked" not in p.stderr
     assert not (tmp_path / "new").exists() and not (inside / "voters" / "half").exists()
+    assert not (inside / "new").exists()
     assert not [x for x in tmp_path.iterdir() if x.name.startswith(".placer-")]

@@ -29,17 +29,19 @@ pub fn write_half_precision(from: &ModelDir, to: &Path) -> Result<usize, InferEr
             to.display()
         )));
     }
-    // A copy inside the folder it copies would copy itself.
-    let parent = to
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let (root, parent) = (
-        std::fs::canonicalize(from.root()),
-        std::fs::canonicalize(parent),
-    );
-    if let (Ok(root), Ok(parent)) = (root, parent)
-        && parent.starts_with(&root)
+    // A copy inside the folder it copies would copy itself; `to`'s nearest
+    // existing folder tells (the folders below it are made by the copy).
+    let existing = (to.ancestors().skip(1))
+        .map(|a| {
+            if a.as_os_str().is_empty() {
+                Path::new(".")
+            } else {
+                a
+            }
+        })
+        .find_map(|a| std::fs::canonicalize(a).ok());
+    if let (Ok(root), Some(existing)) = (std::fs::canonicalize(from.root()), existing)
+        && existing.starts_with(&root)
     {
         return Err(InferError::Config(format!(
             "{}: inside the model folder {}; name a folder outside it",
