@@ -17,6 +17,7 @@ mod score;
 pub mod search;
 pub mod suggest_search;
 pub mod vote;
+pub mod walls;
 
 use std::path::Path;
 

@@ -8,7 +8,7 @@
 
 use std::collections::HashSet;
 
-use placer_dsl::{ExecContext, Executor, Mask, Program};
+use placer_dsl::{ConstraintKind, Direction, ExecContext, Executor, Mask, Program, Reference};
 use placer_scene::{Placement, Rng, Scene};
 use serde::{Deserialize, Serialize};
 
@@ -91,6 +91,55 @@ pub struct SearchConfig {
     /// mean.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sample_quantile: Option<f32>,
+    /// Self-training only: a multi-orientation proposal also becomes one
+    /// candidate per orientation it holds that the current program has no
+    /// mode in, itself `and` the `align` of a wall of that orientation
+    /// ([`orientation_slices`]), besides its single-orientation subtrees.
+    /// Without it a relaxation that deletes the `align` of
+    /// `and(attach(wall2,up),align(wall2))` (a desk with its back to the
+    /// wall) has no single-orientation part and is dropped, so the loop
+    /// never proposes the same wall in another orientation (a desk side
+    /// on). Not in the current modes' orientations: there a slice of
+    /// `attach(wall2,up)` relaxed from `and(attach(wall2,up),face(obj1))`
+    /// is the whole wall, and the largest accepted candidate wins (a TV
+    /// stand no longer facing its sofa). Absent in older configs: off.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub split_by_orientation: bool,
+    /// Self-training only: a scored placement standing against the walls
+    /// in a way ([`crate::walls::WallRelation`]) too few of the step's
+    /// pairs of its category stand at their own placements scores 0. The
+    /// classifier scores a TV stand side-on to a wall as it scores a desk
+    /// so; the rooms tell them apart. Absent: no prior.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wall_prior: Option<ShareRule>,
+    /// Self-training only: for a category whose current programs tie the
+    /// query to an object ([`ties_to_an_object`]) in a `min_share` of the
+    /// step's pairs of it, where the current program's mode of an
+    /// orientation is tied, a proposal of that orientation must be too. A
+    /// corner side table's naive program holds it at its sofa's end; the
+    /// relaxation deleting `attach(obj1,left)` holds the whole wall, which
+    /// the classifier finds as plausible, and the largest accepted
+    /// candidate wins. A bookshelf is tied to its neighbour only now and
+    /// then, and there the tie is chance. Absent: off.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub keep_object_ties: Option<ShareRule>,
+}
+
+/// A property the search holds a category to where at least `min_share`
+/// of the step's pairs of it show it, among categories with at least
+/// `min_pairs` pairs in the step.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ShareRule {
+    pub min_share: f64,
+    pub min_pairs: usize,
+}
+
+impl ShareRule {
+    /// Whether `shown` of `pairs` pairs meet the rule.
+    pub fn holds(&self, shown: usize, pairs: usize) -> bool {
+        pairs >= self.min_pairs.max(1) && shown as f64 >= self.min_share * pairs as f64
+    }
 }
 
 fn one() -> usize {
@@ -122,6 +171,9 @@ impl Default for SearchConfig {
             substitute: Substitute::default(),
             substituted_quantile: None,
             sample_quantile: None,
+            split_by_orientation: false,
+            wall_prior: None,
+            keep_object_ties: None,
         }
     }
 }
@@ -216,12 +268,15 @@ fn usable(mask: &Mask, ctx: &ExecContext, k: usize, config: &SearchConfig) -> bo
 
 /// Executes proposals, drops empty and whole-room ones, and splits the
 /// rest into single-orientation candidates of `origin` (the program itself
-/// when it has one orientation, else its single-orientation subtrees).
+/// when it has one orientation, else its single-orientation subtrees and,
+/// with `slices` given, its orientation slices in the orientations
+/// `slices` does not hold).
 pub fn split_candidates(
     executor: &mut Executor,
     programs: &[Program],
     config: &SearchConfig,
     origin: Origin,
+    slices: Option<&[usize]>,
 ) -> Vec<Candidate> {
     let ctx = executor.context();
     let total_valid = ctx.validity().count() as f64;
@@ -239,14 +294,22 @@ pub fn split_candidates(
         let parts: Vec<(Program, Mask)> = if orientations.len() == 1 {
             vec![(p.clone(), mask.clone())]
         } else {
-            p.subtrees()
-                .into_iter()
-                .skip(1)
+            let mut parts: Vec<(Program, Mask)> = (p.subtrees().into_iter().skip(1))
                 .filter_map(|sub| {
                     let m = executor.run(sub);
                     (m.orientations().len() == 1).then(|| (sub.clone(), m))
                 })
-                .collect()
+                .collect();
+            if let Some(held) = slices {
+                let new: Vec<usize> = (orientations.iter().copied())
+                    .filter(|k| !held.contains(k))
+                    .collect();
+                for slice in orientation_slices(ctx, p, &new) {
+                    let m = executor.run(&slice);
+                    parts.push((slice, m));
+                }
+            }
+            parts
         };
         for (program, mask) in parts {
             let k = mask.orientations()[0];
@@ -262,6 +325,36 @@ pub fn split_candidates(
         }
     }
     out
+}
+
+/// `program` restricted to each of `orientations`: `and(program,
+/// align(wallN))` with wall N the first of that orientation (a closed
+/// rectilinear room has walls of all four; an orientation no wall has
+/// gets no slice).
+pub fn orientation_slices(
+    ctx: &ExecContext,
+    program: &Program,
+    orientations: &[usize],
+) -> Vec<Program> {
+    (orientations.iter())
+        .filter_map(|&k| {
+            let wall = (0..ctx.num_walls())
+                .find(|&w| ctx.reference_box(Reference::Wall(w)).map(|(_, o)| o) == Some(k))?;
+            let align = Program::leaf(
+                ConstraintKind::Align,
+                Reference::Wall(wall),
+                Direction::Null,
+            );
+            Some(Program::and(program.clone(), align))
+        })
+        .collect()
+}
+
+/// Whether `program` places the query relative to an object of the scene:
+/// a leaf other than `align` (which only turns it) names one.
+pub fn ties_to_an_object(program: &Program) -> bool {
+    (program.leaves().iter())
+        .any(|c| c.kind != ConstraintKind::Align && matches!(c.reference, Reference::Object(_)))
 }
 
 /// A program's single-orientation parts (its modes, one per orientation),

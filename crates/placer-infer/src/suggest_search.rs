@@ -115,7 +115,8 @@ impl SearchPredictor<'_> {
                 let proposals = propose(base, &samples, &mut rng, &config);
                 let mut ex = t.ctx.executor();
                 let mut greedy = modes(&mut ex, base, Origin::Greedy);
-                let mut fresh = split_candidates(&mut ex, &proposals, &config, Origin::Proposed);
+                let mut fresh =
+                    split_candidates(&mut ex, &proposals, &config, Origin::Proposed, None);
                 fresh.retain(|c| !greedy.iter().any(|k| k.program == c.program));
                 greedy.extend(fresh);
                 TaskCandidates {

@@ -228,6 +228,7 @@ fn a_multi_orientation_current_part_is_kept_alone_and_modes_are_not_repeated() {
         &[parse_program(&format!("and({corner},align(wall1))")).unwrap()],
         &SearchConfig::default(),
         Origin::Proposed,
+        None,
     );
     assert_eq!(inside.len(), 1);
     assert_ne!(inside[0].orientation, ORIGINAL.orientation());
@@ -253,7 +254,13 @@ fn several_modes_of_one_orientation_are_or_ed_when_asked() {
     ]
     .map(|p| parse_program(p).unwrap());
     let mut ex = ctx.executor();
-    let candidates = split_candidates(&mut ex, &ends, &SearchConfig::default(), Origin::Proposed);
+    let candidates = split_candidates(
+        &mut ex,
+        &ends,
+        &SearchConfig::default(),
+        Origin::Proposed,
+        None,
+    );
     assert_eq!(candidates.len(), 2);
     assert_eq!(candidates[0].orientation, candidates[1].orientation);
     let refs: Vec<&Candidate> = candidates.iter().collect();
@@ -287,8 +294,13 @@ fn end_and_wall(ctx: &ExecContext) -> (Program, Vec<Candidate>) {
     let end = parse_program("and(and(attach(wall2,up),align(wall2)),attach(wall1,up))").unwrap();
     let wall = parse_program("and(attach(wall2,up),align(wall2))").unwrap();
     let mut ex = ctx.executor();
-    let mut candidates =
-        split_candidates(&mut ex, &[wall], &SearchConfig::default(), Origin::Proposed);
+    let mut candidates = split_candidates(
+        &mut ex,
+        &[wall],
+        &SearchConfig::default(),
+        Origin::Proposed,
+        None,
+    );
     candidates.extend(modes(&mut ex, &end, Origin::Carried));
     assert_eq!(candidates.len(), 2);
     assert!(candidates[0].cells > candidates[1].cells && candidates[1].origin == Origin::Carried);

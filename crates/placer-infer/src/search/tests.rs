@@ -38,7 +38,7 @@ fn relaxations_split_and_combine_into_more_modes() {
     assert!(proposals.contains(&current) && proposals.contains(&sample));
     assert!(proposals.len() > 2);
     let mut ex = ctx.executor();
-    let candidates = split_candidates(&mut ex, &proposals, &config, Origin::Proposed);
+    let candidates = split_candidates(&mut ex, &proposals, &config, Origin::Proposed, None);
     assert!(
         candidates
             .iter()
@@ -76,12 +76,77 @@ fn substitutions_are_new_programs_of_other_walls() {
     for p in &substituted {
         assert!(!proposals.contains(p) && seen.insert(p), "{p}");
         // Another wall is the only substitution a wall-only program has.
-        assert!(
-            p.leaves()
-                .iter()
-                .any(|c| c.reference != placer_dsl::Reference::Wall(2))
-        );
+        assert!(p.leaves().iter().any(|c| c.reference != Reference::Wall(2)));
     }
     let none = SearchConfig::default();
     assert!(substitute(&proposals, &scene, &mut rng, &none).is_empty());
+}
+
+#[test]
+fn a_wall_in_every_orientation_is_sliced_per_orientation_only_when_asked() {
+    let (_, ctx) = room();
+    // The align of a back-to-the-wall program deleted: the north wall in
+    // every orientation, no single-orientation subtree.
+    let relaxed = parse_program("attach(wall2,up)").unwrap();
+    let whole = ctx.execute(&relaxed).unwrap();
+    assert!(whole.orientations().len() > 1);
+    let mut ex = ctx.executor();
+    let config = SearchConfig::default();
+    let split = |ex: &mut Executor, slices| {
+        split_candidates(
+            ex,
+            std::slice::from_ref(&relaxed),
+            &config,
+            Origin::Proposed,
+            slices,
+        )
+    };
+    assert!(split(&mut ex, None).is_empty());
+    let slices = split(&mut ex, Some(&[]));
+    let ks: Vec<usize> = slices.iter().map(|c| c.orientation).collect();
+    assert_eq!(
+        ks,
+        whole.orientations(),
+        "one slice per orientation the wall holds"
+    );
+    for c in &slices {
+        // Each slice is the wall's cells of its orientation, as a program.
+        assert_eq!(
+            c.mask,
+            whole.only_orientation(c.orientation),
+            "{}",
+            c.program
+        );
+        assert_eq!(ctx.execute(&c.program).unwrap(), c.mask);
+    }
+    // Not in an orientation the current program holds (facing south).
+    let besides = split(&mut ex, Some(&[2]));
+    assert_eq!(besides.len(), slices.len() - 1);
+    assert!(besides.iter().all(|c| c.orientation != 2));
+}
+
+#[test]
+fn a_program_ties_the_query_to_an_object_by_any_leaf_but_align() {
+    let ties = |s: &str| ties_to_an_object(&parse_program(s).unwrap());
+    assert!(ties("and(attach(wall0,up),attach(obj1,left))"));
+    assert!(ties("or(attach(wall0,up),face(obj2))"));
+    assert!(ties("reachable_by_arm(obj0,up)"));
+    assert!(!ties("and(attach(wall0,up),align(obj1))"));
+    assert!(!ties("and(attach(wall0,up),face(wall2))"));
+}
+
+#[test]
+fn a_share_rule_needs_enough_pairs_and_enough_of_them() {
+    let rule = ShareRule {
+        min_share: 0.75,
+        min_pairs: 4,
+    };
+    assert!(rule.holds(3, 4) && rule.holds(4, 4));
+    assert!(!rule.holds(2, 4));
+    assert!(!rule.holds(3, 3), "too few pairs");
+    let any = ShareRule {
+        min_share: 0.0,
+        min_pairs: 0,
+    };
+    assert!(any.holds(0, 1) && !any.holds(0, 0));
 }

@@ -5,7 +5,7 @@
 //! the pairs it chose; `placer search-step` runs it offline on evaluation
 //! pairs, so a change to the rule is judged without a retrain.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::time::Instant;
 
 use placer_data::PredictTask;
@@ -14,9 +14,10 @@ use placer_infer::accept::{AcceptRule, Origin, combine};
 use placer_infer::encode::{Vocabulary, scene_input};
 use placer_infer::predictor::ModelPredictor;
 use placer_infer::search::{
-    Candidate, SearchCounts, cell_placement, group_scores, mean_score, mean_scores, modes, propose,
-    split_candidates, substitute,
+    Candidate, SearchCounts, ShareRule, cell_placement, group_scores, mean_score, mean_scores,
+    modes, propose, split_candidates, substitute, ties_to_an_object,
 };
+use placer_infer::walls::{WallPrior, WallRelation, WallRelations};
 use placer_model::{Classifier, DecodeMode, Generator, SceneInput};
 use placer_scene::Rng;
 use rayon::prelude::*;
@@ -76,21 +77,27 @@ impl SearchStep<'_> {
     ) -> Result<Searched, TrainError> {
         let t = Instant::now();
         let samples = self.sample(tasks)?;
-        let per_pair = self.propose_and_split(tasks, ids, current, &samples);
+        let tie_keeping = (self.config.search.keep_object_ties)
+            .map(|rule| {
+                let categories = tasks.iter().map(|t| t.query.category.as_str());
+                tied_categories(rule, categories.zip(current.iter().copied()))
+            })
+            .unwrap_or_default();
+        let per_pair = self.propose_and_split(tasks, ids, current, &samples, &tie_keeping);
         let search_s = t.elapsed().as_secs_f64();
         let t = Instant::now();
         let judged = self.score(tasks, ids, &per_pair)?;
-        let scores: Vec<Vec<f32>> = (judged.iter())
+        let scores: Vec<Vec<f32>> = (self.with_wall_prior(tasks, &judged).iter())
             .map(|pair| {
                 (pair.iter())
-                    .map(|j| candidate_score(&j.scores, self.config.search.sample_quantile))
+                    .map(|s| candidate_score(s, self.config.search.sample_quantile))
                     .collect()
             })
             .collect();
         let (rules, all) = self.rules(tasks)?;
         let score_s = t.elapsed().as_secs_f64();
         let (programs, mut counts) =
-            self.accept_and_combine(tasks, current, &per_pair, &scores, &rules);
+            self.accept_and_combine(tasks, current, &per_pair, &scores, &rules, &tie_keeping);
         counts.threshold = self.config.search.threshold_quantile.map(|_| all.threshold);
         Ok(Searched {
             programs,
@@ -118,14 +125,16 @@ impl SearchStep<'_> {
     }
 
     /// The current program, the samples and their relaxations, executed
-    /// and split into single-orientation candidates; the current program's
-    /// own modes are carried.
+    /// and split into single-orientation candidates (sliced per orientation
+    /// for the categories not in `tie_keeping`); the current program's own
+    /// modes are carried.
     fn propose_and_split(
         &self,
         tasks: &[PredictTask],
         ids: &[usize],
         current: &[&Program],
         samples: &[Vec<Program>],
+        tie_keeping: &HashSet<&str>,
     ) -> Vec<PairCandidates> {
         let search = &self.config.search;
         (tasks, ids, current, samples)
@@ -135,13 +144,18 @@ impl SearchStep<'_> {
                 let proposals = propose(current, s, &mut r, search);
                 let substituted = substitute(&proposals, task.scene, &mut r, search);
                 let mut ex = task.ctx.executor();
+                let carried = modes(&mut ex, current, Origin::Carried);
+                let held: Vec<usize> = carried.iter().map(|c| c.orientation).collect();
+                // A category held to its ties takes its orientation from
+                // the object it is tied to: it is not turned.
+                let turns = !tie_keeping.contains(task.query.category.as_str());
+                let slices = (search.split_by_orientation && turns).then_some(held.as_slice());
                 let mut candidates =
-                    split_candidates(&mut ex, &proposals, search, Origin::Proposed);
+                    split_candidates(&mut ex, &proposals, search, Origin::Proposed, slices);
                 let mut moved =
-                    split_candidates(&mut ex, &substituted, search, Origin::Substituted);
+                    split_candidates(&mut ex, &substituted, search, Origin::Substituted, slices);
                 moved.retain(|c| !candidates.iter().any(|k| k.program == c.program));
                 candidates.extend(moved);
-                let carried = modes(&mut ex, current, Origin::Carried);
                 candidates.retain(|c| !carried.iter().any(|k| k.program == c.program));
                 candidates.extend(carried);
                 PairCandidates {
@@ -202,6 +216,50 @@ impl SearchStep<'_> {
             .collect())
     }
 
+    /// Each judged candidate's placement scores, with `search.wall_prior`
+    /// those standing against the walls as too few of the tasks of their
+    /// category stand at their own placements set to 0.
+    fn with_wall_prior(&self, tasks: &[PredictTask], judged: &[Vec<Judged>]) -> Vec<Vec<Vec<f32>>> {
+        let scores = |pair: &[Judged]| pair.iter().map(|j| j.scores.clone()).collect();
+        let Some(rule) = self.config.search.wall_prior else {
+            return judged.iter().map(|p| scores(p)).collect();
+        };
+        // Each task's own relation and those of its judged cells.
+        let relations: Vec<(WallRelation, Vec<Vec<WallRelation>>)> = (tasks, judged)
+            .into_par_iter()
+            .map(|(task, pair)| {
+                let walls = WallRelations::new(task.ctx);
+                let cells = (pair.iter())
+                    .map(|j| {
+                        (j.cells.iter())
+                            .map(|&(k, i, jj)| walls.of_cell(k, i, jj))
+                            .collect()
+                    })
+                    .collect();
+                (walls.of(task.original), cells)
+            })
+            .collect();
+        let own = (tasks.iter().zip(&relations)).map(|(t, (r, _))| (t.query.category.as_str(), *r));
+        let prior = WallPrior::learn(rule, own);
+        (tasks.iter().zip(judged).zip(relations))
+            .map(|((task, pair), (_, cells))| {
+                (pair.iter().zip(cells))
+                    .map(|(j, rs)| {
+                        (j.scores.iter().zip(rs))
+                            .map(|(&s, r)| {
+                                if prior.allows(&task.query.category, r) {
+                                    s
+                                } else {
+                                    0.0
+                                }
+                            })
+                            .collect()
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+
     /// The step's accept rule for each task: the config's, with
     /// `threshold_quantile` its threshold (and `substituted_quantile` that
     /// of substitutions) set to that quantile of the classifier's scores at
@@ -242,8 +300,9 @@ impl SearchStep<'_> {
         Ok((rules, all))
     }
 
-    /// Keeps the candidates each pair's rule passes and combines them into
-    /// each pair's new program.
+    /// Keeps the candidates each pair's rule passes (and, for the
+    /// categories in `tie_keeping`, that keep their ties) and combines them
+    /// into each pair's new program.
     fn accept_and_combine(
         &self,
         tasks: &[PredictTask],
@@ -251,6 +310,7 @@ impl SearchStep<'_> {
         per_pair: &[PairCandidates],
         scores: &[Vec<f32>],
         rules: &[AcceptRule],
+        tie_keeping: &HashSet<&str>,
     ) -> (Vec<Program>, SearchCounts) {
         let search = &self.config.search;
         let mut counts = SearchCounts::default();
@@ -269,16 +329,19 @@ impl SearchStep<'_> {
                 .filter(|c| c.origin != Origin::Carried)
                 .count();
             let mut base = [None; 4];
+            let mut tied = [false; 4];
+            let keeps = tie_keeping.contains(task.query.category.as_str());
             for (c, s) in pc.candidates.iter().zip(s) {
                 if c.origin == Origin::Carried {
                     base[c.orientation] = Some(*s);
+                    tied[c.orientation] |= keeps && ties_to_an_object(&c.program);
                 }
             }
             let accepted: Vec<&Candidate> = pc
                 .candidates
                 .iter()
                 .zip(s)
-                .filter(|(c, s)| rule.accepts(c, **s, base[c.orientation]))
+                .filter(|(c, s)| keeps_ties(c, &tied) && rule.accepts(c, **s, base[c.orientation]))
                 .map(|(c, _)| c)
                 .collect();
             counts.accepted += accepted
@@ -289,6 +352,32 @@ impl SearchStep<'_> {
         }
         (programs, counts)
     }
+}
+
+/// The categories `rule` holds to their ties to objects: those whose
+/// current programs tie the query to an object in enough of the tasks,
+/// given as `(category, current program)`.
+fn tied_categories<'a>(
+    rule: ShareRule,
+    tasks: impl Iterator<Item = (&'a str, &'a Program)>,
+) -> HashSet<&'a str> {
+    let mut counts: HashMap<&str, (usize, usize)> = HashMap::new();
+    for (category, p) in tasks {
+        let c = counts.entry(category).or_default();
+        c.0 += usize::from(ties_to_an_object(p));
+        c.1 += 1;
+    }
+    (counts.into_iter())
+        .filter(|&(_, (tied, n))| rule.holds(tied, n))
+        .map(|(category, _)| category)
+        .collect()
+}
+
+/// Whether a candidate keeps its pair's ties: a carried mode, one of an
+/// orientation whose carried mode is not `tied` to an object, or one tied
+/// itself.
+fn keeps_ties(c: &Candidate, tied: &[bool; 4]) -> bool {
+    c.origin == Origin::Carried || !tied[c.orientation] || ties_to_an_object(&c.program)
 }
 
 /// For each task, the scores of the tasks of its category where at least
@@ -322,7 +411,60 @@ fn quantile(mut values: Vec<f32>, q: f32) -> Option<f32> {
 
 #[cfg(test)]
 mod tests {
-    use super::{candidate_score, quantile, score_groups};
+    use placer_dsl::{Mask, parse_program};
+
+    use super::*;
+
+    #[test]
+    fn categories_mostly_tied_to_an_object_keep_their_ties() {
+        let p = |s: &str| parse_program(s).unwrap();
+        let tied = p("and(attach(wall0,up),attach(obj1,left))");
+        let turned = p("and(attach(wall0,up),align(obj1))");
+        let programs = [
+            ("nightstand", &tied),
+            ("nightstand", &tied),
+            ("nightstand", &tied),
+            ("nightstand", &turned),
+            ("bookshelf", &tied),
+            ("bookshelf", &turned),
+            ("stool", &tied),
+        ];
+        let rule = ShareRule {
+            min_share: 0.75,
+            min_pairs: 2,
+        };
+        let keeping = tied_categories(rule, programs.into_iter());
+        // 3 of 4, 1 of 2, and one pair, too few to tell.
+        assert_eq!(keeping, HashSet::from(["nightstand"]));
+        let candidate = |program: &Program, orientation, origin| Candidate {
+            program: program.clone(),
+            orientation,
+            mask: Mask::empty(1, 1),
+            cells: 1,
+            origin,
+        };
+        let tied_south = [false, false, true, false];
+        assert!(!keeps_ties(
+            &candidate(&turned, 2, Origin::Proposed),
+            &tied_south
+        ));
+        assert!(!keeps_ties(
+            &candidate(&turned, 2, Origin::Substituted),
+            &tied_south
+        ));
+        assert!(keeps_ties(
+            &candidate(&tied, 2, Origin::Proposed),
+            &tied_south
+        ));
+        assert!(keeps_ties(
+            &candidate(&turned, 2, Origin::Carried),
+            &tied_south
+        ));
+        assert!(keeps_ties(
+            &candidate(&turned, 1, Origin::Proposed),
+            &tied_south
+        ));
+    }
 
     #[test]
     fn a_candidate_scores_its_mean_or_a_quantile_of_its_placements() {
