@@ -17,7 +17,6 @@ mod score;
 pub mod search;
 pub mod suggest_search;
 pub mod vote;
-pub mod walls;
 
 use std::path::Path;
 

@@ -105,13 +105,6 @@ pub struct SearchConfig {
     /// stand no longer facing its sofa). Absent in older configs: off.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub split_by_orientation: bool,
-    /// Self-training only: a scored placement standing against the walls
-    /// in a way ([`crate::walls::WallRelation`]) too few of the step's
-    /// pairs of its category stand at their own placements scores 0. The
-    /// classifier scores a TV stand side-on to a wall as it scores a desk
-    /// so; the rooms tell them apart. Absent: no prior.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub wall_prior: Option<ShareRule>,
     /// Self-training only: for a category whose current programs tie the
     /// query to an object ([`ties_to_an_object`]) in a `min_share` of the
     /// step's pairs of it, where the current program's mode of an
@@ -172,7 +165,6 @@ impl Default for SearchConfig {
             substituted_quantile: None,
             sample_quantile: None,
             split_by_orientation: false,
-            wall_prior: None,
             keep_object_ties: None,
         }
     }

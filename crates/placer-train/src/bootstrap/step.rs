@@ -17,7 +17,6 @@ use placer_infer::search::{
     Candidate, SearchCounts, ShareRule, cell_placement, group_scores, mean_score, mean_scores,
     modes, propose, split_candidates, substitute, ties_to_an_object,
 };
-use placer_infer::walls::{WallPrior, WallRelation, WallRelations};
 use placer_model::{Classifier, DecodeMode, Generator, SceneInput};
 use placer_scene::Rng;
 use rayon::prelude::*;
@@ -87,10 +86,10 @@ impl SearchStep<'_> {
         let search_s = t.elapsed().as_secs_f64();
         let t = Instant::now();
         let judged = self.score(tasks, ids, &per_pair)?;
-        let scores: Vec<Vec<f32>> = (self.with_wall_prior(tasks, &judged).iter())
+        let scores: Vec<Vec<f32>> = (judged.iter())
             .map(|pair| {
                 (pair.iter())
-                    .map(|s| candidate_score(s, self.config.search.sample_quantile))
+                    .map(|j| candidate_score(&j.scores, self.config.search.sample_quantile))
                     .collect()
             })
             .collect();
@@ -214,50 +213,6 @@ impl SearchStep<'_> {
                     .collect()
             })
             .collect())
-    }
-
-    /// Each judged candidate's placement scores, with `search.wall_prior`
-    /// those standing against the walls as too few of the tasks of their
-    /// category stand at their own placements set to 0.
-    fn with_wall_prior(&self, tasks: &[PredictTask], judged: &[Vec<Judged>]) -> Vec<Vec<Vec<f32>>> {
-        let scores = |pair: &[Judged]| pair.iter().map(|j| j.scores.clone()).collect();
-        let Some(rule) = self.config.search.wall_prior else {
-            return judged.iter().map(|p| scores(p)).collect();
-        };
-        // Each task's own relation and those of its judged cells.
-        let relations: Vec<(WallRelation, Vec<Vec<WallRelation>>)> = (tasks, judged)
-            .into_par_iter()
-            .map(|(task, pair)| {
-                let walls = WallRelations::new(task.ctx);
-                let cells = (pair.iter())
-                    .map(|j| {
-                        (j.cells.iter())
-                            .map(|&(k, i, jj)| walls.of_cell(k, i, jj))
-                            .collect()
-                    })
-                    .collect();
-                (walls.of(task.original), cells)
-            })
-            .collect();
-        let own = (tasks.iter().zip(&relations)).map(|(t, (r, _))| (t.query.category.as_str(), *r));
-        let prior = WallPrior::learn(rule, own);
-        (tasks.iter().zip(judged).zip(relations))
-            .map(|((task, pair), (_, cells))| {
-                (pair.iter().zip(cells))
-                    .map(|(j, rs)| {
-                        (j.scores.iter().zip(rs))
-                            .map(|(&s, r)| {
-                                if prior.allows(&task.query.category, r) {
-                                    s
-                                } else {
-                                    0.0
-                                }
-                            })
-                            .collect()
-                    })
-                    .collect()
-            })
-            .collect()
     }
 
     /// The step's accept rule for each task: the config's, with
