@@ -292,7 +292,9 @@ pub fn split_candidates(
                     (m.orientations().len() == 1).then(|| (sub.clone(), m))
                 })
                 .collect();
-            if let Some(held) = slices {
+            // A slice is one leaf longer than the proposal, and no
+            // candidate may be longer than the generator can write.
+            if let Some(held) = slices.filter(|_| p.num_leaves() < config.max_leaves) {
                 let new: Vec<usize> = (orientations.iter().copied())
                     .filter(|k| !held.contains(k))
                     .collect();

@@ -119,6 +119,19 @@ fn a_wall_in_every_orientation_is_sliced_per_orientation_only_when_asked() {
         );
         assert_eq!(ctx.execute(&c.program).unwrap(), c.mask);
     }
+    // None longer than the generator writes.
+    let short = SearchConfig {
+        max_leaves: 1,
+        ..config
+    };
+    let one_leaf = split_candidates(
+        &mut ex,
+        std::slice::from_ref(&relaxed),
+        &short,
+        Origin::Proposed,
+        Some(&[]),
+    );
+    assert!(one_leaf.is_empty());
     // Not in an orientation the current program holds (facing south).
     let besides = split(&mut ex, Some(&[2]));
     assert_eq!(besides.len(), slices.len() - 1);
