@@ -107,13 +107,14 @@ pub struct SearchConfig {
     pub split_by_orientation: bool,
     /// Self-training only: for a category whose current programs tie the
     /// query to an object ([`ties_to_an_object`]) in a `min_share` of the
-    /// step's pairs of it, where the current program's mode of an
-    /// orientation is tied, a proposal of that orientation must be too. A
-    /// corner side table's naive program holds it at its sofa's end; the
-    /// relaxation deleting `attach(obj1,left)` holds the whole wall, which
-    /// the classifier finds as plausible, and the largest accepted
-    /// candidate wins. A bookshelf is tied to its neighbour only now and
-    /// then, and there the tie is chance. Absent: off.
+    /// step's pairs of it, where the current program is tied, every
+    /// proposal must be too, in any orientation. A corner side table's
+    /// naive program holds it at its sofa's end; the relaxation deleting
+    /// `attach(obj1,left)` holds the whole wall, a proposal of another
+    /// orientation (`and(attach(wall2,up),face(wall2))`) another whole
+    /// wall, and the classifier finds both as plausible. A bookshelf is
+    /// tied to its neighbour only now and then, and there the tie is
+    /// chance. Absent: off.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub keep_object_ties: Option<ShareRule>,
 }

@@ -255,9 +255,10 @@ impl SearchStep<'_> {
         Ok((rules, all))
     }
 
-    /// Keeps the candidates each pair's rule passes (and, for the
-    /// categories in `tie_keeping`, that keep their ties) and combines them
-    /// into each pair's new program.
+    /// Keeps the candidates each pair's rule passes (and, for a pair of a
+    /// category in `tie_keeping` whose current program is tied to an
+    /// object, those tied too) and combines them into each pair's new
+    /// program.
     fn accept_and_combine(
         &self,
         tasks: &[PredictTask],
@@ -284,19 +285,18 @@ impl SearchStep<'_> {
                 .filter(|c| c.origin != Origin::Carried)
                 .count();
             let mut base = [None; 4];
-            let mut tied = [false; 4];
-            let keeps = tie_keeping.contains(task.query.category.as_str());
             for (c, s) in pc.candidates.iter().zip(s) {
                 if c.origin == Origin::Carried {
                     base[c.orientation] = Some(*s);
-                    tied[c.orientation] |= keeps && ties_to_an_object(&c.program);
                 }
             }
+            let tied =
+                tie_keeping.contains(task.query.category.as_str()) && ties_to_an_object(current);
             let accepted: Vec<&Candidate> = pc
                 .candidates
                 .iter()
                 .zip(s)
-                .filter(|(c, s)| keeps_ties(c, &tied) && rule.accepts(c, **s, base[c.orientation]))
+                .filter(|(c, s)| keeps_ties(c, tied) && rule.accepts(c, **s, base[c.orientation]))
                 .map(|(c, _)| c)
                 .collect();
             counts.accepted += accepted
@@ -328,11 +328,11 @@ fn tied_categories<'a>(
         .collect()
 }
 
-/// Whether a candidate keeps its pair's ties: a carried mode, one of an
-/// orientation whose carried mode is not `tied` to an object, or one tied
+/// Whether a candidate keeps its pair's ties: a carried mode, any
+/// candidate where the pair is not held to a tie (`tied`), or one tied
 /// itself.
-fn keeps_ties(c: &Candidate, tied: &[bool; 4]) -> bool {
-    c.origin == Origin::Carried || !tied[c.orientation] || ties_to_an_object(&c.program)
+fn keeps_ties(c: &Candidate, tied: bool) -> bool {
+    c.origin == Origin::Carried || !tied || ties_to_an_object(&c.program)
 }
 
 /// For each task, the scores of the tasks of its category where at least
@@ -398,27 +398,17 @@ mod tests {
             cells: 1,
             origin,
         };
-        let tied_south = [false, false, true, false];
-        assert!(!keeps_ties(
-            &candidate(&turned, 2, Origin::Proposed),
-            &tied_south
-        ));
-        assert!(!keeps_ties(
-            &candidate(&turned, 2, Origin::Substituted),
-            &tied_south
-        ));
-        assert!(keeps_ties(
-            &candidate(&tied, 2, Origin::Proposed),
-            &tied_south
-        ));
-        assert!(keeps_ties(
-            &candidate(&turned, 2, Origin::Carried),
-            &tied_south
-        ));
-        assert!(keeps_ties(
-            &candidate(&turned, 1, Origin::Proposed),
-            &tied_south
-        ));
+        // Held to a tie: in every orientation, not only the current one's.
+        for k in [1, 2] {
+            assert!(!keeps_ties(&candidate(&turned, k, Origin::Proposed), true));
+            assert!(!keeps_ties(
+                &candidate(&turned, k, Origin::Substituted),
+                true
+            ));
+            assert!(keeps_ties(&candidate(&tied, k, Origin::Proposed), true));
+            assert!(keeps_ties(&candidate(&turned, k, Origin::Carried), true));
+            assert!(keeps_ties(&candidate(&turned, k, Origin::Proposed), false));
+        }
     }
 
     #[test]
