@@ -27,6 +27,7 @@ mod sh3d_pieces;
 pub mod threedfront;
 mod threedfront_house;
 mod threedfront_names;
+mod threedfront_pieces;
 
 pub(crate) use budget::Budget;
 pub use budget::{MAX_MESH_NUMBERS, MAX_PLACEMENT_TESTS, MAX_ROOM_DOORS};

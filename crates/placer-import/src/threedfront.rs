@@ -3,18 +3,21 @@
 //!
 //! Frame: y is up and the frame is right-handed, so (x, z) becomes placer's
 //! (x, -z) (north is -z, as in real-v1's 3D-FRONT rooms). A piece's front
-//! is its model's +z after the child's quaternion. A piece's `bbox` is
-//! `[width, depth, height]`: the same numbers as the ToolBox's
+//! is its model's +z after the child's quaternion. A title-only piece's
+//! `bbox` is `[width, depth, height]`: the same numbers as the ToolBox's
 //! `boundingBox` `xLen, yLen, zLen` (/ 100) for its model, whose `zLen` is
-//! the model mesh's extent along y, up (`Models.csv` min/max points).
+//! the model mesh's extent along y, up (`Models.csv` min/max points). A
+//! piece with a `category` field gives `[width, height, depth]`: its
+//! mesh's extents along the model's x, y, z.
 
 use std::collections::HashMap;
 
 use crate::json::{List, Node, Num, from_value, parse};
 pub use crate::models::{Model, ModelDb};
-use crate::threedfront_house::{BboxItem, ChildRec, FurnitureRec, House, MeshRec};
+use crate::threedfront_house::{ChildRec, FurnitureRec, House, MeshRec};
 pub use crate::threedfront_names::*;
-use crate::{Budget, Door, Import, ImportError, Object, Room, clean_floor, scene_id};
+use crate::threedfront_pieces::{Piece, read_piece};
+use crate::{Budget, Door, Import, ImportError, Room, clean_floor, scene_id};
 
 /// Mesh types whose triangles make a room's floor.
 pub const FLOOR_MESHES: &[&str] = &["Floor", "CustomizedFloor"];
@@ -24,7 +27,7 @@ pub const FLOOR_MESHES: &[&str] = &["Floor", "CustomizedFloor"];
 pub const DOOR_REACH: f64 = 0.35;
 
 /// `q * v * q⁻¹` for `q = [x, y, z, w]` (normalised).
-fn rotate(q: [f64; 4], v: [f64; 3]) -> [f64; 3] {
+pub(crate) fn rotate(q: [f64; 4], v: [f64; 3]) -> [f64; 3] {
     let [x, y, z, w] = q;
     let u = [x, y, z];
     let cross = |a: [f64; 3], b: [f64; 3]| {
@@ -51,10 +54,12 @@ pub fn heading_of(q: [f64; 4]) -> Option<f64> {
     (px.hypot(py) > 1e-6).then(|| px.atan2(py).to_degrees())
 }
 
-struct Child {
-    pos: [f64; 3],
-    rot: [f64; 4],
-    scale: [f64; 3],
+/// Where a room's child (a mesh or a piece) is: position, rotation and
+/// scale in the house's frame.
+pub(crate) struct Child {
+    pub(crate) pos: [f64; 3],
+    pub(crate) rot: [f64; 4],
+    pub(crate) scale: [f64; 3],
 }
 
 /// Exactly `n` numbers of a list at `field`.
@@ -191,39 +196,6 @@ fn mesh_door(verts: &[[f64; 2]]) -> Option<Door> {
     })
 }
 
-/// A piece's `bbox` (at `field`): `[width, depth, height]`, also as
-/// `[[w, d, h]]` (as some real files nest it).
-fn read_bbox(items: &[BboxItem], origin: &str, field: &str) -> Result<[f64; 3], ImportError> {
-    let wrong = |at: String, got: usize| {
-        ImportError::field(origin, at, format!("expected 3 numbers, got {got}"))
-    };
-    let s: Vec<f64> = match items {
-        [BboxItem::List(inner)] if inner.len() == 3 => inner.clone(),
-        [BboxItem::List(inner)] => return Err(wrong(format!("{field}[0]"), inner.len())),
-        _ if items.len() != 3 => return Err(wrong(field.to_string(), items.len())),
-        _ => items
-            .iter()
-            .enumerate()
-            .map(|(i, b)| match b {
-                BboxItem::Num(x) => Ok(*x),
-                BboxItem::List(_) => Err(ImportError::field(
-                    origin,
-                    format!("{field}[{i}]"),
-                    "expected a number, got a list",
-                )),
-            })
-            .collect::<Result<_, _>>()?,
-    };
-    if s.iter().any(|&v| v < 0.0) {
-        return Err(ImportError::field(
-            origin,
-            field,
-            format!("sizes must not be negative, got {s:?}"),
-        ));
-    }
-    Ok([s[0], s[1], s[2]])
-}
-
 /// One room as read: its type, floor triangles and furniture children.
 struct RawRoom<'a> {
     id: String,
@@ -311,38 +283,79 @@ pub fn import(
         }
         rooms.push(raw);
     }
-    let mut placed: Vec<Room> = Vec::new();
-    for raw in rooms {
-        let id = raw.id.clone();
-        let mut room = Room {
-            id: id.clone(),
-            room_type: room_type(raw.kind),
-            source: format!("3D-FRONT house {uid} room {} ({})", raw.instance, raw.kind),
-            ..Room::default()
-        };
-        // A room left out still gives its doors to the rooms beside it.
-        let mut notes = Vec::new();
-        for (child, f, k) in raw.pieces {
+    // Floors first: a piece goes to the room whose floor holds its centre,
+    // its own where that one does (some real files list a piece under a
+    // room it does not stand in).
+    let floors: Vec<Result<Vec<[f64; 2]>, String>> = rooms
+        .iter()
+        .map(|raw| match crate::outline(&raw.triangles) {
+            None => Err("no Floor mesh outline".to_string()),
+            Some(outline) => clean_floor(&outline),
+        })
+        .collect();
+    let mut placed: Vec<Option<Room>> = rooms
+        .iter()
+        .zip(&floors)
+        .map(|(raw, floor)| {
+            let floor = floor.as_ref().ok()?;
+            Some(Room {
+                id: raw.id.clone(),
+                room_type: room_type(raw.kind),
+                source: format!("3D-FRONT house {uid} room {} ({})", raw.instance, raw.kind),
+                floor: floor.clone(),
+                ..Room::default()
+            })
+        })
+        .collect();
+    for (r, raw) in rooms.iter().enumerate() {
+        for (child, f, k) in &raw.pieces {
             let at = Piece {
                 f,
                 origin,
-                index: k,
+                index: *k,
             };
-            doors.extend(read_piece(&child, &at, db, &mut room, &mut notes)?);
-        }
-        let floor = match crate::outline(&raw.triangles) {
-            None => Err("no Floor mesh outline".to_string()),
-            Some(outline) => clean_floor(&outline),
-        };
-        match floor {
-            Ok(f) => {
-                room.floor = f;
-                out.notes.extend(notes);
-                placed.push(room);
+            let centre = [child.pos[0], -child.pos[2]];
+            let holds = |room: &Option<Room>| {
+                room.as_ref().is_some_and(|room| {
+                    placer_scene::point_in_polygon(&room.floor, centre[0], centre[1])
+                })
+            };
+            let target = if holds(&placed[r]) {
+                Some(r)
+            } else {
+                placed.iter().position(holds)
+            };
+            match target {
+                Some(t) => {
+                    let room = placed[t].as_mut().expect("a holding room is placed");
+                    doors.extend(read_piece(child, &at, db, room, &mut out.notes)?);
+                }
+                None => {
+                    // Its room is still needed for the kind: a door
+                    // outside every floor still opens into the rooms beside.
+                    let mut scratch = Room {
+                        id: raw.id.clone(),
+                        room_type: room_type(raw.kind),
+                        ..Room::default()
+                    };
+                    let door = read_piece(child, &at, db, &mut scratch, &mut Vec::new())?;
+                    if door.is_none() && !scratch.furniture.is_empty() {
+                        out.notes.push(format!(
+                            "{}: skipped {}: it stands on no room's floor",
+                            raw.id, f.uid.0
+                        ));
+                    }
+                    doors.extend(door);
+                }
             }
-            Err(why) => out.notes.push(format!("skipped {id}: {why}")),
         }
     }
+    for (raw, floor) in rooms.iter().zip(&floors) {
+        if let Err(why) = floor {
+            out.notes.push(format!("skipped {}: {why}", raw.id));
+        }
+    }
+    let placed: Vec<Room> = placed.into_iter().flatten().collect();
     // Every door is tested against every room: refused before any is kept
     // when that costs too much.
     let edges = placed.iter().map(|r| r.floor.len()).sum::<usize>();
@@ -364,84 +377,4 @@ pub fn import(
         out.add(room);
     }
     out.done(origin)
-}
-
-fn text(t: &Option<crate::json::Text>) -> Option<&str> {
-    t.as_ref().map(|t| t.0.as_str())
-}
-
-/// A piece of the house's `furniture`, with where it is.
-struct Piece<'a> {
-    f: &'a FurnitureRec,
-    origin: &'a str,
-    index: usize,
-}
-
-/// One furniture child of `room`: pushed to its furniture, or returned
-/// when it is a door; left out (with a note where worth one) otherwise.
-fn read_piece(
-    child: &Child,
-    piece: &Piece,
-    db: Option<&ModelDb>,
-    room: &mut Room,
-    notes: &mut Vec<String>,
-) -> Result<Option<Door>, ImportError> {
-    let f = piece.f;
-    let name = f.uid.0.as_str();
-    let model = text(&f.jid).and_then(|j| db.and_then(|db| db.models.get(j)));
-    let names = Names {
-        model,
-        category: text(&f.category),
-        super_category: text(&f.super_category),
-        title: text(&f.title),
-    };
-    let bbox = match &f.bbox {
-        Some(b) => Some(read_bbox(
-            &b.0,
-            piece.origin,
-            &format!("furniture[{}].bbox", piece.index),
-        )?),
-        None => model.and_then(|m| m.size),
-    };
-    let size = bbox.map(|b| [b[0] * child.scale[0].abs(), b[1] * child.scale[2].abs()]);
-    let kind = names.kind(size.map_or(0.0, |s| s[0]), &room.room_type);
-    let label = match &kind {
-        Kind::Category(_, orig) => orig.clone(),
-        _ => names.category.or(names.title).unwrap_or("door").to_string(),
-    };
-    if kind == Kind::Skip {
-        return Ok(None);
-    }
-    let Some(size) = size else {
-        notes.push(format!("{}: skipped {name} ({label}): no bbox", room.id));
-        return Ok(None);
-    };
-    let position = [child.pos[0], -child.pos[2]];
-    let x = rotate(child.rot, [1.0, 0.0, 0.0]);
-    let (ax, ay) = (x[0], -x[2]);
-    let axis_len = ax.hypot(ay);
-    let Kind::Category(cat, _) = kind else {
-        return Ok(Some(Door {
-            center: position,
-            width: size[0],
-            orig: label,
-            reach: DOOR_REACH,
-            axis: (axis_len > 1e-6).then(|| [ax / axis_len, ay / axis_len]),
-        }));
-    };
-    let Some(heading) = heading_of(child.rot) else {
-        notes.push(format!(
-            "{}: skipped {name}: its front points up or down",
-            room.id
-        ));
-        return Ok(None);
-    };
-    room.add_piece(Object {
-        category: cat.to_string(),
-        size,
-        position,
-        heading,
-        orig: label,
-    });
-    Ok(None)
 }

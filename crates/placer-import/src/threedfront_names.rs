@@ -71,13 +71,56 @@ pub const SKIPPED_WORDS: &[&str] = &[
     "lighting",
     "chandelier",
     "window",
+    "curtain",
+];
+/// Title qualifiers of pieces that stand on no floor: on other furniture,
+/// on a wall, under the ceiling (`plants/plants - on top of others`).
+pub const SKIPPED_PHRASES: &[&str] = &["on top of others", "wall-attached", "ceiling-attached"];
+
+/// 3D-FRONT title names (the part after the title's first `/`, without a
+/// ` - ` qualifier: `table/coffee table - round` → `coffee table`) →
+/// placer category, or a rule of [`SUPER_CATEGORIES`] (`chair`). Titles
+/// name the pieces of the files whose furniture carries no `category`.
+pub const TITLES: &[(&str, &str)] = &[
+    ("king-size bed", "double_bed"),
+    ("queen-size bed", "double_bed"),
+    ("double bed", "double_bed"),
+    ("single bed", "single_bed"),
+    ("kids bed", "single_bed"),
+    ("bunk bed", "single_bed"),
+    ("night table", "nightstand"),
+    ("armoire", "wardrobe"),
+    ("wardrobe", "wardrobe"),
+    ("dresser", "cabinet"),
+    ("floor-based storage unit", "cabinet"),
+    ("floor-based cabinet", "cabinet"),
+    ("hutch&buffet", "console_table"),
+    ("console table", "console_table"),
+    ("side table", "corner_side_table"),
+    ("coffee table", "coffee_table"),
+    ("dining table", "dining_table"),
+    ("dinning set", "dining_table"),
+    ("desk", "desk"),
+    ("dressing table", "dressing_table"),
+    ("floor-based media unit", "tv_stand"),
+    ("decorative shelf", "bookshelf"),
+    ("bookcase", "bookshelf"),
+    ("armchair", "armchair"),
+    ("single seat sofa", "armchair"),
+    ("double seat sofa", "loveseat_sofa"),
+    ("multi seat sofa", "multi_seat_sofa"),
+    ("ottoman", "stool"),
+    ("stool", "stool"),
+    ("chair", "chair"),
 ];
 
 /// 3D-FUTURE super-category → placer category, when neither the category
-/// nor the title is in [`CATEGORIES`]. `bed`: `double_bed` from 1.3 m
-/// wide, else `single_bed`; `sofa`: `multi_seat_sofa` from 1.75 m wide,
-/// else `loveseat_sofa`; `table`: `desk` in a bedroom or library, else
-/// `dining_table`; `""`: left out.
+/// nor the title is in [`CATEGORIES`] or [`TITLES`] (a piece's own
+/// `category` may be a super-category name too: `Cabinet/Shelf/Desk`).
+/// `bed`: `double_bed` from 1.3 m wide, else `single_bed`; `sofa`:
+/// `multi_seat_sofa` from 1.75 m wide, else `loveseat_sofa`; `table`:
+/// `desk` in a bedroom or library, else `dining_table`; `chair`: `chair`
+/// there, else `dining_chair` (world-v1's rooms for each); `""`: left out.
 pub const SUPER_CATEGORIES: &[(&str, &str)] = &[
     ("Bed", "bed"),
     ("Sofa", "sofa"),
@@ -113,13 +156,26 @@ fn words(name: &str) -> Vec<String> {
         .collect()
 }
 
-/// Whether a category or title names a door.
+/// Whether a category names a door.
 pub fn is_door(name: &str) -> bool {
     words(name).iter().any(|w| w == "door" || w == "doors")
 }
 
+/// Whether a title names a door: by its first part (`door/single swing
+/// door`), not by a door of a cabinet (`kitchen cabinet/cbnt door`).
+pub fn title_is_door(title: &str) -> bool {
+    let first = title.split('/').next().unwrap_or("");
+    if title.contains('/') {
+        first.trim().eq_ignore_ascii_case("door")
+    } else {
+        is_door(title)
+    }
+}
+
 fn is_skipped(name: &str) -> bool {
+    let lower = name.to_lowercase();
     SKIPPED.iter().any(|s| s.eq_ignore_ascii_case(name.trim()))
+        || SKIPPED_PHRASES.iter().any(|p| lower.contains(p))
         || words(name)
             .iter()
             .any(|w| SKIPPED_WORDS.contains(&w.as_str()))
@@ -133,8 +189,8 @@ fn table(name: &str) -> Option<&'static str> {
         .map(|&(_, c)| c)
 }
 
-/// What a 3D-FUTURE category (or a title) becomes: `Some("door")`,
-/// `Some(category)` (`other` when unknown) or `None` (left out).
+/// What a 3D-FUTURE category becomes: `Some("door")`, `Some(category)`
+/// (`other` when unknown) or `None` (left out).
 pub fn category(name: &str) -> Option<&'static str> {
     if is_door(name) {
         return Some("door");
@@ -145,13 +201,39 @@ pub fn category(name: &str) -> Option<&'static str> {
     Some(table(name).unwrap_or("other"))
 }
 
-/// A title's category: the whole title, else what follows each `/`
-/// (`bed/king-size bed` → `King-size Bed`); `None` when no part is in
-/// [`CATEGORIES`].
+/// A title's category or rule: the whole title or what follows a `/` in
+/// [`CATEGORIES`] (`bed/king-size bed` → `King-size Bed`), else its name in
+/// [`TITLES`]; `None` when neither knows it.
 pub fn title_category(title: &str) -> Option<&'static str> {
-    std::iter::once(0)
+    let in_categories = std::iter::once(0)
         .chain(title.match_indices('/').map(|(i, _)| i + 1))
-        .find_map(|i| table(&title[i..]))
+        .find_map(|i| table(&title[i..]));
+    in_categories.or_else(|| {
+        let name = title.split_once('/').map_or(title, |(_, rest)| rest);
+        let name = name.split(" - ").next().unwrap_or(name).trim();
+        TITLES
+            .iter()
+            .find(|(t, _)| t.eq_ignore_ascii_case(name))
+            .map(|&(_, c)| c)
+    })
+}
+
+/// A rule of [`SUPER_CATEGORIES`] (or a category, returned as it is) for a
+/// piece `width` metres wide in a room of `room_type`; `None`: left out.
+fn resolve(rule: &'static str, width: f64, room_type: &str) -> Option<&'static str> {
+    let quiet_room = matches!(room_type, "bedroom" | "library");
+    Some(match rule {
+        "" => return None,
+        "bed" if width >= 1.3 => "double_bed",
+        "bed" => "single_bed",
+        "sofa" if width >= 1.75 => "multi_seat_sofa",
+        "sofa" => "loveseat_sofa",
+        "table" if quiet_room => "desk",
+        "table" => "dining_table",
+        "chair" if quiet_room => "chair",
+        "chair" => "dining_chair",
+        c => c,
+    })
 }
 
 /// The names a piece is known by, best first: the model table's category,
@@ -180,51 +262,50 @@ fn nonempty(s: Option<&str>) -> Option<&str> {
 
 impl Names<'_> {
     /// The piece's kind; `width` (m) and `room_type` (placer's) settle the
-    /// super-categories that need them.
+    /// rules that need them.
     pub fn kind(&self, width: f64, room_type: &str) -> Kind {
         let model_cat = nonempty(self.model.map(|m| m.category.as_str()));
         let model_sup = nonempty(self.model.map(|m| m.super_category.as_str()));
+        let own = nonempty(self.category);
         let title = nonempty(self.title);
         let title_sup = title.and_then(|t| t.split('/').next());
-        let names = [model_cat, nonempty(self.category), title];
-        let supers = [model_sup, nonempty(self.super_category), title_sup];
-        if names.iter().flatten().any(|n| is_door(n)) {
+        let categories = [model_cat, own];
+        if categories.iter().flatten().any(|n| is_door(n)) || title.is_some_and(title_is_door) {
             return Kind::Door;
         }
-        for n in names.iter().flatten() {
-            if let Some(c) = title_category(n) {
+        let found = |rule: &'static str, orig: &str| match resolve(rule, width, room_type) {
+            Some(c) => Kind::Category(c, orig.to_string()),
+            None => Kind::Skip,
+        };
+        for n in categories.iter().flatten() {
+            if let Some(c) = table(n) {
                 return Kind::Category(c, n.to_string());
             }
             if is_skipped(n) {
                 return Kind::Skip;
             }
         }
-        for s in supers.iter().flatten() {
-            let Some(&(_, rule)) = SUPER_CATEGORIES
+        if let Some(t) = title {
+            if is_skipped(t) {
+                return Kind::Skip;
+            }
+            if let Some(rule) = title_category(t) {
+                return found(rule, t);
+            }
+        }
+        let orig = [model_cat, own, title].into_iter().flatten().next();
+        for s in [model_sup, nonempty(self.super_category), own, title_sup]
+            .iter()
+            .flatten()
+        {
+            if let Some(&(_, rule)) = SUPER_CATEGORIES
                 .iter()
                 .find(|(k, _)| k.eq_ignore_ascii_case(s))
-            else {
-                continue;
-            };
-            let c = match rule {
-                "" => return Kind::Skip,
-                "bed" if width >= 1.3 => "double_bed",
-                "bed" => "single_bed",
-                "sofa" if width >= 1.75 => "multi_seat_sofa",
-                "sofa" => "loveseat_sofa",
-                "table" if matches!(room_type, "bedroom" | "library") => "desk",
-                "table" => "dining_table",
-                "chair" => "chair",
-                "stool" => "stool",
-                "cabinet" => "cabinet",
-                "bookshelf" => "bookshelf",
-                _ => "other",
-            };
-            let orig = names.iter().flatten().next().copied().unwrap_or(s);
-            return Kind::Category(c, orig.to_string());
+            {
+                return found(rule, orig.unwrap_or(s));
+            }
         }
-        let orig = names.iter().flatten().next().copied().unwrap_or("");
-        Kind::Category("other", orig.to_string())
+        Kind::Category("other", orig.unwrap_or("").to_string())
     }
 }
 

@@ -57,19 +57,122 @@ fn doors(s: &Value) -> Vec<&Value> {
 #[test]
 fn an_armoires_bbox_is_width_depth_height() {
     // Real numbers (a wardrobe model of 3D-FUTURE: 1.502 × 0.655 m, 2.361 m
-    // high), its back against the west wall: 0.655 deep, not 2.361.
-    let f = json!([{"uid": "w", "jid": "j", "title": "wardrobe", "category": "Wardrobe",
+    // high), its back against the west wall: 0.655 deep, not 2.361. A
+    // title-only entry, as real files write one.
+    let f = json!([{"uid": "w", "jid": "j", "title": "storage unit/armoire",
                     "bbox": [[1.502, 0.655, 2.361]]}]);
     let h = house(f, vec![], vec![child("w", [0.33, 0.0, -1.5], 90.0)], vec![]);
     let (s, _) = run(&h, None);
     let a = scene(&s, "h-a");
-    let w = one(a, "Wardrobe");
+    let w = one(a, "storage unit/armoire");
     assert_eq!(pair(&w["size"]), [1.502, 0.655]);
     assert_eq!(w["category"], "wardrobe");
     // Turned 90°: its depth runs east–west, inside the room.
     let placed = placer_scene::parse_scene(&a.to_string(), "a").unwrap();
     assert!(placer_scene::point_in_polygon(&floor(a), 0.33 + 0.33, 1.5));
     assert_eq!(placed.objects.len(), 1);
+}
+
+#[test]
+fn a_categorised_pieces_bbox_is_width_height_depth() {
+    // Real entries (3D-FRONT house 0a8d471a, 0a71be67): a piece with a
+    // `category` gives its model's extents along x, y (up), z. Read as
+    // width, depth, height, the sofa would be 0.86 deep and the bed 0.97.
+    let f = json!([
+        {"uid": "s", "jid": "j1", "category": "Two-seat Sofa", "bbox": [1.6, 0.8626, 0.95]},
+        {"uid": "b", "jid": "j2", "title": "bed", "category": "Bed", "size": [1.9557, 0.9662, 2.2685],
+         "bbox": [[1.9557, 0.9662, 2.2685]]}
+    ]);
+    let a = vec![child("b", [2.0, 0.0, -1.5], 0.0)];
+    let b = vec![child("s", [5.5, 0.0, -1.0], 0.0)];
+    let (s, _) = run(&house(f, vec![], a, b), None);
+    let bed = one(scene(&s, "h-a"), "Bed");
+    assert_eq!(bed["category"], "double_bed");
+    assert_eq!(pair(&bed["size"]), [1.9557, 2.2685]);
+    let sofa = one(scene(&s, "h-b"), "Two-seat Sofa");
+    assert_eq!(pair(&sofa["size"]), [1.6, 0.95]);
+}
+
+#[test]
+fn the_titles_of_real_files_map_to_their_pieces() {
+    // Titles and categories as real 3D-FRONT houses write them.
+    let entry = |uid: &str, title: &str| json!({"uid": uid, "jid": uid, "title": title, "bbox": [0.5, 0.4, 0.5]});
+    let f = json!([
+        entry("n", "table/night table"),
+        entry("c", "chair/chair"),
+        entry("t", "table/coffee table - round"),
+        entry("one", "sofa/single seat sofa"),
+        entry("two", "sofa/double seat sofa"),
+        entry("o", "sofa/ottoman"),
+        entry("k", "kitchen cabinet/cbnt door"),
+        entry("p", "plants/plants - on top of others"),
+        entry("cu", "curtain/curtain"),
+        {"uid": "csd", "jid": "csd", "category": "Cabinet/Shelf/Desk", "bbox": [1.5, 0.8, 0.38]}
+    ]);
+    let at = |uid: &str, x: f64| child(uid, [x, 0.0, -1.5], 0.0);
+    let a = vec![at("n", 0.5), at("c", 1.5), at("csd", 2.5)];
+    let b = vec![
+        at("c", 4.5),
+        at("t", 5.0),
+        at("one", 5.5),
+        at("two", 6.0),
+        at("o", 6.5),
+        at("k", 4.5),
+        at("p", 5.0),
+        at("cu", 5.5),
+    ];
+    let (s, _) = run(&house(f, vec![], a, b), None);
+    let cat = |room: &str, orig: &str| one(scene(&s, room), orig)["category"].clone();
+    assert_eq!(cat("h-a", "table/night table"), "nightstand");
+    // A chair is a desk chair in a bedroom and a dining chair elsewhere.
+    assert_eq!(cat("h-a", "chair/chair"), "chair");
+    assert_eq!(cat("h-b", "chair/chair"), "dining_chair");
+    assert_eq!(cat("h-a", "Cabinet/Shelf/Desk"), "cabinet");
+    assert_eq!(cat("h-b", "table/coffee table - round"), "coffee_table");
+    assert_eq!(cat("h-b", "sofa/single seat sofa"), "armchair");
+    assert_eq!(cat("h-b", "sofa/double seat sofa"), "loveseat_sofa");
+    assert_eq!(cat("h-b", "sofa/ottoman"), "stool");
+    // A cabinet's door is a piece, not a door; what stands on other
+    // pieces, and curtains, are no floor obstacles.
+    assert_eq!(cat("h-b", "kitchen cabinet/cbnt door"), "other");
+    assert!(doors(scene(&s, "h-b")).is_empty());
+    let b = scene(&s, "h-b");
+    let origs: Vec<&str> = b["objects"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|o| o["orig"].as_str().unwrap())
+        .collect();
+    assert_eq!(origs.len(), 6, "{origs:?}");
+}
+
+#[test]
+fn a_piece_goes_to_the_room_whose_floor_holds_it() {
+    // Real files list some pieces under a room they do not stand in; one
+    // that stands on no floor is left out with a note.
+    let f = json!([
+        {"uid": "bed", "jid": "j1", "title": "bed/king-size bed", "bbox": [1.6, 2.0, 1.0]},
+        {"uid": "sofa", "jid": "j2", "title": "sofa/ multi seat sofa", "bbox": [2.0, 0.9, 0.8]}
+    ]);
+    let a = vec![
+        child("bed", [2.0, 0.0, -1.5], 0.0),
+        child("sofa", [5.5, 0.0, -1.5], 0.0),
+        child("sofa", [20.0, 0.0, -1.5], 0.0),
+    ];
+    let (s, notes) = run(&house(f, vec![], a, vec![]), None);
+    let count = |room: &str| scene(&s, room)["objects"].as_array().unwrap().len();
+    assert_eq!(count("h-a"), 1);
+    assert_eq!(
+        one(scene(&s, "h-b"), "sofa/ multi seat sofa")["category"],
+        "multi_seat_sofa"
+    );
+    assert_eq!(count("h-b"), 1);
+    assert!(
+        notes
+            .iter()
+            .any(|n| n.contains("sofa") && n.contains("no room's floor")),
+        "{notes:?}"
+    );
 }
 
 #[test]
@@ -245,4 +348,71 @@ fn the_real_toolbox_tables_parse_and_give_the_bbox_convention() {
         .filter(|m| m.super_category == "Lighting")
         .count();
     assert!(lights > 1000, "{lights}");
+}
+
+/// Real 3D-FRONT houses, when present: github
+/// `pramishp/3d-front-script-representation`, `3D-FRONT-test/*.json`
+/// (commit 27f31d3; not committed here, the repository carries no licence).
+fn real_houses() -> Option<Vec<std::path::PathBuf>> {
+    let dir = std::path::Path::new(&std::env::var_os("PLACER_REAL_DATA")?)
+        .join("3d-front-script-representation/3D-FRONT-test");
+    let mut files: Vec<_> = std::fs::read_dir(dir)
+        .ok()?
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "json"))
+        .filter(|p| std::fs::metadata(p).is_ok_and(|m| m.len() > 0))
+        .collect();
+    files.sort();
+    Some(files)
+}
+
+#[test]
+fn real_houses_import_with_their_pieces_inside_their_floors() {
+    let Some(files) = real_houses() else {
+        eprintln!("skipped: set PLACER_REAL_DATA (tests/fixtures/real/README.md)");
+        return;
+    };
+    assert!(files.len() >= 8, "{files:?}");
+    let (mut pieces, mut through) = (0, Vec::new());
+    for f in &files {
+        let text = std::fs::read_to_string(f).unwrap();
+        let stem = f.file_stem().unwrap().to_str().unwrap();
+        let out = threedfront::import(&text, stem, stem, None).unwrap();
+        assert!(!out.values().is_empty(), "{stem}: no room");
+        for s in out.values() {
+            let scene = placer_scene::parse_scene(&s.to_string(), stem).unwrap();
+            for o in scene
+                .objects
+                .iter()
+                .filter(|o| !o.is_door() && o.category != "other")
+            {
+                pieces += 1;
+                // Each corner of the footprint shrunk by 0.15 m on every
+                // side lies on the floor: no piece goes through a wall
+                // further than real files' own slack.
+                let (s, c) = o.heading.to_radians().sin_cos();
+                let (front, right) = ([s, c], [c, -s]);
+                let inside = [(-1.0, -1.0), (-1.0, 1.0), (1.0, -1.0), (1.0, 1.0)]
+                    .iter()
+                    .all(|&(a, b)| {
+                        let (hw, hd) = (
+                            (o.size[0] / 2.0 - 0.15).max(0.0),
+                            (o.size[1] / 2.0 - 0.15).max(0.0),
+                        );
+                        let x = o.position[0] + a * hw * right[0] + b * hd * front[0];
+                        let y = o.position[1] + a * hw * right[1] + b * hd * front[1];
+                        placer_scene::point_in_polygon(scene.floor().vertices(), x, y)
+                    });
+                if !inside {
+                    through.push(format!("{}: {} {:?}", scene.id, o.category, o.size));
+                }
+            }
+        }
+    }
+    assert!(pieces >= 150, "{pieces}");
+    assert!(
+        through.len() * 50 <= pieces,
+        "{} of {pieces}: {through:?}",
+        through.len()
+    );
 }
