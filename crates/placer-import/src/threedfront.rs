@@ -104,20 +104,38 @@ fn read_child(c: &ChildRec, origin: &str, path: &str) -> Result<Child, ImportErr
 }
 
 impl Child {
-    /// A mesh vertex in placer's frame.
-    fn place(&self, v: [f64; 3]) -> [f64; 2] {
+    /// A mesh vertex in placer's frame, and its height.
+    fn place(&self, v: [f64; 3]) -> ([f64; 2], f64) {
         let s = [
             v[0] * self.scale[0],
             v[1] * self.scale[1],
             v[2] * self.scale[2],
         ];
         let r = rotate(self.rot, s);
-        [self.pos[0] + r[0], -(self.pos[2] + r[2])]
+        (
+            [self.pos[0] + r[0], -(self.pos[2] + r[2])],
+            self.pos[1] + r[1],
+        )
     }
 }
 
-/// A mesh's vertices (placer frame) and triangles.
-type Mesh = (Vec<[f64; 2]>, Vec<[usize; 3]>);
+/// A mesh's vertices (placer frame), triangles, and lowest and highest
+/// vertex heights.
+struct Mesh {
+    verts: Vec<[f64; 2]>,
+    faces: Vec<[usize; 3]>,
+    heights: (f64, f64),
+}
+
+/// Mesh types that line an opening in a wall: a door's where it reaches
+/// the floor. Real files that give a door only as furniture, without a
+/// `bbox`, still have its pockets.
+pub const POCKET_MESHES: &[&str] = &["Pocket"];
+/// A pocket reaching this near the floor (metres) and this high is a
+/// door opening (a window's starts higher); French windows count, as
+/// they are doors to walk through.
+pub const POCKET_FLOOR: f64 = 0.1;
+pub const POCKET_MIN_HEIGHT: f64 = 1.8;
 
 /// A mesh placed by `child`, its numbers spent from `budget` first (a
 /// mesh is read again for every child that places it).
@@ -134,10 +152,16 @@ fn read_mesh(m: &Node, child: &Child, budget: &mut Budget) -> Result<Mesh, Impor
     if coords.len() % 3 != 0 {
         return Err(xyz.err(format!("{} numbers, not a multiple of 3", coords.len())));
     }
-    let verts: Vec<[f64; 2]> = coords
+    let placed: Vec<([f64; 2], f64)> = coords
         .chunks(3)
         .map(|c| child.place([c[0], c[1], c[2]]))
         .collect();
+    let verts: Vec<[f64; 2]> = placed.iter().map(|p| p.0).collect();
+    let heights = placed
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+            (lo.min(p.1), hi.max(p.1))
+        });
     let mut idx = Vec::new();
     for f in faces.items()? {
         match f.v.as_u64() {
@@ -154,7 +178,11 @@ fn read_mesh(m: &Node, child: &Child, budget: &mut Budget) -> Result<Mesh, Impor
     if idx.len() % 3 != 0 {
         return Err(faces.err(format!("{} indices, not a multiple of 3", idx.len())));
     }
-    Ok((verts, idx.chunks(3).map(|t| [t[0], t[1], t[2]]).collect()))
+    Ok(Mesh {
+        verts,
+        faces: idx.chunks(3).map(|t| [t[0], t[1], t[2]]).collect(),
+        heights,
+    })
 }
 
 /// A door mesh (placed, placer frame) as a door: the longer horizontal
@@ -262,19 +290,22 @@ pub fn import(
                 let t = t.0.as_str();
                 let is_floor = FLOOR_MESHES.iter().any(|f| f.eq_ignore_ascii_case(t));
                 let door = t.to_ascii_lowercase().contains("door");
-                if is_floor || door {
+                let pocket = POCKET_MESHES.iter().any(|p| p.eq_ignore_ascii_case(t));
+                if is_floor || door || pocket {
                     let node = Node {
                         v: &v["mesh"][k],
                         origin,
                         path: format!("mesh[{k}]"),
                     };
                     let child = read_child(c, origin, &at)?;
-                    let (verts, faces) = read_mesh(&node, &child, &mut mesh_budget)?;
+                    let mesh = read_mesh(&node, &child, &mut mesh_budget)?;
+                    let (low, high) = mesh.heights;
                     if is_floor {
+                        let verts = &mesh.verts;
                         raw.triangles
-                            .extend(faces.iter().map(|f| f.map(|k| verts[k])));
-                    } else {
-                        doors.extend(mesh_door(&verts));
+                            .extend(mesh.faces.iter().map(|f| f.map(|k| verts[k])));
+                    } else if door || (low <= POCKET_FLOOR && high >= POCKET_MIN_HEIGHT) {
+                        doors.extend(mesh_door(&mesh.verts));
                     }
                 }
             } else if let Some(&(k, f)) = furniture.get(reference) {

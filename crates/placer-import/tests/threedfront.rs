@@ -79,6 +79,8 @@ fn the_fixture_room_in_placers_frame() {
     assert_eq!(one(s, "Nightstand")["category"], "nightstand");
     let w = one(s, "Wardrobe");
     assert_eq!(w["category"], "wardrobe");
+    // A piece with a `category` gives width, height, depth.
+    assert_eq!(pair(&w["size"]), [1.2, 0.6]);
     assert!(close(num(&w["heading"]), 270.0));
     // A 30° yaw about +y: heading 180 - 30; scale multiplies the box.
     let plant = one(s, "plant pot");

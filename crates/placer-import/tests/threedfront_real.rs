@@ -285,6 +285,39 @@ fn a_door_of_three_meshes_is_one_door_in_both_rooms() {
 }
 
 #[test]
+fn a_pocket_reaching_the_floor_is_a_door_and_a_windows_is_not() {
+    // Real files (house 0a71be67) give doors only as furniture without a
+    // bbox; the openings' pockets line the wall: one at x = 4..4.1, z -1
+    // .. -1.9, from the floor to 2.1 m; a window's in the west wall of A
+    // from 0.9 m up.
+    let pocket = |uid: &str, x0: f64, x1: f64, y0: f64, y1: f64| {
+        json!({"uid": uid, "type": "Pocket",
+               "xyz": [x0, y0, -1.0, x1, y0, -1.0, x1, y1, -1.9, x0, y1, -1.9],
+               "faces": [0, 1, 2, 0, 2, 3]})
+    };
+    let f = json!([{"uid": "d", "jid": "jd", "title": "door/single swing door"}]);
+    let meshes = vec![
+        pocket("door-pocket", 4.0, 4.1, 0.0, 2.1),
+        pocket("window-pocket", -0.1, 0.0, 0.9, 2.2),
+    ];
+    let a = vec![
+        child("door-pocket", [0.0; 3], 0.0),
+        child("window-pocket", [0.0; 3], 0.0),
+        child("d", [4.05, 0.0, -1.45], 90.0),
+    ];
+    let b = vec![child("door-pocket", [0.0; 3], 0.0)];
+    let (s, _) = run(&house(f, meshes, a, b), None);
+    for id in ["h-a", "h-b"] {
+        let sc = scene(&s, id);
+        let d = doors(sc);
+        assert_eq!(d.len(), 1, "{sc}");
+        check_door(sc, d[0]);
+        assert!(close(num(&d[0]["size"][0]), 0.9), "{}", d[0]);
+        assert!(close(num(&d[0]["position"][1]), 1.45), "{}", d[0]);
+    }
+}
+
+#[test]
 fn a_door_only_as_furniture_in_a_room_without_floor_reaches_its_neighbour() {
     // The door piece is a child of a hallway with no Floor mesh; it stands
     // in room A's east wall, width along z (yaw 90°).
