@@ -18,7 +18,6 @@
 //! refused on load.
 
 mod api;
-mod average;
 pub mod backend;
 mod batch;
 pub mod bench;
@@ -36,7 +35,6 @@ pub mod toy;
 pub mod train;
 
 pub use api::{Classifier, ClsTask, GenTask, Generator, Trained, copy_in_half_precision};
-pub use average::average_checkpoints;
 pub use checkpoint::{CONFIG_FILE, FORMAT_VERSION, MODEL_FILE, OPTIMIZER_FILE, PROGRESS_FILE};
 pub use classifier::ClassifierConfig;
 pub use encoder::EncoderConfig;
