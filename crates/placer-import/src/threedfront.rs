@@ -338,49 +338,16 @@ pub fn import(
             })
         })
         .collect();
-    for (r, raw) in rooms.iter().enumerate() {
-        for (child, f, k) in &raw.pieces {
-            let at = Piece {
-                f,
-                origin,
-                index: *k,
-            };
-            let centre = [child.pos[0], -child.pos[2]];
-            let holds = |room: &Option<Room>| {
-                room.as_ref().is_some_and(|room| {
-                    placer_scene::point_in_polygon(&room.floor, centre[0], centre[1])
-                })
-            };
-            let target = if holds(&placed[r]) {
-                Some(r)
-            } else {
-                placed.iter().position(holds)
-            };
-            match target {
-                Some(t) => {
-                    let room = placed[t].as_mut().expect("a holding room is placed");
-                    doors.extend(read_piece(child, &at, db, room, &mut out.notes)?);
-                }
-                None => {
-                    // Its room is still needed for the kind: a door
-                    // outside every floor still opens into the rooms beside.
-                    let mut scratch = Room {
-                        id: raw.id.clone(),
-                        room_type: room_type(raw.kind),
-                        ..Room::default()
-                    };
-                    let door = read_piece(child, &at, db, &mut scratch, &mut Vec::new())?;
-                    if door.is_none() && !scratch.furniture.is_empty() {
-                        out.notes.push(format!(
-                            "{}: skipped {}: it stands on no room's floor",
-                            raw.id, f.uid.0
-                        ));
-                    }
-                    doors.extend(door);
-                }
-            }
-        }
-    }
+    let mut tests = Budget::placement();
+    place_pieces(
+        &rooms,
+        &mut placed,
+        db,
+        origin,
+        &mut tests,
+        &mut doors,
+        &mut out.notes,
+    )?;
     for (raw, floor) in rooms.iter().zip(&floors) {
         if let Err(why) = floor {
             out.notes.push(format!("skipped {}: {why}", raw.id));
@@ -390,7 +357,7 @@ pub fn import(
     // Every door is tested against every room: refused before any is kept
     // when that costs too much.
     let edges = placed.iter().map(|r| r.floor.len()).sum::<usize>();
-    Budget::placement().spend(edges.saturating_mul(doors.len()), origin, || {
+    tests.spend(edges.saturating_mul(doors.len()), origin, || {
         format!(
             "{} doors, each tested against every room ({} rooms)",
             doors.len(),
@@ -408,4 +375,75 @@ pub fn import(
         out.add(room);
     }
     out.done(origin)
+}
+
+/// Gives each piece of `rooms` to the room of `placed` whose floor holds
+/// its centre: its own where that one does (some real files list a piece
+/// under a room it does not stand in), else the first that does; a piece
+/// on no floor is noted and left out. Door pieces go to `doors`. Each
+/// floor test is spent from `tests`.
+fn place_pieces(
+    rooms: &[RawRoom],
+    placed: &mut [Option<Room>],
+    db: Option<&ModelDb>,
+    origin: &str,
+    tests: &mut Budget,
+    doors: &mut Vec<Door>,
+    notes: &mut Vec<String>,
+) -> Result<(), ImportError> {
+    let all_edges: usize = placed.iter().flatten().map(|r| r.floor.len()).sum();
+    for (r, raw) in rooms.iter().enumerate() {
+        for (child, f, k) in &raw.pieces {
+            let at = Piece {
+                f,
+                origin,
+                index: *k,
+            };
+            let mut spend = |n: usize| {
+                tests.spend(n, origin, || {
+                    format!(
+                        "{} pieces of room {r}, each tested against the rooms' floors",
+                        raw.pieces.len()
+                    )
+                })
+            };
+            let centre = [child.pos[0], -child.pos[2]];
+            let holds = |room: &Option<Room>| {
+                room.as_ref().is_some_and(|room| {
+                    placer_scene::point_in_polygon(&room.floor, centre[0], centre[1])
+                })
+            };
+            spend(placed[r].as_ref().map_or(0, |room| room.floor.len()))?;
+            let target = if holds(&placed[r]) {
+                Some(r)
+            } else {
+                spend(all_edges)?;
+                placed.iter().position(holds)
+            };
+            match target {
+                Some(t) => {
+                    let room = placed[t].as_mut().expect("a holding room is placed");
+                    doors.extend(read_piece(child, &at, db, room, notes)?);
+                }
+                None => {
+                    // Its room is still needed for the kind: a door
+                    // outside every floor still opens into the rooms beside.
+                    let mut scratch = Room {
+                        id: raw.id.clone(),
+                        room_type: room_type(raw.kind),
+                        ..Room::default()
+                    };
+                    let door = read_piece(child, &at, db, &mut scratch, &mut Vec::new())?;
+                    if door.is_none() && !scratch.furniture.is_empty() {
+                        notes.push(format!(
+                            "{}: skipped {}: it stands on no room's floor",
+                            raw.id, f.uid.0
+                        ));
+                    }
+                    doors.extend(door);
+                }
+            }
+        }
+    }
+    Ok(())
 }

@@ -177,6 +177,35 @@ fn threedfront_every_door_against_every_room_is_bounded() {
 }
 
 #[test]
+fn threedfront_every_piece_on_no_floor_against_every_room_is_bounded() {
+    // Pieces standing on none of 2,000 floors are each tested against
+    // all of them before they are left out.
+    let floor = json!({"uid": "floor", "type": "Floor",
+                       "xyz": [0, 0, 0, 4, 0, 0, 4, 0, -3, 0, 0, -3], "faces": [0, 1, 2, 0, 2, 3]});
+    let piece = json!({"uid": "p", "title": "bed/king-size bed", "bbox": [1.6, 2.0, 1.0]});
+    let mut children: Vec<Value> = (0..3_000)
+        .map(|_| json!({"ref": "p", "pos": [50, 0, -50], "rot": [0, 0, 0, 1], "scale": [1, 1, 1]}))
+        .collect();
+    children.push(front_child("floor"));
+    let mut rooms = vec![json!({"type": "Bedroom", "instanceid": "A", "children": children})];
+    rooms.extend((0..2_000).map(|i| {
+        json!({"type": "Bedroom", "instanceid": format!("r{i}"), "children": [front_child("floor")]})
+    }));
+    let house =
+        json!({"uid": "h", "furniture": [piece], "mesh": [floor], "scene": {"room": rooms}});
+    let start = Instant::now();
+    let e = threedfront::import(&house.to_string(), "house.json", "h", None)
+        .unwrap_err()
+        .to_string();
+    assert!(start.elapsed() < QUICK, "{:?}", start.elapsed());
+    one_line(&e);
+    assert!(
+        e.contains("3000 pieces of room 0, each tested against the rooms' floors"),
+        "{e}"
+    );
+}
+
+#[test]
 fn procthor_every_object_against_every_room_is_bounded() {
     let square = json!([{"x": 0, "y": 0, "z": 0}, {"x": 0, "y": 0, "z": 3},
                         {"x": 4, "y": 0, "z": 3}, {"x": 4, "y": 0, "z": 0}]);
