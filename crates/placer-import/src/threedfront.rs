@@ -185,10 +185,11 @@ fn read_mesh(m: &Node, child: &Child, budget: &mut Budget) -> Result<Mesh, Impor
     })
 }
 
-/// A door mesh (placed, placer frame) as a door: the longer horizontal
-/// axis of its vertices is its width direction; centre and width from
-/// their extent along it. `None` for no vertex.
-fn mesh_door(verts: &[[f64; 2]]) -> Option<Door> {
+/// A door or pocket mesh of type `kind` (placed, placer frame) as a
+/// door: the longer horizontal axis of its vertices is its width
+/// direction; centre and width from their extent along it. `None` for no
+/// vertex.
+fn mesh_door(verts: &[[f64; 2]], kind: &str) -> Option<Door> {
     if verts.is_empty() {
         return None;
     }
@@ -218,7 +219,7 @@ fn mesh_door(verts: &[[f64; 2]]) -> Option<Door> {
     Some(Door {
         center: [m * u[0] - m2 * u[1], m * u[1] + m2 * u[0]],
         width: hi - lo,
-        orig: "Door mesh".into(),
+        orig: format!("{kind} mesh"),
         reach: DOOR_REACH,
         axis: Some(u),
     })
@@ -305,7 +306,7 @@ pub fn import(
                         raw.triangles
                             .extend(mesh.faces.iter().map(|f| f.map(|k| verts[k])));
                     } else if door || (low <= POCKET_FLOOR && high >= POCKET_MIN_HEIGHT) {
-                        doors.extend(mesh_door(&mesh.verts));
+                        doors.extend(mesh_door(&mesh.verts, t));
                     }
                 }
             } else if let Some(&(k, f)) = furniture.get(reference) {

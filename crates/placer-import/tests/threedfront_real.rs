@@ -314,6 +314,7 @@ fn a_pocket_reaching_the_floor_is_a_door_and_a_windows_is_not() {
         check_door(sc, d[0]);
         assert!(close(num(&d[0]["size"][0]), 0.9), "{}", d[0]);
         assert!(close(num(&d[0]["position"][1]), 1.45), "{}", d[0]);
+        assert_eq!(d[0]["orig"], "Pocket mesh");
     }
 }
 
