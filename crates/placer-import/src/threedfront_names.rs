@@ -201,21 +201,25 @@ pub fn category(name: &str) -> Option<&'static str> {
     Some(table(name).unwrap_or("other"))
 }
 
-/// A title's category or rule: the whole title or what follows a `/` in
-/// [`CATEGORIES`] (`bed/king-size bed` → `King-size Bed`), else its name in
-/// [`TITLES`]; `None` when neither knows it.
+/// A title's category: the whole title or what follows a `/` in
+/// [`CATEGORIES`] (`bed/king-size bed` → King-size Bed); `None` when no
+/// part is there.
 pub fn title_category(title: &str) -> Option<&'static str> {
-    let in_categories = std::iter::once(0)
+    std::iter::once(0)
         .chain(title.match_indices('/').map(|(i, _)| i + 1))
-        .find_map(|i| table(&title[i..]));
-    in_categories.or_else(|| {
-        let name = title.split_once('/').map_or(title, |(_, rest)| rest);
-        let name = name.split(" - ").next().unwrap_or(name).trim();
-        TITLES
-            .iter()
-            .find(|(t, _)| t.eq_ignore_ascii_case(name))
-            .map(|&(_, c)| c)
-    })
+        .find_map(|i| table(&title[i..]))
+}
+
+/// A title's category or rule by its name in [`TITLES`]: what follows
+/// its first `/`, without a ` - ` qualifier (`table/coffee table -
+/// round` → `coffee table`).
+pub fn title_name(title: &str) -> Option<&'static str> {
+    let name = title.split_once('/').map_or(title, |(_, rest)| rest);
+    let name = name.split(" - ").next().unwrap_or(name).trim();
+    TITLES
+        .iter()
+        .find(|(t, _)| t.eq_ignore_ascii_case(name))
+        .map(|&(_, c)| c)
 }
 
 /// A rule of [`SUPER_CATEGORIES`] (or a category, returned as it is) for a
@@ -289,7 +293,10 @@ impl Names<'_> {
             if is_skipped(t) {
                 return Kind::Skip;
             }
-            if let Some(rule) = title_category(t) {
+            if let Some(c) = title_category(t) {
+                return Kind::Category(c, t.to_string());
+            }
+            if let Some(rule) = title_name(t) {
                 return found(rule, t);
             }
         }
