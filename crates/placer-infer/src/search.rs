@@ -117,6 +117,13 @@ pub struct SearchConfig {
     /// chance. Absent: off.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub keep_object_ties: Option<ShareRule>,
+    /// With `keep_object_ties`: a held pair's proposals must tie the query
+    /// to an object its current program ties it to, not to any object (a
+    /// corner side table to the same sofa, whichever end; a dining chair
+    /// to the same table, whichever side; not the side table to the
+    /// armchair beside the sofa). Absent: off.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub same_tied_object: bool,
 }
 
 /// A property the search holds a category to where at least `min_share`
@@ -167,6 +174,7 @@ impl Default for SearchConfig {
             sample_quantile: None,
             split_by_orientation: false,
             keep_object_ties: None,
+            same_tied_object: false,
         }
     }
 }
@@ -348,8 +356,19 @@ pub fn orientation_slices(
 /// Whether `program` places the query relative to an object of the scene:
 /// a leaf other than `align` (which only turns it) names one.
 pub fn ties_to_an_object(program: &Program) -> bool {
+    !tied_objects(program).is_empty()
+}
+
+/// The objects `program` places the query relative to: those its leaves
+/// other than `align` name, in leaf order (repeats kept).
+pub fn tied_objects(program: &Program) -> Vec<usize> {
     (program.leaves().iter())
-        .any(|c| c.kind != ConstraintKind::Align && matches!(c.reference, Reference::Object(_)))
+        .filter(|c| c.kind != ConstraintKind::Align)
+        .filter_map(|c| match c.reference {
+            Reference::Object(i) => Some(i),
+            Reference::Wall(_) => None,
+        })
+        .collect()
 }
 
 /// A program's single-orientation parts (its modes, one per orientation),

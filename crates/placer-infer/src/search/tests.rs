@@ -146,6 +146,11 @@ fn a_program_ties_the_query_to_an_object_by_any_leaf_but_align() {
     assert!(ties("reachable_by_arm(obj0,up)"));
     assert!(!ties("and(attach(wall0,up),align(obj1))"));
     assert!(!ties("and(attach(wall0,up),face(wall2))"));
+    let objects = |s: &str| tied_objects(&parse_program(s).unwrap());
+    assert_eq!(
+        objects("or(and(attach(obj3,left),align(obj1)),face(obj2))"),
+        [3, 2]
+    );
 }
 
 #[test]

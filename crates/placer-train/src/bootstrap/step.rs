@@ -15,7 +15,7 @@ use placer_infer::encode::{Vocabulary, scene_input};
 use placer_infer::predictor::ModelPredictor;
 use placer_infer::search::{
     Candidate, SearchCounts, ShareRule, cell_placement, group_scores, mean_score, mean_scores,
-    modes, propose, split_candidates, substitute, ties_to_an_object,
+    modes, propose, split_candidates, substitute, tied_objects, ties_to_an_object,
 };
 use placer_model::{Classifier, DecodeMode, Generator, SceneInput};
 use placer_scene::Rng;
@@ -292,11 +292,16 @@ impl SearchStep<'_> {
             }
             let tied =
                 tie_keeping.contains(task.query.category.as_str()) && ties_to_an_object(current);
+            let objects = match search.same_tied_object {
+                true => tied_objects(current),
+                false => Vec::new(),
+            };
+            let held = tied.then_some(objects.as_slice());
             let accepted: Vec<&Candidate> = pc
                 .candidates
                 .iter()
                 .zip(s)
-                .filter(|(c, s)| keeps_ties(c, tied) && rule.accepts(c, **s, base[c.orientation]))
+                .filter(|(c, s)| keeps_ties(c, held) && rule.accepts(c, **s, base[c.orientation]))
                 .map(|(c, _)| c)
                 .collect();
             counts.accepted += accepted
@@ -329,10 +334,17 @@ fn tied_categories<'a>(
 }
 
 /// Whether a candidate keeps its pair's ties: a carried mode, any
-/// candidate where the pair is not held to a tie (`tied`), or one tied
-/// itself.
-fn keeps_ties(c: &Candidate, tied: bool) -> bool {
-    c.origin == Origin::Carried || !tied || ties_to_an_object(&c.program)
+/// candidate where the pair is not held to a tie (`held` is `None`), or
+/// one tied itself: to one of the `held` objects, or to any object where
+/// none is named.
+fn keeps_ties(c: &Candidate, held: Option<&[usize]>) -> bool {
+    let Some(objects) = held else { return true };
+    let own = tied_objects(&c.program);
+    c.origin == Origin::Carried
+        || match objects {
+            [] => !own.is_empty(),
+            _ => own.iter().any(|o| objects.contains(o)),
+        }
 }
 
 /// For each task, the scores of the tasks of its category where at least
@@ -399,16 +411,25 @@ mod tests {
             origin,
         };
         // Held to a tie: in every orientation, not only the current one's.
+        let any: Option<&[usize]> = Some(&[]);
         for k in [1, 2] {
-            assert!(!keeps_ties(&candidate(&turned, k, Origin::Proposed), true));
+            assert!(!keeps_ties(&candidate(&turned, k, Origin::Proposed), any));
             assert!(!keeps_ties(
                 &candidate(&turned, k, Origin::Substituted),
-                true
+                any
             ));
-            assert!(keeps_ties(&candidate(&tied, k, Origin::Proposed), true));
-            assert!(keeps_ties(&candidate(&turned, k, Origin::Carried), true));
-            assert!(keeps_ties(&candidate(&turned, k, Origin::Proposed), false));
+            assert!(keeps_ties(&candidate(&tied, k, Origin::Proposed), any));
+            assert!(keeps_ties(&candidate(&turned, k, Origin::Carried), any));
+            assert!(keeps_ties(&candidate(&turned, k, Origin::Proposed), None));
         }
+        // Held to the same object: tied to obj1, not to obj2 alone.
+        let same: Option<&[usize]> = Some(&[1]);
+        let other = p("and(attach(wall0,up),attach(obj2,left))");
+        let both = p("or(attach(obj2,left),attach(obj1,right))");
+        assert!(!keeps_ties(&candidate(&other, 1, Origin::Proposed), same));
+        assert!(keeps_ties(&candidate(&other, 1, Origin::Proposed), any));
+        assert!(keeps_ties(&candidate(&both, 1, Origin::Proposed), same));
+        assert!(keeps_ties(&candidate(&other, 1, Origin::Carried), same));
     }
 
     #[test]
