@@ -150,26 +150,38 @@ fn threedfront_the_same_mesh_placed_once_still_imports() {
     assert_eq!(out.scenes.len(), 1, "{:?}", out.notes);
 }
 
-#[test]
-fn threedfront_every_door_against_every_room_is_bounded() {
-    let door = json!({"uid": "door", "type": "Door",
-                      "xyz": [1.5, 0, 0, 2.5, 0, 0, 2.5, 2, 0, 1.5, 2, 0], "faces": [0, 1, 2, 0, 2, 3]});
-    let floor = json!({"uid": "floor", "type": "Floor",
-                       "xyz": [0, 0, 0, 4, 0, 0, 4, 0, -3, 0, 0, -3], "faces": [0, 1, 2, 0, 2, 3]});
-    let mut doors: Vec<Value> = (0..20_000).map(|_| front_child("door")).collect();
-    doors.push(front_child("floor"));
-    let mut rooms = vec![json!({"type": "Bedroom", "instanceid": "A", "children": doors})];
+/// A 4 × 3 m floor mesh.
+fn front_floor() -> Value {
+    json!({"uid": "floor", "type": "Floor",
+           "xyz": [0, 0, 0, 4, 0, 0, 4, 0, -3, 0, 0, -3], "faces": [0, 1, 2, 0, 2, 3]})
+}
+
+/// Room A with `children` and the floor, then 2,000 rooms of the same
+/// floor: a house whose every door or stray piece is tested against them
+/// all. The import's error, checked to be one line and quick.
+fn front_error(furniture: Value, meshes: Vec<Value>, mut children: Vec<Value>) -> String {
+    children.push(front_child("floor"));
+    let mut rooms = vec![json!({"type": "Bedroom", "instanceid": "A", "children": children})];
     rooms.extend((0..2_000).map(|i| {
         json!({"type": "Bedroom", "instanceid": format!("r{i}"), "children": [front_child("floor")]})
     }));
     let house =
-        json!({"uid": "h", "furniture": [], "mesh": [floor, door], "scene": {"room": rooms}});
+        json!({"uid": "h", "furniture": furniture, "mesh": meshes, "scene": {"room": rooms}});
     let start = Instant::now();
     let e = threedfront::import(&house.to_string(), "house.json", "h", None)
         .unwrap_err()
         .to_string();
     assert!(start.elapsed() < QUICK, "{:?}", start.elapsed());
     one_line(&e);
+    e
+}
+
+#[test]
+fn threedfront_every_door_against_every_room_is_bounded() {
+    let door = json!({"uid": "door", "type": "Door",
+                      "xyz": [1.5, 0, 0, 2.5, 0, 0, 2.5, 2, 0, 1.5, 2, 0], "faces": [0, 1, 2, 0, 2, 3]});
+    let doors: Vec<Value> = (0..20_000).map(|_| front_child("door")).collect();
+    let e = front_error(json!([]), vec![front_floor(), door], doors);
     assert!(
         e.contains("20000 doors, each tested against every room"),
         "{e}"
@@ -178,27 +190,13 @@ fn threedfront_every_door_against_every_room_is_bounded() {
 
 #[test]
 fn threedfront_every_piece_on_no_floor_against_every_room_is_bounded() {
-    // Pieces standing on none of 2,000 floors are each tested against
-    // all of them before they are left out.
-    let floor = json!({"uid": "floor", "type": "Floor",
-                       "xyz": [0, 0, 0, 4, 0, 0, 4, 0, -3, 0, 0, -3], "faces": [0, 1, 2, 0, 2, 3]});
+    // Pieces standing on none of the floors are each tested against all
+    // of them before they are left out.
     let piece = json!({"uid": "p", "title": "bed/king-size bed", "bbox": [1.6, 2.0, 1.0]});
-    let mut children: Vec<Value> = (0..3_000)
+    let pieces: Vec<Value> = (0..3_000)
         .map(|_| json!({"ref": "p", "pos": [50, 0, -50], "rot": [0, 0, 0, 1], "scale": [1, 1, 1]}))
         .collect();
-    children.push(front_child("floor"));
-    let mut rooms = vec![json!({"type": "Bedroom", "instanceid": "A", "children": children})];
-    rooms.extend((0..2_000).map(|i| {
-        json!({"type": "Bedroom", "instanceid": format!("r{i}"), "children": [front_child("floor")]})
-    }));
-    let house =
-        json!({"uid": "h", "furniture": [piece], "mesh": [floor], "scene": {"room": rooms}});
-    let start = Instant::now();
-    let e = threedfront::import(&house.to_string(), "house.json", "h", None)
-        .unwrap_err()
-        .to_string();
-    assert!(start.elapsed() < QUICK, "{:?}", start.elapsed());
-    one_line(&e);
+    let e = front_error(json!([piece]), vec![front_floor()], pieces);
     assert!(
         e.contains("3000 pieces of room 0, each tested against the rooms' floors"),
         "{e}"
