@@ -45,6 +45,13 @@ fn run(h: &Value, db: Option<&ModelDb>) -> (Vec<Value>, Vec<String>) {
     (out.values(), out.notes)
 }
 
+/// The source names of a scene's objects.
+fn origs(s: &Value) -> Vec<&str> {
+    (s["objects"].as_array().unwrap().iter())
+        .map(|o| o["orig"].as_str().unwrap())
+        .collect()
+}
+
 fn doors(s: &Value) -> Vec<&Value> {
     s["objects"]
         .as_array()
@@ -136,14 +143,8 @@ fn the_titles_of_real_files_map_to_their_pieces() {
     // pieces, and curtains, are no floor obstacles.
     assert_eq!(cat("h-b", "kitchen cabinet/cbnt door"), "other");
     assert!(doors(scene(&s, "h-b")).is_empty());
-    let b = scene(&s, "h-b");
-    let origs: Vec<&str> = b["objects"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|o| o["orig"].as_str().unwrap())
-        .collect();
-    assert_eq!(origs.len(), 6, "{origs:?}");
+    let kept = origs(scene(&s, "h-b"));
+    assert_eq!(kept.len(), 6, "{kept:?}");
 }
 
 #[test]
@@ -203,12 +204,7 @@ fn titles_and_super_categories_map_without_models_and_lights_are_left_out() {
     // The super-category Table: a desk in a bedroom, a dining table else.
     assert_eq!(one(a, "Table")["category"], "desk");
     assert_eq!(one(scene(&s, "h-b"), "Table")["category"], "dining_table");
-    let cats: Vec<&str> = a["objects"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|o| o["orig"].as_str().unwrap())
-        .collect();
+    let cats = origs(a);
     assert_eq!(cats.len(), 3, "lights are no obstacles: {cats:?}");
 }
 
