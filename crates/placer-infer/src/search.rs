@@ -356,19 +356,22 @@ pub fn orientation_slices(
 /// Whether `program` places the query relative to an object of the scene:
 /// a leaf other than `align` (which only turns it) names one.
 pub fn ties_to_an_object(program: &Program) -> bool {
-    !tied_objects(program).is_empty()
+    object_ties(program).next().is_some()
 }
 
 /// The objects `program` places the query relative to: those its leaves
 /// other than `align` name, in leaf order (repeats kept).
 pub fn tied_objects(program: &Program) -> Vec<usize> {
-    (program.leaves().iter())
+    object_ties(program).collect()
+}
+
+fn object_ties(program: &Program) -> impl Iterator<Item = usize> + '_ {
+    (program.leaves().into_iter())
         .filter(|c| c.kind != ConstraintKind::Align)
         .filter_map(|c| match c.reference {
             Reference::Object(i) => Some(i),
             Reference::Wall(_) => None,
         })
-        .collect()
 }
 
 /// A program's single-orientation parts (its modes, one per orientation),

@@ -290,13 +290,12 @@ impl SearchStep<'_> {
                     base[c.orientation] = Some(*s);
                 }
             }
-            let tied =
-                tie_keeping.contains(task.query.category.as_str()) && ties_to_an_object(current);
-            let objects = match search.same_tied_object {
-                true => tied_objects(current),
-                false => Vec::new(),
-            };
-            let held = tied.then_some(objects.as_slice());
+            let objects = tied_objects(current);
+            let tied = tie_keeping.contains(task.query.category.as_str()) && !objects.is_empty();
+            let held = tied.then_some(match search.same_tied_object {
+                true => objects.as_slice(),
+                false => &[],
+            });
             let accepted: Vec<&Candidate> = pc
                 .candidates
                 .iter()
@@ -338,13 +337,12 @@ fn tied_categories<'a>(
 /// one tied itself: to one of the `held` objects, or to any object where
 /// none is named.
 fn keeps_ties(c: &Candidate, held: Option<&[usize]>) -> bool {
-    let Some(objects) = held else { return true };
-    let own = tied_objects(&c.program);
-    c.origin == Origin::Carried
-        || match objects {
-            [] => !own.is_empty(),
-            _ => own.iter().any(|o| objects.contains(o)),
-        }
+    match held {
+        _ if c.origin == Origin::Carried => true,
+        None => true,
+        Some([]) => ties_to_an_object(&c.program),
+        Some(objects) => tied_objects(&c.program).iter().any(|o| objects.contains(o)),
+    }
 }
 
 /// For each task, the scores of the tasks of its category where at least
