@@ -318,25 +318,27 @@ pub fn import(
     // Floors first: a piece goes to the room whose floor holds its centre,
     // its own where that one does (some real files list a piece under a
     // room it does not stand in).
-    let floors: Vec<Result<Vec<[f64; 2]>, String>> = rooms
-        .iter()
-        .map(|raw| match crate::outline(&raw.triangles) {
-            None => Err("no Floor mesh outline".to_string()),
-            Some(outline) => clean_floor(&outline),
-        })
-        .collect();
+    let mut skipped = Vec::new();
     let mut placed: Vec<Option<Room>> = rooms
         .iter()
-        .zip(&floors)
-        .map(|(raw, floor)| {
-            let floor = floor.as_ref().ok()?;
-            Some(Room {
-                id: raw.id.clone(),
-                room_type: room_type(raw.kind),
-                source: format!("3D-FRONT house {uid} room {} ({})", raw.instance, raw.kind),
-                floor: floor.clone(),
-                ..Room::default()
-            })
+        .map(|raw| {
+            let floor = match crate::outline(&raw.triangles) {
+                None => Err("no Floor mesh outline".to_string()),
+                Some(outline) => clean_floor(&outline),
+            };
+            match floor {
+                Ok(floor) => Some(Room {
+                    id: raw.id.clone(),
+                    room_type: room_type(raw.kind),
+                    source: format!("3D-FRONT house {uid} room {} ({})", raw.instance, raw.kind),
+                    floor,
+                    ..Room::default()
+                }),
+                Err(why) => {
+                    skipped.push(format!("skipped {}: {why}", raw.id));
+                    None
+                }
+            }
         })
         .collect();
     let mut tests = Budget::placement();
@@ -349,11 +351,7 @@ pub fn import(
         &mut doors,
         &mut out.notes,
     )?;
-    for (raw, floor) in rooms.iter().zip(&floors) {
-        if let Err(why) = floor {
-            out.notes.push(format!("skipped {}: {why}", raw.id));
-        }
-    }
+    out.notes.extend(skipped);
     let placed: Vec<Room> = placed.into_iter().flatten().collect();
     // Every door is tested against every room: refused before any is kept
     // when that costs too much.

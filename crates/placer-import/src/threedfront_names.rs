@@ -189,18 +189,6 @@ fn table(name: &str) -> Option<&'static str> {
         .map(|&(_, c)| c)
 }
 
-/// What a 3D-FUTURE category becomes: `Some("door")`, `Some(category)`
-/// (`other` when unknown) or `None` (left out).
-pub fn category(name: &str) -> Option<&'static str> {
-    if is_door(name) {
-        return Some("door");
-    }
-    if is_skipped(name) {
-        return None;
-    }
-    Some(table(name).unwrap_or("other"))
-}
-
 /// A title's category: the whole title or what follows a `/` in
 /// [`CATEGORIES`] (`bed/king-size bed` → King-size Bed); `None` when no
 /// part is there.

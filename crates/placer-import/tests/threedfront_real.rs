@@ -52,6 +52,22 @@ fn origs(s: &Value) -> Vec<&str> {
         .collect()
 }
 
+/// The one door of each of rooms A and B, on their shared wall, `width`
+/// wide and centred at y = `y`.
+fn one_door_in_each_room(s: &[Value], width: f64, y: f64) -> Vec<&Value> {
+    let mut out = Vec::new();
+    for id in ["h-a", "h-b"] {
+        let sc = scene(s, id);
+        let d = doors(sc);
+        assert_eq!(d.len(), 1, "{sc}");
+        check_door(sc, d[0]);
+        assert!(close(num(&d[0]["size"][0]), width), "{}", d[0]);
+        assert!(close(num(&d[0]["position"][1]), y), "{}", d[0]);
+        out.push(d[0]);
+    }
+    out
+}
+
 fn doors(s: &Value) -> Vec<&Value> {
     s["objects"]
         .as_array()
@@ -270,14 +286,7 @@ fn a_door_of_three_meshes_is_one_door_in_both_rooms() {
         child("plate", [0.0; 3], 0.0),
     ];
     let (s, _) = run(&house(json!([]), meshes, a, vec![]), None);
-    for id in ["h-a", "h-b"] {
-        let sc = scene(&s, id);
-        let d = doors(sc);
-        assert_eq!(d.len(), 1, "{sc}");
-        check_door(sc, d[0]);
-        assert!(close(num(&d[0]["size"][0]), 1.0), "{}", d[0]);
-        assert!(close(num(&d[0]["position"][1]), 1.5), "{}", d[0]);
-    }
+    one_door_in_each_room(&s, 1.0, 1.5);
 }
 
 #[test]
@@ -303,14 +312,8 @@ fn a_pocket_reaching_the_floor_is_a_door_and_a_windows_is_not() {
     ];
     let b = vec![child("door-pocket", [0.0; 3], 0.0)];
     let (s, _) = run(&house(f, meshes, a, b), None);
-    for id in ["h-a", "h-b"] {
-        let sc = scene(&s, id);
-        let d = doors(sc);
-        assert_eq!(d.len(), 1, "{sc}");
-        check_door(sc, d[0]);
-        assert!(close(num(&d[0]["size"][0]), 0.9), "{}", d[0]);
-        assert!(close(num(&d[0]["position"][1]), 1.45), "{}", d[0]);
-        assert_eq!(d[0]["orig"], "Pocket mesh");
+    for d in one_door_in_each_room(&s, 0.9, 1.45) {
+        assert_eq!(d["orig"], "Pocket mesh");
     }
 }
 
