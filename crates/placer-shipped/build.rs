@@ -1,5 +1,6 @@
 //! Embeds the shipped model (`models/default/` at the repository's root; its
-//! classifier and its synthesis files too, when there) when it is present.
+//! classifier, its voters, its templates and its synthesis files too, when
+//! there) when it is present.
 
 use std::path::Path;
 
@@ -85,9 +86,14 @@ fn main() {
         )
     });
     let vote = embedded_vote(&dir);
+    println!(
+        "cargo:rerun-if-changed={}",
+        dir.join("templates.json").display()
+    );
+    let templates = embedded_files(&dir, &[("templates.json", true)], |p| p[0].clone());
     let model = embedded_files(&dir, &generator, |p| {
         format!(
-            "EmbeddedModel {{ config: {}, weights: {}, categories: {}, classifier: {classifier}, synth: {synth}, vote: {vote} }}",
+            "EmbeddedModel {{ config: {}, weights: {}, categories: {}, classifier: {classifier}, synth: {synth}, vote: {vote}, templates: {templates} }}",
             p[0], p[1], p[2]
         )
     });

@@ -8,6 +8,7 @@
 //!   classifier/       the classifier's checkpoint (bootstrap runs)
 //!   vote.json         when there: generators voting ([`crate::vote`])
 //!   voters/1/, …      the further generators that vote (like generator/)
+//!   templates.json    when there: counted templates beside the answer ([`crate::templates`])
 //!   next-category/    the next-category model of scene synthesis
 //!   sizes.json        the sizes synthesis gives new furniture
 //!   categories.json   the category table the models were trained with
@@ -65,6 +66,12 @@ impl ModelDir {
     /// generator alone.
     pub fn vote(&self) -> PathBuf {
         self.root.join("vote.json")
+    }
+
+    /// Counted templates joined with the answer ([`crate::templates`]);
+    /// absent: the model's answer alone.
+    pub fn templates(&self) -> PathBuf {
+        self.root.join("templates.json")
     }
 
     /// The `i`-th further generator that votes (from 1; `generator/` is the

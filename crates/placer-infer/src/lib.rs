@@ -16,6 +16,7 @@ pub mod request;
 mod score;
 pub mod search;
 pub mod suggest_search;
+pub mod templates;
 pub mod vote;
 
 use std::path::Path;

@@ -1,5 +1,6 @@
 //! A trained model ready to predict: the generator (and those that vote
-//! with it, [`crate::vote`]), the classifier that
+//! with it, [`crate::vote`]; the counted templates its answer is joined
+//! with, [`crate::templates`]), the classifier that
 //! judges its candidates at suggestion time, and the category table they
 //! were trained with, from a model folder or from the bytes a binary
 //! embeds (loaded in memory, never unpacked to disk).
@@ -14,8 +15,9 @@ use placer_scene::{CategoryTable, Placement, Query, Scene};
 use crate::InferError;
 use crate::encode::Vocabulary;
 use crate::layout::{ModelDir, embedded_categories};
-use crate::predictor::ModelPredictor;
+use crate::predictor::{ModelPredictor, run_programs};
 use crate::suggest_search::{SearchPredictor, SuggestSearch};
+use crate::templates::Templates;
 use crate::vote::{VotePredictor, parse_vote};
 
 /// A checkpoint's `config.json` and `model.bpk`, as a binary embeds them.
@@ -34,6 +36,8 @@ pub struct EmbeddedModel {
     /// `vote.json` and each `voters/N/`'s `config.json` and `model.bpk`,
     /// when the shipped model votes.
     pub vote: Option<(&'static str, &'static [EmbeddedCheckpoint])>,
+    /// `templates.json`, when shipped.
+    pub templates: Option<&'static str>,
 }
 
 /// `next-category/config.json`, `next-category/model.bpk` and `sizes.json`
@@ -93,6 +97,9 @@ pub struct TrainedModel {
     pub need: usize,
     /// Absent in a folder without `classifier/`: then no search.
     pub classifier: Option<Classifier>,
+    /// Counted templates joined with the answer (`templates.json`; none:
+    /// the answer alone).
+    pub templates: Option<Templates>,
     pub vocab: Vocabulary,
 }
 
@@ -108,29 +115,42 @@ pub struct PredictOptions {
 
 /// The greedy predictor, the generators voting, or the greedy refined by
 /// search.
-pub enum TrainedPredictor<'a> {
+pub enum PredictorKind<'a> {
     Greedy(ModelPredictor<'a>),
     Vote(VotePredictor<'a>),
     Search(SearchPredictor<'a>),
 }
 
+/// A trained model's predictor: its kind, and the templates its programs
+/// are joined with.
+pub struct TrainedPredictor<'a> {
+    pub kind: PredictorKind<'a>,
+    pub templates: Option<&'a Templates>,
+}
+
 impl TrainedPredictor<'_> {
     /// One program per task (`None` where nothing executable came out).
     pub fn programs(&self, tasks: &[PredictTask]) -> Result<Vec<Option<Program>>, DataError> {
-        match self {
-            TrainedPredictor::Greedy(p) => p.greedy_programs(tasks),
-            TrainedPredictor::Vote(p) => p.programs(tasks),
-            TrainedPredictor::Search(p) => p.programs(tasks),
-        }
+        let programs = match &self.kind {
+            PredictorKind::Greedy(p) => p.greedy_programs(tasks)?,
+            PredictorKind::Vote(p) => p.programs(tasks)?,
+            PredictorKind::Search(p) => p.programs(tasks)?,
+        };
+        let Some(templates) = self.templates else {
+            return Ok(programs);
+        };
+        Ok((tasks.iter().zip(programs))
+            .map(|(t, p)| templates.join(&t.query.category, t.scene, t.ctx, p))
+            .collect())
     }
 }
 
 impl Predictor for TrainedPredictor<'_> {
     fn name(&self) -> &str {
-        match self {
-            TrainedPredictor::Greedy(p) => p.name(),
-            TrainedPredictor::Vote(p) => p.name(),
-            TrainedPredictor::Search(p) => p.name(),
+        match &self.kind {
+            PredictorKind::Greedy(p) => p.name(),
+            PredictorKind::Vote(p) => p.name(),
+            PredictorKind::Search(p) => p.name(),
         }
     }
 
@@ -139,11 +159,7 @@ impl Predictor for TrainedPredictor<'_> {
     }
 
     fn predict_batch(&self, tasks: &[PredictTask]) -> Result<Vec<Mask>, DataError> {
-        match self {
-            TrainedPredictor::Greedy(p) => p.predict_batch(tasks),
-            TrainedPredictor::Vote(p) => p.predict_batch(tasks),
-            TrainedPredictor::Search(p) => p.predict_batch(tasks),
-        }
+        Ok(run_programs(tasks, self.programs(tasks)?))
     }
 }
 
@@ -174,7 +190,17 @@ impl TrainedModel {
         } else {
             (Vec::new(), 1)
         };
-        TrainedModel::new(generator, voters, need, classifier, table).map_err(origin)
+        let templates = if dir.templates().is_file() {
+            let text =
+                placer_scene::read_document(&dir.templates()).map_err(|e| origin(e.into()))?;
+            Some(Templates::parse(&text, &table).map_err(origin)?)
+        } else {
+            None
+        };
+        let mut model =
+            TrainedModel::new(generator, voters, need, classifier, table).map_err(origin)?;
+        model.templates = templates;
+        Ok(model)
     }
 
     /// The parts, checked: every voter must write the generator's grammar.
@@ -196,6 +222,7 @@ impl TrainedModel {
             voters,
             need,
             classifier,
+            templates: None,
             vocab: Vocabulary::with_grammar(table, grammar),
         })
     }
@@ -225,7 +252,13 @@ impl TrainedModel {
             None => (Vec::new(), 1),
         };
         let table = embedded_categories(model.categories)?;
-        TrainedModel::new(generator, voters, need, classifier, table)
+        let templates = match model.templates {
+            Some(text) => Some(Templates::parse(text, &table)?),
+            None => None,
+        };
+        let mut trained = TrainedModel::new(generator, voters, need, classifier, table)?;
+        trained.templates = templates;
+        Ok(trained)
     }
 
     /// The model [`ModelSource::find`] finds.
@@ -252,25 +285,32 @@ impl TrainedModel {
             p
         };
         let greedy = greedy_of(&self.generator);
-        if options.search.is_none() && !self.voters.is_empty() {
+        let kind = if options.search.is_none() && !self.voters.is_empty() {
             let mut voters = vec![greedy];
             voters.extend(self.voters.iter().map(greedy_of));
-            return Ok(TrainedPredictor::Vote(VotePredictor {
+            PredictorKind::Vote(VotePredictor {
                 voters,
                 need: self.need,
-            }));
-        }
-        match (options.search, &self.classifier) {
-            (Some(search), Some(classifier)) => Ok(TrainedPredictor::Search(SearchPredictor {
-                model: greedy,
-                classifier,
-                search,
-            })),
-            (Some(_), None) => Err(InferError::Config(
-                "--search: this model has no classifier/ to judge candidates with".into(),
-            )),
-            (None, _) => Ok(TrainedPredictor::Greedy(greedy)),
-        }
+            })
+        } else {
+            match (options.search, &self.classifier) {
+                (Some(search), Some(classifier)) => PredictorKind::Search(SearchPredictor {
+                    model: greedy,
+                    classifier,
+                    search,
+                }),
+                (Some(_), None) => {
+                    return Err(InferError::Config(
+                        "--search: this model has no classifier/ to judge candidates with".into(),
+                    ));
+                }
+                (None, _) => PredictorKind::Greedy(greedy),
+            }
+        };
+        Ok(TrainedPredictor {
+            kind,
+            templates: self.templates.as_ref(),
+        })
     }
 
     /// The program for placing `query` in `scene` (`ctx` is its executor

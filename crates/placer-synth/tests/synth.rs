@@ -159,6 +159,7 @@ fn untrained_model() -> SynthModel {
             voters: Vec::new(),
             need: 1,
             classifier: None,
+            templates: None,
             vocab,
         },
         next: SceneModel::new(n, &device),

@@ -1,0 +1,253 @@
+//! Counted templates: programs a category's training pieces share, beside
+//! the model's answer. A naive program with its references made variables
+//! of their kind (a wall, or an object of a category) is a template:
+//! `and(and(attach({0},up),attach({1},left)),align({1}))` with kinds
+//! `["wall", "double_bed"]` is "against a wall, at the left of a double
+//! bed, aligned with it". A model folder with `templates.json` holds, for
+//! some categories, the templates enough training pieces of it hold, and
+//! how their answer joins the model's: in place of it, `and`-ed with it or
+//! `or`-ed with it. Each template is bound in the scene in every way its
+//! variables can be (distinct variables, distinct entities) and the
+//! bindings are or-ed; the answer is still one DSL program. The file is
+//! written by `tools/templates.py`, which mines the templates and chooses
+//! each category's rule on annotated pairs of training rooms
+//! (docs/results.md, "Counted templates").
+
+use std::collections::BTreeMap;
+
+use placer_dsl::{ExecContext, Program, Reference, parse_program};
+use placer_scene::{CategoryTable, Scene};
+use serde::Deserialize;
+
+use crate::InferError;
+
+/// Format tag of `templates.json`.
+pub const TEMPLATES_FORMAT: &str = "placer-templates/1";
+
+/// The most leaves the bound templates of one answer hold: a term that
+/// would pass it is left out (later, smaller terms may still fit), so the
+/// answer, with the model's program beside it, stays inside the parser's
+/// 1024 leaves.
+pub const MAX_BOUND_LEAVES: usize = 512;
+
+/// How a category's templates join the model's program.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Join {
+    /// The templates' program alone.
+    Instead,
+    /// The cells both set.
+    Both,
+    /// The cells either sets.
+    Either,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TemplateEntry {
+    program: String,
+    kinds: Vec<String>,
+    /// Training pieces whose naive program this is (a record, not used).
+    #[allow(dead_code)]
+    pieces: usize,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CategoryEntry {
+    join: Join,
+    templates: Vec<TemplateEntry>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TemplatesFile {
+    format: String,
+    categories: BTreeMap<String, CategoryEntry>,
+}
+
+/// One template: a program whose `Object(i)` references are its variables,
+/// and each variable's kind (`None`: a wall; else an object category).
+#[derive(Clone, Debug)]
+struct Template {
+    program: Program,
+    kinds: Vec<Option<String>>,
+}
+
+/// The templates of `templates.json`, by query category.
+#[derive(Clone, Debug, Default)]
+pub struct Templates {
+    by_category: BTreeMap<String, (Join, Vec<Template>)>,
+}
+
+impl Templates {
+    /// Reads `templates.json` (`text`), checking each category and kind
+    /// against the model's table and each template's text.
+    pub fn parse(text: &str, table: &CategoryTable) -> Result<Templates, InferError> {
+        let err = |m: String| InferError::Config(format!("templates.json: {m}"));
+        let file: TemplatesFile = serde_json::from_str(text).map_err(|e| err(e.to_string()))?;
+        if file.format != TEMPLATES_FORMAT {
+            return Err(err(format!(
+                "format {:?}, expected {TEMPLATES_FORMAT:?}",
+                file.format
+            )));
+        }
+        let mut by_category = BTreeMap::new();
+        for (category, entry) in file.categories {
+            if table.get(&category).is_none() {
+                return Err(err(format!("unknown category {category:?}")));
+            }
+            let templates = (entry.templates.iter().enumerate())
+                .map(|(i, t)| {
+                    template(t, table).map_err(|m| err(format!("{category}, template {i}: {m}")))
+                })
+                .collect::<Result<Vec<_>, _>>()?;
+            by_category.insert(category, (entry.join, templates));
+        }
+        Ok(Templates { by_category })
+    }
+
+    /// The model's `program` for a query of `category` in `scene`, joined
+    /// with the category's bound templates; unchanged for a category
+    /// without templates or where none binds.
+    pub fn join(
+        &self,
+        category: &str,
+        scene: &Scene,
+        ctx: &ExecContext,
+        program: Option<Program>,
+    ) -> Option<Program> {
+        let Some((join, templates)) = self.by_category.get(category) else {
+            return program;
+        };
+        let Some(bound) = bind_all(templates, scene, ctx) else {
+            return program;
+        };
+        match (join, program) {
+            (_, None) | (Join::Instead, _) => Some(bound),
+            (Join::Both, Some(p)) => Some(Program::and(p, bound)),
+            (Join::Either, Some(p)) => Some(Program::or(p, bound)),
+        }
+    }
+}
+
+/// A template entry read: `{i}` in its text is variable `i`.
+fn template(entry: &TemplateEntry, table: &CategoryTable) -> Result<Template, String> {
+    let mut text = entry.program.clone();
+    for i in 0..entry.kinds.len() {
+        text = text.replace(&format!("{{{i}}}"), &format!("obj{i}"));
+    }
+    if text.contains('{') {
+        return Err(format!(
+            "{:?} names a variable past its {} kinds",
+            entry.program,
+            entry.kinds.len()
+        ));
+    }
+    let program = parse_program(&text).map_err(|e| format!("{:?}: {e}", entry.program))?;
+    let mut unknown = None;
+    program.visit_leaves(&mut |c| {
+        if matches!(c.reference, Reference::Wall(_)) {
+            unknown = Some(format!("{:?} names a wall, not a variable", entry.program));
+        }
+    });
+    if let Some(m) = unknown {
+        return Err(m);
+    }
+    let kinds = (entry.kinds.iter())
+        .map(|k| match k.as_str() {
+            "wall" => Ok(None),
+            c if table.get(c).is_some() => Ok(Some(c.to_string())),
+            c => Err(format!("unknown kind {c:?}")),
+        })
+        .collect::<Result<_, _>>()?;
+    Ok(Template { program, kinds })
+}
+
+/// The `or` of every binding of every template, in file order, each
+/// binding in order of its entities' indices; `None` when none binds.
+fn bind_all(templates: &[Template], scene: &Scene, ctx: &ExecContext) -> Option<Program> {
+    let walls: Vec<Reference> = (0..scene.walls().len()).map(Reference::Wall).collect();
+    let entities = |kind: &Option<String>| -> Vec<Reference> {
+        match kind {
+            None => walls.clone(),
+            Some(c) => (scene.objects.iter().enumerate())
+                .filter(|(_, o)| &o.category == c)
+                .map(|(i, _)| Reference::Object(i))
+                .collect(),
+        }
+    };
+    let mut terms = Vec::new();
+    let mut leaves = 0;
+    for t in templates {
+        let choices: Vec<Vec<Reference>> = t.kinds.iter().map(entities).collect();
+        let per_term = t.program.num_leaves();
+        for binding in product(&choices) {
+            if leaves + per_term > MAX_BOUND_LEAVES {
+                break;
+            }
+            let term = bind(&t.program, &binding);
+            if ctx.check(&term).is_ok() {
+                leaves += per_term;
+                terms.push(term);
+            }
+        }
+    }
+    balanced_or(terms)
+}
+
+/// The `or` of `terms` as a balanced tree, so that hundreds of them nest
+/// a few levels deep, inside the parser's 64.
+fn balanced_or(mut terms: Vec<Program>) -> Option<Program> {
+    while terms.len() > 1 {
+        let mut next = Vec::with_capacity(terms.len().div_ceil(2));
+        let mut it = terms.into_iter();
+        while let Some(a) = it.next() {
+            next.push(match it.next() {
+                Some(b) => Program::or(a, b),
+                None => a,
+            });
+        }
+        terms = next;
+    }
+    terms.pop()
+}
+
+/// Every choice of one entity per variable, no entity twice, in
+/// lexicographic order of the choices' positions.
+fn product(choices: &[Vec<Reference>]) -> Vec<Vec<Reference>> {
+    let mut out = vec![Vec::new()];
+    for options in choices {
+        out = (out.into_iter())
+            .flat_map(|prefix: Vec<Reference>| {
+                (options.iter())
+                    .filter(|r| !prefix.contains(r))
+                    .map(|r| {
+                        let mut next = prefix.clone();
+                        next.push(*r);
+                        next
+                    })
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+    }
+    out
+}
+
+/// The template with variable `i` (its `Object(i)`) replaced by `binding[i]`.
+fn bind(program: &Program, binding: &[Reference]) -> Program {
+    match program {
+        Program::Leaf(c) => {
+            let mut c = *c;
+            if let Reference::Object(i) = c.reference {
+                c.reference = binding[i];
+            }
+            Program::Leaf(c)
+        }
+        Program::And(a, b) => Program::and(bind(a, binding), bind(b, binding)),
+        Program::Or(a, b) => Program::or(bind(a, binding), bind(b, binding)),
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,167 @@
+//! Templates read, bound and joined on a small bedroom.
+
+use super::*;
+use placer_dsl::ValidityConfig;
+use placer_scene::{Query, parse_scene};
+
+/// A 4 m x 3.5 m bedroom with a door and a double bed against the north
+/// wall, for a nightstand.
+fn bedroom() -> (Scene, ExecContext) {
+    let scene = parse_scene(
+        r#"{"floor":[[0,0],[4,0],[4,3.5],[0,3.5]],"objects":[
+            {"category":"door","size":[0.9,0.9],"position":[0.6,0.45],"heading":0},
+            {"category":"double_bed","size":[1.6,2.0],"position":[2.0,2.5],"heading":180}]}"#,
+        "t",
+    )
+    .unwrap();
+    let ctx = ExecContext::new(
+        &scene,
+        &CategoryTable::embedded(),
+        &Query::new("nightstand", [0.45, 0.4]),
+        0.05,
+        ValidityConfig::default(),
+    )
+    .unwrap();
+    (scene, ctx)
+}
+
+fn file(join: &str, templates: &str) -> String {
+    format!(
+        r#"{{"format":"placer-templates/1","categories":{{"nightstand":{{"join":"{join}","templates":[{templates}]}}}}}}"#
+    )
+}
+
+const BED_SIDES: &str = r#"{"program":"and(and(attach({0},up),attach({1},left)),align({1}))","kinds":["wall","double_bed"],"pieces":9},
+    {"program":"and(and(attach({0},up),attach({1},right)),align({1}))","kinds":["wall","double_bed"],"pieces":8}"#;
+
+#[test]
+fn a_template_binds_every_wall_and_object_of_its_kinds() {
+    let (scene, ctx) = bedroom();
+    let t = Templates::parse(&file("instead", BED_SIDES), &CategoryTable::embedded()).unwrap();
+    let p = t.join("nightstand", &scene, &ctx, None).unwrap();
+    // Two templates, four walls, one bed: eight terms of three leaves.
+    assert_eq!(p.num_leaves(), 24, "{p}");
+    let by_hand = parse_program(
+        "or(and(and(attach(wall2,up),attach(obj1,left)),align(obj1)),and(and(attach(wall2,up),attach(obj1,right)),align(obj1)))",
+    )
+    .unwrap();
+    let (m, expected) = (ctx.execute(&p).unwrap(), ctx.execute(&by_hand).unwrap());
+    assert!(m.count() > 0);
+    assert_eq!(m, expected, "only the wall behind the bed holds its sides");
+    // No bed in the room: nothing binds, the model's answer stands.
+    let alone = Program::leaf(
+        placer_dsl::ConstraintKind::Attach,
+        Reference::Wall(0),
+        placer_dsl::Direction::Up,
+    );
+    let empty = parse_scene(
+        r#"{"floor":[[0,0],[4,0],[4,3.5],[0,3.5]],"objects":[]}"#,
+        "e",
+    )
+    .unwrap();
+    assert_eq!(
+        t.join("nightstand", &empty, &ctx, Some(alone.clone())),
+        Some(alone.clone())
+    );
+    // Another category: unchanged.
+    assert_eq!(
+        t.join("desk", &scene, &ctx, Some(alone.clone())),
+        Some(alone)
+    );
+}
+
+#[test]
+fn two_variables_of_one_kind_take_two_entities() {
+    let (scene, ctx) = bedroom();
+    let two_walls =
+        r#"{"program":"and(attach({0},up),attach({1},up))","kinds":["wall","wall"],"pieces":3}"#;
+    let t = Templates::parse(&file("instead", two_walls), &CategoryTable::embedded()).unwrap();
+    let p = t.join("nightstand", &scene, &ctx, None).unwrap();
+    // Ordered pairs of distinct walls: 4 x 3.
+    assert_eq!(p.num_leaves(), 24, "{p}");
+}
+
+#[test]
+fn the_join_is_the_masks_and_or_or() {
+    let (scene, ctx) = bedroom();
+    let table = CategoryTable::embedded();
+    let model = parse_program("attach(wall2,up)").unwrap();
+    let wall = ctx.execute(&model).unwrap();
+    let instead = Templates::parse(&file("instead", BED_SIDES), &table).unwrap();
+    let sides = ctx
+        .execute(
+            &instead
+                .join("nightstand", &scene, &ctx, Some(model.clone()))
+                .unwrap(),
+        )
+        .unwrap();
+    let (mut both, mut either) = (wall.clone(), wall.clone());
+    both.and_assign(&sides);
+    either.or_assign(&sides);
+    assert!(both.count() > 0 && both != either);
+    for (join, expected) in [
+        ("both", both),
+        ("either", either),
+        ("instead", sides.clone()),
+    ] {
+        let t = Templates::parse(&file(join, BED_SIDES), &table).unwrap();
+        let p = t
+            .join("nightstand", &scene, &ctx, Some(model.clone()))
+            .unwrap();
+        assert_eq!(ctx.execute(&p).unwrap(), expected, "{join}");
+    }
+}
+
+#[test]
+fn bound_terms_stop_at_the_leaf_cap() {
+    let (scene, ctx) = bedroom();
+    // One template of 200 leaves (an and-chain on one wall): two bindings fit.
+    fn balanced(n: usize) -> String {
+        match n {
+            1 => "attach({0},up)".to_string(),
+            _ => format!("and({},{})", balanced(n / 2), balanced(n - n / 2)),
+        }
+    }
+    let entry = format!(
+        r#"{{"program":"{}","kinds":["wall"],"pieces":1}}"#,
+        balanced(200)
+    );
+    let t = Templates::parse(&file("instead", &entry), &CategoryTable::embedded()).unwrap();
+    let p = t.join("nightstand", &scene, &ctx, None).unwrap();
+    assert_eq!(p.num_leaves(), 400);
+    assert!(p.num_leaves() <= MAX_BOUND_LEAVES);
+    // Many terms are or-ed as a balanced tree: the printed answer parses.
+    let one = r#"{"program":"attach({0},up)","kinds":["wall"],"pieces":1}"#;
+    let many = vec![one; 100].join(",");
+    let t = Templates::parse(&file("instead", &many), &CategoryTable::embedded()).unwrap();
+    let p = t.join("nightstand", &scene, &ctx, None).unwrap();
+    assert_eq!(p.num_leaves(), 400);
+    assert_eq!(parse_program(&p.to_string()).unwrap(), p);
+}
+
+#[test]
+fn a_templates_file_names_its_format_categories_kinds_and_variables() {
+    let table = CategoryTable::embedded();
+    let one = r#"{"program":"attach({0},up)","kinds":["wall"],"pieces":1}"#;
+    assert!(Templates::parse(&file("both", one), &table).is_ok());
+    for (text, needle) in [
+        (file("both", one).replace("/1", "/2"), "format"),
+        (
+            file("both", one).replace("nightstand", "spaceship"),
+            "unknown category",
+        ),
+        (
+            file("both", one).replace(r#"["wall"]"#, r#"["moon"]"#),
+            "unknown kind",
+        ),
+        (file("both", one).replace("{0}", "{1}"), "past its 1 kinds"),
+        (file("both", one).replace("{0}", "wall0"), "names a wall"),
+        (file("both", one).replace("attach", "hug"), "template 0"),
+        (file("sometimes", one), "unknown variant"),
+        ("[".to_string(), "templates.json"),
+    ] {
+        let e = Templates::parse(&text, &table).unwrap_err().to_string();
+        assert!(e.contains(needle), "{text}: {e}");
+        assert!(e.starts_with("templates.json"), "{e}");
+    }
+}

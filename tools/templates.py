@@ -1,0 +1,216 @@
+#!/usr/bin/env python3
+"""Counted templates for a model folder's `templates.json`
+(crates/placer-infer/src/templates.rs): programs a category's training
+pieces share, and how each category's answer joins them.
+
+Every naive program of the training rooms (`placer extract`) becomes a
+template, its references made variables of their kind (a wall, or an
+object of its category): `and(and(attach(wall1,up),attach(obj1,left)),align(obj1))`
+for a nightstand is "against a wall, at the left of a double bed, aligned
+with it". A category's templates held by at least a `share` of its
+training pieces are bound in a pair's scene in every way (distinct
+variables, distinct entities) and or-ed, as the Rust side does. On the
+`--pairs` (annotated pairs of training rooms) each category with at least
+`--min-pairs` of them takes the best of: the model's answer alone, the
+templates instead, both (`and`) or either (`or`), each at every share, by
+mean F1 (the NumPy reference metric); an option whose mask holds more than
+`--free-cap` of the collision-free cells on average is left out, since
+"anywhere it fits" is no placement. Categories where the model's answer
+is best are not written.
+
+    placer extract --data ../shared/data/world-v1 --out runs/naive.jsonl
+    python3 tools/templates.py --naive runs/naive.jsonl --scenes ../shared/data/world-v1/scenes/train.jsonl \\
+        --pairs ../shared/data/world-v1/pairs/train-probe --model models/default --out templates.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import itertools
+import json
+import re
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(REPO / "python_tests"))
+sys.path.insert(0, str(REPO / "tools"))
+import reference_executor as R  # noqa: E402
+import reference_metric as M  # noqa: E402
+import reference_validity as V  # noqa: E402
+from ensemble_eval import suggested  # noqa: E402
+
+FORMAT = "placer-templates/1"
+REF = re.compile(r"\b(wall|obj)(\d+)\b")
+VAR = re.compile(r"\{(\d+)\}")
+MAX_BOUND_LEAVES = 512  # templates.rs's MAX_BOUND_LEAVES
+JOINS = ("instead", "both", "either")
+
+
+def template(program: str, objects: list[dict]) -> tuple[str, tuple[str, ...]]:
+    """The program with its references as `{i}`, and each variable's kind."""
+    names: dict[str, int] = {}
+    kinds: list[str] = []
+
+    def var(m: re.Match) -> str:
+        if m.group(0) not in names:
+            names[m.group(0)] = len(kinds)
+            kinds.append("wall" if m.group(1) == "wall" else objects[int(m.group(2))]["category"])
+        return "{%d}" % names[m.group(0)]
+
+    return REF.sub(var, program), tuple(kinds)
+
+
+def mine(naive: Path, scenes: Path) -> dict[str, collections.Counter]:
+    """Per query category, how many training pieces hold each template."""
+    by_id = {}
+    for line in scenes.read_text().splitlines():
+        s = json.loads(line)
+        by_id[s["id"]] = s
+    out: dict[str, collections.Counter] = collections.defaultdict(collections.Counter)
+    for line in naive.read_text().splitlines():
+        row = json.loads(line)
+        objs = by_id[row["scene"]]["objects"]
+        out[objs[row["object"]]["category"]][template(row["program"], objs)] += 1
+    return out
+
+
+def kept(counts: collections.Counter, share: float) -> list[tuple[str, tuple[str, ...], int]]:
+    """The templates at least `share` of the category's pieces hold, most held first."""
+    total = sum(counts.values())
+    return [(t, k, n) for (t, k), n in counts.most_common() if n >= max(1, share * total)]
+
+
+def bind_all(templates, scene: dict, checked) -> str | None:
+    """The `or` of every binding of every template (templates.rs's bind_all)."""
+    entities: dict[str, list[str]] = {"wall": [f"wall{i}" for i in range(len(scene["floor"]))]}
+    for i, o in enumerate(scene["objects"]):
+        entities.setdefault(o["category"], []).append(f"obj{i}")
+    terms, leaves = [], 0
+    for text, kinds, _ in templates:
+        per_term = len(VAR.findall(text))
+        for binding in itertools.product(*(entities.get(k, []) for k in kinds)):
+            if len(set(binding)) < len(binding):
+                continue
+            if leaves + per_term > MAX_BOUND_LEAVES:
+                break
+            term = VAR.sub(lambda m: binding[int(m.group(1))], text)
+            if checked(term):
+                terms.append(term)
+                leaves += per_term
+    while len(terms) > 1:
+        terms = [f"or({a},{b})" if b else a for a, b in itertools.zip_longest(terms[::2], terms[1::2])]
+    return terms[0] if terms else None
+
+
+def masks(args, pairs, counts, shares, tmp: Path):
+    """Per pair: the model's mask, the free cells, and the templates' mask
+    per (template set, share)."""
+    cats = R.load_categories(args.categories)
+    jobs = []
+    for pair, _ in pairs:
+        sc = R.load_scene(pair["scene"], cats)
+
+        def checked(term: str) -> bool:
+            try:
+                R.check_program(R.parse_program(term), sc)
+                return True
+            except R.PlacerError:
+                return False
+
+        for (i, c), share in itertools.product(enumerate(counts), shares):
+            program = bind_all(kept(c.get(pair["query"]["category"], collections.Counter()), share),
+                               pair["scene"], checked)
+            if program:
+                q = pair["query"]
+                jobs.append({"id": f"{pair['id']}@{i}@{share}", "scene": pair["scene"], "object": q["category"],
+                             "size": q["size"], "program": program})
+    (tmp / "jobs.jsonl").write_text("".join(json.dumps(j) + "\n" for j in jobs))
+    p = subprocess.run([args.placer, "exec-batch", "--jobs", str(tmp / "jobs.jsonl"), "--out-dir", str(tmp / "t"),
+                        "--resolution", str(pairs[0][0]["resolution"])], capture_output=True, text=True)
+    if p.returncode != 0:
+        sys.exit(p.stderr.strip())
+    for pair, truth in pairs:
+        model = suggested(args.placer, args.model, pair, tmp / f"{pair['id']}.npy", tmp)
+        sc, grid = M.pair_grid(pair, cats)
+        free = V.validity(sc, pair["query"]["size"], grid, category=pair["query"]["category"]).astype(bool)
+        by_share = {}
+        for i, share in itertools.product(range(len(counts)), shares):
+            f = tmp / "t" / f"{pair['id']}@{i}@{share}.npy"
+            by_share[(i, share)] = np.load(f).astype(bool) if f.exists() else None
+        yield pair, truth, grid, model, max(int(free.sum()), 1), by_share
+
+
+def choose(args, pairs, counts, shares):
+    """Per category: {option: (mean F1, mean share of the free cells)}."""
+    scores: dict[str, dict] = collections.defaultdict(lambda: collections.defaultdict(list))
+    with tempfile.TemporaryDirectory(prefix="templates-") as tmp:
+        for pair, truth, grid, model, free, by_share in masks(args, pairs, counts, shares, Path(tmp)):
+            cat = scores[pair["query"]["category"]]
+
+            def add(option, m):
+                cat[option].append((M.score_pair(pair, m, truth, grid=grid).f1, m.sum() / free))
+
+            add(("model", None, None), model)
+            for share, t in by_share.items():
+                if t is None:  # nothing binds: the model's answer stands
+                    t_, both, either = model, model, model
+                else:
+                    t_, both, either = t, t & model, t | model
+                for join, m in zip(JOINS, (t_, both, either)):
+                    add((join, *share), m)
+    return {c: {o: tuple(np.mean(v, axis=0)) for o, v in opts.items()} for c, opts in scores.items()}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--naive", required=True, action="append",
+                    help="placer extract's JSON lines; again for another grammar's (each a set of its own)")
+    ap.add_argument("--scenes", required=True, help="the training scenes they came from")
+    ap.add_argument("--pairs", required=True, help="annotated pairs of training rooms to choose on")
+    ap.add_argument("--model", required=True, help="the model folder whose answers are joined (no templates.json)")
+    ap.add_argument("--out", required=True, help="templates.json to write")
+    ap.add_argument("--shares", default="0.003,0.006,0.01,0.02,0.03,0.05,0.07,0.1,0.15,0.2,0.3,0.45")
+    ap.add_argument("--min-pairs", type=int, default=3, help="pairs a category needs to be chosen for")
+    ap.add_argument("--free-cap", type=float, default=0.5, help="most of the free cells an option may hold")
+    ap.add_argument("--categories", default=str(REPO / "../shared/data/world-v1/categories.json"))
+    ap.add_argument("--placer", default=str(REPO / "target/release/placer"))
+    args = ap.parse_args()
+    if (Path(args.model) / "templates.json").exists():
+        sys.exit(f"{args.model}: already holds templates.json; choose on the model's own answers")
+    counts = [mine(Path(n), Path(args.scenes)) for n in args.naive]
+    pairs = M.load_pairs(args.pairs)
+    shares = [float(s) for s in args.shares.split(",")]
+    table = choose(args, pairs, counts, shares)
+    out = {}
+    print(f"{'category':<20} {'pairs':>5} {'model':>6}  chosen")
+    for cat in sorted(table):
+        opts = table[cat]
+        n = sum(1 for pair, _ in pairs if pair["query"]["category"] == cat)
+        base = opts[("model", None, None)][0]
+        allowed = [o for o, (f1, area) in opts.items() if o[0] != "model" and area <= args.free_cap]
+        best = max(allowed, key=lambda o: opts[o][0], default=None)
+        if n >= args.min_pairs and best is not None and opts[best][0] > base:
+            join, i, share = best
+            out[cat] = {"join": join, "share": share, "naive": args.naive[i],
+                        "templates": [{"program": t, "kinds": list(k), "pieces": p}
+                                      for t, k, p in kept(counts[i][cat], share)]}
+            print(f"{cat:<20} {n:>5} {base:>6.3f}  {join} at share {share} of {args.naive[i]}: {opts[best][0]:.3f}"
+                  f" ({len(out[cat]['templates'])} templates, {opts[best][1]:.2f} of the free cells)")
+        else:
+            print(f"{cat:<20} {n:>5} {base:>6.3f}  the model's answer")
+    doc = {"format": FORMAT, "categories": {c: {k: e[k] for k in ("join", "templates")} for c, e in out.items()}}
+    Path(args.out).write_text(json.dumps(doc, indent=1) + "\n")
+    (Path(args.out).with_suffix(".choice.json")).write_text(json.dumps(
+        {"chosen": {c: {k: e[k] for k in ("join", "naive", "share")} for c, e in out.items()},
+         "options": {c: {"@".join(map(str, o)): v for o, v in opts.items()} for c, opts in table.items()}},
+        indent=1) + "\n")
+
+
+if __name__ == "__main__":
+    main()
