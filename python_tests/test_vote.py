@@ -1,7 +1,9 @@
 """The shipped model's generators vote (models/default/vote.json,
 voters/): what `suggest` answers is, cell for cell, the cells at least
 `need` of the voters' own masks set, and the program it prints executes to
-that mask; a vote file the voters cannot meet is refused in one line."""
+that mask; a vote file the voters cannot meet is refused in one line.
+The templates the shipped answer is then joined with are
+test_templates.py's: here the shipped folder is read without them."""
 
 from __future__ import annotations
 
@@ -58,12 +60,14 @@ def test_the_shipped_answer_is_the_vote_of_its_generators(placer, tmp_path):
     gens = voters()
     assert 1 <= need <= len(gens) and len(gens) > 1
     folders = [one_voter_folder(tmp_path, g, i) for i, g in enumerate(gens)]
+    voting = tmp_path / "voting"
+    shutil.copytree(SHIPPED, voting, ignore=shutil.ignore_patterns("templates.json"))
     pairs_dir = REPO / "data/default/pairs/val"
     disagreed = 0
     for f in sorted(pairs_dir.glob("*.json"))[:8]:
         pair = json.loads(f.read_text())
         own = [suggest(placer, tmp_path, pair, d, d.name)[0] for d in folders]
-        shipped, program = suggest(placer, tmp_path, pair, None, "shipped")
+        shipped, program = suggest(placer, tmp_path, pair, voting, "shipped")
         want = np.sum(own, axis=0) >= need
         assert (shipped == want).all(), f.name
         disagreed += any((m != own[0]).any() for m in own)

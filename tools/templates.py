@@ -177,6 +177,7 @@ def main() -> None:
     ap.add_argument("--out", required=True, help="templates.json to write")
     ap.add_argument("--shares", default="0.003,0.006,0.01,0.02,0.03,0.05,0.07,0.1,0.15,0.2,0.3,0.45")
     ap.add_argument("--min-pairs", type=int, default=3, help="pairs a category needs to be chosen for")
+    ap.add_argument("--min-gain", type=float, default=0.0, help="F1 an option must gain over the model's answer")
     ap.add_argument("--free-cap", type=float, default=0.5, help="most of the free cells an option may hold")
     ap.add_argument("--categories", default=str(REPO / "../shared/data/world-v1/categories.json"))
     ap.add_argument("--placer", default=str(REPO / "target/release/placer"))
@@ -195,7 +196,7 @@ def main() -> None:
         base = opts[("model", None, None)][0]
         allowed = [o for o, (f1, area) in opts.items() if o[0] != "model" and area <= args.free_cap]
         best = max(allowed, key=lambda o: opts[o][0], default=None)
-        if n >= args.min_pairs and best is not None and opts[best][0] > base:
+        if n >= args.min_pairs and best is not None and opts[best][0] > base + args.min_gain:
             join, i, share = best
             out[cat] = {"join": join, "share": share, "naive": args.naive[i],
                         "templates": [{"program": t, "kinds": list(k), "pieces": p}

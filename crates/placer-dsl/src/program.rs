@@ -285,7 +285,8 @@ impl Program {
     /// The cells at least `need` of `programs` set: the `or` of the `and`
     /// of every `need` of them (masks are cell-wise, so this is the vote
     /// exactly), in canonical form, which drops the repeats of programs
-    /// that agree. `None` when `need` is 0 or more than there are programs.
+    /// that agree, nested balanced ([`Program::balanced`]) so that it parses
+    /// back. `None` when `need` is 0 or more than there are programs.
     pub fn at_least(need: usize, programs: &[Program]) -> Option<Program> {
         if need == 0 || need > programs.len() {
             return None;
@@ -306,7 +307,7 @@ impl Program {
                 pick[j] = pick[j - 1] + 1;
             }
         }
-        Program::any_of(terms).map(|p| p.canonical())
+        Program::any_of(terms).map(|p| p.canonical().balanced())
     }
 
     /// Leaves in order of appearance (in-order = prefix order for leaves).

@@ -101,7 +101,9 @@ pub enum RequestError {
 
 /// The model's program for the request in its canonical form, executed.
 /// The generator may write a term twice (`or(a,a)`); the canonical form
-/// says the same mask once, as a user reads it.
+/// says the same mask once, as a user reads it. Its chains are nested
+/// balanced, so that a long answer (a vote's terms, bound templates)
+/// parses back within the parser's 64 levels.
 pub fn suggest(
     model: &TrainedModel,
     request: &PlaceRequest,
@@ -113,7 +115,8 @@ pub fn suggest(
     let (query, ctx) = request.context(&model.vocab.table)?;
     let program = model
         .suggest(&request.scene, &query, &ctx, options)?
-        .canonical();
+        .canonical()
+        .balanced();
     let mask = ctx.executor().run(&program);
     Ok(Placed {
         query,
@@ -294,7 +297,7 @@ mod tests {
         let program = model
             .suggest(&request.scene, &query, &ctx, options)
             .unwrap();
-        assert_eq!(placed.program, program.canonical());
+        assert_eq!(placed.program, program.canonical().balanced());
         assert_eq!(placed.mask, ctx.executor().run(&program));
         let other = PlaceRequest {
             categories: Some(other_table()),

@@ -123,11 +123,12 @@ impl Templates {
         let Some(bound) = bind_all(templates, scene, ctx) else {
             return program;
         };
-        match (join, program) {
-            (_, None) | (Join::Instead, _) => Some(bound),
-            (Join::Both, Some(p)) => Some(Program::and(p, bound)),
-            (Join::Either, Some(p)) => Some(Program::or(p, bound)),
-        }
+        let joined = match (join, program) {
+            (_, None) | (Join::Instead, _) => bound,
+            (Join::Both, Some(p)) => Program::and(p, bound),
+            (Join::Either, Some(p)) => Program::or(p, bound),
+        };
+        Some(joined.balanced())
     }
 }
 
@@ -193,24 +194,7 @@ fn bind_all(templates: &[Template], scene: &Scene, ctx: &ExecContext) -> Option<
             }
         }
     }
-    balanced_or(terms)
-}
-
-/// The `or` of `terms` as a balanced tree, so that hundreds of them nest
-/// a few levels deep, inside the parser's 64.
-fn balanced_or(mut terms: Vec<Program>) -> Option<Program> {
-    while terms.len() > 1 {
-        let mut next = Vec::with_capacity(terms.len().div_ceil(2));
-        let mut it = terms.into_iter();
-        while let Some(a) = it.next() {
-            next.push(match it.next() {
-                Some(b) => Program::or(a, b),
-                None => a,
-            });
-        }
-        terms = next;
-    }
-    terms.pop()
+    Program::any_of(terms)
 }
 
 /// Every choice of one entity per variable, no entity twice, in

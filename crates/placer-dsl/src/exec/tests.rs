@@ -448,5 +448,34 @@ fn at_least_is_the_vote_of_the_programs_masks() {
     assert_eq!(Program::at_least(5, &programs), None);
     // Programs that agree are kept once.
     let same = [programs[0].clone(), programs[0].clone()];
-    assert_eq!(Program::at_least(1, &same), Some(programs[0].canonical()));
+    assert_eq!(
+        Program::at_least(1, &same),
+        Some(programs[0].canonical().balanced())
+    );
+}
+
+#[test]
+fn a_balanced_program_runs_to_the_same_mask_and_nests_shallow() {
+    let s = bedroom();
+    let c = ctx(&s);
+    let leaves = [
+        "attach(wall0,up)",
+        "attach(wall1,up)",
+        "attach(wall2,up)",
+        "attach(wall3,up)",
+    ];
+    // An `or` chain of 200 terms, each an `and` chain of three leaves,
+    // folded from the left: far deeper than the parser's 64 levels.
+    let term = |i: usize| {
+        (1..3).fold(parse_program(leaves[i % 4]).unwrap(), |p, k| {
+            Program::and(p, parse_program(leaves[(i + k) % 4]).unwrap())
+        })
+    };
+    let deep = Program::any_of((0..200).map(term)).unwrap();
+    assert!(deep.depth() > 64);
+    let shallow = deep.balanced();
+    assert!(shallow.depth() <= 12, "{}", shallow.depth());
+    assert_eq!(shallow.num_leaves(), deep.num_leaves());
+    assert_eq!(parse_program(&shallow.to_string()).unwrap(), shallow);
+    assert_eq!(c.execute(&shallow).unwrap(), c.execute(&deep).unwrap());
 }

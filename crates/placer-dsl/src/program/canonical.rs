@@ -40,6 +40,36 @@ impl Program {
     }
 }
 
+impl Program {
+    /// The same program with each chain of one operator nested as a
+    /// balanced tree, its operands in order: a chain of n operands nests
+    /// about log2(n) levels, not n, so long answers (a vote's `or` of
+    /// terms, a template's bindings) stay inside the parser's 64 levels.
+    pub fn balanced(&self) -> Program {
+        let is_and = match self {
+            Program::Leaf(_) => return self.clone(),
+            Program::And(..) => true,
+            Program::Or(..) => false,
+        };
+        let mut operands = Vec::new();
+        chain(self, is_and, &mut operands);
+        let mut level: Vec<Program> = operands.iter().map(Program::balanced).collect();
+        while level.len() > 1 {
+            let mut next = Vec::with_capacity(level.len().div_ceil(2));
+            let mut it = level.into_iter();
+            while let Some(a) = it.next() {
+                next.push(match it.next() {
+                    Some(b) if is_and => Program::and(a, b),
+                    Some(b) => Program::or(a, b),
+                    None => a,
+                });
+            }
+            level = next;
+        }
+        level.pop().expect("a chain has at least two operands")
+    }
+}
+
 /// The operands of the chain of `and` (or `or`) nodes rooted at `p`.
 fn chain(p: &Program, is_and: bool, out: &mut Vec<Program>) {
     match (p, is_and) {

@@ -1,0 +1,106 @@
+"""The shipped model joins counted templates with its answer
+(models/default/templates.json): for a category it names, what `suggest`
+answers is, cell for cell, the model's own answer joined ("instead",
+"both", "either") with the templates bound in the scene and run by the
+NumPy reference, and the program it prints executes to that mask; a
+templates file that names what the model does not know is refused in
+one line."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import sys
+
+import numpy as np
+
+import reference_executor as R
+from _paths import REPO
+from test_vote import run, suggest
+
+sys.path.insert(0, str(REPO / "tools"))
+import templates as T  # noqa: E402
+
+SHIPPED = REPO / "models/default"
+
+
+def without_templates(tmp) -> "Path":  # noqa: F821
+    d = tmp / "model"
+    shutil.copytree(SHIPPED, d, ignore=shutil.ignore_patterns("templates.json", "metrics.jsonl"))
+    return d
+
+
+def bound_mask(entry: dict, pair: dict, categories) -> np.ndarray | None:
+    sc = R.load_scene(pair["scene"], categories)
+
+    def checked(term: str) -> bool:
+        try:
+            R.check_program(R.parse_program(term), sc)
+            return True
+        except R.PlacerError:
+            return False
+
+    kept = [(t["program"], tuple(t["kinds"]), t["pieces"]) for t in entry["templates"]]
+    program = T.bind_all(kept, pair["scene"], checked)
+    if program is None:
+        return None
+    q = pair["query"]
+    return R.execute(pair["scene"], program, q["size"], categories, pair["resolution"], category=q["category"])
+
+
+def test_the_shipped_answer_joins_the_model_with_its_bound_templates(placer, tmp_path, categories):
+    entries = json.loads((SHIPPED / "templates.json").read_text())["categories"]
+    model = without_templates(tmp_path)
+    joins, changed = set(), 0
+    for f in sorted((REPO / "data/default/pairs/val").glob("*.json")):
+        pair = json.loads(f.read_text())
+        entry = entries.get(pair["query"]["category"])
+        if entry is None or len(joins) == 3 and changed >= 6:
+            continue
+        own, _ = suggest(placer, tmp_path, pair, model, "own")
+        shipped, program = suggest(placer, tmp_path, pair, None, "shipped")
+        t = bound_mask(entry, pair, categories)
+        want = own if t is None else {"instead": t, "both": own & t, "either": own | t}[entry["join"]]
+        assert (shipped == want).all(), f"{f.name}: {entry['join']}"
+        joins.add(entry["join"])
+        changed += bool((shipped != own).any())
+        again = tmp_path / "again.npy"
+        q = pair["query"]
+        e = run(placer, "exec", str(tmp_path / "scene.json"), "--object", q["category"], "--size",
+                *map(str, q["size"]), "--resolution", str(pair["resolution"]), "--program", program,
+                "--out", str(again))
+        assert e.returncode == 0, e.stderr
+        assert (np.load(again).astype(bool) == shipped).all(), program
+    assert {"instead", "both"} <= joins and changed > 0, (joins, changed)
+
+
+def test_templates_of_what_the_model_does_not_know_are_refused(placer, tmp_path):
+    model = without_templates(tmp_path)
+    pair = json.loads(sorted((REPO / "data/default/pairs/val").glob("*.json"))[0].read_text())
+    scene = tmp_path / "scene.json"
+    scene.write_text(json.dumps(pair["scene"]))
+    one = {"program": "attach({0},up)", "kinds": ["wall"], "pieces": 1}
+    for doc, needle in [
+        ({"format": "placer-templates/1", "categories": {"spaceship": {"join": "both", "templates": [one]}}},
+         "unknown category"),
+        ({"format": "placer-templates/1",
+          "categories": {"desk": {"join": "both", "templates": [one | {"kinds": ["moon"]}]}}}, "unknown kind"),
+        ({"format": "placer-templates/2", "categories": {}}, "format"),
+    ]:
+        (model / "templates.json").write_text(json.dumps(doc))
+        p = run(placer, "suggest", str(scene), "--object", "desk", "--model", str(model))
+        assert p.returncode == 2, p.stderr
+        assert needle in p.stderr and "templates.json" in p.stderr and len(p.stderr.strip().splitlines()) == 1, p.stderr
+
+
+def test_a_naive_program_becomes_a_template_of_its_kinds():
+    objects = [{"category": "door"}, {"category": "double_bed"}]
+    text, kinds = T.template("and(and(attach(wall1,up),attach(obj1,left)),align(obj1))", objects)
+    assert (text, kinds) == ("and(and(attach({0},up),attach({1},left)),align({1}))", ("wall", "double_bed"))
+    scene = {"floor": [[0, 0], [4, 0], [4, 3], [0, 3]],
+             "objects": objects + [{"category": "double_bed"}]}
+    bound = T.bind_all([(text, kinds, 1)], scene, lambda _: True)
+    # Four walls, two beds; the printed `or` is balanced and parses.
+    assert R.parse_program(bound) is not None and bound.count("attach(wall") == 8
+    two_walls = T.bind_all([("and(attach({0},up),attach({1},up))", ("wall", "wall"), 1)], scene, lambda _: True)
+    assert two_walls.count("and(") == 12  # ordered pairs of distinct walls
