@@ -31,17 +31,8 @@ def without_templates(tmp) -> "Path":  # noqa: F821
 
 
 def bound_mask(entry: dict, pair: dict, categories) -> np.ndarray | None:
-    sc = R.load_scene(pair["scene"], categories)
-
-    def checked(term: str) -> bool:
-        try:
-            R.check_program(R.parse_program(term), sc)
-            return True
-        except R.PlacerError:
-            return False
-
     kept = [(t["program"], tuple(t["kinds"]), t["pieces"]) for t in entry["templates"]]
-    program = T.bind_all(kept, pair["scene"], checked)
+    program = T.bind_all(kept, pair["scene"], T.checker(pair["scene"], categories))
     if program is None:
         return None
     q = pair["query"]

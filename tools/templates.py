@@ -108,21 +108,28 @@ def bind_all(templates, scene: dict, checked) -> str | None:
     return terms[0] if terms else None
 
 
+def checker(scene: dict, categories):
+    """Whether a bound term passes the executor's check in `scene`
+    (`reachable_by_arm` needs a reference that holds humans)."""
+    sc = R.load_scene(scene, categories)
+
+    def checked(term: str) -> bool:
+        try:
+            R.check_program(R.parse_program(term), sc)
+            return True
+        except R.PlacerError:
+            return False
+
+    return checked
+
+
 def masks(args, pairs, counts, shares, tmp: Path):
     """Per pair: the model's mask, the free cells, and the templates' mask
     per (template set, share)."""
     cats = R.load_categories(args.categories)
     jobs = []
     for pair, _ in pairs:
-        sc = R.load_scene(pair["scene"], cats)
-
-        def checked(term: str) -> bool:
-            try:
-                R.check_program(R.parse_program(term), sc)
-                return True
-            except R.PlacerError:
-                return False
-
+        checked = checker(pair["scene"], cats)
         for (i, c), share in itertools.product(enumerate(counts), shares):
             program = bind_all(kept(c.get(pair["query"]["category"], collections.Counter()), share),
                                pair["scene"], checked)
