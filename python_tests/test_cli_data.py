@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -243,7 +244,6 @@ def check_target_lines(placer, tmp_path, lines, steps):
         got = M.score_pair(pair, np.load(out).astype(bool), truth)
         assert abs(got.f1 - row["scores"]["f1"]) < 1e-9, (row, got)
     # tools/target_changes.py reads the file: every changed pair counted once.
-    import sys
     t = subprocess.run([sys.executable, str(REPO / "tools/target_changes.py"), str(lines), "--min-pairs", "1"],
                        capture_output=True, text=True, timeout=60)
     assert t.returncode == 0, t.stderr
@@ -297,7 +297,6 @@ def test_search_step_starts_from_the_naive_programs_and_searches(placer, tmp_pat
 def test_ensemble_eval_of_a_model_with_itself_is_the_model(placer, tmp_path):
     """tools/ensemble_eval.py: the shipped model voting with itself scores
     what it scores alone, under every vote, and that is `eval`'s F1."""
-    import sys
     shipped = str(REPO / "models/default")
     p = subprocess.run([sys.executable, str(REPO / "tools/ensemble_eval.py"), "--pairs", str(REPO / "data/default/pairs/val"),
                         "--models", f"{shipped},{shipped}", "--cache", str(tmp_path), "--placer", str(placer)],
@@ -318,7 +317,6 @@ def test_paired_eval_is_the_difference_of_the_two_models_eval(placer, tmp_path):
     """tools/paired_eval.py: its mean paired difference is what `eval`
     says of B minus what it says of A."""
     import shutil
-    import sys
     b = tmp_path / "any-one"
     shutil.copytree(REPO / "models/default", b)
     (b / "vote.json").write_text(json.dumps({"format": "placer-vote/1", "need": 1}))
@@ -339,7 +337,6 @@ def test_paired_eval_is_the_difference_of_the_two_models_eval(placer, tmp_path):
 def test_wall_rules_any_orientation_holds_what_back_to_the_wall_holds(placer):
     """tools/wall_rules.py: the rule without `align` sets every cell the
     rule with it sets, so its recall is never lower."""
-    import sys
     p = subprocess.run([sys.executable, str(REPO / "tools/wall_rules.py"), "--pairs", str(REPO / "data/default/pairs/val"),
                         "--categories", "desk,bookshelf", "--placer", str(placer)],
                        capture_output=True, text=True, timeout=300)
@@ -357,7 +354,6 @@ def test_wall_relations_names_how_each_piece_stands(tmp_path):
     """tools/wall_relations.py on a 4 x 3 m room: a piece with its back
     to the north wall, one with its side to the west wall, one facing the
     east wall, one in the middle, one turned 30 degrees."""
-    import sys
     room = {"format": "placer-scene/1", "id": "r", "room_type": "bedroom",
             "floor": [[0, 0], [4, 0], [4, 3], [0, 3]],
             "objects": [
@@ -377,3 +373,27 @@ def test_wall_relations_names_how_each_piece_stands(tmp_path):
     got = {r.split()[0]: names[[float(v) for v in r.split()[2:]].index(1.0)] for r in rows}
     assert got == {"nightstand": "back", "desk": "side", "wardrobe": "front",
                    "coffee_table": "free", "armchair": "off-axis"}, p.stdout
+
+
+def test_piece_relations_counts_the_pieces_that_stand_with_what_they_belong_to(tmp_path):
+    """tools/piece_relations.py: a nightstand against the bed's side keeps
+    its relation, one across the room does not; a TV stand facing the bed
+    does, one turned away does not."""
+    room = {"format": "placer-scene/1", "id": "r", "room_type": "bedroom",
+            "floor": [[0, 0], [5, 0], [5, 4], [0, 4]],
+            "objects": [
+                {"category": "double_bed", "size": [1.6, 2.0], "position": [2.5, 3.0], "heading": 180},
+                {"category": "nightstand", "size": [0.4, 0.4], "position": [1.45, 3.8], "heading": 180},
+                {"category": "nightstand", "size": [0.4, 0.4], "position": [4.7, 0.3], "heading": 0},
+                {"category": "tv_stand", "size": [1.2, 0.4], "position": [2.5, 0.2], "heading": 0},
+                {"category": "tv_stand", "size": [1.2, 0.4], "position": [4.7, 2.0], "heading": 90},
+            ]}
+    rooms = tmp_path / "rooms.jsonl"
+    rooms.write_text(json.dumps(room) + "\n")
+    p = subprocess.run([sys.executable, str(REPO / "tools/piece_relations.py"), str(rooms)],
+                       capture_output=True, text=True, timeout=60)
+    assert p.returncode == 0, p.stderr
+    lines = {l[:45].strip(): l[45:].strip() for l in p.stdout.splitlines()[1:]}
+    assert lines["nightstand beside a bed"] == "0.50 of 2", p.stdout
+    assert lines["TV stand facing a seat"] == "0.50 of 2", p.stdout
+    assert lines["coffee table in front of a sofa"] == "-", p.stdout

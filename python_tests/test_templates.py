@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import shutil
+import subprocess
 import sys
 
 import numpy as np
@@ -95,3 +96,39 @@ def test_a_naive_program_becomes_a_template_of_its_kinds():
     assert R.parse_program(bound) is not None and bound.count("attach(wall") == 8
     two_walls = T.bind_all([("and(attach({0},up),attach({1},up))", ("wall", "wall"), 1)], scene, lambda _: True)
     assert two_walls.count("and(") == 12  # ordered pairs of distinct walls
+
+
+def test_the_tool_writes_only_what_beats_the_model_and_placer_reads_it(placer, tmp_path):
+    """tools/templates.py on the embedded sample: every category it writes
+    gained on the pairs it chose on, and the file it writes is one a model
+    folder loads."""
+    naive = tmp_path / "naive.jsonl"
+    e = run(placer, "extract", "--data", str(REPO / "data/default"), "--out", str(naive))
+    assert e.returncode == 0, e.stderr
+    model = without_templates(tmp_path)
+    out = tmp_path / "templates.json"
+    p = subprocess.run([sys.executable, str(REPO / "tools/templates.py"), "--naive", str(naive),
+                        "--scenes", str(REPO / "data/default/scenes/train.jsonl"),
+                        "--pairs", str(REPO / "data/default/pairs/val"), "--model", str(model),
+                        "--out", str(out), "--categories", str(REPO / "data/default/categories.json"),
+                        "--placer", str(placer), "--shares", "0.02,0.1"],
+                       capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0, p.stderr
+    written = json.loads(out.read_text())["categories"]
+    choice = json.loads(out.with_suffix(".choice.json").read_text())
+    assert written and set(written) == set(choice["chosen"])
+    for cat, c in choice["chosen"].items():
+        opts = choice["options"][cat]
+        assert opts[f"{c['join']}@0@{c['share']}"][0] > opts["model@None@None"][0], cat
+        assert written[cat]["join"] == c["join"] and written[cat]["templates"]
+    shutil.copy(out, model / "templates.json")
+    pair = json.loads(sorted((REPO / "data/default/pairs/val").glob("*.json"))[0].read_text())
+    (tmp_path / "scene.json").write_text(json.dumps(pair["scene"]))
+    s = run(placer, "suggest", str(tmp_path / "scene.json"), "--object", next(iter(written)), "--model", str(model))
+    assert s.returncode == 0, s.stderr
+    # A model folder that already joins templates is not chosen on.
+    again = subprocess.run([sys.executable, str(REPO / "tools/templates.py"), "--naive", str(naive),
+                            "--scenes", str(REPO / "data/default/scenes/train.jsonl"),
+                            "--pairs", str(REPO / "data/default/pairs/val"), "--model", str(model),
+                            "--out", str(tmp_path / "again.json")], capture_output=True, text=True)
+    assert again.returncode != 0 and "already holds templates.json" in again.stderr

@@ -186,7 +186,8 @@ def main() -> None:
     ap.add_argument("--min-pairs", type=int, default=3, help="pairs a category needs to be chosen for")
     ap.add_argument("--min-gain", type=float, default=0.0, help="F1 an option must gain over the model's answer")
     ap.add_argument("--free-cap", type=float, default=0.5, help="most of the free cells an option may hold")
-    ap.add_argument("--categories", default=str(REPO / "../shared/data/world-v1/categories.json"))
+    ap.add_argument("--categories", default=str(REPO / "data/default/categories.json"),
+                    help="the category table (default: the one the binary embeds)")
     ap.add_argument("--placer", default=str(REPO / "target/release/placer"))
     args = ap.parse_args()
     if (Path(args.model) / "templates.json").exists():
