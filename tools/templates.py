@@ -49,6 +49,7 @@ FORMAT = "placer-templates/1"
 REF = re.compile(r"\b(wall|obj)(\d+)\b")
 VAR = re.compile(r"\{(\d+)\}")
 MAX_BOUND_LEAVES = 512  # templates.rs's MAX_BOUND_LEAVES
+MAX_BINDINGS_VISITED = 1 << 16  # and its MAX_BINDINGS_VISITED
 JOINS = ("instead", "both", "either")
 
 
@@ -94,7 +95,8 @@ def bind_all(templates, scene: dict, checked) -> str | None:
     terms, leaves = [], 0
     for text, kinds, _ in templates:
         per_term = len(VAR.findall(text))
-        for binding in itertools.product(*(entities.get(k, []) for k in kinds)):
+        choices = itertools.product(*(entities.get(k, []) for k in kinds))
+        for binding in itertools.islice(choices, MAX_BINDINGS_VISITED):
             if len(set(binding)) < len(binding):
                 continue
             if leaves + per_term > MAX_BOUND_LEAVES:

@@ -165,6 +165,11 @@ fn template(entry: &TemplateEntry, table: &CategoryTable) -> Result<Template, St
     Ok(Template { program, kinds })
 }
 
+/// The most bindings of one template visited (in order, those that name
+/// an entity twice or fail the check included), so that a room of many
+/// walls and objects costs a bounded time.
+pub const MAX_BINDINGS_VISITED: usize = 1 << 16;
+
 /// The `or` of every binding of every template, in file order, each
 /// binding in order of its entities' indices; `None` when none binds.
 fn bind_all(templates: &[Template], scene: &Scene, ctx: &ExecContext) -> Option<Program> {
@@ -183,39 +188,46 @@ fn bind_all(templates: &[Template], scene: &Scene, ctx: &ExecContext) -> Option<
     for t in templates {
         let choices: Vec<Vec<Reference>> = t.kinds.iter().map(entities).collect();
         let per_term = t.program.num_leaves();
-        for binding in product(&choices) {
+        each_binding(&choices, |binding| {
             if leaves + per_term > MAX_BOUND_LEAVES {
-                break;
+                return false;
             }
-            let term = bind(&t.program, &binding);
+            let term = bind(&t.program, binding);
             if ctx.check(&term).is_ok() {
                 leaves += per_term;
                 terms.push(term);
             }
-        }
+            true
+        });
     }
     Program::any_of(terms)
 }
 
-/// Every choice of one entity per variable, no entity twice, in
-/// lexicographic order of the choices' positions.
-fn product(choices: &[Vec<Reference>]) -> Vec<Vec<Reference>> {
-    let mut out = vec![Vec::new()];
-    for options in choices {
-        out = (out.into_iter())
-            .flat_map(|prefix: Vec<Reference>| {
-                (options.iter())
-                    .filter(|r| !prefix.contains(r))
-                    .map(|r| {
-                        let mut next = prefix.clone();
-                        next.push(*r);
-                        next
-                    })
-                    .collect::<Vec<_>>()
-            })
-            .collect();
+/// Calls `f` on every choice of one entity per variable that names no
+/// entity twice, in lexicographic order of the choices' positions (the
+/// last variable turning fastest), until `f` returns false or
+/// [`MAX_BINDINGS_VISITED`] choices were visited.
+fn each_binding(choices: &[Vec<Reference>], mut f: impl FnMut(&[Reference]) -> bool) {
+    if choices.iter().any(Vec::is_empty) {
+        return;
     }
-    out
+    let mut at = vec![0; choices.len()];
+    let mut binding: Vec<Reference> = choices.iter().map(|c| c[0]).collect();
+    for _ in 0..MAX_BINDINGS_VISITED {
+        for (v, (c, &i)) in binding.iter_mut().zip(choices.iter().zip(&at)) {
+            *v = c[i];
+        }
+        let distinct = (1..binding.len()).all(|i| !binding[..i].contains(&binding[i]));
+        if distinct && !f(&binding) {
+            return;
+        }
+        // The next choice: the last position that can still move moves.
+        let Some(v) = (0..at.len()).rev().find(|&v| at[v] + 1 < choices[v].len()) else {
+            return;
+        };
+        at[v] += 1;
+        at[v + 1..].fill(0);
+    }
 }
 
 /// The template with variable `i` (its `Object(i)`) replaced by `binding[i]`.

@@ -165,3 +165,45 @@ fn a_templates_file_names_its_format_categories_kinds_and_variables() {
         assert!(e.starts_with("templates.json"), "{e}");
     }
 }
+
+#[test]
+fn a_room_of_many_walls_visits_a_bounded_number_of_bindings() {
+    // A 240-gon: a template of three wall variables has 240 x 239 x 238
+    // bindings; none passes the check (no wall holds humans).
+    let floor: Vec<String> = (0..240)
+        .map(|i| {
+            let a = i as f64 * std::f64::consts::TAU / 240.0;
+            format!("[{:.4},{:.4}]", 4.0 * a.cos(), 4.0 * a.sin())
+        })
+        .collect();
+    let scene = parse_scene(
+        &format!(r#"{{"floor":[{}],"objects":[]}}"#, floor.join(",")),
+        "round",
+    )
+    .unwrap();
+    let ctx = ExecContext::new(
+        &scene,
+        &CategoryTable::embedded(),
+        &Query::new("nightstand", [0.45, 0.4]),
+        0.05,
+        ValidityConfig::default(),
+    )
+    .unwrap();
+    let never = r#"{"program":"and(and(reachable_by_arm({0},up),attach({1},up)),attach({2},up))","kinds":["wall","wall","wall"],"pieces":1}"#;
+    let t = Templates::parse(&file("both", never), &CategoryTable::embedded()).unwrap();
+    let model = parse_program("attach(wall0,up)").unwrap();
+    let start = std::time::Instant::now();
+    assert_eq!(
+        t.join("nightstand", &scene, &ctx, Some(model.clone())),
+        Some(model)
+    );
+    assert!(start.elapsed().as_secs_f64() < 5.0, "{:?}", start.elapsed());
+    let mut visited = 0;
+    let walls: Vec<Reference> = (0..240).map(Reference::Wall).collect();
+    each_binding(&[walls.clone(), walls.clone(), walls], |_| {
+        visited += 1;
+        true
+    });
+    // Those that name a wall twice are visited but not handed on.
+    assert!(visited < MAX_BINDINGS_VISITED && visited > MAX_BINDINGS_VISITED / 2);
+}
