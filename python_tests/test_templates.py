@@ -111,9 +111,12 @@ def test_the_tool_writes_only_what_beats_the_model_and_placer_reads_it(placer, t
                         "--scenes", str(REPO / "data/default/scenes/train.jsonl"),
                         "--pairs", str(REPO / "data/default/pairs/val"), "--model", str(model),
                         "--out", str(out), "--categories", str(REPO / "data/default/categories.json"),
-                        "--placer", str(placer), "--shares", "0.02,0.1"],
+                        "--placer", str(placer), "--shares", "0.02,0.1",
+                        "--baseline", str(REPO / "data/default/pairs/val")],
                        capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stderr
+    alone = [l for l in p.stdout.splitlines() if l.startswith("templates alone")]
+    assert alone and " all " in alone[-1] and 0 < float(alone[-1].split("F1 ")[1].split()[0]) < 1, p.stdout
     written = json.loads(out.read_text())["categories"]
     choice = json.loads(out.with_suffix(".choice.json").read_text())
     assert written and set(written) == set(choice["chosen"])

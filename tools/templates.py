@@ -176,28 +176,10 @@ def choose(args, pairs, counts, shares):
     return {c: {o: tuple(np.mean(v, axis=0)) for o, v in opts.items()} for c, opts in scores.items()}
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--naive", required=True, action="append",
-                    help="placer extract's JSON lines; again for another grammar's (each a set of its own)")
-    ap.add_argument("--scenes", required=True, help="the training scenes they came from")
-    ap.add_argument("--pairs", required=True, help="annotated pairs of training rooms to choose on")
-    ap.add_argument("--model", required=True, help="the model folder whose answers are joined (no templates.json)")
-    ap.add_argument("--out", required=True, help="templates.json to write")
-    ap.add_argument("--shares", default="0.003,0.006,0.01,0.02,0.03,0.05,0.07,0.1,0.15,0.2,0.3,0.45")
-    ap.add_argument("--min-pairs", type=int, default=3, help="pairs a category needs to be chosen for")
-    ap.add_argument("--min-gain", type=float, default=0.0, help="F1 an option must gain over the model's answer")
-    ap.add_argument("--free-cap", type=float, default=0.5, help="most of the free cells an option may hold")
-    ap.add_argument("--categories", default=str(REPO / "data/default/categories.json"),
-                    help="the category table (default: the one the binary embeds)")
-    ap.add_argument("--placer", default=str(REPO / "target/release/placer"))
-    args = ap.parse_args()
-    if (Path(args.model) / "templates.json").exists():
-        sys.exit(f"{args.model}: already holds templates.json; choose on the model's own answers")
-    counts = [mine(Path(n), Path(args.scenes)) for n in args.naive]
-    pairs = M.load_pairs(args.pairs)
-    shares = [float(s) for s in args.shares.split(",")]
-    table = choose(args, pairs, counts, shares)
+def write_choice(args, pairs, counts, table) -> None:
+    """Each category's best option where it beats the model's answer:
+    printed, and written to `--out` (the choice and every option's figures
+    beside it, as `.choice.json`)."""
     out = {}
     print(f"{'category':<20} {'pairs':>5} {'model':>6}  chosen")
     for cat in sorted(table):
@@ -221,6 +203,67 @@ def main() -> None:
         {"chosen": {c: {k: e[k] for k in ("join", "naive", "share")} for c, e in out.items()},
          "options": {c: {"@".join(map(str, o)): v for o, v in opts.items()} for c, opts in table.items()}},
         indent=1) + "\n")
+
+
+def baseline(args, counts, table, pairs_dir: str) -> None:
+    """Counted templates alone, no model, scored on `pairs_dir`: each
+    category's templates at the share whose `instead` option scored best
+    where it was chosen (else 0.03); where none of them binds, every
+    template of the category; where none binds at all, the empty mask."""
+    cats = R.load_categories(args.categories)
+    pairs = M.load_pairs(pairs_dir)
+    jobs = []
+    for pair, _ in pairs:
+        q = pair["query"]
+        c = counts[0].get(q["category"], collections.Counter())
+        opts = {o: v for o, v in table.get(q["category"], {}).items()
+                if o[:2] == ("instead", 0) and v[1] <= args.free_cap}
+        share = max(opts, key=lambda o: opts[o][0])[2] if opts else 0.03
+        checked = checker(pair["scene"], cats)
+        program = bind_all(kept(c, share), pair["scene"], checked) or bind_all(kept(c, 0.0), pair["scene"], checked)
+        if program:
+            jobs.append({"id": pair["id"], "scene": pair["scene"], "object": q["category"], "size": q["size"],
+                         "program": program})
+    with tempfile.TemporaryDirectory(prefix="templates-") as tmp:
+        (Path(tmp) / "jobs.jsonl").write_text("".join(json.dumps(j) + "\n" for j in jobs))
+        p = subprocess.run([args.placer, "exec-batch", "--jobs", str(Path(tmp) / "jobs.jsonl"), "--out-dir", tmp,
+                            "--resolution", str(pairs[0][0]["resolution"])], capture_output=True, text=True)
+        if p.returncode != 0:
+            sys.exit(p.stderr.strip())
+        scores = []
+        for pair, truth in pairs:
+            f = Path(tmp) / f"{pair['id']}.npy"
+            scores.append(M.score_pair(pair, np.load(f).astype(bool) if f.exists() else np.zeros_like(truth), truth))
+    for row in M.aggregate([pair["scene"]["room_type"] for pair, _ in pairs], scores):
+        print(f"templates alone on {pairs_dir}: {row['room_type']:<11} {row['pairs']:>4} pairs  F1 {row['f1']:.3f}"
+              f"  P {row['precision']:.3f}  R {row['recall']:.3f}")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--naive", required=True, action="append",
+                    help="placer extract's JSON lines; again for another grammar's (each a set of its own)")
+    ap.add_argument("--scenes", required=True, help="the training scenes they came from")
+    ap.add_argument("--pairs", required=True, help="annotated pairs of training rooms to choose on")
+    ap.add_argument("--model", required=True, help="the model folder whose answers are joined (no templates.json)")
+    ap.add_argument("--out", required=True, help="templates.json to write")
+    ap.add_argument("--shares", default="0.003,0.006,0.01,0.02,0.03,0.05,0.07,0.1,0.15,0.2,0.3,0.45")
+    ap.add_argument("--min-pairs", type=int, default=3, help="pairs a category needs to be chosen for")
+    ap.add_argument("--min-gain", type=float, default=0.0, help="F1 an option must gain over the model's answer")
+    ap.add_argument("--free-cap", type=float, default=0.5, help="most of the free cells an option may hold")
+    ap.add_argument("--baseline", help="also score the first --naive's templates alone, no model, on these pairs")
+    ap.add_argument("--categories", default=str(REPO / "data/default/categories.json"),
+                    help="the category table (default: the one the binary embeds)")
+    ap.add_argument("--placer", default=str(REPO / "target/release/placer"))
+    args = ap.parse_args()
+    if (Path(args.model) / "templates.json").exists():
+        sys.exit(f"{args.model}: already holds templates.json; choose on the model's own answers")
+    counts = [mine(Path(n), Path(args.scenes)) for n in args.naive]
+    pairs = M.load_pairs(args.pairs)
+    table = choose(args, pairs, counts, [float(s) for s in args.shares.split(",")])
+    write_choice(args, pairs, counts, table)
+    if args.baseline:
+        baseline(args, counts, table, args.baseline)
 
 
 if __name__ == "__main__":
