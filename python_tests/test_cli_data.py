@@ -350,50 +350,47 @@ def test_wall_rules_any_orientation_holds_what_back_to_the_wall_holds(placer):
         assert recall[(cat, "any")] >= recall[(cat, "back")], p.stdout
 
 
+def tool_on_room(tmp_path: Path, tool: str, floor: list, objects: list) -> str:
+    """What tools/TOOL prints for one bedroom of this floor and these pieces."""
+    room = {"format": "placer-scene/1", "id": "r", "room_type": "bedroom", "floor": floor, "objects": objects}
+    rooms = tmp_path / "rooms.jsonl"
+    rooms.write_text(json.dumps(room) + "\n")
+    p = subprocess.run([sys.executable, str(REPO / "tools" / tool), str(rooms)],
+                       capture_output=True, text=True, timeout=60)
+    assert p.returncode == 0, p.stderr
+    return p.stdout
+
+
 def test_wall_relations_names_how_each_piece_stands(tmp_path):
     """tools/wall_relations.py on a 4 x 3 m room: a piece with its back
     to the north wall, one with its side to the west wall, one facing the
     east wall, one in the middle, one turned 30 degrees."""
-    room = {"format": "placer-scene/1", "id": "r", "room_type": "bedroom",
-            "floor": [[0, 0], [4, 0], [4, 3], [0, 3]],
-            "objects": [
-                {"category": "nightstand", "size": [0.5, 0.4], "position": [2.0, 2.78], "heading": 180.0},
-                {"category": "desk", "size": [1.2, 0.6], "position": [0.62, 1.5], "heading": 0.0},
-                {"category": "wardrobe", "size": [1.0, 0.6], "position": [3.68, 1.5], "heading": 90.0},
-                {"category": "coffee_table", "size": [1.0, 0.6], "position": [2.0, 1.5], "heading": 0.0},
-                {"category": "armchair", "size": [0.8, 0.8], "position": [1.0, 0.6], "heading": 30.0},
-            ]}
-    scenes = tmp_path / "rooms.jsonl"
-    scenes.write_text(json.dumps(room) + "\n")
-    p = subprocess.run([sys.executable, str(REPO / "tools/wall_relations.py"), str(scenes)],
-                       capture_output=True, text=True, timeout=60)
-    assert p.returncode == 0, p.stderr
-    header, *rows = p.stdout.splitlines()
+    out = tool_on_room(tmp_path, "wall_relations.py", [[0, 0], [4, 0], [4, 3], [0, 3]], [
+        {"category": "nightstand", "size": [0.5, 0.4], "position": [2.0, 2.78], "heading": 180.0},
+        {"category": "desk", "size": [1.2, 0.6], "position": [0.62, 1.5], "heading": 0.0},
+        {"category": "wardrobe", "size": [1.0, 0.6], "position": [3.68, 1.5], "heading": 90.0},
+        {"category": "coffee_table", "size": [1.0, 0.6], "position": [2.0, 1.5], "heading": 0.0},
+        {"category": "armchair", "size": [0.8, 0.8], "position": [1.0, 0.6], "heading": 30.0},
+    ])
+    header, *rows = out.splitlines()
     names = header.split()[2:]
     got = {r.split()[0]: names[[float(v) for v in r.split()[2:]].index(1.0)] for r in rows}
     assert got == {"nightstand": "back", "desk": "side", "wardrobe": "front",
-                   "coffee_table": "free", "armchair": "off-axis"}, p.stdout
+                   "coffee_table": "free", "armchair": "off-axis"}, out
 
 
 def test_piece_relations_counts_the_pieces_that_stand_with_what_they_belong_to(tmp_path):
     """tools/piece_relations.py: a nightstand against the bed's side keeps
     its relation, one across the room does not; a TV stand facing the bed
     does, one turned away does not."""
-    room = {"format": "placer-scene/1", "id": "r", "room_type": "bedroom",
-            "floor": [[0, 0], [5, 0], [5, 4], [0, 4]],
-            "objects": [
-                {"category": "double_bed", "size": [1.6, 2.0], "position": [2.5, 3.0], "heading": 180},
-                {"category": "nightstand", "size": [0.4, 0.4], "position": [1.45, 3.8], "heading": 180},
-                {"category": "nightstand", "size": [0.4, 0.4], "position": [4.7, 0.3], "heading": 0},
-                {"category": "tv_stand", "size": [1.2, 0.4], "position": [2.5, 0.2], "heading": 0},
-                {"category": "tv_stand", "size": [1.2, 0.4], "position": [4.7, 2.0], "heading": 90},
-            ]}
-    rooms = tmp_path / "rooms.jsonl"
-    rooms.write_text(json.dumps(room) + "\n")
-    p = subprocess.run([sys.executable, str(REPO / "tools/piece_relations.py"), str(rooms)],
-                       capture_output=True, text=True, timeout=60)
-    assert p.returncode == 0, p.stderr
-    lines = {l[:45].strip(): l[45:].strip() for l in p.stdout.splitlines()[1:]}
-    assert lines["nightstand beside a bed"] == "0.50 of 2", p.stdout
-    assert lines["TV stand facing a seat"] == "0.50 of 2", p.stdout
-    assert lines["coffee table in front of a sofa"] == "-", p.stdout
+    out = tool_on_room(tmp_path, "piece_relations.py", [[0, 0], [5, 0], [5, 4], [0, 4]], [
+        {"category": "double_bed", "size": [1.6, 2.0], "position": [2.5, 3.0], "heading": 180},
+        {"category": "nightstand", "size": [0.4, 0.4], "position": [1.45, 3.8], "heading": 180},
+        {"category": "nightstand", "size": [0.4, 0.4], "position": [4.7, 0.3], "heading": 0},
+        {"category": "tv_stand", "size": [1.2, 0.4], "position": [2.5, 0.2], "heading": 0},
+        {"category": "tv_stand", "size": [1.2, 0.4], "position": [4.7, 2.0], "heading": 90},
+    ])
+    lines = {l[:45].strip(): l[45:].strip() for l in out.splitlines()[1:]}
+    assert lines["nightstand beside a bed"] == "0.50 of 2", out
+    assert lines["TV stand facing a seat"] == "0.50 of 2", out
+    assert lines["coffee table in front of a sofa"] == "-", out

@@ -14,13 +14,9 @@ impl Program {
     /// The canonical form of this program: the same mask, one way of
     /// writing it (see the module doc).
     pub fn canonical(&self) -> Program {
-        let is_and = match self {
-            Program::Leaf(_) => return self.clone(),
-            Program::And(..) => true,
-            Program::Or(..) => false,
+        let Some((is_and, operands)) = self.chain_operands() else {
+            return self.clone();
         };
-        let mut operands = Vec::new();
-        chain(self, is_and, &mut operands);
         let mut keyed: Vec<(Key, Program)> = operands
             .into_iter()
             .map(|p| {
@@ -46,13 +42,9 @@ impl Program {
     /// about log2(n) levels, not n, so long answers (a vote's `or` of
     /// terms, a template's bindings) stay inside the parser's 64 levels.
     pub fn balanced(&self) -> Program {
-        let is_and = match self {
-            Program::Leaf(_) => return self.clone(),
-            Program::And(..) => true,
-            Program::Or(..) => false,
+        let Some((is_and, operands)) = self.chain_operands() else {
+            return self.clone();
         };
-        let mut operands = Vec::new();
-        chain(self, is_and, &mut operands);
         let mut level: Vec<Program> = operands.iter().map(Program::balanced).collect();
         while level.len() > 1 {
             let mut next = Vec::with_capacity(level.len().div_ceil(2));
@@ -67,6 +59,21 @@ impl Program {
             level = next;
         }
         level.pop().expect("a chain has at least two operands")
+    }
+}
+
+impl Program {
+    /// Whether this is an `and` (else an `or`) and the operands of the
+    /// chain of that operator rooted here; `None` for a leaf.
+    fn chain_operands(&self) -> Option<(bool, Vec<Program>)> {
+        let is_and = match self {
+            Program::Leaf(_) => return None,
+            Program::And(..) => true,
+            Program::Or(..) => false,
+        };
+        let mut operands = Vec::new();
+        chain(self, is_and, &mut operands);
+        Some((is_and, operands))
     }
 }
 

@@ -14,15 +14,20 @@ fn bedroom() -> (Scene, ExecContext) {
         "t",
     )
     .unwrap();
-    let ctx = ExecContext::new(
-        &scene,
+    let ctx = nightstand_in(&scene);
+    (scene, ctx)
+}
+
+/// The executor context of a nightstand in `scene`.
+fn nightstand_in(scene: &Scene) -> ExecContext {
+    ExecContext::new(
+        scene,
         &CategoryTable::embedded(),
         &Query::new("nightstand", [0.45, 0.4]),
         0.05,
         ValidityConfig::default(),
     )
-    .unwrap();
-    (scene, ctx)
+    .unwrap()
 }
 
 fn file(join: &str, templates: &str) -> String {
@@ -181,14 +186,7 @@ fn a_room_of_many_walls_visits_a_bounded_number_of_bindings() {
         "round",
     )
     .unwrap();
-    let ctx = ExecContext::new(
-        &scene,
-        &CategoryTable::embedded(),
-        &Query::new("nightstand", [0.45, 0.4]),
-        0.05,
-        ValidityConfig::default(),
-    )
-    .unwrap();
+    let ctx = nightstand_in(&scene);
     let never = r#"{"program":"and(and(reachable_by_arm({0},up),attach({1},up)),attach({2},up))","kinds":["wall","wall","wall"],"pieces":1}"#;
     let t = Templates::parse(&file("both", never), &CategoryTable::embedded()).unwrap();
     let model = parse_program("attach(wall0,up)").unwrap();
