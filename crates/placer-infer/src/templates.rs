@@ -11,7 +11,7 @@
 //! bindings are or-ed; the answer is still one DSL program. The file is
 //! written by `tools/templates.py`, which mines the templates and chooses
 //! each category's rule on annotated pairs of training rooms
-//! (docs/results.md, "Counted templates").
+//! (docs/results.md, "Counted templates beside the vote").
 
 use std::collections::BTreeMap;
 
@@ -75,7 +75,7 @@ struct Template {
 }
 
 /// The templates of `templates.json`, by query category.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub struct Templates {
     by_category: BTreeMap<String, (Join, Vec<Template>)>,
 }
@@ -132,11 +132,27 @@ impl Templates {
     }
 }
 
-/// A template entry read: `{i}` in its text is variable `i`.
+/// A template entry read: `{i}` in its text is variable `i`; every
+/// reference is a variable, and every variable is used.
 fn template(entry: &TemplateEntry, table: &CategoryTable) -> Result<Template, String> {
+    let fixed = |word: &str| {
+        (entry.program.match_indices(word))
+            .any(|(i, _)| entry.program[i + word.len()..].starts_with(|c: char| c.is_ascii_digit()))
+    };
+    if fixed("wall") || fixed("obj") {
+        return Err(format!(
+            "{:?} names a wall or an object, not a variable",
+            entry.program
+        ));
+    }
     let mut text = entry.program.clone();
+    let mut unused = None;
     for i in 0..entry.kinds.len() {
-        text = text.replace(&format!("{{{i}}}"), &format!("obj{i}"));
+        let var = format!("{{{i}}}");
+        if !text.contains(&var) {
+            unused = unused.or(Some(i));
+        }
+        text = text.replace(&var, &format!("obj{i}"));
     }
     if text.contains('{') {
         return Err(format!(
@@ -145,16 +161,10 @@ fn template(entry: &TemplateEntry, table: &CategoryTable) -> Result<Template, St
             entry.kinds.len()
         ));
     }
-    let program = parse_program(&text).map_err(|e| format!("{:?}: {e}", entry.program))?;
-    let mut unknown = None;
-    program.visit_leaves(&mut |c| {
-        if matches!(c.reference, Reference::Wall(_)) {
-            unknown = Some(format!("{:?} names a wall, not a variable", entry.program));
-        }
-    });
-    if let Some(m) = unknown {
-        return Err(m);
+    if let Some(i) = unused {
+        return Err(format!("{:?} does not use variable {i}", entry.program));
     }
+    let program = parse_program(&text).map_err(|e| format!("{:?}: {e}", entry.program))?;
     let kinds = (entry.kinds.iter())
         .map(|k| match k.as_str() {
             "wall" => Ok(None),

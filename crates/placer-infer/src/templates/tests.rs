@@ -160,7 +160,18 @@ fn a_templates_file_names_its_format_categories_kinds_and_variables() {
             "unknown kind",
         ),
         (file("both", one).replace("{0}", "{1}"), "past its 1 kinds"),
-        (file("both", one).replace("{0}", "wall0"), "names a wall"),
+        (
+            file("both", one).replace("{0}", "wall0"),
+            "names a wall or an object",
+        ),
+        (
+            file("both", one).replace("{0}", "obj1"),
+            "names a wall or an object",
+        ),
+        (
+            file("both", one).replace(r#"["wall"]"#, r#"["wall","wall"]"#),
+            "does not use variable 1",
+        ),
         (file("both", one).replace("attach", "hug"), "template 0"),
         (file("sometimes", one), "unknown variant"),
         ("[".to_string(), "templates.json"),
