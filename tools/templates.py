@@ -30,6 +30,7 @@ import collections
 import itertools
 import json
 import re
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -176,31 +177,72 @@ def choose(args, pairs, counts, shares):
     return {c: {o: tuple(np.mean(v, axis=0)) for o, v in opts.items()} for c, opts in scores.items()}
 
 
-def write_choice(args, pairs, counts, table) -> None:
-    """Each category's best option where it beats the model's answer:
-    printed, and written to `--out` (the choice and every option's figures
-    beside it, as `.choice.json`)."""
-    out = {}
-    print(f"{'category':<20} {'pairs':>5} {'model':>6}  chosen")
-    for cat in sorted(table):
-        opts = table[cat]
+def best_options(args, pairs, table, sets) -> dict:
+    """Per category, the best option of the template sets `sets` where it
+    beats the model's answer (else None)."""
+    best = {}
+    for cat, opts in table.items():
         n = sum(1 for pair, _ in pairs if pair["query"]["category"] == cat)
         base = opts[("model", None, None)][0]
-        allowed = [o for o, (f1, area) in opts.items() if o[0] != "model" and area <= args.free_cap]
-        best = max(allowed, key=lambda o: opts[o][0], default=None)
-        if n >= args.min_pairs and best is not None and opts[best][0] > base + args.min_gain:
-            join, i, share = best
-            out[cat] = {"join": join, "share": share, "naive": args.naive[i],
-                        "templates": [{"program": t, "kinds": list(k), "pieces": p}
-                                      for t, k, p in kept(counts[i][cat], share)]}
-            print(f"{cat:<20} {n:>5} {base:>6.3f}  {join} at share {share} of {args.naive[i]}: {opts[best][0]:.3f}"
-                  f" ({len(out[cat]['templates'])} templates, {opts[best][1]:.2f} of the free cells)")
-        else:
+        allowed = [o for o, (f1, area) in opts.items()
+                   if o[0] != "model" and o[1] in sets and area <= args.free_cap]
+        b = max(allowed, key=lambda o: opts[o][0], default=None)
+        best[cat] = b if n >= args.min_pairs and b is not None and opts[b][0] > base + args.min_gain else None
+    return best
+
+
+def document(counts, chosen) -> dict:
+    entries = {c: {"join": o[0], "templates": [{"program": t, "kinds": list(k), "pieces": p}
+                                               for t, k, p in kept(counts[o[1]][c], o[2])]}
+               for c, o in sorted(chosen.items()) if o is not None}
+    return {"format": FORMAT, "categories": entries}
+
+
+def loo_hits(args, doc: dict, tmp: Path) -> dict:
+    """Per category, the leave-one-out hit on `--veto` of the model joined with `doc`."""
+    model = tmp / "veto-model"
+    shutil.rmtree(model, ignore_errors=True)
+    shutil.copytree(args.model, model)
+    (model / "templates.json").write_text(json.dumps(doc))
+    p = subprocess.run([args.placer, "eval", "--model", str(model), "--leave-one-out", args.veto, "--json"],
+                       capture_output=True, text=True)
+    if p.returncode != 0:
+        sys.exit(p.stderr.strip())
+    return {c: v[1] for c, v in json.loads(p.stdout)["per_category"].items()}
+
+
+def veto(args, counts, chosen: dict, first: dict) -> dict:
+    """`chosen`, where an option of a later template set lowers the
+    leave-one-out hit on `--veto`'s rooms, replaced by `first`'s (the
+    first set's) option for that category."""
+    with tempfile.TemporaryDirectory(prefix="templates-veto-") as tmp:
+        a = loo_hits(args, document(counts, chosen), Path(tmp))
+        b = loo_hits(args, document(counts, first), Path(tmp))
+    out = dict(chosen)
+    for c, o in chosen.items():
+        if o is not None and o[1] != 0 and a.get(c, 0.0) < b.get(c, 0.0):
+            print(f"{c}: {o[0]} of {args.naive[o[1]]} vetoed (hit {a[c]:.3f} against {b[c]:.3f} on {args.veto})")
+            out[c] = first[c]
+    return out
+
+
+def write_choice(args, pairs, counts, table, chosen) -> None:
+    """The choice, printed and written to `--out` (and every option's
+    figures beside it, as `.choice.json`)."""
+    print(f"{'category':<20} {'pairs':>5} {'model':>6}  chosen")
+    for cat in sorted(table):
+        n = sum(1 for pair, _ in pairs if pair["query"]["category"] == cat)
+        base, o = table[cat][("model", None, None)][0], chosen[cat]
+        if o is None:
             print(f"{cat:<20} {n:>5} {base:>6.3f}  the model's answer")
-    doc = {"format": FORMAT, "categories": {c: {k: e[k] for k in ("join", "templates")} for c, e in out.items()}}
-    Path(args.out).write_text(json.dumps(doc, indent=1) + "\n")
+            continue
+        f1, area = table[cat][o]
+        print(f"{cat:<20} {n:>5} {base:>6.3f}  {o[0]} at share {o[2]} of {args.naive[o[1]]}: {f1:.3f}"
+              f" ({len(kept(counts[o[1]][cat], o[2]))} templates, {area:.2f} of the free cells)")
+    Path(args.out).write_text(json.dumps(document(counts, chosen), indent=1) + "\n")
     (Path(args.out).with_suffix(".choice.json")).write_text(json.dumps(
-        {"chosen": {c: {k: e[k] for k in ("join", "naive", "share")} for c, e in out.items()},
+        {"chosen": {c: {"join": o[0], "naive": args.naive[o[1]], "share": o[2]}
+                    for c, o in sorted(chosen.items()) if o is not None},
          "options": {c: {"@".join(map(str, o)): v for o, v in opts.items()} for c, opts in table.items()}},
         indent=1) + "\n")
 
@@ -251,6 +293,8 @@ def main() -> None:
     ap.add_argument("--min-pairs", type=int, default=3, help="pairs a category needs to be chosen for")
     ap.add_argument("--min-gain", type=float, default=0.0, help="F1 an option must gain over the model's answer")
     ap.add_argument("--free-cap", type=float, default=0.5, help="most of the free cells an option may hold")
+    ap.add_argument("--veto", help="rooms (JSON lines) where a later --naive set's option may not lower"
+                    " a category's leave-one-out hit below the first set's")
     ap.add_argument("--baseline", help="also score the first --naive's templates alone, no model, on these pairs")
     ap.add_argument("--categories", default=str(REPO / "data/default/categories.json"),
                     help="the category table (default: the one the binary embeds)")
@@ -261,7 +305,10 @@ def main() -> None:
     counts = [mine(Path(n), Path(args.scenes)) for n in args.naive]
     pairs = M.load_pairs(args.pairs)
     table = choose(args, pairs, counts, [float(s) for s in args.shares.split(",")])
-    write_choice(args, pairs, counts, table)
+    chosen = best_options(args, pairs, table, range(len(counts)))
+    if args.veto and len(counts) > 1:
+        chosen = veto(args, counts, chosen, best_options(args, pairs, table, [0]))
+    write_choice(args, pairs, counts, table, chosen)
     if args.baseline:
         baseline(args, counts, table, args.baseline)
 
