@@ -135,3 +135,29 @@ def test_the_tool_writes_only_what_beats_the_model_and_placer_reads_it(placer, t
                             "--pairs", str(REPO / "data/default/pairs/val"), "--model", str(model),
                             "--out", str(tmp_path / "again.json")], capture_output=True, text=True)
     assert again.returncode != 0 and "already holds templates.json" in again.stderr
+
+
+def test_a_later_sets_option_that_lowers_the_veto_rooms_hit_gives_way(monkeypatch, capsys):
+    """tools/templates.py's veto: a category whose option comes from the
+    second template set and lowers its leave-one-out hit on the veto rooms
+    takes the first set's option; one that does not lower it, and one of
+    the first set, stay."""
+    import collections
+    wall = ("and(attach({0},up),align({0}))", ("wall",))
+    counts = [{c: collections.Counter({wall: 5}) for c in ("desk", "tv_stand", "chair")} for _ in range(2)]
+    chosen = {"desk": ("both", 1, 0.1), "tv_stand": ("either", 1, 0.1), "chair": ("instead", 0, 0.1)}
+    first = {"desk": ("instead", 0, 0.2), "tv_stand": None, "chair": ("instead", 0, 0.1)}
+
+    def hits(args, doc, tmp):
+        ours = doc["categories"].get("desk", {}).get("join") == "both"
+        return {"desk": 0.4 if ours else 0.6, "tv_stand": 0.5 if ours else 0.5, "chair": 0.9}
+
+    monkeypatch.setattr(T, "loo_hits", hits)
+
+    class Args:
+        naive = ["paper.jsonl", "v2.jsonl"]
+        veto = "rooms.jsonl"
+
+    out = T.veto(Args, counts, chosen, first)
+    assert out == {"desk": ("instead", 0, 0.2), "tv_stand": ("either", 1, 0.1), "chair": ("instead", 0, 0.1)}
+    assert "desk: both of v2.jsonl vetoed" in capsys.readouterr().out

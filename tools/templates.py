@@ -16,11 +16,18 @@ templates instead, both (`and`) or either (`or`), each at every share, by
 mean F1 (the NumPy reference metric); an option whose mask holds more than
 `--free-cap` of the collision-free cells on average is left out, since
 "anywhere it fits" is no placement. Categories where the model's answer
-is best are not written.
+is best are not written. `--naive` given again adds another set of
+templates (another grammar's naive programs) to choose from; with
+`--veto ROOMS`, a later set's option is kept only where it does not lower
+its category's leave-one-out hit on those rooms below the first set's.
 
     placer extract --data ../shared/data/world-v1 --out runs/naive.jsonl
-    python3 tools/templates.py --naive runs/naive.jsonl --scenes ../shared/data/world-v1/scenes/train.jsonl \\
-        --pairs ../shared/data/world-v1/pairs/train-probe --model models/default --out templates.json
+    placer extract --data ../shared/data/world-v1 --grammar v2 --out runs/naive-v2.jsonl
+    python3 tools/templates.py --naive runs/naive.jsonl --naive runs/naive-v2.jsonl \\
+        --scenes ../shared/data/world-v1/scenes/train.jsonl --pairs ../shared/data/world-v1/pairs/train-probe \\
+        --model /tmp/vote-alone --veto runs/sh3d.jsonl --out templates.json
+
+(docs/results.md, "Counted templates beside the vote", makes the files.)
 """
 
 from __future__ import annotations
