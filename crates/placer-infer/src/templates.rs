@@ -210,7 +210,21 @@ fn bind_all(templates: &[Template], scene: &Scene, ctx: &ExecContext) -> Option<
             true
         });
     }
-    Program::any_of(terms)
+    readable(terms, ctx)
+}
+
+/// The `or` of `terms` without those that hold no cell in the room (a
+/// nightstand's template bound to walls its bed does not touch): the same
+/// mask, an answer a user can read. `None` when there are no terms; when
+/// every term is empty, the first alone (the same empty mask).
+fn readable(terms: Vec<Program>, ctx: &ExecContext) -> Option<Program> {
+    let first = terms.first().cloned();
+    let mut ex = ctx.executor();
+    let held: Vec<Program> = terms
+        .into_iter()
+        .filter(|t| !ex.run(t).is_empty())
+        .collect();
+    Program::any_of(held).or(first)
 }
 
 /// Calls `f` on every choice of one entity per variable that names no

@@ -44,8 +44,9 @@ fn a_template_binds_every_wall_and_object_of_its_kinds() {
     let (scene, ctx) = bedroom();
     let t = Templates::parse(&file("instead", BED_SIDES), &CategoryTable::embedded()).unwrap();
     let p = t.join("nightstand", &scene, &ctx, None).unwrap();
-    // Two templates, four walls, one bed: eight terms of three leaves.
-    assert_eq!(p.num_leaves(), 24, "{p}");
+    // Two templates, four walls, one bed: eight bindings, of which only
+    // the wall behind the bed holds cells; the others are left out.
+    assert_eq!(p.num_leaves(), 6, "{p}");
     let by_hand = parse_program(
         "or(and(and(attach(wall2,up),attach(obj1,left)),align(obj1)),and(and(attach(wall2,up),attach(obj1,right)),align(obj1)))",
     )
@@ -82,8 +83,16 @@ fn two_variables_of_one_kind_take_two_entities() {
         r#"{"program":"and(attach({0},up),attach({1},up))","kinds":["wall","wall"],"pieces":3}"#;
     let t = Templates::parse(&file("instead", two_walls), &CategoryTable::embedded()).unwrap();
     let p = t.join("nightstand", &scene, &ctx, None).unwrap();
-    // Ordered pairs of distinct walls: 4 x 3.
-    assert_eq!(p.num_leaves(), 24, "{p}");
+    // Ordered pairs of distinct walls that meet in a free corner (the
+    // door takes the fourth): 3 corners x 2 orders, of the 4 x 3 bindings.
+    assert_eq!(p.num_leaves(), 12, "{p}");
+    // Where no binding holds a cell, the answer is one of them: empty, not
+    // the model's.
+    let apart = r#"{"program":"and(attach({0},left),attach({0},right))","kinds":["double_bed"],"pieces":1}"#;
+    let t = Templates::parse(&file("instead", apart), &CategoryTable::embedded()).unwrap();
+    let model = parse_program("attach(wall2,up)").unwrap();
+    let p = t.join("nightstand", &scene, &ctx, Some(model)).unwrap();
+    assert!(ctx.execute(&p).unwrap().is_empty(), "{p}");
 }
 
 #[test]
