@@ -82,20 +82,6 @@ def test_many_objects_within_the_limit_are_fine(placer, tmp_path):
     assert p.seconds < SECONDS
 
 
-@pytest.mark.parametrize("category", ["bookshelf", "corner_side_table"])
-def test_templates_bind_fast_in_a_room_of_many_walls_and_pieces(placer, tmp_path, category):
-    """The shipped templates of three variables (two walls and a piece of
-    the query's own kind) in a 250-wall room of 250 such pieces."""
-    room = circle_floor(250)
-    room["objects"] = [{"category": category, "size": [0.1, 0.1],
-                        "position": [5 + 2.5 * math.cos(k / 40), 5 + 2.5 * math.sin(k / 40)], "heading": 0.0}
-                       for k in range(250)]
-    s = write_scene(tmp_path / "s.json", room)
-    p = run(placer, "suggest", s, "--object", category, "--size", "0.4", "0.3", "--json")
-    assert p.returncode in (0, 2), p.stderr
-    assert p.seconds < SECONDS, p.seconds
-
-
 @pytest.mark.parametrize("edit,field", [
     (lambda s: s["objects"][1].update(heading=2e40), "objects[1].heading"),
     (lambda s: s["objects"][1].update(size=[1e39, 1.0]), "objects[1].size"),

@@ -9,14 +9,18 @@ one line."""
 from __future__ import annotations
 
 import json
+import math
 import shutil
 import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 import reference_executor as R
 from _paths import REPO
+from test_hostile import SECONDS, circle_floor, write_scene
+from test_hostile import run as timed_run
 from test_vote import run, suggest
 
 sys.path.insert(0, str(REPO / "tools"))
@@ -161,3 +165,17 @@ def test_a_later_sets_option_that_lowers_the_veto_rooms_hit_gives_way(monkeypatc
     out = T.veto(Args, counts, chosen, first)
     assert out == {"desk": ("instead", 0, 0.2), "tv_stand": ("either", 1, 0.1), "chair": ("instead", 0, 0.1)}
     assert "desk: both of v2.jsonl vetoed" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("category", ["bookshelf", "corner_side_table"])
+def test_templates_bind_fast_in_a_room_of_many_walls_and_pieces(placer, tmp_path, category):
+    """The shipped templates of three variables (two walls and a piece of
+    the query's own kind) in a 250-wall room of 250 such pieces."""
+    room = circle_floor(250)
+    room["objects"] = [{"category": category, "size": [0.1, 0.1],
+                        "position": [5 + 2.5 * math.cos(k / 40), 5 + 2.5 * math.sin(k / 40)], "heading": 0.0}
+                       for k in range(250)]
+    s = write_scene(tmp_path / "s.json", room)
+    p = timed_run(placer, "suggest", s, "--object", category, "--size", "0.4", "0.3", "--json")
+    assert p.returncode in (0, 2), p.stderr
+    assert p.seconds < SECONDS, p.seconds
