@@ -36,6 +36,7 @@ import argparse
 import collections
 import itertools
 import json
+import os
 import re
 import shutil
 import subprocess
@@ -209,7 +210,9 @@ def loo_hits(args, doc: dict, tmp: Path) -> dict:
     """Per category, the leave-one-out hit on `--veto` of the model joined with `doc`."""
     model = tmp / "veto-model"
     shutil.rmtree(model, ignore_errors=True)
-    shutil.copytree(args.model, model)
+    # Links, not copies: the weights are tens of megabytes and only
+    # templates.json differs.
+    shutil.copytree(Path(args.model).resolve(), model, copy_function=os.symlink)
     (model / "templates.json").write_text(json.dumps(doc))
     p = subprocess.run([args.placer, "eval", "--model", str(model), "--leave-one-out", args.veto, "--json"],
                        capture_output=True, text=True)

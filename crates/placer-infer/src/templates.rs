@@ -128,6 +128,9 @@ impl Templates {
             (Join::Both, Some(p)) => Program::and(p, bound),
             (Join::Either, Some(p)) => Program::or(p, bound),
         };
+        // Balanced here too, not only where `suggest` prints: `eval` and
+        // synthesis execute the joined program as it is, and hundreds of
+        // bindings folded in a chain would nest as deep.
         Some(joined.balanced())
     }
 }
