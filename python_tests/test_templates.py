@@ -99,7 +99,10 @@ def test_a_naive_program_becomes_a_template_of_its_kinds():
     # Four walls, two beds; the printed `or` is balanced and parses.
     assert R.parse_program(bound) is not None and bound.count("attach(wall") == 8
     two_walls = T.bind_all([("and(attach({0},up),attach({1},up))", ("wall", "wall"), 1)], scene, lambda _: True)
-    assert two_walls.count("and(") == 12  # ordered pairs of distinct walls
+    # Pairs of distinct walls, each once: (wall1, wall0) is the term of (wall0, wall1).
+    assert two_walls.count("and(") == 6
+    permuted = T.bind_all([("and(and(far({0}),far({1})),far({2}))", ("wall",) * 3, 1)], scene, lambda _: True)
+    assert permuted.count("and(and(") == 4  # far from three of the four walls
 
 
 def test_the_tool_writes_only_what_beats_the_model_and_placer_reads_it(placer, tmp_path):

@@ -101,7 +101,7 @@ def bind_all(templates, scene: dict, checked) -> str | None:
     entities: dict[str, list[str]] = {"wall": [f"wall{i}" for i in range(len(scene["floor"]))]}
     for i, o in enumerate(scene["objects"]):
         entities.setdefault(o["category"], []).append(f"obj{i}")
-    terms, leaves = [], 0
+    terms, leaves, seen = [], 0, set()
     for text, kinds, _ in templates:
         per_term = len(VAR.findall(text))
         choices = itertools.product(*(entities.get(k, []) for k in kinds))
@@ -111,12 +111,31 @@ def bind_all(templates, scene: dict, checked) -> str | None:
             if leaves + per_term > MAX_BOUND_LEAVES:
                 break
             term = VAR.sub(lambda m: binding[int(m.group(1))], text)
-            if checked(term):
+            key = same_mask_key(R.parse_program(term))
+            if key not in seen and checked(term):
+                seen.add(key)
                 terms.append(term)
                 leaves += per_term
     while len(terms) > 1:
         terms = [f"or({a},{b})" if b else a for a, b in itertools.zip_longest(terms[::2], terms[1::2])]
     return terms[0] if terms else None
+
+
+def same_mask_key(tree):
+    """Equal for two programs with one canonical form (canonical.rs: each
+    chain of one operator as the set of its operands), so a binding that
+    only permutes a template's like variables, `far` from walls 0, 1 and 2
+    or 1, 0 and 2, is bound once."""
+    if tree[0] not in ("and", "or"):
+        return tree
+    operands, stack = set(), [tree]
+    while stack:
+        t = stack.pop()
+        if t[0] == tree[0]:
+            stack.extend(t[1:])
+        else:
+            operands.add(same_mask_key(t))
+    return next(iter(operands)) if len(operands) == 1 else (tree[0], frozenset(operands))
 
 
 def checker(scene: dict, categories):

@@ -13,7 +13,7 @@
 //! each category's rule on annotated pairs of training rooms
 //! (docs/results.md, "Counted templates beside the vote").
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashSet};
 
 use placer_dsl::{ExecContext, Program, Reference, parse_program};
 use placer_scene::{CategoryTable, Scene};
@@ -198,6 +198,10 @@ fn bind_all(templates: &[Template], scene: &Scene, ctx: &ExecContext) -> Option<
     };
     let mut terms = Vec::new();
     let mut leaves = 0;
+    // Bindings that only permute like variables (`far` from walls 0 and 1,
+    // or 1 and 0) are one term, bound once: they would spend the leaf
+    // budget on the same mask.
+    let mut seen = HashSet::new();
     for t in templates {
         let choices: Vec<Vec<Reference>> = t.kinds.iter().map(entities).collect();
         let per_term = t.program.num_leaves();
@@ -206,7 +210,7 @@ fn bind_all(templates: &[Template], scene: &Scene, ctx: &ExecContext) -> Option<
                 return false;
             }
             let term = bind(&t.program, binding);
-            if ctx.check(&term).is_ok() {
+            if ctx.check(&term).is_ok() && seen.insert(term.canonical()) {
                 leaves += per_term;
                 terms.push(term);
             }

@@ -83,9 +83,10 @@ fn two_variables_of_one_kind_take_two_entities() {
         r#"{"program":"and(attach({0},up),attach({1},up))","kinds":["wall","wall"],"pieces":3}"#;
     let t = Templates::parse(&file("instead", two_walls), &CategoryTable::embedded()).unwrap();
     let p = t.join("nightstand", &scene, &ctx, None).unwrap();
-    // Ordered pairs of distinct walls that meet in a free corner (the
-    // door takes the fourth): 3 corners x 2 orders, of the 4 x 3 bindings.
-    assert_eq!(p.num_leaves(), 12, "{p}");
+    // Pairs of distinct walls that meet in a free corner (the door takes
+    // the fourth), each once: (wall1, wall0) binds the term of (wall0,
+    // wall1), so 3 of the 4 x 3 bindings are left.
+    assert_eq!(p.num_leaves(), 6, "{p}");
     // Where no binding holds a cell, the answer is one of them: empty, not
     // the model's.
     let apart = r#"{"program":"and(attach({0},left),attach({0},right))","kinds":["double_bed"],"pieces":1}"#;
@@ -144,12 +145,40 @@ fn bound_terms_stop_at_the_leaf_cap() {
     let p = t.join("nightstand", &scene, &ctx, None).unwrap();
     assert_eq!(p.num_leaves(), 400);
     assert!(p.num_leaves() <= MAX_BOUND_LEAVES);
-    // Many terms are or-ed as a balanced tree: the printed answer parses.
+    // A term bound before is not bound again, by another template either.
     let one = r#"{"program":"attach({0},up)","kinds":["wall"],"pieces":1}"#;
-    let many = vec![one; 100].join(",");
-    let t = Templates::parse(&file("instead", &many), &CategoryTable::embedded()).unwrap();
-    let p = t.join("nightstand", &scene, &ctx, None).unwrap();
-    assert_eq!(p.num_leaves(), 400);
+    let t = Templates::parse(
+        &file("instead", &[one; 3].join(",")),
+        &CategoryTable::embedded(),
+    )
+    .unwrap();
+    assert_eq!(
+        t.join("nightstand", &scene, &ctx, None)
+            .unwrap()
+            .num_leaves(),
+        4
+    );
+    // Many terms are or-ed as a balanced tree: in a staircase room of 81
+    // walls, the printed answer parses.
+    let mut floor = vec![[0.0, 0.0]];
+    for i in (1..=40).rev() {
+        let (x, y) = (i as f64 * 0.6, (40 - i) as f64 * 0.6);
+        floor.extend([[x, y], [x, y + 0.6]]);
+    }
+    let floor: Vec<String> = floor
+        .iter()
+        .map(|[x, y]| format!("[{x:.1},{y:.1}]"))
+        .collect();
+    let stairs = parse_scene(
+        &format!(r#"{{"floor":[{}],"objects":[]}}"#, floor.join(",")),
+        "stairs",
+    )
+    .unwrap();
+    let t = Templates::parse(&file("instead", one), &CategoryTable::embedded()).unwrap();
+    let p = t
+        .join("nightstand", &stairs, &nightstand_in(&stairs), None)
+        .unwrap();
+    assert!(p.num_leaves() > 64, "{p}");
     assert_eq!(parse_program(&p.to_string()).unwrap(), p);
 }
 
