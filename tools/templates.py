@@ -111,7 +111,7 @@ def bind_all(templates, scene: dict, checked) -> str | None:
             if leaves + per_term > MAX_BOUND_LEAVES:
                 break
             term = VAR.sub(lambda m: binding[int(m.group(1))], text)
-            key = same_mask_key(R.parse_program(term))
+            key = canonical_key(R.parse_program(term))
             if key not in seen and checked(term):
                 seen.add(key)
                 terms.append(term)
@@ -121,9 +121,9 @@ def bind_all(templates, scene: dict, checked) -> str | None:
     return terms[0] if terms else None
 
 
-def same_mask_key(tree):
-    """Equal for two programs with one canonical form (canonical.rs: each
-    chain of one operator as the set of its operands), so a binding that
+def canonical_key(tree):
+    """Equal for two programs of one canonical form (`Program::canonical`:
+    each chain of one operator as the set of its operands), so a binding that
     only permutes a template's like variables, `far` from walls 0, 1 and 2
     or 1, 0 and 2, is bound once."""
     if tree[0] not in ("and", "or"):
@@ -134,7 +134,7 @@ def same_mask_key(tree):
         if t[0] == tree[0]:
             stack.extend(t[1:])
         else:
-            operands.add(same_mask_key(t))
+            operands.add(canonical_key(t))
     return next(iter(operands)) if len(operands) == 1 else (tree[0], frozenset(operands))
 
 

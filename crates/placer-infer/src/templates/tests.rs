@@ -145,6 +145,11 @@ fn bound_terms_stop_at_the_leaf_cap() {
     let p = t.join("nightstand", &scene, &ctx, None).unwrap();
     assert_eq!(p.num_leaves(), 400);
     assert!(p.num_leaves() <= MAX_BOUND_LEAVES);
+}
+
+#[test]
+fn a_term_is_bound_once_and_many_terms_nest_balanced() {
+    let (scene, ctx) = bedroom();
     // A term bound before is not bound again, by another template either.
     let one = r#"{"program":"attach({0},up)","kinds":["wall"],"pieces":1}"#;
     let t = Templates::parse(
