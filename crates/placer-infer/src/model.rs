@@ -197,10 +197,7 @@ impl TrainedModel {
         } else {
             None
         };
-        let mut model =
-            TrainedModel::new(generator, voters, need, classifier, table).map_err(origin)?;
-        model.templates = templates;
-        Ok(model)
+        TrainedModel::new(generator, voters, need, classifier, templates, table).map_err(origin)
     }
 
     /// The parts, checked: every voter must write the generator's grammar.
@@ -209,6 +206,7 @@ impl TrainedModel {
         voters: Vec<Generator>,
         need: usize,
         classifier: Option<Classifier>,
+        templates: Option<Templates>,
         table: CategoryTable,
     ) -> Result<TrainedModel, InferError> {
         let grammar = generator.config().grammar.clone();
@@ -222,7 +220,7 @@ impl TrainedModel {
             voters,
             need,
             classifier,
-            templates: None,
+            templates,
             vocab: Vocabulary::with_grammar(table, grammar),
         })
     }
@@ -256,9 +254,7 @@ impl TrainedModel {
             Some(text) => Some(Templates::parse(text, &table)?),
             None => None,
         };
-        let mut trained = TrainedModel::new(generator, voters, need, classifier, table)?;
-        trained.templates = templates;
-        Ok(trained)
+        TrainedModel::new(generator, voters, need, classifier, templates, table)
     }
 
     /// The model [`ModelSource::find`] finds.
