@@ -21,6 +21,7 @@ Trees are tuples:
     ("and", a, b) | ("or", a, b)
     ("attach", ref, dir) | ("reachable_by_arm", ref, dir)    dir in DIRS
     ("align", ref) | ("face", ref) | ("centred", ref) | ("near", ref) | ("far", ref)
+    ("gap", ref, lo_cm, hi_cm)    hi_cm None for inf
     ref = ("wall", n) | ("obj", n)
 """
 
@@ -385,10 +386,10 @@ def _face_leaf(grid: Grid, b: RefBox) -> np.ndarray:
     return out
 
 
-def _gap_leaf(grid: Grid, b: RefBox, size, near: bool) -> np.ndarray:
-    """near / far: the L-infinity gap between the query's footprint and the
-    reference's box in (NEAR_MIN, NEAR_MAX], or over NEAR_MAX; a strict
-    bound is the closed bound at the next float."""
+def _gap_leaf(grid: Grid, b: RefBox, size, lo: float, hi: float) -> np.ndarray:
+    """near / far / gap: the L-infinity gap between the query's footprint
+    and the reference's box in (lo, hi]; a strict bound is the closed bound
+    at the next float, and an infinite hi grows the outer box to the plane."""
     w, d = float(size[0]), float(size[1])
     inf = math.inf
     up = lambda v: math.nextafter(v, inf)  # noqa: E731
@@ -400,14 +401,10 @@ def _gap_leaf(grid: Grid, b: RefBox, size, near: bool) -> np.ndarray:
         def grown(g):
             return (b.x0 - qx) - g, (b.x1 + qx) + g, (b.y0 - qy) - g, (b.y1 + qy) + g
 
-        ox0, ox1, oy0, oy1 = grown(NEAR_MAX)
-        if near:
-            ix0, ix1, iy0, iy1 = grown(NEAR_MIN)
-            boxes = [(ox0, ox1, up(iy1), oy1), (ox0, ox1, oy0, down(iy0)),
-                     (ox0, down(ix0), iy0, iy1), (up(ix1), ox1, iy0, iy1)]
-        else:
-            boxes = [(-inf, inf, up(oy1), inf), (-inf, inf, -inf, down(oy0)),
-                     (-inf, down(ox0), oy0, oy1), (up(ox1), inf, oy0, oy1)]
+        ox0, ox1, oy0, oy1 = grown(hi)
+        ix0, ix1, iy0, iy1 = grown(lo)
+        boxes = [(ox0, ox1, up(iy1), oy1), (ox0, ox1, oy0, down(iy0)),
+                 (ox0, down(ix0), iy0, iy1), (up(ix1), ox1, iy0, iy1)]
         for box in boxes:
             out[k] |= _box_mask(grid, *box)
     return out
@@ -440,8 +437,12 @@ def eval_program(tree, scene: Scene, size, grid: Grid) -> np.ndarray:
         band = (_box_mask(grid, cx - CENTRED_C, cx + CENTRED_C, -inf, inf) if b.k % 2 == 0
                 else _box_mask(grid, -inf, inf, cy - CENTRED_C, cy + CENTRED_C))
         return np.broadcast_to(band, (4, grid.H, grid.W)).copy()
-    if op in ("near", "far"):
-        return _gap_leaf(grid, b, size, op == "near")
+    if op == "near":
+        return _gap_leaf(grid, b, size, NEAR_MIN, NEAR_MAX)
+    if op == "far":
+        return _gap_leaf(grid, b, size, NEAR_MAX, math.inf)
+    if op == "gap":
+        return _gap_leaf(grid, b, size, tree[2] / 100, math.inf if tree[3] is None else tree[3] / 100)
     raise ValueError(f"bad node {op!r}")
 
 

@@ -11,7 +11,7 @@ import re
 
 DIRS = ("up", "right", "down", "left")  # offset o = index: up 0, right 1, down 2, left 3
 DIR_OFFSET = {d: i for i, d in enumerate(DIRS)}
-LEAVES = ("attach", "reachable_by_arm", "align", "face", "centred", "near", "far")
+LEAVES = ("attach", "reachable_by_arm", "align", "face", "centred", "near", "far", "gap")
 
 
 class PlacerError(ValueError):
@@ -27,7 +27,7 @@ class ProgramParseError(PlacerError):
 # --------------------------------------------------------------------------
 # program text
 
-_TOKEN = re.compile(r"\s*(?:([a-z_]+[0-9]*)|([0-9]+)|([(),]))")  # wallN / objN are one token
+_TOKEN = re.compile(r"\s*(?:([a-z_]+[0-9]*)|([0-9]+(?:\.[0-9]*)?)|([(),]))")  # wallN / objN are one token
 
 
 def _tokenize(text: str):
@@ -47,7 +47,7 @@ def _tokenize(text: str):
         if m.group(1):
             toks.append(("id", m.group(1), start))
         elif m.group(2):
-            toks.append(("int", m.group(2), start))
+            toks.append(("num", m.group(2), start))
         else:
             toks.append((m.group(3), m.group(3), start))
         pos = m.end()
@@ -95,6 +95,19 @@ class _Parser:
                 raise ProgramParseError(f"unknown direction {d[1]!r}", d[2])
             self.expect(")", ")")
             return (name, r, d[1])
+        if name == "gap":
+            self.expect("(", "(")
+            r = self.ref()
+            self.expect(",", ",")
+            lo = self.metres()
+            if lo is None:
+                raise ProgramParseError("gap: the lower bound cannot be inf", self.toks[self.i - 1][2])
+            self.expect(",", ",")
+            hi = self.metres()
+            if hi is not None and hi <= lo:
+                raise ProgramParseError("gap: the upper bound must be above the lower", self.toks[self.i - 1][2])
+            self.expect(")", ")")
+            return (name, r, lo, hi)
         if name in ("align", "face", "centred", "near", "far"):
             self.expect("(", "(")
             r = self.ref()
@@ -106,6 +119,18 @@ class _Parser:
             self.expect(")", ")")
             return (name, r)
         raise ProgramParseError(f"unknown node {name!r}", t[2])
+
+    def metres(self):
+        """A distance as whole centimetres (at most two decimals, at most
+        655.35 m), or None for `inf`."""
+        t = self.next()
+        if t[0] == "id" and t[1] == "inf":
+            return None
+        m = re.fullmatch(r"([0-9]{1,3})(?:\.([0-9]{0,2}))?", t[1]) if t[0] == "num" else None
+        cm = int(m.group(1)) * 100 + int((m.group(2) or "").ljust(2, "0")) if m else None
+        if cm is None or cm > 65535:
+            raise ProgramParseError(f"expected a distance in metres or inf, found {t[1] or 'end of input'!r}", t[2])
+        return cm
 
     def ref(self):
         t = self.expect("id", "reference")
@@ -131,6 +156,9 @@ def print_program(tree) -> str:
     ref = f"{tree[1][0]}{tree[1][1]}"
     if op in ("attach", "reachable_by_arm"):
         return f"{op}({ref},{tree[2]})"
+    if op == "gap":
+        m = lambda cm: "inf" if cm is None else f"{cm // 100}.{cm % 100:02d}"  # noqa: E731
+        return f"gap({ref},{m(tree[2])},{m(tree[3])})"
     return f"{op}({ref})"
 
 
@@ -166,6 +194,9 @@ def random_leaf(scene, rng: random.Random):
     ref = rng.choice(rng.choice(pools))
     if op == "attach":
         return (op, ref, rng.choice(DIRS))
+    if op == "gap":
+        lo = rng.randrange(150)
+        return (op, ref, lo, None if rng.random() < 0.3 else lo + 1 + rng.randrange(150))
     return (op, ref)
 
 

@@ -432,7 +432,8 @@ def test_reference_and_docs_speak_the_binary_grammar(placer, repo):
     g = json.loads(subprocess.run([str(placer), "grammar", "--grammar", "v2"], capture_output=True, text=True,
                                   check=True).stdout)
     kinds = [k["name"] for k in g["kinds"]]
-    assert tuple(kinds) == R.LEAVES
+    # `gap` names its band in numbers, which no model decodes: executed, not in a grammar.
+    assert tuple(kinds) + ("gap",) == R.LEAVES
     sides = {d for d in g["directions"] if d != "null"}
     assert sides == set(R.DIRS)
     for k in g["kinds"]:
@@ -441,5 +442,5 @@ def test_reference_and_docs_speak_the_binary_grammar(placer, repo):
         assert k["needs_human_reference"] == (k["name"] == "reachable_by_arm"), k
     docs = (repo / "docs/dsl.md").read_text()
     grammar_block = docs[docs.index("leaf    :="):docs.index("ref     :=")]
-    assert [w for w in kinds if f'"{w}"' in grammar_block] == kinds
+    assert [w for w in R.LEAVES if f'"{w}"' in grammar_block] == list(R.LEAVES)
     assert all(f'"{d}"' in docs[docs.index("dir     :="):] for d in sides)

@@ -196,8 +196,10 @@ mod tests {
         assert_eq!(g.num_kinds(), ConstraintKind::PAPER.len());
         assert_eq!(g.num_directions(), Direction::ALL.len());
         LeafGrammar::v2().check().unwrap();
-        assert_eq!(LeafGrammar::v2().num_kinds(), ConstraintKind::ALL.len());
+        assert_eq!(LeafGrammar::v2().num_kinds(), ConstraintKind::V2.len());
         assert_eq!(g.kind_id(ConstraintKind::Centred), None);
+        // `gap` names numbers, which no model decodes.
+        assert_eq!(LeafGrammar::v2().kind_id(ConstraintKind::Gap), None);
         for k in ConstraintKind::PAPER {
             let id = g.kind_id(k).unwrap();
             assert_eq!(g.kind(id), Some(k));

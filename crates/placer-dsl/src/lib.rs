@@ -23,7 +23,7 @@ pub use exec::{
 pub use grammar::{LeafGrammar, LeafKind};
 pub use mask::Mask;
 pub use npy::{NpyError, mask_to_npy_bytes, read_mask_npy, read_mask_npy_bytes, write_mask_npy};
-pub use program::{Constraint, ConstraintKind, Direction, Program, Reference};
+pub use program::{Constraint, ConstraintKind, Direction, GapBand, Program, Reference};
 pub use text::{ParseError, parse_program};
 
 /// Attach distance: the query's near face is within this of the named side.

@@ -17,11 +17,14 @@ pub enum ConstraintKind {
     Near,
     /// A gap to the reference over 1.0 m (DSL v2).
     Far,
+    /// A gap to the reference in a band the leaf names, `(lo, hi]` in
+    /// centimetres (DSL v3, written by counted templates, never decoded).
+    Gap,
 }
 
 impl ConstraintKind {
     /// Every leaf kind this build executes, in model-id order.
-    pub const ALL: [ConstraintKind; 7] = [
+    pub const ALL: [ConstraintKind; 8] = [
         ConstraintKind::Attach,
         ConstraintKind::ReachableByArm,
         ConstraintKind::Align,
@@ -29,6 +32,7 @@ impl ConstraintKind {
         ConstraintKind::Centred,
         ConstraintKind::Near,
         ConstraintKind::Far,
+        ConstraintKind::Gap,
     ];
     /// The v2 grammar's kinds, frozen: a kind added to [`Self::ALL`] later
     /// does not change what a v2 checkpoint decodes or executes.
@@ -58,14 +62,16 @@ impl ConstraintKind {
             ConstraintKind::Centred => "centred",
             ConstraintKind::Near => "near",
             ConstraintKind::Far => "far",
+            ConstraintKind::Gap => "gap",
         }
     }
 
     /// How many rectangles (per orientation) a leaf's region is made of:
-    /// `near` and `far` are rings and complements of boxes, four parts each.
+    /// `near`, `far` and `gap` are rings and complements of boxes, four
+    /// parts each.
     pub const fn parts(self) -> usize {
         match self {
-            ConstraintKind::Near | ConstraintKind::Far => 4,
+            ConstraintKind::Near | ConstraintKind::Far | ConstraintKind::Gap => 4,
             ConstraintKind::Attach
             | ConstraintKind::ReachableByArm
             | ConstraintKind::Align
@@ -77,10 +83,19 @@ impl ConstraintKind {
     /// The cache slots one reference gives a leaf of this kind: one per
     /// side it may take, times its parts. The executor's slot layout is
     /// derived from this (`exec/leaf.rs`), so a new kind cannot share
-    /// another's slots.
+    /// another's slots. A `gap` leaf has none: its band is part of the
+    /// leaf, so the executor keeps its rectangles by the whole constraint.
     pub const fn slots(self) -> usize {
+        if matches!(self, ConstraintKind::Gap) {
+            return 0;
+        }
         let sides = if self.takes_side() { 4 } else { 1 };
         sides * self.parts()
+    }
+
+    /// Whether the leaf names a band of gaps (`gap(ref,lo,hi)`).
+    pub const fn takes_band(self) -> bool {
+        matches!(self, ConstraintKind::Gap)
     }
 
     /// Location constraints take a side; orientation constraints take `null`.
@@ -104,7 +119,8 @@ impl ConstraintKind {
             | ConstraintKind::Face
             | ConstraintKind::Centred
             | ConstraintKind::Near
-            | ConstraintKind::Far => false,
+            | ConstraintKind::Far
+            | ConstraintKind::Gap => false,
         }
     }
 
@@ -207,12 +223,46 @@ impl fmt::Display for Reference {
     }
 }
 
-/// One leaf: `kind(reference, direction)`; the query is implicit.
+/// A `gap` leaf's band of L∞ gaps, `(lo, hi]`, in whole centimetres so
+/// that leaves compare, hash and print exactly; `hi` is `None` for no upper
+/// bound. Every other kind carries [`GapBand::NONE`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Default)]
+pub struct GapBand {
+    pub lo_cm: u16,
+    pub hi_cm: Option<u16>,
+}
+
+impl GapBand {
+    pub const NONE: GapBand = GapBand {
+        lo_cm: 0,
+        hi_cm: None,
+    };
+
+    /// The bounds in metres (`hi` infinite when open).
+    pub fn metres(self) -> (f64, f64) {
+        let hi = self.hi_cm.map_or(f64::INFINITY, |h| f64::from(h) / 100.0);
+        (f64::from(self.lo_cm) / 100.0, hi)
+    }
+}
+
+impl fmt::Display for GapBand {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let m = |cm: u16| format!("{}.{:02}", cm / 100, cm % 100);
+        match self.hi_cm {
+            Some(h) => write!(f, "{},{}", m(self.lo_cm), m(h)),
+            None => write!(f, "{},inf", m(self.lo_cm)),
+        }
+    }
+}
+
+/// One leaf: `kind(reference, direction)`, or `gap(reference, lo, hi)`;
+/// the query is implicit.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct Constraint {
     pub kind: ConstraintKind,
     pub reference: Reference,
     pub direction: Direction,
+    pub band: GapBand,
 }
 
 impl Constraint {
@@ -221,6 +271,15 @@ impl Constraint {
             kind,
             reference,
             direction,
+            band: GapBand::NONE,
+        }
+    }
+
+    /// `gap(reference, lo, hi)`.
+    pub fn gap(reference: Reference, band: GapBand) -> Constraint {
+        Constraint {
+            band,
+            ..Constraint::new(ConstraintKind::Gap, reference, Direction::Null)
         }
     }
 }
@@ -235,6 +294,8 @@ impl fmt::Display for Constraint {
                 self.reference,
                 self.direction.name()
             )
+        } else if self.kind.takes_band() {
+            write!(f, "{}({},{})", self.kind.name(), self.reference, self.band)
         } else {
             write!(f, "{}({})", self.kind.name(), self.reference)
         }

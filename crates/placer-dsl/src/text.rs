@@ -4,7 +4,7 @@
 
 use thiserror::Error;
 
-use crate::program::{Constraint, ConstraintKind, Direction, Program, Reference};
+use crate::program::{Constraint, ConstraintKind, Direction, GapBand, Program, Reference};
 
 #[derive(Debug, Error, PartialEq)]
 #[error("program does not parse at byte {offset}: {message}")]
@@ -117,6 +117,11 @@ impl Parser<'_> {
         }
         self.expect('(')?;
         let reference = self.reference()?;
+        if kind.takes_band() {
+            let band = self.band()?;
+            self.expect(')')?;
+            return Ok(Program::Leaf(Constraint::gap(reference, band)));
+        }
         let direction = if kind.takes_side() {
             self.expect(',')?;
             let at = self.pos;
@@ -171,6 +176,64 @@ impl Parser<'_> {
         Ok(make(index))
     }
 
+    /// `, lo, hi` of a `gap` leaf: metres with at most two decimals, `hi`
+    /// above `lo` or `inf`.
+    fn band(&mut self) -> Result<GapBand, ParseError> {
+        self.expect(',')?;
+        let lo = self
+            .metres()?
+            .ok_or_else(|| self.error("gap: the lower bound cannot be inf"))?;
+        self.expect(',')?;
+        self.skip_ws();
+        let at = self.pos;
+        let hi = self.metres()?;
+        if hi.is_some_and(|h| h <= lo) {
+            self.pos = at;
+            return Err(self.error("gap: the upper bound must be above the lower"));
+        }
+        Ok(GapBand {
+            lo_cm: lo,
+            hi_cm: hi,
+        })
+    }
+
+    /// A distance in whole centimetres from `D[.D[D]]` metres, or `None`
+    /// for `inf`.
+    fn metres(&mut self) -> Result<Option<u16>, ParseError> {
+        self.skip_ws();
+        let rest = &self.text[self.pos..];
+        let n = rest
+            .find(|c: char| !(c.is_ascii_alphanumeric() || c == '.'))
+            .unwrap_or(rest.len());
+        let word = &rest[..n];
+        if word == "inf" {
+            self.pos += n;
+            return Ok(None);
+        }
+        let (whole, frac) = word.split_once('.').unwrap_or((word, ""));
+        let digits = |s: &str| s.bytes().all(|b| b.is_ascii_digit());
+        let cm = if !whole.is_empty()
+            && whole.len() <= 3
+            && frac.len() <= 2
+            && digits(whole)
+            && digits(frac)
+        {
+            let frac: u32 = format!("{frac:0<2}").parse().unwrap_or(0);
+            whole.parse::<u32>().ok().map(|w| w * 100 + frac)
+        } else {
+            None
+        };
+        match cm.and_then(|cm| u16::try_from(cm).ok()) {
+            Some(cm) => {
+                self.pos += n;
+                Ok(Some(cm))
+            }
+            None => Err(self.error(format!(
+                "expected a distance in metres (at most 655.35, two decimals) or inf, got '{word}'"
+            ))),
+        }
+    }
+
     fn direction(&mut self) -> Result<Direction, ParseError> {
         self.skip_ws();
         let start = self.pos;
@@ -212,6 +275,8 @@ mod tests {
             "attach(wall0,up)",
             "and(attach(wall0,up),face(obj2))",
             "or(and(reachable_by_arm(obj1,left),align(wall3)),or(face(wall1),attach(obj0,down)))",
+            "and(gap(wall2,0.80,1.25),align(wall2))",
+            "gap(obj3,0.05,inf)",
         ];
         for t in texts {
             let p = parse_program(t).unwrap();
@@ -239,6 +304,22 @@ mod tests {
         let e = parse_program("face(obj1) extra").unwrap_err();
         assert_eq!(e.offset, 11);
         assert!(parse_program("").is_err());
+        let e = parse_program("gap(wall0,1.5,0.8)").unwrap_err();
+        assert_eq!(e.offset, 14);
+        let e = parse_program("gap(wall0,0.805,1)").unwrap_err();
+        assert_eq!(e.offset, 10);
+        let e = parse_program("gap(wall0,inf,1)").unwrap_err();
+        assert!(e.message.contains("lower bound"), "{e}");
+        let e = parse_program("gap(wall0,1,700)").unwrap_err();
+        assert_eq!(e.offset, 12);
+        assert!(parse_program("gap(wall0)").is_err());
+        assert!(parse_program("gap(wall0,-1,2)").is_err());
+        assert_eq!(
+            parse_program(" gap( wall1 , 1.5 , 2 ) ")
+                .unwrap()
+                .to_string(),
+            "gap(wall1,1.50,2.00)"
+        );
         let deep = "and(".repeat(100);
         assert!(parse_program(&deep).is_err());
     }

@@ -78,7 +78,7 @@ impl ExecContext {
 
     /// The rectangle of part `part` of the leaf in each orientation (a
     /// leaf region emits its parts in order, orientation by orientation).
-    fn build_leaf_rects(&self, c: &Constraint, part: usize) -> LeafRects {
+    pub(super) fn build_leaf_rects(&self, c: &Constraint, part: usize) -> LeafRects {
         let mut rects = LeafRects {
             rows: [RowSpan::EMPTY; 4],
             cols: [(0, 0); 4],
@@ -170,10 +170,11 @@ impl ExecContext {
     }
 
     /// The four boxes (x band, y band) of centres in orientation `k` whose
-    /// footprint's L∞ gap to `b` is in `(NEAR_MIN, NEAR_MAX]` (`near`) or
-    /// over `NEAR_MAX` (`far`): top, bottom, left, right. A strict bound is
-    /// the closed bound at the next float.
-    fn gap_ring(&self, k: usize, b: &AxisBox, near: bool) -> [(Band, Band); 4] {
+    /// footprint's L∞ gap to `b` is in `(lo, hi]`: top, bottom, left,
+    /// right. `near` is `(NEAR_MIN, NEAR_MAX]`, `far` `(NEAR_MAX, inf)`. A
+    /// strict bound is the closed bound at the next float; an infinite `hi`
+    /// grows the outer box to the whole plane.
+    fn gap_ring(&self, k: usize, b: &AxisBox, lo: f64, hi: f64) -> [(Band, Band); 4] {
         let (qx, qy) = self.half[k];
         let grown = |g: f64| {
             (
@@ -184,24 +185,14 @@ impl ExecContext {
             )
         };
         let band = |lo: f64, hi: f64| Band { lo, hi };
-        let (ox0, ox1, oy0, oy1) = grown(NEAR_MAX);
-        if near {
-            let (ix0, ix1, iy0, iy1) = grown(NEAR_MIN);
-            [
-                (band(ox0, ox1), band(iy1.next_up(), oy1)),
-                (band(ox0, ox1), band(oy0, iy0.next_down())),
-                (band(ox0, ix0.next_down()), band(iy0, iy1)),
-                (band(ix1.next_up(), ox1), band(iy0, iy1)),
-            ]
-        } else {
-            let (lo, hi) = (f64::NEG_INFINITY, f64::INFINITY);
-            [
-                (band(lo, hi), band(oy1.next_up(), hi)),
-                (band(lo, hi), band(lo, oy0.next_down())),
-                (band(lo, ox0.next_down()), band(oy0, oy1)),
-                (band(ox1.next_up(), hi), band(oy0, oy1)),
-            ]
-        }
+        let (ox0, ox1, oy0, oy1) = grown(hi);
+        let (ix0, ix1, iy0, iy1) = grown(lo);
+        [
+            (band(ox0, ox1), band(iy1.next_up(), oy1)),
+            (band(ox0, ox1), band(oy0, iy0.next_down())),
+            (band(ox0, ix0.next_down()), band(iy0, iy1)),
+            (band(ix1.next_up(), ox1), band(iy0, iy1)),
+        ]
     }
 
     /// Calls `emit(k, x band, y band)` for each box of the leaf's region.
@@ -253,9 +244,14 @@ impl ExecContext {
                     }
                 }
             }
-            ConstraintKind::Near | ConstraintKind::Far => {
+            ConstraintKind::Near | ConstraintKind::Far | ConstraintKind::Gap => {
+                let (lo, hi) = match c.kind {
+                    ConstraintKind::Near => (NEAR_MIN, NEAR_MAX),
+                    ConstraintKind::Far => (NEAR_MAX, f64::INFINITY),
+                    _ => c.band.metres(),
+                };
                 for k in 0..4 {
-                    for (x, y) in self.gap_ring(k, &b, c.kind == ConstraintKind::Near) {
+                    for (x, y) in self.gap_ring(k, &b, lo, hi) {
                         emit(k, x, y);
                     }
                 }

@@ -1,7 +1,9 @@
 //! The [`Executor`]: a program's postfix form evaluated once per run of rows
 //! with the same active leaves, on fixed-width chunks of words.
 
-use super::leaf::set_columns;
+use std::collections::HashMap;
+
+use super::leaf::{LeafRects, set_columns};
 use super::{ExecContext, deadline};
 use crate::mask::Mask;
 use crate::program::{Constraint, Program};
@@ -27,6 +29,8 @@ pub struct Executor<'a> {
     cols: Vec<u64>,
     /// Per leaf slot of the context, `4 * n` once the leaf is in the table.
     known: Vec<u32>,
+    /// The same for `gap` leaves, which have no slot: by leaf and part.
+    known_gaps: HashMap<(Constraint, usize), u32>,
     /// Per leaf of the program (in order), its `4 * n`.
     leaves: Vec<usize>,
     /// The program in postfix order.
@@ -48,6 +52,7 @@ impl<'a> Executor<'a> {
             rows: Vec::new(),
             cols: Vec::new(),
             known: vec![u32::MAX; ctx.leaf_slots()],
+            known_gaps: HashMap::new(),
             leaves: Vec::new(),
             ops: Vec::new(),
             stack: Vec::new(),
@@ -197,24 +202,37 @@ impl<'a> Executor<'a> {
     /// Where part `part` of leaf `c` starts in the executor's table,
     /// tabulating it on first use.
     fn table_index(&mut self, c: &Constraint, part: usize) -> usize {
+        if c.kind.slots() == 0 {
+            if let Some(&at) = self.known_gaps.get(&(*c, part)) {
+                return at as usize;
+            }
+            let at = self.tabulate(&self.ctx.build_leaf_rects(c, part));
+            self.known_gaps.insert((*c, part), at);
+            return at as usize;
+        }
         let slot = self.ctx.leaf_slot(c, part);
         if self.known[slot] == u32::MAX {
-            let rects = self.ctx.leaf_rects(slot, c, part);
-            // At most 4 * LEAVES_PER_REFERENCE * (walls + objects) entries,
-            // far below u32::MAX.
-            self.known[slot] = self.rows.len() as u32;
-            self.rows.extend(rects.rows);
-            let stride = self.ctx.chunk_words * self.ctx.chunks;
-            for k in 0..4 {
-                let at = self.cols.len();
-                self.cols.resize(at + stride, 0);
-                if !rects.rows[k].is_empty() {
-                    let (j0, j1) = rects.cols[k];
-                    set_columns(&mut self.cols[at..], j0, j1);
-                }
-            }
+            let rects = *self.ctx.leaf_rects(slot, c, part);
+            self.known[slot] = self.tabulate(&rects);
         }
         self.known[slot] as usize
+    }
+
+    /// Appends a leaf's rectangles to the table; returns its `4 * n`.
+    fn tabulate(&mut self, rects: &LeafRects) -> u32 {
+        // At most 4 * parts per leaf of the programs run, far below u32::MAX.
+        let at = self.rows.len() as u32;
+        self.rows.extend(rects.rows);
+        let stride = self.ctx.chunk_words * self.ctx.chunks;
+        for k in 0..4 {
+            let start = self.cols.len();
+            self.cols.resize(start + stride, 0);
+            if !rects.rows[k].is_empty() {
+                let (j0, j1) = rects.cols[k];
+                set_columns(&mut self.cols[start..], j0, j1);
+            }
+        }
+        at
     }
 
     fn postfix(&mut self, node: &Program) -> usize {

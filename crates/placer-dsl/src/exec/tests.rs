@@ -160,6 +160,15 @@ fn row_runs_agree_on(s: &Scene) {
                 } else {
                     Reference::Object(next(3))
                 };
+                if kind.takes_band() {
+                    let lo = next(150) as u16;
+                    let hi = (next(3) > 0).then(|| lo + 1 + next(150) as u16);
+                    let band = crate::GapBand {
+                        lo_cm: lo,
+                        hi_cm: hi,
+                    };
+                    return Program::Leaf(crate::Constraint::gap(reference, band));
+                }
                 let direction = if kind.takes_side() {
                     Direction::SIDES[next(4)]
                 } else {
@@ -354,7 +363,8 @@ fn near_and_far_split_the_room_by_the_gap_to_the_reference() {
 
 /// Every (kind, side, part) of every reference gets a slot of its own: two
 /// leaves sharing one would read each other's cached rectangles and give
-/// wrong masks without an error.
+/// wrong masks without an error. (`gap` leaves have none; the executor
+/// keeps them by the whole leaf.)
 #[test]
 fn every_leaf_has_a_cache_slot_of_its_own() {
     use crate::program::{Constraint, ConstraintKind, Direction, Reference};
@@ -369,14 +379,10 @@ fn every_leaf_has_a_cache_slot_of_its_own() {
         .chain((0..s.objects.len()).map(Reference::Object))
         .collect();
     for reference in references {
-        for kind in ConstraintKind::ALL {
+        for kind in ConstraintKind::ALL.into_iter().filter(|k| k.slots() > 0) {
             for direction in Direction::ALL.into_iter().filter(|d| kind.allows(*d)) {
                 for part in 0..kind.parts() {
-                    let leaf = Constraint {
-                        kind,
-                        reference,
-                        direction,
-                    };
+                    let leaf = Constraint::new(kind, reference, direction);
                     let slot = c.leaf_slot(&leaf, part);
                     assert!(slot < c.leaf_slots(), "{leaf:?} part {part}: slot {slot}");
                     if let Some(other) = seen.insert(slot, (leaf, part)) {
@@ -387,6 +393,31 @@ fn every_leaf_has_a_cache_slot_of_its_own() {
         }
     }
     assert_eq!(seen.len(), c.leaf_slots(), "every slot is some leaf's");
+}
+
+/// `near` and `far` are the gap bands `(0.15, 1.0]` and `(1.0, inf)`, and
+/// bands that meet join without a seam, in one executor whose table holds
+/// many bands of one reference at once.
+#[test]
+fn a_gap_leaf_is_the_band_it_names() {
+    let s = bedroom();
+    let c = ctx(&s);
+    for r in ["wall0", "wall3", "obj1", "obj2"] {
+        let same = |a: &str, b: &str| assert_eq!(run(&c, a), run(&c, b), "{a} vs {b}");
+        same(&format!("near({r})"), &format!("gap({r},0.15,1.00)"));
+        same(&format!("far({r})"), &format!("gap({r},1.00,inf)"));
+        same(
+            &format!("or(gap({r},0.20,0.55),gap({r},0.55,0.90))"),
+            &format!("gap({r},0.20,0.90)"),
+        );
+        let mut e = c.executor();
+        let wide = e.run(&parse_program(&format!("gap({r},0.10,2.00)")).unwrap());
+        let narrow = e.run(&parse_program(&format!("gap({r},0.50,0.60)")).unwrap());
+        assert!(!narrow.is_empty() && narrow != wide, "{r}");
+        let mut both = wide.clone();
+        both.and_assign(&narrow);
+        assert_eq!(both, narrow, "{r}: a band inside another is a subset");
+    }
 }
 
 #[test]
