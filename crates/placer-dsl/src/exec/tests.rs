@@ -167,7 +167,7 @@ fn row_runs_agree_on(s: &Scene) {
                         lo_cm: lo,
                         hi_cm: hi,
                     };
-                    return Program::Leaf(crate::Constraint::gap(reference, band));
+                    return Program::Leaf(Constraint::gap(reference, band));
                 }
                 let direction = if kind.takes_side() {
                     Direction::SIDES[next(4)]
