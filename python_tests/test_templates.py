@@ -149,9 +149,10 @@ def test_a_later_sets_option_that_lowers_the_veto_rooms_hit_gives_way(monkeypatc
     second template set and lowers its leave-one-out hit on the veto rooms
     takes the first set's option; one that does not lower it, and one of
     the first set, stay."""
-    import collections
-    wall = ("and(attach({0},up),align({0}))", ("wall",))
-    counts = [{c: collections.Counter({wall: 5}) for c in ("desk", "tv_stand", "chair")} for _ in range(2)]
+    cats = ("desk", "tv_stand", "chair")
+    scenes = {"s": {"objects": [{"category": c} for c in cats]}}
+    rows = [("s", i, "and(attach(wall0,up),align(wall0))") for i in range(3)]
+    counts = [T.TemplateSet(name, rows, scenes, 0.0) for name in ("paper.jsonl", "v2.jsonl")]
     chosen = {"desk": ("both", 1, 0.1), "tv_stand": ("either", 1, 0.1), "chair": ("instead", 0, 0.1)}
     first = {"desk": ("instead", 0, 0.2), "tv_stand": None, "chair": ("instead", 0, 0.1)}
 
@@ -162,12 +163,49 @@ def test_a_later_sets_option_that_lowers_the_veto_rooms_hit_gives_way(monkeypatc
     monkeypatch.setattr(T, "loo_hits", hits)
 
     class Args:
-        naive = ["paper.jsonl", "v2.jsonl"]
         veto = "rooms.jsonl"
 
     out = T.veto(Args, counts, chosen, first)
     assert out == {"desk": ("instead", 0, 0.2), "tv_stand": ("either", 1, 0.1), "chair": ("instead", 0, 0.1)}
     assert "desk: both of v2.jsonl vetoed" in capsys.readouterr().out
+
+
+def test_band_facts_say_how_far_a_piece_stands_and_fit_one_band():
+    """tools/band_facts.py: a sofa with its back 1.0 m off the south wall
+    and a table clear of every wall give the facts they stand in; a
+    template's band is fitted on its holders, less a quantile at each end,
+    and its bound mask holds each holder's own placement."""
+    import band_facts as B
+
+    floor = [[0, 0], [5, 0], [5, 4], [0, 4]]
+    sofa = {"category": "multi_seat_sofa", "size": [2.0, 0.9], "position": [2.5, 1.45], "heading": 0.0}
+    table = {"category": "dining_table", "size": [1.2, 0.8], "position": [2.5, 2.8], "heading": 90.0}
+    against = {"category": "bookshelf", "size": [1.0, 0.4], "position": [1.0, 3.8], "heading": 180.0}
+    sc = R.load_scene({"floor": floor, "objects": [sofa, table, against]}, {})
+    # The sofa's back is to the south wall (wall0), and it touches none.
+    assert B.facts(sc, 0) == ["and(gap(wall0,0.97,1.03),align(wall0))",
+                              "and(and(and(gap(wall0,0.97,inf),gap(wall1,1.47,inf)),gap(wall2,2.07,inf)),"
+                              "gap(wall3,1.47,inf))"]
+    # The table faces east, as the west wall (wall3) does, but 2.1 m off it.
+    clear = B.facts(sc, 1)
+    assert clear == ["and(and(and(gap(wall0,2.17,inf),gap(wall1,2.07,inf)),gap(wall2,0.57,inf)),gap(wall3,2.07,inf))"]
+    assert B.facts(sc, 2) == []  # against the north wall: attach's, not a band's
+    text, band = B.generalised(T.template(B.facts(sc, 0)[0], [sofa])[0])
+    assert (text, band) == ("and(gap({0},~,~),align({0}))", (97, 103))
+    held = [(lo, lo + 1) for lo in range(79, 120)] + [(30, 31)]
+    assert B.fit(text, held, 0.0) == "and(gap({0},0.30,1.20),align({0}))"
+    assert B.fit(text, held, 0.05) == "and(gap({0},0.80,1.18),align({0}))"
+    assert B.fit("gap({0},~,inf)", [(70, None), (150, None)], 0.0) == "gap({0},0.70,inf)"
+    for i, fact in ((0, B.facts(sc, 0)[0]), (0, B.facts(sc, 0)[1]), (1, clear[0])):
+        piece = [sofa, table][i]
+        text, band = B.generalised(T.template(fact, [piece])[0])
+        fitted = B.fit(text, [band], 0.0)
+        bound = T.bind_all([(fitted, ("wall",) * fitted.count("{"), 1)], {"floor": floor, "objects": []},
+                           lambda _: True)
+        m = R.execute({"floor": floor, "objects": []}, bound, piece["size"], {})
+        grid = R.make_grid(R.load_scene({"floor": floor, "objects": []}, {}))
+        j, r = np.abs(grid.xc - piece["position"][0]).argmin(), np.abs(grid.yc - piece["position"][1]).argmin()
+        assert m[round(piece["heading"] / 90) % 4, r, j], (fact, bound)
 
 
 @pytest.mark.parametrize("category", ["bookshelf", "corner_side_table"])

@@ -20,6 +20,10 @@ is best are not written. `--naive` given again adds another set of
 templates (another grammar's naive programs) to choose from; with
 `--veto ROOMS`, a later set's option is kept only where it does not lower
 its category's leave-one-out hit on those rooms below the first set's.
+`--band-facts` adds sets of the first `--naive`'s pieces' band facts
+(`tools/band_facts.py`: how far a piece stands from the walls), one per
+`--band-quantiles` entry, each template's `gap` bands fitted on the pieces
+that hold it.
 
     placer extract --data ../shared/data/world-v1 --out runs/naive.jsonl
     placer extract --data ../shared/data/world-v1 --grammar v2 --out runs/naive-v2.jsonl
@@ -50,6 +54,7 @@ REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO / "python_tests"))
 sys.path.insert(0, str(REPO / "tools"))
 import reference_executor as R  # noqa: E402
+import band_facts as B  # noqa: E402
 import reference_metric as M  # noqa: E402
 import reference_validity as V  # noqa: E402
 from ensemble_eval import suggested  # noqa: E402
@@ -76,24 +81,56 @@ def template(program: str, objects: list[dict]) -> tuple[str, tuple[str, ...]]:
     return REF.sub(var, program), tuple(kinds)
 
 
-def mine(naive: Path, scenes: Path) -> dict[str, collections.Counter]:
-    """Per query category, how many training pieces hold each template."""
-    by_id = {}
-    for line in scenes.read_text().splitlines():
-        s = json.loads(line)
-        by_id[s["id"]] = s
-    out: dict[str, collections.Counter] = collections.defaultdict(collections.Counter)
-    for line in naive.read_text().splitlines():
-        row = json.loads(line)
-        objs = by_id[row["scene"]]["objects"]
-        out[objs[row["object"]]["category"]][template(row["program"], objs)] += 1
-    return out
+def load_scenes(scenes: Path) -> dict[str, dict]:
+    return {s["id"]: s for s in map(json.loads, scenes.read_text().splitlines())}
 
 
-def kept(counts: collections.Counter, share: float) -> list[tuple[str, tuple[str, ...], int]]:
-    """The templates at least `share` of the category's pieces hold, most held first."""
-    total = sum(counts.values())
-    return [(t, k, n) for (t, k), n in counts.most_common() if n >= max(1, share * total)]
+class TemplateSet:
+    """One set of templates to choose from: per query category, how many
+    training pieces hold each template, and for a template with bands
+    (`gap` leaves, tools/band_facts.py) each holder's bounds to fit them on."""
+
+    def __init__(self, name: str, rows, scenes: dict, quantile: float):
+        self.name, self.quantile = name, quantile
+        self.counts: dict[str, collections.Counter] = collections.defaultdict(collections.Counter)
+        self.bands: dict[tuple, list] = collections.defaultdict(list)
+        self.pieces: collections.Counter = collections.Counter()
+        seen = set()
+        for scene_id, i, program in rows:
+            objs = scenes[scene_id]["objects"]
+            cat = objs[i]["category"]
+            if (scene_id, i) not in seen:
+                seen.add((scene_id, i))
+                self.pieces[cat] += 1
+            text, kinds = template(program, objs)
+            text, band = B.generalised(text)
+            self.counts[cat][(text, kinds)] += 1
+            if band is not None:
+                self.bands[(cat, text, kinds)].append(band)
+
+    @classmethod
+    def naive(cls, path: Path, scenes: dict, quantile: float) -> TemplateSet:
+        """`placer extract`'s programs."""
+        rows = ((r["scene"], r["object"], r["program"]) for r in map(json.loads, path.read_text().splitlines()))
+        return cls(str(path), rows, scenes, quantile)
+
+    @classmethod
+    def band_facts(cls, naive: Path, scenes: dict, categories, quantile: float) -> TemplateSet:
+        """The band facts of the pieces `naive` holds programs of."""
+        pieces = [(r["scene"], r["object"]) for r in map(json.loads, naive.read_text().splitlines())]
+        rows = [(s, i, f) for s, i in pieces for f in B.facts(R.load_scene(scenes[s], categories), i)]
+        out = cls(f"band facts at quantile {quantile}", rows, scenes, quantile)
+        # A share is of the category's pieces, with a fact or not.
+        out.pieces = collections.Counter(scenes[s]["objects"][i]["category"] for s, i in pieces)
+        return out
+
+    def kept(self, cat: str, share: float) -> list[tuple[str, tuple[str, ...], int]]:
+        """The templates at least `share` of the category's pieces hold,
+        most held first, their bands fitted."""
+        counts = self.counts.get(cat, collections.Counter())
+        need = max(1, share * self.pieces[cat])
+        return [(B.fit(t, self.bands[(cat, t, k)], self.quantile), k, n)
+                for (t, k), n in counts.most_common() if n >= need]
 
 
 def bind_all(templates, scene: dict, checked) -> str | None:
@@ -161,7 +198,7 @@ def masks(args, pairs, counts, shares, tmp: Path):
     for pair, _ in pairs:
         checked = checker(pair["scene"], cats)
         for (i, c), share in itertools.product(enumerate(counts), shares):
-            program = bind_all(kept(c.get(pair["query"]["category"], collections.Counter()), share),
+            program = bind_all(c.kept(pair["query"]["category"], share),
                                pair["scene"], checked)
             if program:
                 q = pair["query"]
@@ -220,7 +257,7 @@ def best_options(args, pairs, table, sets) -> dict:
 
 def document(counts, chosen) -> dict:
     entries = {c: {"join": o[0], "templates": [{"program": t, "kinds": list(k), "pieces": p}
-                                               for t, k, p in kept(counts[o[1]][c], o[2])]}
+                                               for t, k, p in counts[o[1]].kept(c, o[2])]}
                for c, o in sorted(chosen.items()) if o is not None}
     return {"format": FORMAT, "categories": entries}
 
@@ -250,7 +287,7 @@ def veto(args, counts, chosen: dict, first: dict) -> dict:
     out = dict(chosen)
     for c, o in chosen.items():
         if o is not None and o[1] != 0 and a.get(c, 0.0) < b.get(c, 0.0):
-            print(f"{c}: {o[0]} of {args.naive[o[1]]} vetoed (hit {a[c]:.3f} against {b[c]:.3f} on {args.veto})")
+            print(f"{c}: {o[0]} of {counts[o[1]].name} vetoed (hit {a[c]:.3f} against {b[c]:.3f} on {args.veto})")
             out[c] = first[c]
     return out
 
@@ -266,11 +303,11 @@ def write_choice(args, pairs, counts, table, chosen) -> None:
             print(f"{cat:<20} {n:>5} {base:>6.3f}  the model's answer")
             continue
         f1, area = table[cat][o]
-        print(f"{cat:<20} {n:>5} {base:>6.3f}  {o[0]} at share {o[2]} of {args.naive[o[1]]}: {f1:.3f}"
-              f" ({len(kept(counts[o[1]][cat], o[2]))} templates, {area:.2f} of the free cells)")
+        print(f"{cat:<20} {n:>5} {base:>6.3f}  {o[0]} at share {o[2]} of {counts[o[1]].name}: {f1:.3f}"
+              f" ({len(counts[o[1]].kept(cat, o[2]))} templates, {area:.2f} of the free cells)")
     Path(args.out).write_text(json.dumps(document(counts, chosen), indent=1) + "\n")
     (Path(args.out).with_suffix(".choice.json")).write_text(json.dumps(
-        {"chosen": {c: {"join": o[0], "naive": args.naive[o[1]], "share": o[2]}
+        {"chosen": {c: {"join": o[0], "naive": counts[o[1]].name, "share": o[2]}
                     for c, o in sorted(chosen.items()) if o is not None},
          "options": {c: {"@".join(map(str, o)): v for o, v in opts.items()} for c, opts in table.items()}},
         indent=1) + "\n")
@@ -286,12 +323,12 @@ def baseline(args, counts, table, pairs_dir: str) -> None:
     jobs = []
     for pair, _ in pairs:
         q = pair["query"]
-        c = counts[0].get(q["category"], collections.Counter())
+        c, cat = counts[0], q["category"]
         opts = {o: v for o, v in table.get(q["category"], {}).items()
                 if o[:2] == ("instead", 0) and v[1] <= args.free_cap}
         share = max(opts, key=lambda o: opts[o][0])[2] if opts else 0.03
         checked = checker(pair["scene"], cats)
-        program = bind_all(kept(c, share), pair["scene"], checked) or bind_all(kept(c, 0.0), pair["scene"], checked)
+        program = bind_all(c.kept(cat, share), pair["scene"], checked) or bind_all(c.kept(cat, 0.0), pair["scene"], checked)
         if program:
             jobs.append({"id": pair["id"], "scene": pair["scene"], "object": q["category"], "size": q["size"],
                          "program": program})
@@ -324,6 +361,11 @@ def main() -> None:
     ap.add_argument("--free-cap", type=float, default=0.5, help="most of the free cells an option may hold")
     ap.add_argument("--veto", help="rooms (JSON lines) where a later --naive set's option may not lower"
                     " a category's leave-one-out hit below the first set's")
+    ap.add_argument("--band-facts", action="store_true",
+                    help="add a set of the band facts (tools/band_facts.py) of the first --naive's pieces")
+    ap.add_argument("--band-quantiles", default="0.02,0.1,0.2",
+                    help="how much of a template's holders may fall outside its fitted band, at each end;"
+                    " a set of band facts for each")
     ap.add_argument("--baseline", help="also score the first --naive's templates alone, no model, on these pairs")
     ap.add_argument("--categories", default=str(REPO / "data/default/categories.json"),
                     help="the category table (default: the one the binary embeds)")
@@ -331,7 +373,12 @@ def main() -> None:
     args = ap.parse_args()
     if (Path(args.model) / "templates.json").exists():
         sys.exit(f"{args.model}: already holds templates.json; choose on the model's own answers")
-    counts = [mine(Path(n), Path(args.scenes)) for n in args.naive]
+    scenes = load_scenes(Path(args.scenes))
+    counts = [TemplateSet.naive(Path(n), scenes, 0.0) for n in args.naive]
+    if args.band_facts:
+        cats = R.load_categories(args.categories)
+        counts += [TemplateSet.band_facts(Path(args.naive[0]), scenes, cats, float(q))
+                   for q in args.band_quantiles.split(",")]
     pairs = M.load_pairs(args.pairs)
     table = choose(args, pairs, counts, [float(s) for s in args.shares.split(",")])
     chosen = best_options(args, pairs, table, range(len(counts)))

@@ -96,6 +96,25 @@ fn two_variables_of_one_kind_take_two_entities() {
     assert!(ctx.execute(&p).unwrap().is_empty(), "{p}");
 }
 
+/// A template's `gap` band survives binding: bound to every wall, the
+/// nightstand's "back to a wall, 1.0-1.5 m off it" is the same mask as
+/// the four terms written out.
+#[test]
+fn a_band_of_gaps_binds_as_written() {
+    let (scene, ctx) = bedroom();
+    let band = r#"{"program":"and(gap({0},1.00,1.50),align({0}))","kinds":["wall"],"pieces":4}"#;
+    let t = Templates::parse(&file("instead", band), &CategoryTable::embedded()).unwrap();
+    let p = t.join("nightstand", &scene, &ctx, None).unwrap();
+    let by_hand = (0..4)
+        .map(|w| format!("and(gap(wall{w},1.00,1.50),align(wall{w}))"))
+        .reduce(|a, b| format!("or({a},{b})"))
+        .unwrap();
+    let expected = ctx.execute(&parse_program(&by_hand).unwrap()).unwrap();
+    assert!(expected.count() > 0);
+    assert_eq!(ctx.execute(&p).unwrap(), expected, "{p}");
+    assert!(p.to_string().contains("gap(wall0,1.00,1.50)"), "{p}");
+}
+
 #[test]
 fn the_join_is_the_masks_and_or_or() {
     let (scene, ctx) = bedroom();
