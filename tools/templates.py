@@ -27,11 +27,12 @@ that hold it.
 
     placer extract --data ../shared/data/world-v1 --out runs/naive.jsonl
     placer extract --data ../shared/data/world-v1 --grammar v2 --out runs/naive-v2.jsonl
-    python3 tools/templates.py --naive runs/naive.jsonl --naive runs/naive-v2.jsonl \\
+    python3 tools/templates.py --naive runs/naive.jsonl --naive runs/naive-v2.jsonl --band-facts \\
         --scenes ../shared/data/world-v1/scenes/train.jsonl --pairs ../shared/data/world-v1/pairs/train-probe \\
         --model /tmp/vote-alone --veto runs/sh3d.jsonl --out templates.json
 
-(docs/results.md, "Counted templates beside the vote", makes the files.)
+(docs/results.md, "Counted templates beside the vote", makes the files;
+"Bands of gaps" adds `--band-facts`.)
 """
 
 from __future__ import annotations
