@@ -76,6 +76,25 @@ fn program_text() -> impl Strategy<Value = String> {
         ],
     )
         .prop_map(|(k, r, n, d)| format!("{k}({r}{n}{d})"));
+    let metres = || {
+        prop_oneof![
+            4 => (0u32..30000).prop_map(|cm| format!("{}.{:02}", cm / 100, cm % 100)),
+            1 => Just("inf".to_string()),
+            1 => Just("-0.5".to_string()),
+            1 => Just("1.234".to_string()),
+            1 => Just("700".to_string()),
+            1 => Just("1e3".to_string()),
+            1 => Just("".to_string()),
+        ]
+    };
+    let gap = (
+        prop_oneof![Just("wall"), Just("obj")],
+        0u32..12,
+        metres(),
+        metres(),
+    )
+        .prop_map(|(r, n, lo, hi)| format!("gap({r}{n},{lo},{hi})"));
+    let leaf = prop_oneof![4 => leaf, 1 => gap];
     leaf.prop_recursive(6, 32, 2, |inner| {
         (
             prop_oneof![Just("and"), Just("or"), Just("xor")],
