@@ -91,18 +91,18 @@ class TemplateSet:
     training pieces hold each template, and for a template with bands
     (`gap` leaves, tools/band_facts.py) each holder's bounds to fit them on."""
 
-    def __init__(self, name: str, rows, scenes: dict, quantile: float):
+    def __init__(self, name: str, rows, scenes: dict, quantile: float, pieces=None):
+        """`rows`: (scene id, object index, program); `pieces`: the
+        (scene id, object index) a share is of, by default the rows'."""
+        rows = list(rows)
         self.name, self.quantile = name, quantile
         self.counts: dict[str, collections.Counter] = collections.defaultdict(collections.Counter)
         self.bands: dict[tuple, list] = collections.defaultdict(list)
-        self.pieces: collections.Counter = collections.Counter()
-        seen = set()
+        pieces = set((s, i) for s, i, _ in rows) if pieces is None else pieces
+        self.pieces = collections.Counter(scenes[s]["objects"][i]["category"] for s, i in pieces)
         for scene_id, i, program in rows:
             objs = scenes[scene_id]["objects"]
             cat = objs[i]["category"]
-            if (scene_id, i) not in seen:
-                seen.add((scene_id, i))
-                self.pieces[cat] += 1
             text, kinds = template(program, objs)
             text, band = B.generalised(text)
             self.counts[cat][(text, kinds)] += 1
@@ -110,20 +110,18 @@ class TemplateSet:
                 self.bands[(cat, text, kinds)].append(band)
 
     @classmethod
-    def naive(cls, path: Path, scenes: dict, quantile: float) -> TemplateSet:
-        """`placer extract`'s programs."""
+    def naive(cls, path: Path, scenes: dict) -> TemplateSet:
+        """`placer extract`'s programs (no bands to fit)."""
         rows = ((r["scene"], r["object"], r["program"]) for r in map(json.loads, path.read_text().splitlines()))
-        return cls(str(path), rows, scenes, quantile)
+        return cls(str(path), rows, scenes, 0.0)
 
     @classmethod
     def band_facts(cls, naive: Path, scenes: dict, categories, quantile: float) -> TemplateSet:
         """The band facts of the pieces `naive` holds programs of."""
         pieces = [(r["scene"], r["object"]) for r in map(json.loads, naive.read_text().splitlines())]
         rows = [(s, i, f) for s, i in pieces for f in B.facts(R.load_scene(scenes[s], categories), i)]
-        out = cls(f"band facts at quantile {quantile}", rows, scenes, quantile)
         # A share is of the category's pieces, with a fact or not.
-        out.pieces = collections.Counter(scenes[s]["objects"][i]["category"] for s, i in pieces)
-        return out
+        return cls(f"band facts at quantile {quantile}", rows, scenes, quantile, pieces)
 
     def kept(self, cat: str, share: float) -> list[tuple[str, tuple[str, ...], int]]:
         """The templates at least `share` of the category's pieces hold,
@@ -375,7 +373,7 @@ def main() -> None:
     if (Path(args.model) / "templates.json").exists():
         sys.exit(f"{args.model}: already holds templates.json; choose on the model's own answers")
     scenes = load_scenes(Path(args.scenes))
-    counts = [TemplateSet.naive(Path(n), scenes, 0.0) for n in args.naive]
+    counts = [TemplateSet.naive(Path(n), scenes) for n in args.naive]
     if args.band_facts:
         cats = R.load_categories(args.categories)
         counts += [TemplateSet.band_facts(Path(args.naive[0]), scenes, cats, float(q))

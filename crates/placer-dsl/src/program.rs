@@ -18,7 +18,8 @@ pub enum ConstraintKind {
     /// A gap to the reference over 1.0 m (DSL v2).
     Far,
     /// A gap to the reference in a band the leaf names, `(lo, hi]` in
-    /// centimetres (DSL v3, written by counted templates, never decoded).
+    /// centimetres (in no grammar: counted templates write it, no model
+    /// decodes it).
     Gap,
 }
 

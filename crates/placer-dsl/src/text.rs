@@ -180,9 +180,12 @@ impl Parser<'_> {
     /// above `lo` or `inf`.
     fn band(&mut self) -> Result<GapBand, ParseError> {
         self.expect(',')?;
-        let lo = self
-            .metres()?
-            .ok_or_else(|| self.error("gap: the lower bound cannot be inf"))?;
+        self.skip_ws();
+        let at = self.pos;
+        let Some(lo) = self.metres()? else {
+            self.pos = at;
+            return Err(self.error("gap: the lower bound cannot be inf"));
+        };
         self.expect(',')?;
         self.skip_ws();
         let at = self.pos;
@@ -309,7 +312,7 @@ mod tests {
         let e = parse_program("gap(wall0,0.805,1)").unwrap_err();
         assert_eq!(e.offset, 10);
         let e = parse_program("gap(wall0,inf,1)").unwrap_err();
-        assert!(e.message.contains("lower bound"), "{e}");
+        assert!(e.message.contains("lower bound") && e.offset == 10, "{e}");
         let e = parse_program("gap(wall0,1,700)").unwrap_err();
         assert_eq!(e.offset, 12);
         assert!(parse_program("gap(wall0)").is_err());
