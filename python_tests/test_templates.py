@@ -190,6 +190,10 @@ def test_band_facts_say_how_far_a_piece_stands_and_fit_one_band():
     clear = B.facts(sc, 1)
     assert clear == ["and(and(and(gap(wall0,2.17,inf),gap(wall1,2.07,inf)),gap(wall2,0.57,inf)),gap(wall3,2.07,inf))"]
     assert B.facts(sc, 2) == []  # against the north wall: attach's, not a band's
+    # Its side against the west wall, its back 0.9 m off the south one: the
+    # west wall places it, so the south wall's gap is no fact.
+    side_on = {"category": "desk", "size": [1.2, 0.6], "position": [0.65, 1.2], "heading": 0.0}
+    assert B.facts(R.load_scene({"floor": floor, "objects": [side_on]}, {}), 0) == []
     text, band = B.generalised(T.template(B.facts(sc, 0)[0], [sofa])[0])
     assert (text, band) == ("and(gap({0},~,~),align({0}))", (97, 103))
     held = [(lo, lo + 1) for lo in range(79, 120)] + [(30, 31)]

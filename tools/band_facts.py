@@ -6,15 +6,15 @@ hold it.
 The naive programs say `attach` against a wall and, from v2 on, `near` or
 `far` of it; the split at 1.0 m cuts through the bands world-v1 places
 pieces in (a sofa with its back 0.8-1.2 m off a wall, a dining table at
-least 0.7 m clear of every wall). Two facts per piece, each written as the
-piece's own gap, give or take half a grid cell:
+least 0.7 m clear of every wall). A piece that touches no wall (every gap
+over `attach`'s 0.15 m) has two facts, each written as its own gap, give
+or take half a grid cell; one against a wall has none, since that wall
+places it and a gap to another is happenstance:
 
 - `behind`: the nearest wall the piece turns its back to (it faces the way
-  the wall does: `align`, and stands straight across from it) across more
-  than `attach`'s 0.15 m and at most `BEHIND_MAX`:
-  `and(gap(wallW,g,g+),align(wallW))`;
-- `clear`: a piece that touches no wall, its gap to each of them:
-  `and(gap(wall0,g0,inf),...)`.
+  the wall does: `align`, and stands straight across from it), at most
+  `BEHIND_MAX` off: `and(gap(wallW,g-,g+),align(wallW))`;
+- `clear`: its gap to each wall: `and(gap(wall0,g0,inf),...)`.
 
 `fit` turns the gaps of a template's holders into one band: the
 `quantile`-th lowest of their lower bounds and the `quantile`-th highest of
@@ -62,18 +62,19 @@ def point(ref: str, g: float, open_above: bool) -> str:
 
 
 def facts(scene: R.Scene, i: int) -> list[str]:
-    """The band facts of object `i` of a full training scene."""
+    """The band facts of object `i` of a full training scene: none for a
+    piece against a wall (that wall places it; `attach` says so)."""
     piece = scene.objects[i]
     gaps = [gap(piece, w) for w in scene.walls]
+    if min(gaps) <= ATTACH:
+        return []
     out = []
     behind = [(g, w) for w, (g, wall) in enumerate(zip(gaps, scene.walls))
-              if wall.k == piece.k and ATTACH < g <= BEHIND_MAX and across(piece, wall)]
+              if wall.k == piece.k and g <= BEHIND_MAX and across(piece, wall)]
     if behind:
         g, w = min(behind)
         out.append(f"and({point(f'wall{w}', g, False)},align(wall{w}))")
-    if min(gaps) > ATTACH:
-        leaves = [point(f"wall{w}", g, True) for w, g in enumerate(gaps)]
-        out.append(leaves[0] if len(leaves) == 1 else _and(leaves))
+    out.append(_and([point(f"wall{w}", g, True) for w, g in enumerate(gaps)]))
     return out
 
 

@@ -354,7 +354,7 @@ def main() -> None:
     ap.add_argument("--pairs", required=True, help="annotated pairs of training rooms to choose on")
     ap.add_argument("--model", required=True, help="the model folder whose answers are joined (no templates.json)")
     ap.add_argument("--out", required=True, help="templates.json to write")
-    ap.add_argument("--shares", default="0.003,0.006,0.01,0.02,0.03,0.05,0.07,0.1,0.15,0.2,0.3,0.45")
+    ap.add_argument("--shares", default="0.003,0.006,0.01,0.02,0.03,0.04,0.05,0.06,0.07,0.08,0.09,0.1,0.15,0.2,0.3,0.45")
     ap.add_argument("--min-pairs", type=int, default=3, help="pairs a category needs to be chosen for")
     ap.add_argument("--min-gain", type=float, default=0.0, help="F1 an option must gain over the model's answer")
     ap.add_argument("--free-cap", type=float, default=0.5, help="most of the free cells an option may hold")
