@@ -49,6 +49,7 @@ from reference_program import (  # noqa: F401
     PlacerError,
     ProgramParseError,
     iter_leaves,
+    metres_text,
     parse_program,
     print_program,
     program_depth,

@@ -157,9 +157,13 @@ def print_program(tree) -> str:
     if op in ("attach", "reachable_by_arm"):
         return f"{op}({ref},{tree[2]})"
     if op == "gap":
-        m = lambda cm: "inf" if cm is None else f"{cm // 100}.{cm % 100:02d}"  # noqa: E731
-        return f"gap({ref},{m(tree[2])},{m(tree[3])})"
+        return f"gap({ref},{metres_text(tree[2])},{metres_text(tree[3])})"
     return f"{op}({ref})"
+
+
+def metres_text(cm: int | None) -> str:
+    """A `gap` bound as the printer writes it: metres with two decimals, or `inf`."""
+    return "inf" if cm is None else f"{cm // 100}.{cm % 100:02d}"
 
 
 def program_depth(tree) -> int:

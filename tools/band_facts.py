@@ -23,7 +23,7 @@ their upper bounds (per piece, the lowest and highest of its leaves).
 
 from __future__ import annotations
 
-import collections
+import functools
 import math
 import re
 
@@ -31,14 +31,10 @@ import numpy as np
 
 import reference_executor as R
 
-ATTACH = 0.15  # docs/dsl.md: attach's A; a gap this small is attach's
+ATTACH = R.ATTACH_A  # a gap this small is attach's
 BEHIND_MAX = 2.0  # further than this a piece stands free of the wall
 HALF_CELL = 0.025  # half the default 0.05 m grid
 GAP = re.compile(r"gap\(([^,()]+),(\d+\.\d\d),(\d+\.\d\d|inf)\)")
-
-
-def metres(cm: int | None) -> str:
-    return "inf" if cm is None else f"{cm // 100}.{cm % 100:02d}"
 
 
 def gap(a: R.RefBox, b: R.RefBox) -> float:
@@ -58,7 +54,7 @@ def point(ref: str, g: float, open_above: bool) -> str:
     """A `gap` leaf holding gap `g` and half a cell either side of it, so
     that the cell nearest the piece is in it."""
     lo, hi = math.floor((g - HALF_CELL) * 100), math.ceil((g + HALF_CELL) * 100)
-    return f"gap({ref},{metres(max(lo, 0))},{metres(None if open_above else hi)})"
+    return f"gap({ref},{R.metres_text(max(lo, 0))},{R.metres_text(None if open_above else hi)})"
 
 
 def facts(scene: R.Scene, i: int) -> list[str]:
@@ -74,15 +70,9 @@ def facts(scene: R.Scene, i: int) -> list[str]:
     if behind:
         g, w = min(behind)
         out.append(f"and({point(f'wall{w}', g, False)},align(wall{w}))")
-    out.append(_and([point(f"wall{w}", g, True) for w, g in enumerate(gaps)]))
+    leaves = [point(f"wall{w}", g, True) for w, g in enumerate(gaps)]
+    out.append(functools.reduce(lambda a, b: f"and({a},{b})", leaves))
     return out
-
-
-def _and(leaves: list[str]) -> str:
-    text = leaves[0]
-    for leaf in leaves[1:]:
-        text = f"and({text},{leaf})"
-    return text
 
 
 def generalised(program: str) -> tuple[str, tuple[int, int | None] | None]:
@@ -107,4 +97,5 @@ def fit(text: str, held: list[tuple[int, int | None]], quantile: float) -> str:
     hi = int(np.quantile(his, 1 - quantile, method="higher")) if his else None
     if hi is not None and hi <= lo:
         hi = lo + 1
-    return text.replace("~,inf", f"{metres(lo)},inf").replace("~,~", f"{metres(lo)},{metres(hi)}")
+    lo, hi = R.metres_text(lo), R.metres_text(hi)
+    return text.replace("~,inf", f"{lo},inf").replace("~,~", f"{lo},{hi}")
