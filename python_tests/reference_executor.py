@@ -404,6 +404,9 @@ def _gap_leaf(grid: Grid, b: RefBox, size, lo: float, hi: float) -> np.ndarray:
 
         ox0, ox1, oy0, oy1 = grown(hi)
         ix0, ix1, iy0, iy1 = grown(lo)
+        if ix0 > ix1 or iy0 > iy1:  # a negative lo shrank the inner box to nothing
+            out[k] |= _box_mask(grid, ox0, ox1, oy0, oy1)
+            continue
         boxes = [(ox0, ox1, up(iy1), oy1), (ox0, ox1, oy0, down(iy0)),
                  (ox0, down(ix0), iy0, iy1), (up(ix1), ox1, iy0, iy1)]
         for box in boxes:

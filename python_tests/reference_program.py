@@ -27,7 +27,7 @@ class ProgramParseError(PlacerError):
 # --------------------------------------------------------------------------
 # program text
 
-_TOKEN = re.compile(r"\s*(?:([a-z_]+[0-9]*)|([0-9]+(?:\.[0-9]*)?)|([(),]))")  # wallN / objN are one token
+_TOKEN = re.compile(r"\s*(?:([a-z_]+[0-9]*)|(-?[0-9]+(?:\.[0-9]*)?)|([(),]))")  # wallN / objN are one token
 
 
 def _tokenize(text: str):
@@ -121,14 +121,15 @@ class _Parser:
         raise ProgramParseError(f"unknown node {name!r}", t[2])
 
     def metres(self):
-        """A distance as whole centimetres (at most two decimals, at most
-        655.35 m), or None for `inf`."""
+        """A distance as whole centimetres (at most two decimals, -327.67
+        to 327.67 m), or None for `inf`."""
         t = self.next()
         if t[0] == "id" and t[1] == "inf":
             return None
-        m = re.fullmatch(r"([0-9]{1,3})(?:\.([0-9]{0,2}))?", t[1]) if t[0] == "num" else None
-        cm = int(m.group(1)) * 100 + int((m.group(2) or "").ljust(2, "0")) if m else None
-        if cm is None or cm > 65535:
+        m = re.fullmatch(r"(-?)([0-9]{1,3})(?:\.([0-9]{0,2}))?", t[1]) if t[0] == "num" else None
+        cm = int(m.group(2)) * 100 + int((m.group(3) or "").ljust(2, "0")) if m else None
+        cm = -cm if m and m.group(1) and cm is not None else cm
+        if cm is None or abs(cm) > 32767:
             raise ProgramParseError(f"expected a distance in metres or inf, found {t[1] or 'end of input'!r}", t[2])
         return cm
 
@@ -163,7 +164,9 @@ def print_program(tree) -> str:
 
 def metres_text(cm: int | None) -> str:
     """A `gap` bound as the printer writes it: metres with two decimals, or `inf`."""
-    return "inf" if cm is None else f"{cm // 100}.{cm % 100:02d}"
+    if cm is None:
+        return "inf"
+    return f"{'-' if cm < 0 else ''}{abs(cm) // 100}.{abs(cm) % 100:02d}"
 
 
 def program_depth(tree) -> int:

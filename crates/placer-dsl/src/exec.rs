@@ -295,6 +295,24 @@ impl ExecContext {
             .map(|r| (r.bbox, r.orientation))
     }
 
+    /// How deep the query may stand under scene object `index`, where
+    /// validity lets it tuck under that object at all.
+    pub fn query_tuck_depth(&self, index: usize) -> Option<f64> {
+        match self.obstacles.get(index)?.tuck? {
+            TuckRule::QueryUnder { depth } => Some(depth),
+            TuckRule::ObjectUnder { .. } => None,
+        }
+    }
+
+    /// How deep scene object `index` may stand under the query, where
+    /// validity lets it tuck under the query at all.
+    pub fn object_tuck_depth(&self, index: usize) -> Option<f64> {
+        match self.obstacles.get(index)?.tuck? {
+            TuckRule::ObjectUnder { depth, .. } => Some(depth),
+            TuckRule::QueryUnder { .. } => None,
+        }
+    }
+
     /// Query half-extents `(qx, qy)` in orientation k.
     pub fn query_half_extents(&self, k: usize) -> (f64, f64) {
         self.half[k]

@@ -226,11 +226,12 @@ impl fmt::Display for Reference {
 
 /// A `gap` leaf's band of L∞ gaps, `(lo, hi]`, in whole centimetres so
 /// that leaves compare, hash and print exactly; `hi` is `None` for no upper
-/// bound. Every other kind carries [`GapBand::NONE`].
+/// bound. A negative gap is an overlap (a chair tucked under a table).
+/// Every other kind carries [`GapBand::NONE`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Default)]
 pub struct GapBand {
-    pub lo_cm: u16,
-    pub hi_cm: Option<u16>,
+    pub lo_cm: i16,
+    pub hi_cm: Option<i16>,
 }
 
 impl GapBand {
@@ -248,7 +249,11 @@ impl GapBand {
 
 impl fmt::Display for GapBand {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let m = |cm: u16| format!("{}.{:02}", cm / 100, cm % 100);
+        let m = |cm: i16| {
+            let sign = if cm < 0 { "-" } else { "" };
+            let a = cm.unsigned_abs();
+            format!("{sign}{}.{:02}", a / 100, a % 100)
+        };
         match self.hi_cm {
             Some(h) => write!(f, "{},{}", m(self.lo_cm), m(h)),
             None => write!(f, "{},inf", m(self.lo_cm)),

@@ -200,20 +200,24 @@ impl Parser<'_> {
         })
     }
 
-    /// A distance in whole centimetres from `D[.D[D]]` metres, or `None`
+    /// A distance in whole centimetres from `[-]D[.D[D]]` metres, or `None`
     /// for `inf`.
-    fn metres(&mut self) -> Result<Option<u16>, ParseError> {
+    fn metres(&mut self) -> Result<Option<i16>, ParseError> {
         self.skip_ws();
         let rest = &self.text[self.pos..];
         let n = rest
-            .find(|c: char| !(c.is_ascii_alphanumeric() || c == '.'))
+            .find(|c: char| !(c.is_ascii_alphanumeric() || c == '.' || c == '-'))
             .unwrap_or(rest.len());
         let word = &rest[..n];
         if word == "inf" {
             self.pos += n;
             return Ok(None);
         }
-        let (whole, frac) = word.split_once('.').unwrap_or((word, ""));
+        let (negative, unsigned) = match word.strip_prefix('-') {
+            Some(u) => (true, u),
+            None => (false, word),
+        };
+        let (whole, frac) = unsigned.split_once('.').unwrap_or((unsigned, ""));
         let digits = |s: &str| s.bytes().all(|b| b.is_ascii_digit());
         let cm = if !whole.is_empty()
             && whole.len() <= 3
@@ -221,18 +225,24 @@ impl Parser<'_> {
             && digits(whole)
             && digits(frac)
         {
-            let frac: u32 = format!("{frac:0<2}").parse().unwrap_or(0);
-            whole.parse::<u32>().ok().map(|w| w * 100 + frac)
+            let frac: i32 = format!("{frac:0<2}").parse().unwrap_or(0);
+            (whole.parse::<i32>().ok()).map(|w| {
+                if negative {
+                    -(w * 100 + frac)
+                } else {
+                    w * 100 + frac
+                }
+            })
         } else {
             None
         };
-        match cm.and_then(|cm| u16::try_from(cm).ok()) {
+        match cm.and_then(|cm| i16::try_from(cm).ok()) {
             Some(cm) => {
                 self.pos += n;
                 Ok(Some(cm))
             }
             None => Err(self.error(format!(
-                "expected a distance in metres (at most 655.35, two decimals) or inf, got '{word}'"
+                "expected a distance in metres (-327.67 to 327.67, two decimals) or inf, got '{word}'"
             ))),
         }
     }
@@ -280,6 +290,8 @@ mod tests {
             "or(and(reachable_by_arm(obj1,left),align(wall3)),or(face(wall1),attach(obj0,down)))",
             "and(gap(wall2,0.80,1.25),align(wall2))",
             "gap(obj3,0.05,inf)",
+            "and(gap(obj1,-0.35,0.00),face(obj1))",
+            "gap(obj0,-1.05,-0.50)",
         ];
         for t in texts {
             let p = parse_program(t).unwrap();
@@ -315,8 +327,18 @@ mod tests {
         assert!(e.message.contains("lower bound") && e.offset == 10, "{e}");
         let e = parse_program("gap(wall0,1,700)").unwrap_err();
         assert_eq!(e.offset, 12);
+        let e = parse_program("gap(wall0,-400,2)").unwrap_err();
+        assert_eq!(e.offset, 10);
+        let e = parse_program("gap(wall0,--1,2)").unwrap_err();
+        assert_eq!(e.offset, 10);
+        let e = parse_program("gap(wall0,-0.1,-0.2)").unwrap_err();
+        assert_eq!(e.offset, 15);
         assert!(parse_program("gap(wall0)").is_err());
-        assert!(parse_program("gap(wall0,-1,2)").is_err());
+        assert!(parse_program("gap(wall0,-inf,2)").is_err());
+        assert_eq!(
+            parse_program("gap(wall0,-1,-0.5)").unwrap().to_string(),
+            "gap(wall0,-1.00,-0.50)"
+        );
         assert_eq!(
             parse_program(" gap( wall1 , 1.5 , 2 ) ")
                 .unwrap()

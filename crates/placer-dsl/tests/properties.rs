@@ -78,9 +78,14 @@ fn program_text() -> impl Strategy<Value = String> {
         .prop_map(|(k, r, n, d)| format!("{k}({r}{n}{d})"));
     let metres = || {
         prop_oneof![
-            4 => (0u32..30000).prop_map(|cm| format!("{}.{:02}", cm / 100, cm % 100)),
+            4 => (-32767i32..=32767).prop_map(|cm| {
+                let sign = if cm < 0 { "-" } else { "" };
+                format!("{sign}{}.{:02}", cm.abs() / 100, cm.abs() % 100)
+            }),
             1 => Just("inf".to_string()),
-            1 => Just("-0.5".to_string()),
+            1 => Just("-inf".to_string()),
+            1 => Just("--0.5".to_string()),
+            1 => Just("-400".to_string()),
             1 => Just("1.234".to_string()),
             1 => Just("700".to_string()),
             1 => Just("1e3".to_string()),

@@ -17,6 +17,7 @@ mod score;
 pub mod search;
 pub mod suggest_search;
 pub mod templates;
+pub mod tucks;
 pub mod vote;
 
 use std::path::Path;

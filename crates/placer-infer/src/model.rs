@@ -18,6 +18,7 @@ use crate::layout::{ModelDir, embedded_categories};
 use crate::predictor::{ModelPredictor, run_programs};
 use crate::suggest_search::{SearchPredictor, SuggestSearch};
 use crate::templates::Templates;
+use crate::tucks;
 use crate::vote::{VotePredictor, parse_vote};
 
 /// A checkpoint's `config.json` and `model.bpk`, as a binary embeds them.
@@ -136,11 +137,14 @@ impl TrainedPredictor<'_> {
             PredictorKind::Vote(p) => p.programs(tasks)?,
             PredictorKind::Search(p) => p.programs(tasks)?,
         };
-        let Some(templates) = self.templates else {
-            return Ok(programs);
-        };
         Ok((tasks.iter().zip(programs))
-            .map(|(t, p)| templates.join(&t.query.category, t.scene, t.ctx, p))
+            .map(|(t, p)| {
+                let p = match self.templates {
+                    Some(templates) => templates.join(&t.query.category, t.scene, t.ctx, p),
+                    None => p,
+                };
+                tucks::join(t.scene, t.query, t.ctx, p)
+            })
             .collect())
     }
 }

@@ -187,6 +187,11 @@ impl ExecContext {
         let band = |lo: f64, hi: f64| Band { lo, hi };
         let (ox0, ox1, oy0, oy1) = grown(hi);
         let (ix0, ix1, iy0, iy1) = grown(lo);
+        if ix0 > ix1 || iy0 > iy1 {
+            // A negative `lo` below the box's half-extent shrinks it to
+            // nothing: the whole grown box, as four copies of itself.
+            return [(band(ox0, ox1), band(oy0, oy1)); 4];
+        }
         [
             (band(ox0, ox1), band(iy1.next_up(), oy1)),
             (band(ox0, ox1), band(oy0, iy0.next_down())),

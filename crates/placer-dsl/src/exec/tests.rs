@@ -161,8 +161,8 @@ fn row_runs_agree_on(s: &Scene) {
                     Reference::Object(next(3))
                 };
                 if kind.takes_band() {
-                    let lo = next(150) as u16;
-                    let hi = (next(3) > 0).then(|| lo + 1 + next(150) as u16);
+                    let lo = next(200) as i16 - 50;
+                    let hi = (next(3) > 0).then(|| lo + 1 + next(150) as i16);
                     let band = crate::GapBand {
                         lo_cm: lo,
                         hi_cm: hi,
@@ -417,6 +417,46 @@ fn a_gap_leaf_is_the_band_it_names() {
         let mut both = wide.clone();
         both.and_assign(&narrow);
         assert_eq!(both, narrow, "{r}: a band inside another is a subset");
+    }
+}
+
+/// A negative gap is an overlap: before validity, `gap(ref, lo, hi)` with
+/// `lo < 0` holds where the footprint sinks into the reference by less than
+/// `-lo` along the axis where it sinks least (the signed L∞ gap), so a band
+/// reaching below the reference's half-extent takes its whole box.
+#[test]
+fn a_negative_gap_is_the_depth_of_an_overlap() {
+    let s = bedroom();
+    let c = ctx(&s);
+    let (b, _) = c.reference_box(Reference::Object(1)).unwrap();
+    for (lo, hi) in [(-0.30, 0.05), (-0.60, -0.10), (-9.0, 0.0)] {
+        let leaf = parse_program(&format!("gap(obj1,{lo:.2},{hi:.2})")).unwrap();
+        let Program::Leaf(leaf) = leaf else {
+            unreachable!()
+        };
+        let mut region = c.empty_mask();
+        c.constraint_mask_into(&leaf, &mut region);
+        assert!(!region.is_empty());
+        for k in 0..4 {
+            let (qx, qy) = c.query_half_extents(k);
+            for i in 0..c.grid().height {
+                for j in 0..c.grid().width {
+                    let (x, y) = (c.grid().x(j), c.grid().y(i));
+                    let dx = ((b.x0 - qx) - x).max(x - (b.x1 + qx));
+                    let dy = ((b.y0 - qy) - y).max(y - (b.y1 + qy));
+                    let gap = dx.max(dy);
+                    if [lo, hi].iter().any(|e| (gap - e).abs() < 1e-9) {
+                        continue;
+                    }
+                    let want = gap > lo && gap <= hi;
+                    assert_eq!(
+                        region.get(k, i, j),
+                        want,
+                        "({lo}, {hi}] at {x} {y} k {k}: gap {gap}"
+                    );
+                }
+            }
+        }
     }
 }
 
