@@ -202,3 +202,14 @@ def test_the_nine_sweet_home_3d_example_homes(placer, tmp_path):
     report = json.loads(p.stdout)
     assert report["scenes"] == 83 and report["objects"] == 304, report
     assert report["hit"] >= 0.88, report
+    # The shipped model, with tucking and without: these homes tuck their
+    # dining chairs, which world-v1 never does, and the answer follows the
+    # room (docs/results.md, "Tucking as the room does it").
+    chairs = {}
+    for flags in ([], ["--no-tuck"]):
+        p = subprocess.run([str(placer), "eval", "--leave-one-out", str(every), "--json", *flags],
+                           capture_output=True, text=True, timeout=300)
+        assert p.returncode == 0, p.stderr
+        chairs[bool(flags)] = json.loads(p.stdout)["per_category"]["dining_chair"]
+    assert chairs[False][0] == chairs[True][0] == 35, chairs
+    assert chairs[False][1] >= 0.8 and chairs[True][1] <= 0.2, chairs

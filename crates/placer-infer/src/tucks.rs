@@ -26,6 +26,8 @@ use std::collections::BTreeSet;
 use placer_dsl::{Constraint, ExecContext, GapBand, Program, Reference, ValidityConfig};
 use placer_scene::{AxisBox, Query, Scene};
 
+use crate::templates::MAX_BOUND_LEAVES;
+
 /// How much deeper or shallower than the room's tucked pieces a tucked spot
 /// may be, metres: half the metric's tolerance, so a spot within it of
 /// every depth the room shows is held.
@@ -94,20 +96,32 @@ fn spots_over_free_pieces(scene: &Scene, ctx: &ExecContext) -> Option<Program> {
         (scene.objects.iter().enumerate())
             .all(|(j, o)| j == i || o.is_door() || box_gap(&u, &o.snapped_box()) >= -t)
     };
-    let free: Vec<Program> = (0..scene.objects.len())
+    let free: Vec<(usize, Program)> = (0..scene.objects.len())
         .filter_map(|i| ctx.object_tuck_depth(i).map(|d| (i, d)))
         .filter(|&(i, _)| free(i))
-        .map(|(i, depth)| gap_leaf(i, -depth, -t))
+        .map(|(i, depth)| (i, gap_leaf(i, -depth, -t)))
         .collect();
     if free.len() < WAITING_SET {
         return None;
     }
-    (free.iter().enumerate())
-        .flat_map(|(i, a)| {
-            free[i + 1..]
-                .iter()
-                .map(move |b| Program::and(a.clone(), b.clone()))
-        })
+    // The closest pairs first, as many as the templates' bound answer may
+    // hold leaves: a hall of free chairs must not make a program past the
+    // parser's limit.
+    let centre = |i: usize| scene.objects[i].position;
+    let apart = |a: usize, b: usize| {
+        let (p, q) = (centre(a), centre(b));
+        (p[0] - q[0]).hypot(p[1] - q[1])
+    };
+    let mut pairs: Vec<(usize, usize)> = (0..free.len())
+        .flat_map(|a| (a + 1..free.len()).map(move |b| (a, b)))
+        .collect();
+    pairs.sort_by(|&(a, b), &(c, d)| {
+        apart(free[a].0, free[b].0).total_cmp(&apart(free[c].0, free[d].0))
+    });
+    pairs.truncate(MAX_BOUND_LEAVES / 2);
+    pairs.sort_unstable();
+    (pairs.into_iter())
+        .map(|(a, b)| Program::and(free[a].1.clone(), free[b].1.clone()))
         .reduce(Program::or)
         .map(|p| p.balanced())
 }
@@ -274,5 +288,15 @@ mod tests {
         };
         assert!(cell(2.0, 1.5), "where the table stood");
         assert!(!cell(2.0, 0.4), "over the chairs' backs");
+        // A hall of free chairs: the closest pairs, within the leaf bound.
+        let hall: Vec<String> = (0..60)
+            .map(|n| chair(0.3 + 0.6 * (n % 8) as f64, 0.3 + 0.5 * (n / 8) as f64, 0.0))
+            .collect();
+        let hall = scene(&hall.iter().map(String::as_str).collect::<Vec<_>>());
+        let ctx =
+            ExecContext::new(&hall, &categories, &q, 0.05, ValidityConfig::default()).unwrap();
+        let p = join(&hall, &q, &ctx, None).unwrap();
+        assert_eq!(p.num_leaves(), MAX_BOUND_LEAVES);
+        assert!(parse_program(&p.to_string()).is_ok());
     }
 }
