@@ -326,39 +326,47 @@ fn near_and_far_split_the_room_by_the_gap_to_the_reference() {
     let s = bedroom();
     let c = ctx(&s);
     // The nightstand: the room has space both near it and far from it.
-    let (b, _) = c.reference_box(Reference::Object(2)).unwrap();
     let near = run(&c, "near(obj2)");
     let far = run(&c, "far(obj2)");
     assert!(!near.is_empty() && !far.is_empty());
+    for (k, i, j, gap) in cell_gaps(&c, Reference::Object(2)) {
+        let on_edge = [crate::NEAR_MIN, crate::NEAR_MAX]
+            .iter()
+            .any(|e| (gap - e).abs() < 1e-9);
+        if !c.validity().get(k, i, j) || on_edge {
+            continue;
+        }
+        let want_near = gap > crate::NEAR_MIN && gap <= crate::NEAR_MAX;
+        assert_eq!(
+            near.get(k, i, j),
+            want_near,
+            "near at {k} {i} {j}: gap {gap}"
+        );
+        assert_eq!(
+            far.get(k, i, j),
+            gap > crate::NEAR_MAX,
+            "far at {k} {i} {j}: gap {gap}"
+        );
+    }
+}
+
+/// `(k, i, j, gap)` for every cell: the signed L∞ gap between the query's
+/// footprint there and the reference's box (negative inside it).
+fn cell_gaps(c: &ExecContext, reference: Reference) -> Vec<(usize, usize, usize, f64)> {
+    let (b, _) = c.reference_box(reference).unwrap();
+    let mut out = Vec::new();
     for k in 0..4 {
         let (qx, qy) = c.query_half_extents(k);
         for i in 0..c.grid().height {
             for j in 0..c.grid().width {
                 let (x, y) = (c.grid().x(j), c.grid().y(i));
-                // The L∞ gap between the footprint at (x, y) and the nightstand.
                 let dx = ((b.x0 - qx) - x).max(x - (b.x1 + qx));
                 let dy = ((b.y0 - qy) - y).max(y - (b.y1 + qy));
-                let gap = dx.max(dy);
-                let on_edge = [crate::NEAR_MIN, crate::NEAR_MAX]
-                    .iter()
-                    .any(|e| (gap - e).abs() < 1e-9);
-                if !c.validity().get(k, i, j) || on_edge {
-                    continue;
-                }
-                let want_near = gap > crate::NEAR_MIN && gap <= crate::NEAR_MAX;
-                assert_eq!(
-                    near.get(k, i, j),
-                    want_near,
-                    "near at {x} {y} k {k} gap {gap}"
-                );
-                assert_eq!(
-                    far.get(k, i, j),
-                    gap > crate::NEAR_MAX,
-                    "far at {x} {y} gap {gap}"
-                );
+                out.push((k, i, j, dx.max(dy)));
             }
         }
     }
+    out
 }
 
 /// Every (kind, side, part) of every reference gets a slot of its own: two
@@ -428,7 +436,6 @@ fn a_gap_leaf_is_the_band_it_names() {
 fn a_negative_gap_is_the_depth_of_an_overlap() {
     let s = bedroom();
     let c = ctx(&s);
-    let (b, _) = c.reference_box(Reference::Object(1)).unwrap();
     for (lo, hi) in [(-0.30, 0.05), (-0.60, -0.10), (-9.0, 0.0)] {
         let leaf = parse_program(&format!("gap(obj1,{lo:.2},{hi:.2})")).unwrap();
         let Program::Leaf(leaf) = leaf else {
@@ -437,25 +444,16 @@ fn a_negative_gap_is_the_depth_of_an_overlap() {
         let mut region = c.empty_mask();
         c.constraint_mask_into(&leaf, &mut region);
         assert!(!region.is_empty());
-        for k in 0..4 {
-            let (qx, qy) = c.query_half_extents(k);
-            for i in 0..c.grid().height {
-                for j in 0..c.grid().width {
-                    let (x, y) = (c.grid().x(j), c.grid().y(i));
-                    let dx = ((b.x0 - qx) - x).max(x - (b.x1 + qx));
-                    let dy = ((b.y0 - qy) - y).max(y - (b.y1 + qy));
-                    let gap = dx.max(dy);
-                    if [lo, hi].iter().any(|e| (gap - e).abs() < 1e-9) {
-                        continue;
-                    }
-                    let want = gap > lo && gap <= hi;
-                    assert_eq!(
-                        region.get(k, i, j),
-                        want,
-                        "({lo}, {hi}] at {x} {y} k {k}: gap {gap}"
-                    );
-                }
+        for (k, i, j, gap) in cell_gaps(&c, Reference::Object(1)) {
+            if [lo, hi].iter().any(|e| (gap - e).abs() < 1e-9) {
+                continue;
             }
+            let want = gap > lo && gap <= hi;
+            assert_eq!(
+                region.get(k, i, j),
+                want,
+                "({lo}, {hi}] at {k} {i} {j}: gap {gap}"
+            );
         }
     }
 }
