@@ -13,8 +13,8 @@
 //! - a query that others tuck under (a table), in a room holding at least
 //!   [`WAITING_SET`] such pieces free, under nothing: the answer is the
 //!   spots that stand over two of them at once, `and(gap(objI,-D,-t),
-//!   gap(objJ,-D,-t))` or-ed over the pairs, `t` validity's overlap
-//!   tolerance. A set of chairs waiting for a table says where it goes, so
+//!   gap(objJ,-D,-t))` or-ed over the pairs, `t` validity's default
+//!   overlap tolerance. A set of chairs waiting for a table says where it goes, so
 //!   these spots replace the model's; one chair, or two, as at a desk or a
 //!   dressing table, stand clear of theirs as often as under it and say
 //!   nothing.
@@ -150,7 +150,7 @@ fn box_gap(u: &AxisBox, v: &AxisBox) -> f64 {
 
 /// The gap of box `u`, facing `f` (0 north, 1 east, 2 south, 3 west), to
 /// box `v` where it stands partly under it as validity's tucking has it:
-/// the boxes overlap by more than validity's tolerance on both axes, and
+/// the boxes overlap by more than validity's default tolerance on both axes, and
 /// `u`'s back stays out of `v`.
 fn tucked_gap(f: usize, u: &AxisBox, v: &AxisBox) -> Option<f64> {
     let t = overlap_tolerance();
