@@ -150,19 +150,17 @@ fn box_gap(u: &AxisBox, v: &AxisBox) -> f64 {
 
 /// The gap of box `u`, facing `f` (0 north, 1 east, 2 south, 3 west), to
 /// box `v` where it stands partly under it as validity's tucking has it:
-/// the boxes overlap by more than validity's default tolerance on both axes, and
-/// `u`'s back stays out of `v`.
+/// the boxes overlap by more than validity's default tolerance on both
+/// axes (their gap is below minus it), and `u`'s back stays out of `v`.
 fn tucked_gap(f: usize, u: &AxisBox, v: &AxisBox) -> Option<f64> {
-    let t = overlap_tolerance();
-    let overlap = |a0: f64, a1: f64, b0: f64, b1: f64| a1.min(b1) - a0.max(b0) > t;
     let back_out = match f {
         0 => u.y0 <= v.y0,
         1 => u.x0 <= v.x0,
         2 => v.y1 <= u.y1,
         _ => v.x1 <= u.x1,
     };
-    (overlap(u.x0, u.x1, v.x0, v.x1) && overlap(u.y0, u.y1, v.y0, v.y1) && back_out)
-        .then(|| box_gap(u, v))
+    let gap = box_gap(u, v);
+    (gap < -overlap_tolerance() && back_out).then_some(gap)
 }
 
 #[cfg(test)]
