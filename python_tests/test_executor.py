@@ -426,6 +426,23 @@ def test_exec_batch_bad_job_exits_2(placer, tmp_path):
     assert not (out_dir / "b.npy").exists()
 
 
+def test_exec_batch_writes_more_masks_than_it_may_open_files(placer, tmp_path):
+    """Masks are staged to be put in place together, but each is closed once
+    written: a batch of more jobs than the process may hold files open
+    (here 64) still writes every one."""
+    import resource
+
+    good = {"scene": BASE_SCENE, "object": "nightstand", "size": [0.5, 0.42], "program": GOOD_PROGRAM}
+    jobs = tmp_path / "jobs.jsonl"
+    jobs.write_text("".join(json.dumps(good | {"id": f"m{n:03d}"}) + "\n" for n in range(150)))
+    out_dir = tmp_path / "out"
+    low = lambda: resource.setrlimit(resource.RLIMIT_NOFILE, (64, 64))  # noqa: E731
+    r = subprocess.run([str(placer), "exec-batch", "--jobs", str(jobs), "--out-dir", str(out_dir)],
+                       capture_output=True, text=True, timeout=120, preexec_fn=low)
+    assert r.returncode == 0, r.stderr
+    assert len(list(out_dir.glob("*.npy"))) == 150
+
+
 def test_reference_and_docs_speak_the_binary_grammar(placer, repo):
     """The leaf vocabulary lives once, in placer-dsl; the NumPy reference and
     docs/dsl.md are checked against what the binary says it is."""

@@ -18,8 +18,9 @@ pub struct StagedOutputs {
 }
 
 enum Staged {
-    /// A temporary sibling of the target, renamed over it at commit.
-    File(tempfile::NamedTempFile),
+    /// A temporary sibling of the target, renamed over it at commit; closed
+    /// once written, so a batch of many outputs holds no file open.
+    File(tempfile::TempPath),
     /// A character device's bytes, parked in an unnamed temporary file and
     /// written to the device at commit.
     Device(std::fs::File),
@@ -55,7 +56,7 @@ impl StagedOutputs {
                 let mut f = create_temp(path).map_err(io_at(path))?;
                 f.write_all(bytes).map_err(io_at(path))?;
                 f.as_file().sync_all().map_err(io_at(path))?;
-                Staged::File(f)
+                Staged::File(f.into_temp_path())
             }
             Target::Device => {
                 let mut f = tempfile::tempfile().map_err(io_at(path))?;
@@ -89,7 +90,7 @@ impl StagedOutputs {
                     .map_err(io_at(path))?;
             }
         }
-        let files: Vec<(PathBuf, tempfile::NamedTempFile)> = std::mem::take(&mut self.staged)
+        let files: Vec<(PathBuf, tempfile::TempPath)> = std::mem::take(&mut self.staged)
             .into_iter()
             .filter_map(|(path, staged)| match staged {
                 Staged::File(tmp) => Some((path, tmp)),
