@@ -24,6 +24,7 @@ from test_hostile import run as timed_run
 from test_vote import run, suggest
 
 sys.path.insert(0, str(REPO / "tools"))
+import specific_bindings as SB  # noqa: E402
 import templates as T  # noqa: E402
 
 SHIPPED = REPO / "models/default"
@@ -35,13 +36,29 @@ def without_templates(tmp) -> "Path":  # noqa: F821
     return d
 
 
-def bound_mask(entry: dict, pair: dict, categories) -> np.ndarray | None:
+def bound_mask(entry: dict, pair: dict, categories, specific: bool | None = None) -> np.ndarray | None:
+    """The templates' mask in the pair's room, by the NumPy reference; with
+    `specific` (default: the entry's own), only the held terms no held
+    conjunction of their leaves and more narrows."""
     kept = [(t["program"], tuple(t["kinds"]), t["pieces"]) for t in entry["templates"]]
-    program = T.bind_all(kept, pair["scene"], T.checker(pair["scene"], categories))
-    if program is None:
-        return None
+    checked = T.checker(pair["scene"], categories)
     q = pair["query"]
-    return R.execute(pair["scene"], program, q["size"], categories, pair["resolution"], category=q["category"])
+
+    def execute(program):
+        return R.execute(pair["scene"], program, q["size"], categories, pair["resolution"], category=q["category"])
+
+    if not (entry.get("specific", False) if specific is None else specific):
+        program = T.bind_all(kept, pair["scene"], checked)
+        return None if program is None else execute(program)
+    terms = SB.terms_of(pair, kept, checked)
+    if not terms:
+        return None
+    masks = [execute(t) for t in terms]
+    held = [n for n, m in enumerate(masks) if m.any()]
+    out = np.zeros_like(masks[0])
+    for n in SB.most_specific(terms, held):
+        out |= masks[n]
+    return out
 
 
 def test_the_shipped_answer_joins_the_model_with_its_bound_templates(placer, tmp_path, categories):
@@ -68,6 +85,29 @@ def test_the_shipped_answer_joins_the_model_with_its_bound_templates(placer, tmp
         assert e.returncode == 0, e.stderr
         assert (np.load(again).astype(bool) == shipped).all(), program
     assert {"instead", "both"} <= joins and changed > 0, (joins, changed)
+
+
+def test_a_specific_category_answers_with_its_most_specific_bindings(placer, tmp_path, categories):
+    """Corner side tables are marked `specific`: the shipped answer is the
+    model's `and` the held bound terms that no held conjunction of their
+    leaves and more narrows, cell for cell, and differs from the answer of
+    every held term in some room."""
+    entry = json.loads((SHIPPED / "templates.json").read_text())["categories"]["corner_side_table"]
+    assert entry.get("specific") is True and entry["join"] == "both"
+    model = without_templates(tmp_path)
+    narrowed = 0
+    for f in sorted((REPO / "data/default/pairs/val").glob("*.json")):
+        pair = json.loads(f.read_text())
+        if pair["query"]["category"] != "corner_side_table":
+            continue
+        own, _ = suggest(placer, tmp_path, pair, model, "own")
+        shipped, _ = suggest(placer, tmp_path, pair, None, "shipped")
+        t = bound_mask(entry, pair, categories)
+        want = own if t is None else own & t
+        assert (shipped == want).all(), f.name
+        every = bound_mask(entry, pair, categories, specific=False)
+        narrowed += every is not None and bool(((own & every) != want).any())
+    assert narrowed > 0
 
 
 def test_templates_of_what_the_model_does_not_know_are_refused(placer, tmp_path):

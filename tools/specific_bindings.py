@@ -1,16 +1,18 @@
 #!/usr/bin/env python3
-"""Offline: what a category's counted templates would answer if a binding
-gave way to a more specific one. Each template of `models/default/templates.json`
-is bound term by term in each pair's room (as tools/templates.py binds them)
-and run with `placer exec-batch`; the union of the terms is `and`-ed with the
-model's answer (the `both` join) and scored with the reference metric, once
-with every term that holds a cell and once with only the terms that no held
-term of their leaves and more narrows. Prints each pair's F1 both ways and
-the means.
+"""Offline: what counted templates answer if a binding gives way to a more
+specific one (templates.json's `specific`, crates/placer-infer/src/templates.rs).
+Each category's templates are bound in each pair's room as the binary binds
+them (tools/templates.py's `bind_all`), term by term, and run with `placer
+exec-batch`; the terms that hold a cell are joined with the model's answer
+by the category's join and scored with the reference metric, once with
+every such term and once with only those that no held term of their leaves
+and more narrows. Prints, per category, the mean F1 both ways; with `--out`,
+writes the templates file with `specific` set where it scores higher.
 
-    python3 tools/specific_bindings.py PAIRS_DIR [--category corner_side_table] [--model /tmp/vote-alone]
+    python3 tools/specific_bindings.py PAIRS_DIR [--templates FILE] [--categories a,b] [--out FILE]
 
-(`/tmp/vote-alone`: models/default/ without templates.json.)
+`--model` is the model folder without templates.json (default
+/tmp/vote-alone: models/default/ with its other files).
 """
 
 from __future__ import annotations
@@ -34,68 +36,105 @@ from ensemble_eval import suggested  # noqa: E402
 
 
 def terms_of(pair: dict, templates, checked) -> list[str]:
-    """Every binding of every template that passes the executor's check."""
-    scene = pair["scene"]
-    entities = {"wall": [f"wall{i}" for i in range(len(scene["floor"]))]}
-    for i, o in enumerate(scene["objects"]):
-        entities.setdefault(o["category"], []).append(f"obj{i}")
-    terms = []
-    for text, kinds, _ in templates:
-        for b in itertools.product(*(entities.get(k, []) for k in kinds)):
-            term = T.VAR.sub(lambda m: b[int(m.group(1))], text)
-            if len(set(b)) == len(b) and term not in terms and checked(term):
-                terms.append(term)
+    """The terms the binary binds: tools/templates.py's `bind_all`, whose
+    `or` of conjunctions is split back into them."""
+    program = T.bind_all(templates, pair["scene"], checked)
+    if program is None:
+        return []
+    terms, stack = [], [R.parse_program(program)]
+    while stack:
+        t = stack.pop()
+        if t[0] == "or":
+            stack += [t[2], t[1]]
+        else:
+            terms.append(R.print_program(t))
     return terms
 
 
-def leaves(term: str) -> frozenset:
-    return frozenset(map(str, R.iter_leaves(R.parse_program(term))))
+def leaves(term: str) -> frozenset | None:
+    """A conjunction's leaves; None where the term has an `or`."""
+    tree = R.parse_program(term)
+    if any(t[0] == "or" for t in subtrees(tree)):
+        return None
+    return frozenset(map(str, R.iter_leaves(tree)))
+
+
+def subtrees(tree):
+    yield tree
+    if tree[0] in ("and", "or"):
+        yield from subtrees(tree[1])
+        yield from subtrees(tree[2])
+
+
+def most_specific(terms: list[str], held: list[int]) -> list[int]:
+    """Of the held terms (indices), those no held conjunction of their
+    leaves and more narrows (templates.rs's `readable` with `specific`)."""
+    sets = {n: leaves(terms[n]) for n in held}
+    return [n for n in held if sets[n] is None
+            or not any(sets[j] is not None and sets[j] > sets[n] for j in held)]
+
+
+def joined(join: str, union, model):
+    return {"instead": union, "both": union & model, "either": union | model}[join]
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("pairs", help="folder of placer-pair/1 files")
-    ap.add_argument("--category", default="corner_side_table")
+    ap.add_argument("--templates", default=str(REPO / "models/default/templates.json"))
+    ap.add_argument("--categories", help="only these (comma-separated); default: every category of the file")
+    ap.add_argument("--out", help="templates.json to write, with `specific` where it scores higher")
     ap.add_argument("--model", default="/tmp/vote-alone", help="the model folder without templates")
     ap.add_argument("--work", default="/tmp/specific-bindings", help="scratch folder")
     ap.add_argument("--placer", default=str(REPO / "target/release/placer"))
     args = ap.parse_args()
-    entry = json.loads((REPO / "models/default/templates.json").read_text())["categories"][args.category]
-    templates = [(t["program"], tuple(t["kinds"]), t["pieces"]) for t in entry["templates"]]
+    doc = json.loads(Path(args.templates).read_text())
+    only = set(args.categories.split(",")) if args.categories else set(doc["categories"])
     cats = R.load_categories(str(REPO.parent / "shared/data/world-v1/categories.json"))
     work = Path(args.work)
     work.mkdir(exist_ok=True)
     pairs, jobs = {}, []
     for path in sorted(Path(args.pairs).glob("*.json")):
         pair = json.loads(path.read_text())
-        if pair["query"]["category"] != args.category:
+        cat = pair["query"]["category"]
+        if cat not in only:
             continue
+        entry = doc["categories"][cat]
+        templates = [(t["program"], tuple(t["kinds"]), t["pieces"]) for t in entry["templates"]]
         terms = terms_of(pair, templates, T.checker(pair["scene"], cats))
         pairs[pair["id"]] = (path.parent, pair, terms)
-        jobs += [{"id": f"{pair['id']}@{n}", "scene": pair["scene"], "object": args.category,
+        jobs += [{"id": f"{pair['id']}@{n}", "scene": pair["scene"], "object": cat,
                   "size": pair["query"]["size"], "program": t} for n, t in enumerate(terms)]
     (work / "jobs.jsonl").write_text("".join(json.dumps(j) + "\n" for j in jobs))
     subprocess.run([args.placer, "exec-batch", "--jobs", str(work / "jobs.jsonl"), "--out-dir", str(work / "t")],
                    check=True, capture_output=True)
-    scores = []
+    scores: dict[str, list] = {}
     for pid, (folder, pair, terms) in pairs.items():
+        cat = pair["query"]["category"]
         truth = M.load_truth(folder / pair["mask"])
         model = suggested(args.placer, args.model, pair, work / f"{pid}.model.npy", work)
         masks = [np.load(work / "t" / f"{pid}@{n}.npy").astype(bool) for n in range(len(terms))]
         held = [n for n, m in enumerate(masks) if m.any()]
-        sets = {n: leaves(terms[n]) for n in held}
-        specific = [n for n in held if not any(sets[j] > sets[n] for j in held)]
+        specific = most_specific(terms, held)
 
         def f1(kept):
+            if not kept:  # nothing holds: the model's answer stands
+                return M.score_pair(pair, model, truth).f1
             union = np.zeros_like(model)
             for n in kept:
                 union |= masks[n]
-            return M.score_pair(pair, union & model, truth).f1
+            return M.score_pair(pair, joined(doc["categories"][cat]["join"], union, model), truth).f1
 
-        scores.append((f1(held), f1(specific)))
-        print(f"{pid}  {scores[-1][0]:.2f} -> {scores[-1][1]:.2f}  ({len(held)} held terms, {len(specific)} kept)")
-    every, kept = np.mean(scores, axis=0)
-    print(f"mean F1 over {len(scores)} pairs: every held term {every:.3f}, the most specific {kept:.3f}")
+        scores.setdefault(cat, []).append((f1(held), f1(specific)))
+    print(f"{'category':<20} pairs  every held term  the most specific")
+    for cat, s in sorted(scores.items()):
+        every, kept = np.mean(s, axis=0)
+        print(f"{cat:<20} {len(s):5d}  {every:15.3f}  {kept:17.3f}")
+        if args.out and kept > every:
+            entry = doc["categories"][cat]
+            doc["categories"][cat] = {"join": entry["join"], "specific": True, "templates": entry["templates"]}
+    if args.out:
+        Path(args.out).write_text(json.dumps(doc, indent=1) + "\n")
 
 
 if __name__ == "__main__":

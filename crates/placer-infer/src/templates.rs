@@ -11,11 +11,13 @@
 //! bindings are or-ed; the answer is still one DSL program. The file is
 //! written by `tools/templates.py`, which mines the templates and chooses
 //! each category's rule on annotated pairs of training rooms
-//! (docs/results.md, "Counted templates beside the vote").
+//! (docs/results.md, "Counted templates beside the vote"), and marked
+//! `specific` where a binding should give way to a more specific one by
+//! `tools/specific_bindings.py`.
 
-use std::collections::{BTreeMap, HashSet};
+use std::collections::{BTreeMap, BTreeSet, HashSet};
 
-use placer_dsl::{ExecContext, Program, Reference, parse_program};
+use placer_dsl::{Constraint, ExecContext, Program, Reference, parse_program};
 use placer_scene::{CategoryTable, Scene};
 use serde::Deserialize;
 
@@ -56,6 +58,9 @@ struct TemplateEntry {
 #[serde(deny_unknown_fields)]
 struct CategoryEntry {
     join: Join,
+    /// Whether a binding gives way to a more specific one ([`readable`]).
+    #[serde(default)]
+    specific: bool,
     templates: Vec<TemplateEntry>,
 }
 
@@ -77,7 +82,16 @@ struct Template {
 /// The templates of `templates.json`, by query category.
 #[derive(Clone, Debug)]
 pub struct Templates {
-    by_category: BTreeMap<String, (Join, Vec<Template>)>,
+    by_category: BTreeMap<String, Category>,
+}
+
+/// One category's rule: its join, whether a binding gives way to a more
+/// specific one, and its templates.
+#[derive(Clone, Debug)]
+struct Category {
+    join: Join,
+    specific: bool,
+    templates: Vec<Template>,
 }
 
 impl Templates {
@@ -102,7 +116,12 @@ impl Templates {
                     template(t, table).map_err(|m| err(format!("{category}, template {i}: {m}")))
                 })
                 .collect::<Result<Vec<_>, _>>()?;
-            by_category.insert(category, (entry.join, templates));
+            let rule = Category {
+                join: entry.join,
+                specific: entry.specific,
+                templates,
+            };
+            by_category.insert(category, rule);
         }
         Ok(Templates { by_category })
     }
@@ -117,13 +136,13 @@ impl Templates {
         ctx: &ExecContext,
         program: Option<Program>,
     ) -> Option<Program> {
-        let Some((join, templates)) = self.by_category.get(category) else {
+        let Some(rule) = self.by_category.get(category) else {
             return program;
         };
-        let Some(bound) = bind_all(templates, scene, ctx) else {
+        let Some(bound) = bind_all(&rule.templates, scene, ctx, rule.specific) else {
             return program;
         };
-        let joined = match (join, program) {
+        let joined = match (rule.join, program) {
             (_, None) | (Join::Instead, _) => bound,
             (Join::Both, Some(p)) => Program::and(p, bound),
             (Join::Either, Some(p)) => Program::or(p, bound),
@@ -185,7 +204,12 @@ pub const MAX_BINDINGS_VISITED: usize = 1 << 16;
 
 /// The `or` of every binding of every template, in file order, each
 /// binding in order of its entities' indices; `None` when none binds.
-fn bind_all(templates: &[Template], scene: &Scene, ctx: &ExecContext) -> Option<Program> {
+fn bind_all(
+    templates: &[Template],
+    scene: &Scene,
+    ctx: &ExecContext,
+    specific: bool,
+) -> Option<Program> {
     let walls: Vec<Reference> = (0..scene.walls().len()).map(Reference::Wall).collect();
     let entities = |kind: &Option<String>| -> Vec<Reference> {
         match kind {
@@ -217,21 +241,49 @@ fn bind_all(templates: &[Template], scene: &Scene, ctx: &ExecContext) -> Option<
             true
         });
     }
-    readable(terms, ctx)
+    readable(terms, ctx, specific)
 }
 
 /// The `or` of `terms` without those that hold no cell in the room (a
 /// nightstand's template bound to walls its bed does not touch): the same
-/// mask, an answer a user can read. `None` when there are no terms; when
-/// every term is empty, the first alone (the same empty mask).
-fn readable(terms: Vec<Program>, ctx: &ExecContext) -> Option<Program> {
+/// mask, an answer a user can read. With `specific`, a conjunction also
+/// gives way to a held one of its leaves and more: beside a seat against a
+/// wall, "at its side and against the wall" says where a corner side table
+/// goes, and "at its side" alone no longer does. `None` when there are no
+/// terms; when every term is empty, the first alone (the same empty mask).
+fn readable(terms: Vec<Program>, ctx: &ExecContext, specific: bool) -> Option<Program> {
     let first = terms.first().cloned();
     let mut ex = ctx.executor();
-    let held: Vec<Program> = terms
-        .into_iter()
+    let held: Vec<(Program, Option<BTreeSet<Constraint>>)> = (terms.into_iter())
         .filter(|t| !ex.run(t).is_empty())
+        .map(|t| {
+            let leaves = specific.then(|| conjuncts(&t)).flatten();
+            (t, leaves)
+        })
         .collect();
-    Program::any_of(held).or(first)
+    let narrowed = |a: &BTreeSet<Constraint>| {
+        (held.iter()).any(|(_, b)| {
+            b.as_ref()
+                .is_some_and(|b| b.len() > a.len() && b.is_superset(a))
+        })
+    };
+    let kept = (held.iter())
+        .filter(|(_, leaves)| !leaves.as_ref().is_some_and(narrowed))
+        .map(|(t, _)| t.clone());
+    Program::any_of(kept).or(first)
+}
+
+/// The leaves of a program of `and`s alone; `None` where it has an `or`.
+fn conjuncts(p: &Program) -> Option<BTreeSet<Constraint>> {
+    match p {
+        Program::Leaf(c) => Some(BTreeSet::from([*c])),
+        Program::And(a, b) => {
+            let mut leaves = conjuncts(a)?;
+            leaves.extend(conjuncts(b)?);
+            Some(leaves)
+        }
+        Program::Or(..) => None,
+    }
 }
 
 /// Calls `f` on every choice of one entity per variable that names no

@@ -278,3 +278,41 @@ fn a_room_of_many_walls_visits_a_bounded_number_of_bindings() {
     // Those that name a wall twice are visited but not handed on.
     assert!(visited < MAX_BINDINGS_VISITED && visited > MAX_BINDINGS_VISITED / 2);
 }
+
+#[test]
+fn with_specific_a_binding_gives_way_to_a_narrower_one_the_room_meets() {
+    let (scene, ctx) = bedroom();
+    let side = r#"{"program":"attach({0},left)","kinds":["double_bed"],"pieces":9},
+        {"program":"and(attach({0},up),attach({1},left))","kinds":["wall","double_bed"],"pieces":8}"#;
+    let specific = file("instead", side).replace(
+        r#""join":"instead","#,
+        r#""join":"instead","specific":true,"#,
+    );
+    let table = CategoryTable::embedded();
+    let answer = |text: &str| {
+        let t = Templates::parse(text, &table).unwrap();
+        t.join("nightstand", &scene, &ctx, None)
+            .unwrap()
+            .to_string()
+    };
+    // The bed stands against the north wall (wall2): "at its left and
+    // against that wall" narrows "at its left".
+    assert_eq!(
+        answer(&file("instead", side)),
+        "or(attach(obj1,left),and(attach(wall2,up),attach(obj1,left)))"
+    );
+    assert_eq!(answer(&specific), "and(attach(wall2,up),attach(obj1,left))");
+    // Where the narrower binding holds no cell, the wider one stays.
+    let free = parse_scene(
+        r#"{"floor":[[0,0],[4,0],[4,3.5],[0,3.5]],"objects":[
+            {"category":"double_bed","size":[1.6,2.0],"position":[2.0,1.75],"heading":180}]}"#,
+        "t",
+    )
+    .unwrap();
+    let ctx = nightstand_in(&free);
+    let t = Templates::parse(&specific, &table).unwrap();
+    assert_eq!(
+        t.join("nightstand", &free, &ctx, None).unwrap().to_string(),
+        "attach(obj0,left)"
+    );
+}
