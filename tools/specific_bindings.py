@@ -37,7 +37,10 @@ from ensemble_eval import suggested  # noqa: E402
 
 def terms_of(pair: dict, templates, checked) -> list[str]:
     """The terms the binary binds: tools/templates.py's `bind_all`, whose
-    `or` of conjunctions is split back into them."""
+    `or` of conjunctions is split back into them (so every template must
+    be a conjunction, as every mined one is)."""
+    if any("or(" in text for text, _, _ in templates):
+        sys.exit("specific_bindings: a template with an `or` cannot be split back into its terms")
     program = T.bind_all(templates, pair["scene"], checked)
     if program is None:
         return []
