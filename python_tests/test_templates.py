@@ -50,15 +50,8 @@ def bound_mask(entry: dict, pair: dict, categories, specific: bool | None = None
     if not (entry.get("specific", False) if specific is None else specific):
         program = T.bind_all(kept, pair["scene"], checked)
         return None if program is None else execute(program)
-    terms = SB.terms_of(pair, kept, checked)
-    if not terms:
-        return None
-    masks = [execute(t) for t in terms]
-    held = [n for n, m in enumerate(masks) if m.any()]
-    out = np.zeros_like(masks[0])
-    for n in SB.most_specific(terms, held):
-        out |= masks[n]
-    return out
+    terms = T.bound_terms(kept, pair["scene"], checked)
+    return SB.held_union(terms, [execute(t) for t in terms], specific=True)
 
 
 def test_the_shipped_answer_joins_the_model_with_its_bound_templates(placer, tmp_path, categories):

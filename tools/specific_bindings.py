@@ -2,7 +2,7 @@
 """Offline: what counted templates answer if a binding gives way to a more
 specific one (templates.json's `specific`, crates/placer-infer/src/templates.rs).
 Each category's templates are bound in each pair's room as the binary binds
-them (tools/templates.py's `bind_all`), term by term, and run with `placer
+them (tools/templates.py's `bound_terms`), term by term, and run with `placer
 exec-batch`; the terms that hold a cell are joined with the model's answer
 by the category's join and scored with the reference metric, once with
 every such term and once with only those that no held term of their leaves
@@ -18,7 +18,6 @@ writes the templates file with `specific` set where it scores higher.
 from __future__ import annotations
 
 import argparse
-import itertools
 import json
 import subprocess
 import sys
@@ -33,25 +32,6 @@ import reference_executor as R  # noqa: E402
 import reference_metric as M  # noqa: E402
 import templates as T  # noqa: E402
 from ensemble_eval import suggested  # noqa: E402
-
-
-def terms_of(pair: dict, templates, checked) -> list[str]:
-    """The terms the binary binds: tools/templates.py's `bind_all`, whose
-    `or` of conjunctions is split back into them (so every template must
-    be a conjunction, as every mined one is)."""
-    if any("or(" in text for text, _, _ in templates):
-        sys.exit("specific_bindings: a template with an `or` cannot be split back into its terms")
-    program = T.bind_all(templates, pair["scene"], checked)
-    if program is None:
-        return []
-    terms, stack = [], [R.parse_program(program)]
-    while stack:
-        t = stack.pop()
-        if t[0] == "or":
-            stack += [t[2], t[1]]
-        else:
-            terms.append(R.print_program(t))
-    return terms
 
 
 def leaves(term: str) -> frozenset | None:
@@ -75,6 +55,20 @@ def most_specific(terms: list[str], held: list[int]) -> list[int]:
     sets = {n: leaves(terms[n]) for n in held}
     return [n for n in held if sets[n] is None
             or not any(sets[j] is not None and sets[j] > sets[n] for j in held)]
+
+
+def held_union(terms: list[str], masks: list, specific: bool):
+    """The union of the terms' masks that hold a cell (of only the most
+    specific, with `specific`): empty where none holds, as the binary's
+    answer is; None where nothing bound at all."""
+    if not terms:
+        return None
+    held = [n for n, m in enumerate(masks) if m.any()]
+    kept = most_specific(terms, held) if specific else held
+    union = np.zeros_like(masks[0])
+    for n in kept:
+        union |= masks[n]
+    return union
 
 
 def joined(join: str, union, model):
@@ -104,7 +98,7 @@ def main() -> None:
             continue
         entry = doc["categories"][cat]
         templates = [(t["program"], tuple(t["kinds"]), t["pieces"]) for t in entry["templates"]]
-        terms = terms_of(pair, templates, T.checker(pair["scene"], cats))
+        terms = T.bound_terms(templates, pair["scene"], T.checker(pair["scene"], cats))
         pairs[pair["id"]] = (path.parent, pair, terms)
         jobs += [{"id": f"{pair['id']}@{n}", "scene": pair["scene"], "object": cat,
                   "size": pair["query"]["size"], "program": t} for n, t in enumerate(terms)]
@@ -117,18 +111,14 @@ def main() -> None:
         truth = M.load_truth(folder / pair["mask"])
         model = suggested(args.placer, args.model, pair, work / f"{pid}.model.npy", work)
         masks = [np.load(work / "t" / f"{pid}@{n}.npy").astype(bool) for n in range(len(terms))]
-        held = [n for n, m in enumerate(masks) if m.any()]
-        specific = most_specific(terms, held)
 
-        def f1(kept):
-            if not kept:  # nothing holds: the model's answer stands
+        def f1(specific: bool) -> float:
+            union = held_union(terms, masks, specific)
+            if union is None:  # nothing binds: the model's answer stands
                 return M.score_pair(pair, model, truth).f1
-            union = np.zeros_like(model)
-            for n in kept:
-                union |= masks[n]
             return M.score_pair(pair, joined(doc["categories"][cat]["join"], union, model), truth).f1
 
-        scores.setdefault(cat, []).append((f1(held), f1(specific)))
+        scores.setdefault(cat, []).append((f1(False), f1(True)))
     print(f"{'category':<20} pairs  every held term  the most specific")
     for cat, s in sorted(scores.items()):
         every, kept = np.mean(s, axis=0)

@@ -134,6 +134,15 @@ class TemplateSet:
 
 def bind_all(templates, scene: dict, checked) -> str | None:
     """The `or` of every binding of every template (templates.rs's bind_all)."""
+    terms = bound_terms(templates, scene, checked)
+    while len(terms) > 1:
+        terms = [f"or({a},{b})" if b else a for a, b in itertools.zip_longest(terms[::2], terms[1::2])]
+    return terms[0] if terms else None
+
+
+def bound_terms(templates, scene: dict, checked) -> list[str]:
+    """Every binding of every template, in the binary's order, within its
+    leaf budget, each canonical form once."""
     entities: dict[str, list[str]] = {"wall": [f"wall{i}" for i in range(len(scene["floor"]))]}
     for i, o in enumerate(scene["objects"]):
         entities.setdefault(o["category"], []).append(f"obj{i}")
@@ -152,9 +161,7 @@ def bind_all(templates, scene: dict, checked) -> str | None:
                 seen.add(key)
                 terms.append(term)
                 leaves += per_term
-    while len(terms) > 1:
-        terms = [f"or({a},{b})" if b else a for a, b in itertools.zip_longest(terms[::2], terms[1::2])]
-    return terms[0] if terms else None
+    return terms
 
 
 def canonical_key(tree):

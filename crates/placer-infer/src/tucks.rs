@@ -94,7 +94,7 @@ fn spots_over_free_pieces(scene: &Scene, ctx: &ExecContext) -> Option<Program> {
     let free = |i: usize| {
         let u = scene.objects[i].snapped_box();
         (scene.objects.iter().enumerate())
-            .all(|(j, o)| j == i || o.is_door() || box_gap(&u, &o.snapped_box()) >= -t)
+            .all(|(j, o)| j == i || o.is_door() || !collides(&u, &o.snapped_box()))
     };
     let free: Vec<(usize, Program)> = (0..scene.objects.len())
         .filter_map(|i| ctx.object_tuck_depth(i).map(|d| (i, d)))
@@ -140,8 +140,16 @@ fn overlap_tolerance() -> f64 {
     ValidityConfig::default().overlap_tolerance
 }
 
-/// The signed L∞ gap between two boxes: negative where they overlap, by
-/// the overlap along the axis where it is least.
+/// Validity's object test on two boxes: they overlap by more than its
+/// default tolerance on both axes.
+fn collides(u: &AxisBox, v: &AxisBox) -> bool {
+    let (x, y) = u.overlap(v);
+    let t = overlap_tolerance();
+    x > t && y > t
+}
+
+/// The signed L∞ gap between two boxes, as `gap` leaves measure it:
+/// negative where one sinks into the other.
 fn box_gap(u: &AxisBox, v: &AxisBox) -> f64 {
     let gap_x = (v.x0 - u.x1).max(u.x0 - v.x1);
     let gap_y = (v.y0 - u.y1).max(u.y0 - v.y1);
@@ -150,8 +158,7 @@ fn box_gap(u: &AxisBox, v: &AxisBox) -> f64 {
 
 /// The gap of box `u`, facing `f` (0 north, 1 east, 2 south, 3 west), to
 /// box `v` where it stands partly under it as validity's tucking has it:
-/// the boxes overlap by more than validity's default tolerance on both
-/// axes (their gap is below minus it), and `u`'s back stays out of `v`.
+/// the boxes collide, and `u`'s back stays out of `v`.
 fn tucked_gap(f: usize, u: &AxisBox, v: &AxisBox) -> Option<f64> {
     let back_out = match f {
         0 => u.y0 <= v.y0,
@@ -159,8 +166,7 @@ fn tucked_gap(f: usize, u: &AxisBox, v: &AxisBox) -> Option<f64> {
         2 => v.y1 <= u.y1,
         _ => v.x1 <= u.x1,
     };
-    let gap = box_gap(u, v);
-    (gap < -overlap_tolerance() && back_out).then_some(gap)
+    (collides(u, v) && back_out).then(|| box_gap(u, v))
 }
 
 #[cfg(test)]
