@@ -294,6 +294,34 @@ def test_search_step_starts_from_the_naive_programs_and_searches(placer, tmp_pat
     assert_one_line_error(p, "classifier")
 
 
+def test_search_step_joins_the_targets_with_the_templates_where_they_hold(placer, tmp_path):
+    """`search-step --join-templates` also scores the targets joined with
+    the model's templates.json, as its answers are: a category without
+    templates scores the same both ways, one with them differently, and
+    every joined target still holds its pair's piece; a model without
+    templates.json is refused in one line."""
+    paper = ["--config", str(REPO / "models/default/bootstrap-config.json")]
+    p = run(placer, "search-step", "--steps", "0", "--join-templates", "--json", *paper)
+    assert p.returncode == 0, p.stderr
+    (step,) = json.loads(p.stdout)
+    raw = {r["category"]: r for r in step["table"]["per_category"]}
+    joined = {r["category"]: r for r in step["joined"]["per_category"]}
+    assert raw.keys() == joined.keys()
+    templates = json.loads((REPO / "models/default/templates.json").read_text())["categories"]
+    assert any(c not in templates for c in raw) and any(c in templates for c in raw)
+    for c in raw:
+        assert joined[c]["hit"] == 1.0, c
+        if c not in templates:
+            assert joined[c]["f1"] == raw[c]["f1"], c
+    assert any(joined[c]["f1"] != raw[c]["f1"] for c in raw if c in templates)
+    plain = run(placer, "search-step", "--steps", "0", "--json", *paper)
+    assert "joined" not in json.loads(plain.stdout)[0]
+    bare = tmp_path / "bare"
+    shutil.copytree(REPO / "models/default", bare, ignore=shutil.ignore_patterns("templates.json"))
+    p = run(placer, "search-step", "--model", str(bare), "--steps", "0", "--join-templates")
+    assert_one_line_error(p, "templates.json")
+
+
 def test_ensemble_eval_of_a_model_with_itself_is_the_model(placer, tmp_path):
     """tools/ensemble_eval.py: the shipped model voting with itself scores
     what it scores alone, under every vote, and that is `eval`'s F1."""

@@ -248,6 +248,12 @@ pub struct RunArgs {
     /// those that are training pairs of the run (`probe` in metrics.jsonl).
     #[arg(long)]
     pub probe: Option<PathBuf>,
+    /// Counted templates (a model folder's templates.json) the run's model
+    /// carries; after every iteration its answers, and on --probe its
+    /// targets, are also scored joined with them, as the model answers
+    /// (`val_joined`, `probe.joined` in metrics.jsonl).
+    #[arg(long)]
+    pub templates: Option<PathBuf>,
     /// A JSON file overriding the run's settings (the format of DIR/config.json).
     #[arg(long)]
     pub config: Option<PathBuf>,
@@ -391,6 +397,11 @@ pub struct SearchStepArgs {
     /// line (step, pair, category, program, its scores).
     #[arg(long)]
     pub programs: Option<PathBuf>,
+    /// Also score each step's targets joined with the model folder's
+    /// templates.json, as its answers are, where the joined program still
+    /// holds the pair's original placement.
+    #[arg(long)]
+    pub join_templates: bool,
     #[arg(long)]
     pub json: bool,
 }
@@ -537,6 +548,11 @@ pub struct SynthesizeArgs {
     /// Softmax temperature of the next category (docs/architecture.md, "Scene synthesis").
     #[arg(long, default_value_t = 1.0)]
     pub temperature: f32,
+    /// Cells drawn from a piece's mask for the placement classifier to
+    /// choose among, 1 to 256 (1: a cell of the mask at random).
+    #[arg(long, default_value_t = placer_synth::FurnishOptions::default().candidates as u32,
+          value_parser = clap::value_parser!(u32).range(1..=256))]
+    pub candidates: u32,
     /// Remove the floor's furniture first (doors stay): furnish real rooms
     /// afresh.
     #[arg(long)]

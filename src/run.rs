@@ -61,7 +61,13 @@ fn refuse_inputs_in_run_folder(run: &RunArgs, d: &Dataset, pairs: Option<&Path>)
     let mut inputs: Vec<PathBuf> = d.files.clone();
     inputs.extend(pairs.map(files_under).unwrap_or_default());
     inputs.extend(run.probe.as_deref().map(files_under).unwrap_or_default());
-    inputs.extend(run.config.iter().chain(&run.real).cloned());
+    inputs.extend(
+        run.config
+            .iter()
+            .chain(&run.real)
+            .chain(&run.templates)
+            .cloned(),
+    );
     let inputs: Vec<&Path> = inputs.iter().map(|p| p.as_path()).collect();
     let outputs = files_under(&run.out);
     let outputs: Vec<&Path> = outputs.iter().map(|p| p.as_path()).collect();
@@ -96,10 +102,15 @@ fn run_iterations(run: &RunArgs, iterations: usize) -> Result<(Dataset, u64)> {
         Some(dir) => Some(eval_pairs(Some(dir))?),
         None => None,
     };
+    let templates = match &run.templates {
+        Some(p) => Some(placer_scene::read_document(p)?),
+        None => None,
+    };
     let sets = EvalSets {
         pairs: &pairs,
         real: real.as_deref(),
         probe: probe.as_deref(),
+        templates: templates.as_deref(),
     };
     let start = std::time::Instant::now();
     let mut watch = Watch::for_stderr();

@@ -33,6 +33,7 @@ pub fn search_step(args: SearchStepArgs) -> Result<()> {
         &config,
         args.steps as usize,
         args.tolerance,
+        args.join_templates,
     )?;
     if let Some(out) = &args.programs {
         write_all_or_nothing(&[(out.as_path(), program_lines(&pairs, &steps)?.as_bytes())])?;
@@ -55,6 +56,13 @@ pub fn search_step(args: SearchStepArgs) -> Result<()> {
             s.candidates.kept,
             s.candidates.accepted
         );
+        if let Some(j) = &s.joined {
+            let j = j.all();
+            println!(
+                "        joined with the templates: precision {:.3} recall {:.3} F1 {:.3} hit {:.3}",
+                j.scores.precision, j.scores.recall, j.scores.f1, j.scores.hit
+            );
+        }
         if let Some(c) = &s.classifier {
             println!(
                 "        classifier on {} judged cells ({:.0}% inside the masks): cell AUC {:.3}, candidate AUC {:.3} ({} candidates)",
@@ -74,6 +82,9 @@ pub fn search_step(args: SearchStepArgs) -> Result<()> {
             args.tolerance,
             last.table.render()
         );
+        if let Some(j) = &last.joined {
+            print!("joined with the templates\n{}", j.render());
+        }
     }
     Ok(())
 }

@@ -80,6 +80,7 @@ pub fn synthesize(args: SynthesizeArgs) -> Result<()> {
         seed: args.seed,
         max_objects: args.max_objects,
         temperature: args.temperature,
+        candidates: args.candidates as usize,
         ..FurnishOptions::default()
     };
     let start = std::time::Instant::now();
@@ -152,6 +153,7 @@ fn render_checks(c: &SynthChecks) -> String {
             r.collision_rate
         );
     }
+    out += &render_stands(&c.stands);
     match &c.scene_classifier {
         Some(s) => {
             out += &format!(
@@ -164,6 +166,46 @@ fn render_checks(c: &SynthChecks) -> String {
         }
     }
     out + &format!("FID: {}\n", c.fid)
+}
+
+/// Categories with fewer reference pieces than this are in `--json` only.
+const MIN_STAND_PIECES: usize = 20;
+
+/// How pieces stand, per category of at least [`MIN_STAND_PIECES`]
+/// reference pieces, most pieces first.
+fn render_stands(stands: &[placer_synth::CategoryStands]) -> String {
+    let mut rows: Vec<_> = (stands.iter())
+        .filter(|s| s.reference_pieces >= MIN_STAND_PIECES)
+        .collect();
+    rows.sort_by(|a, b| {
+        (b.reference_pieces.cmp(&a.reference_pieces)).then(a.category.cmp(&b.category))
+    });
+    let mut out = format!(
+        "\nhow pieces stand (a usual stand: held by at least {:.0} % of the real pieces of the category)\n{:<20} {:>6} {:>6} {:>11} {:>12} {:>5}  {}\n",
+        100.0 * placer_synth::USUAL_SHARE,
+        "category",
+        "real",
+        "synth",
+        "usual real",
+        "usual synth",
+        "TV",
+        "most common real stand (real / synth share)"
+    );
+    for s in rows {
+        out += &format!(
+            "{:<20} {:>6} {:>6} {:>11.3} {:>12.3} {:>5.2}  {} ({:.2} / {:.2})\n",
+            s.category,
+            s.reference_pieces,
+            s.synthesized_pieces,
+            s.reference_usual,
+            s.synthesized_usual,
+            s.total_variation,
+            s.top_stand,
+            s.top_reference,
+            s.top_synthesized
+        );
+    }
+    out + "\n"
 }
 
 pub fn eval_synth(args: EvalSynthArgs) -> Result<()> {

@@ -9,6 +9,8 @@
 //! - the collision rate: pieces whose own cell, in their orientation, is
 //!   not valid for them among the rest of their room (`docs/dsl.md`,
 //!   Validity) — the same rule suggestions obey;
+//! - per category, how the pieces stand ([`crate::stands`]): the share
+//!   standing a way real pieces of it usually do;
 //! - a scene classifier's accuracy: a [`SceneModel`] trained to tell the
 //!   reference rooms from the synthesized ones on some floors and tested on
 //!   the others; 50 % means it cannot tell.
@@ -30,6 +32,7 @@ use serde::Serialize;
 use crate::SynthError;
 use crate::furnish::RESOLUTION;
 use crate::next::{ROOM_TYPES, room_type_id, slot_input};
+use crate::stands::{CategoryStands, compare, stands};
 
 /// The frequency a category missing from the synthesized rooms counts at.
 pub const KL_FLOOR: f64 = 1e-4;
@@ -59,6 +62,8 @@ pub struct ClassifierCheck {
 pub struct SynthChecks {
     pub per_room_type: Vec<RoomTypeCheck>,
     pub all: RoomTypeCheck,
+    /// Per category the reference holds, how its pieces stand.
+    pub stands: Vec<CategoryStands>,
     pub scene_classifier: Option<ClassifierCheck>,
     pub fid: &'static str,
 }
@@ -177,19 +182,18 @@ pub fn check(
             per_room_type.push(room_check(rt, &r, &s, table)?);
         }
     }
-    let mut all = room_check(
-        "all",
-        &reference.iter().collect::<Vec<_>>(),
-        &synthesized.iter().collect::<Vec<_>>(),
-        table,
-    )?;
+    let refs: Vec<&Scene> = reference.iter().collect();
+    let synth: Vec<&Scene> = synthesized.iter().collect();
+    let mut all = room_check("all", &refs, &synth, table)?;
     // Pooled frequencies would mix room types in whatever proportions the
     // two files hold them: the mean of the per-type figures says more.
     let kls: Vec<f64> = per_room_type.iter().map(|r| r.category_kl).collect();
     all.category_kl = kls.iter().sum::<f64>() / kls.len().max(1) as f64;
+    let stands = compare(&stands(&refs, table)?, &stands(&synth, table)?);
     Ok(SynthChecks {
         per_room_type,
         all,
+        stands,
         scene_classifier: scene_classifier(reference, synthesized, table, seed, progress)?,
         fid: "not computed: it needs pretrained image weights, which cannot be fetched here",
     })

@@ -2,13 +2,15 @@
 //! a next-category model (which piece comes next, or stop) and a size table
 //! learnt from the training rooms, the placement model to put each piece
 //! where its program allows and its classifier prefers, and the checks of
-//! synthesized rooms against real ones.
+//! synthesized rooms against real ones (how many of what, and how each
+//! piece stands).
 
 mod checks;
 mod furnish;
 mod model;
 mod next;
 mod sizes;
+mod stands;
 
 use thiserror::Error;
 
@@ -19,6 +21,7 @@ pub use furnish::{FurnishOptions, Furnished, RESOLUTION, furnish, next_piece, pl
 pub use model::{LoadedModel, SynthModel, SynthTraining, train_synth};
 pub use next::{Choices, ROOM_TYPES, room_type_id, slot_input, training_items};
 pub use sizes::{SIZES_FORMAT, SizeTable};
+pub use stands::{CategoryStands, NO_STAND, USUAL_SHARE, compare as compare_stands, stand, stands};
 
 #[derive(Debug, Error)]
 pub enum SynthError {

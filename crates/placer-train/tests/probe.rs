@@ -55,6 +55,7 @@ fn iteration_zero_targets_score_one_against_their_own_masks() {
         pairs: &eval[..2],
         real: None,
         probe: Some(&probe),
+        templates: None,
     };
     let tmp = tempfile::tempdir().unwrap();
     let quiet = &mut |_: &placer_train::bootstrap::RunEvent| {};
@@ -78,4 +79,66 @@ fn iteration_zero_targets_score_one_against_their_own_masks() {
     };
     let e = bootstrap(&config, &d, &sets, &tmp.path().join("b"), 1, false, quiet).unwrap_err();
     assert!(e.to_string().contains("--probe"), "{e}");
+
+    // Templates the run's model carries: its folder keeps them, and every
+    // record also scores the answers and targets joined with them. Against
+    // a wall with the centre 4 m from it holds no piece, so no joined target
+    // may take that template's answer: the joined targets are the targets.
+    let sets = EvalSets {
+        probe: Some(&probe),
+        ..sets
+    };
+    let far = every_category(&d, "instead", "and(attach({0},up),gap({0},4.00,inf))", 1);
+    let with_far = EvalSets {
+        templates: Some(&far),
+        ..sets
+    };
+    let c = tmp.path().join("c");
+    let records = bootstrap(&config, &d, &with_far, &c, 1, false, quiet).unwrap();
+    let probed = records[0].probe.as_ref().unwrap();
+    let joined = probed.joined.as_ref().expect("joined figures");
+    assert_eq!(joined.targets, probed.targets);
+    assert!(records.iter().all(|r| r.val_joined.is_some()));
+    assert_eq!(
+        std::fs::read_to_string(c.join("templates.json")).unwrap(),
+        far
+    );
+    let against = every_category(&d, "either", "and(attach({0},up),align({0}))", 1);
+    let with_against = EvalSets {
+        templates: Some(&against),
+        ..sets
+    };
+    let e = bootstrap(&config, &d, &with_against, &c, 2, true, quiet).unwrap_err();
+    assert!(e.to_string().contains("--templates"), "{e}");
+    // Or-ed with "against a wall, aligned with it" each joined target still
+    // holds its piece and all of its mask, and more cells.
+    let records = bootstrap(
+        &config,
+        &d,
+        &with_against,
+        &tmp.path().join("d"),
+        1,
+        false,
+        quiet,
+    )
+    .unwrap();
+    let joined = records[0].probe.as_ref().unwrap().joined.as_ref().unwrap();
+    assert_eq!((joined.targets.hit, joined.targets.recall), (1.0, 1.0));
+    assert!(joined.targets.precision < 1.0, "{joined:?}");
+    // A run without them carries none.
+    assert!(!tmp.path().join("a/templates.json").exists());
+}
+
+/// A templates.json giving every category of `d` one template, `join`ed.
+fn every_category(d: &placer_data::Dataset, join: &str, program: &str, walls: usize) -> String {
+    let categories: serde_json::Map<String, serde_json::Value> = (d.categories.categories().iter())
+        .map(|c| {
+            let entry = serde_json::json!({
+                "join": join,
+                "templates": [{"program": program, "kinds": vec!["wall"; walls], "pieces": 1}],
+            });
+            (c.name.clone(), entry)
+        })
+        .collect();
+    serde_json::json!({"format": "placer-templates/1", "categories": categories}).to_string()
 }

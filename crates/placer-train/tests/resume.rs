@@ -31,6 +31,7 @@ fn killed_and_resumed_equals_uninterrupted() {
         pairs: &pairs[..4],
         real: None,
         probe: None,
+        templates: None,
     };
     let config = tiny_config(Vocabulary::new(d.categories.clone()).num_categories());
     let tmp = tempfile::tempdir().unwrap();

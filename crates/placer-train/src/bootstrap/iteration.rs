@@ -132,6 +132,7 @@ pub(super) fn run_iteration(
     Ok(IterationRecord {
         iteration,
         val: e.val,
+        val_joined: e.val_joined,
         loo_hit: e.loo.as_ref().map(|l| l.hit),
         loo_area: e.loo.as_ref().map(|l| l.area_fraction),
         probe: e.probe,

@@ -35,7 +35,9 @@ use placer_data::{
 use placer_dsl::{ExecContext, Program, parse_program};
 use placer_infer::encode::{Vocabulary, program_target, scene_input};
 use placer_infer::layout::ModelDir;
+use placer_infer::model::{PredictorKind, TrainedPredictor};
 use placer_infer::predictor::ModelPredictor;
+use placer_infer::templates::Templates;
 use placer_infer::write_json_atomic;
 use placer_model::{Classifier, Generator, ProgramTarget, SceneInput};
 use placer_scene::{recover_replaced_dir, replace_dir_with_copy};
@@ -52,6 +54,10 @@ pub struct EvalSets<'a> {
     /// Exhaustive pairs of train rooms, to score the loop's own targets on
     /// ([`probe`]), when given.
     pub probe: Option<&'a [EvalPair]>,
+    /// The text of a `templates.json` (`--templates`): the run's model
+    /// carries it, and its answers and targets are also scored joined with
+    /// it, as the model answers. What the loop teaches does not change.
+    pub templates: Option<&'a str>,
 }
 
 /// `state.json`: where a run stands after its last finished iteration.
@@ -81,6 +87,8 @@ struct Run<'a> {
     dir: ModelDir,
     /// The probe pairs found among `pairs`, when the run has them.
     probe: Option<probe::Probe>,
+    /// The counted templates its model carries (`templates.json`).
+    templates: Option<Templates>,
 }
 
 /// Runs (or resumes) `iterations` self-training iterations into `out`.
@@ -98,6 +106,7 @@ pub fn bootstrap(
     if let Some(pairs) = sets.probe {
         run.probe = Some(probe::Probe::new(&run, pairs)?);
     }
+    run.templates = run_templates(&run.dir, sets.templates, resume, &dataset.categories)?;
     let scenes: std::collections::BTreeSet<usize> = run.pairs.iter().map(|p| p.scene).collect();
     say(
         progress,
@@ -170,6 +179,44 @@ pub fn bootstrap(
     Ok(state.records)
 }
 
+/// The run's counted templates: `given` (checked, then written into the
+/// run folder) or, resuming without it, the folder's own. A resumed run
+/// refuses templates other than those it started with.
+fn run_templates(
+    dir: &ModelDir,
+    given: Option<&str>,
+    resume: bool,
+    table: &placer_scene::CategoryTable,
+) -> Result<Option<Templates>, TrainError> {
+    let path = dir.templates();
+    let saved = match resume && path.is_file() {
+        true => Some(placer_scene::read_document(&path)?),
+        false => None,
+    };
+    let text = match (given, saved) {
+        (Some(g), Some(s)) if g != s => {
+            return Err(TrainError::Config(format!(
+                "--templates: this run was started with other templates ({}); resume with the same ones",
+                path.display()
+            )));
+        }
+        (Some(g), _) => {
+            Templates::parse(g, table)?;
+            placer_scene::write_atomically(&path, g.as_bytes())?;
+            g.to_string()
+        }
+        (None, Some(s)) => s,
+        (None, None) => {
+            // A fresh run's model carries no templates of an earlier one.
+            if !resume {
+                let _ = std::fs::remove_file(&path);
+            }
+            return Ok(None);
+        }
+    };
+    Ok(Some(Templates::parse(&text, table)?))
+}
+
 /// The programs of a saved state; one that does not parse (a state file
 /// edited or damaged) is an error naming it.
 fn saved_programs(state: &State, path: &Path) -> Result<Vec<Option<Program>>, TrainError> {
@@ -222,6 +269,7 @@ impl<'a> Run<'a> {
             contexts,
             dir,
             probe: None,
+            templates: None,
         })
     }
 
@@ -337,6 +385,20 @@ impl<'a> Run<'a> {
             &extract,
             self.config.eval_tolerance,
         )?;
+        let joined = match self.joined(generator) {
+            Some(answers) => Some(
+                evaluate(
+                    sets.pairs,
+                    &answers,
+                    &self.dataset.categories,
+                    &extract,
+                    self.config.eval_tolerance,
+                )?
+                .all()
+                .scores,
+            ),
+            None => None,
+        };
         let loo = match sets.real {
             Some(real) => Some(leave_one_out(
                 real,
@@ -353,8 +415,19 @@ impl<'a> Run<'a> {
         };
         Ok(Evaluated {
             val: table.all().scores,
+            val_joined: joined,
             loo,
             probe,
+        })
+    }
+
+    /// `generator`'s greedy answers joined with the run's templates, as its
+    /// model answers; `None` without templates.
+    fn joined<'g>(&'g self, generator: &'g Generator) -> Option<TrainedPredictor<'g>> {
+        let templates = self.templates.as_ref()?;
+        Some(TrainedPredictor {
+            kind: PredictorKind::Greedy(ModelPredictor::new(generator, &self.vocab)),
+            templates: Some(templates),
         })
     }
 
@@ -372,6 +445,8 @@ impl<'a> Run<'a> {
 /// What [`Run::evaluate`] measures after an iteration.
 struct Evaluated {
     val: Scores,
+    /// `val` with the answers joined with the run's templates.
+    val_joined: Option<Scores>,
     loo: Option<LooReport>,
     probe: Option<ProbeRecord>,
 }

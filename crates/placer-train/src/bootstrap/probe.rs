@@ -4,10 +4,12 @@
 //! iteration twice: the loop's current target for that pair (what it
 //! teaches), and the generator's own program (what it learned). The first
 //! bounds the second; their gap is how much the generator fails to imitate.
+//! A run with templates scores both again joined with them, as its model
+//! answers.
 
 use std::collections::{BTreeMap, HashMap};
 
-use placer_data::{EvalPair, Scores, eval_contexts, evaluate};
+use placer_data::{EvalPair, Predictor, Scores, eval_contexts, eval_tasks, evaluate};
 use placer_dsl::{ExecContext, Program};
 use placer_infer::predictor::ModelPredictor;
 use placer_model::Generator;
@@ -15,7 +17,8 @@ use serde::{Deserialize, Serialize};
 
 use super::Run;
 use crate::TrainError;
-use crate::offline::targets_table;
+use crate::offline::{joined_target, targets_table};
+use rayon::prelude::*;
 
 /// The probe pairs found among a run's training pairs.
 pub(super) struct Probe {
@@ -36,6 +39,10 @@ pub struct ProbeRecord {
     pub model: Scores,
     /// Per query category: `[targets F1, model F1]`.
     pub f1_by_category: BTreeMap<String, [f64; 2]>,
+    /// The same with targets and answers joined with the run's templates
+    /// (`--templates`), as its model answers; absent without them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub joined: Option<Box<ProbeRecord>>,
 }
 
 impl Probe {
@@ -75,22 +82,42 @@ impl Probe {
         })
     }
 
-    /// The probe's figures for the run's current `programs` and `generator`.
+    /// The probe's figures for the run's current `programs` and `generator`;
+    /// with the run's templates, the same joined with them too.
     pub(super) fn record(
         &self,
         run: &Run,
         generator: &Generator,
         programs: &[Option<Program>],
     ) -> Result<ProbeRecord, TrainError> {
-        let tolerance = run.config.eval_tolerance;
         let current: Vec<Option<Program>> =
             self.index.iter().map(|&i| programs[i].clone()).collect();
-        let targets = targets_table(&self.pairs, &self.contexts, &current, tolerance);
-        let predictor = ModelPredictor::new(generator, &run.vocab);
+        let mut record =
+            self.figures(run, &current, &ModelPredictor::new(generator, &run.vocab))?;
+        if let (Some(templates), Some(answers)) = (&run.templates, run.joined(generator)) {
+            let extract = run.config.extract.into();
+            let tasks = eval_tasks(&self.pairs, &self.contexts, &run.dataset.categories);
+            let joined: Vec<Option<Program>> = (tasks.par_iter().zip(&current))
+                .map(|(t, p)| p.as_ref().map(|p| joined_target(templates, t, p, &extract)))
+                .collect();
+            record.joined = Some(Box::new(self.figures(run, &joined, &answers)?));
+        }
+        Ok(record)
+    }
+
+    /// `targets` and `predictor`'s answers scored on the probe pairs.
+    fn figures(
+        &self,
+        run: &Run,
+        targets: &[Option<Program>],
+        predictor: &dyn Predictor,
+    ) -> Result<ProbeRecord, TrainError> {
+        let tolerance = run.config.eval_tolerance;
+        let targets = targets_table(&self.pairs, &self.contexts, targets, tolerance);
         let extract = run.config.extract.into();
         let model = evaluate(
             &self.pairs,
-            &predictor,
+            predictor,
             &run.dataset.categories,
             &extract,
             tolerance,
@@ -113,6 +140,7 @@ impl Probe {
             targets: targets.all().scores,
             model: model.all().scores,
             f1_by_category,
+            joined: None,
         })
     }
 }

@@ -93,6 +93,10 @@ pub struct Seconds {
 pub struct IterationRecord {
     pub iteration: usize,
     pub val: Scores,
+    /// `val` with the generator's answers joined with the run's templates
+    /// (`--templates`); absent without them and in older records.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub val_joined: Option<Scores>,
     pub loo_hit: Option<f64>,
     pub loo_area: Option<f64>,
     /// The loop's targets and the generator on the train rooms' exhaustive

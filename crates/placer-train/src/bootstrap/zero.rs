@@ -107,6 +107,7 @@ pub(super) fn iteration_zero(
     let record = IterationRecord {
         iteration: 0,
         val: e.val,
+        val_joined: e.val_joined,
         loo_hit: e.loo.as_ref().map(|l| l.hit),
         loo_area: e.loo.as_ref().map(|l| l.area_fraction),
         probe: e.probe,

@@ -7,11 +7,12 @@
 
 use placer_data::{
     EvalPair, EvalTable, ExtractConfig, PairScores, PredictTask, eval_contexts, eval_tasks,
-    naive_program, score,
+    mask_hits, naive_program, score,
 };
 use placer_dsl::{ExecContext, Mask, Program};
 use placer_infer::model::TrainedModel;
 use placer_infer::search::SearchCounts;
+use placer_infer::templates::Templates;
 use placer_scene::Rng;
 use rayon::prelude::*;
 
@@ -30,6 +31,10 @@ pub struct TargetStep {
     pub changed: usize,
     pub candidates: SearchCounts,
     pub table: EvalTable,
+    /// The targets joined with the model's counted templates as its answers
+    /// are ([`joined_target`]), when asked for.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub joined: Option<EvalTable>,
     /// The classifier on the cells this step judged (none at step 0).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub classifier: Option<CellAudit>,
@@ -43,13 +48,25 @@ pub struct TargetStep {
 /// `pairs`, from their naive programs; `config` gives the extraction, the
 /// search and the seed. A pair without a naive program keeps an empty
 /// target (it scores 0, as a training pair without one teaches nothing).
+/// With `join`, each step's targets are also scored joined with the
+/// model's templates.
 pub fn target_steps(
     pairs: &[EvalPair],
     model: &TrainedModel,
     config: &BootstrapConfig,
     steps: usize,
     tolerance: f64,
+    join: bool,
 ) -> Result<Vec<TargetStep>, TrainError> {
+    let templates = match (join, &model.templates) {
+        (false, _) => None,
+        (true, Some(t)) => Some(t),
+        (true, None) => {
+            return Err(TrainError::Config(
+                "the model has no templates.json to join the targets with".into(),
+            ));
+        }
+    };
     let classifier = model.classifier.as_ref().ok_or_else(|| {
         TrainError::Config("the model has no classifier/, which search needs".into())
     })?;
@@ -65,11 +82,20 @@ pub fn target_steps(
         })
         .collect();
     let table = |programs: &[Option<Program>]| targets_table(pairs, &contexts, programs, tolerance);
+    let joined = |programs: &[Option<Program>]| {
+        templates.map(|t| {
+            let joined: Vec<Option<Program>> = (tasks.par_iter().zip(programs))
+                .map(|(task, p)| p.as_ref().map(|p| joined_target(t, task, p, &extract)))
+                .collect();
+            table(&joined)
+        })
+    };
     let mut out = vec![TargetStep {
         step: 0,
         changed: 0,
         candidates: SearchCounts::default(),
         table: table(&programs),
+        joined: joined(&programs),
         classifier: None,
         programs: programs.clone(),
     }];
@@ -103,11 +129,47 @@ pub fn target_steps(
             changed,
             candidates: searched.counts,
             table: table(&programs),
+            joined: joined(&programs),
             classifier,
             programs: programs.clone(),
         });
     }
     Ok(out)
+}
+
+/// `program` joined with the query category's counted templates, as a
+/// model's answer is ([`Templates::join`]), where the joined program still
+/// holds the pair's original placement (as its naive program does); else
+/// `program` itself. A template answer that leaves out the one placement
+/// known to be right is no target.
+pub fn joined_target(
+    templates: &Templates,
+    task: &PredictTask,
+    program: &Program,
+    extract: &ExtractConfig,
+) -> Program {
+    let Some(joined) = templates.join(
+        &task.query.category,
+        task.scene,
+        task.ctx,
+        Some(program.clone()),
+    ) else {
+        return program.clone();
+    };
+    let mask = task.ctx.executor().run(&joined);
+    let k = Some(task.original.orientation());
+    let grid = task.ctx.grid();
+    if mask_hits(
+        &mask,
+        grid,
+        task.original.position,
+        extract.hit_tolerance,
+        k,
+    ) {
+        joined
+    } else {
+        program.clone()
+    }
 }
 
 /// `programs` (one per pair; `None` predicts nothing) scored against the

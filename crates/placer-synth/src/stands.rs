@@ -1,0 +1,283 @@
+//! How pieces stand, synthesized against real (`placer eval-synth`): does a
+//! synthesized nightstand stand as real nightstands do?
+//!
+//! A piece's *stand* is its naive program in its finished room (every other
+//! piece kept; `placer_data::naive_program`, the paper's leaves) with each
+//! wall or object it names replaced by its kind, numbered by first use:
+//! `and(and(attach(wall#0,up),attach(double_bed#1,left)),align(double_bed#1))`
+//! is "against a wall, at the left of a double bed, aligned with it". Per
+//! category the check compares the stands of the reference pieces with
+//! those of the synthesized ones: the share standing a *usual* way (one at
+//! least [`USUAL_SHARE`] of the reference pieces stand), and the total
+//! variation distance of the two distributions.
+
+use std::collections::{BTreeMap, HashMap};
+
+use placer_data::{ExtractConfig, naive_program};
+use placer_dsl::{ExecContext, LeafGrammar, Program, Reference};
+use placer_scene::{CategoryTable, Scene};
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::SynthError;
+
+/// A stand held by at least this share of a category's reference pieces is
+/// a usual one.
+pub const USUAL_SHARE: f64 = 0.05;
+
+/// What a piece without a naive program (nothing in its room says where it
+/// stands) counts as.
+pub const NO_STAND: &str = "(none)";
+
+/// One category's stands.
+#[derive(Clone, Debug, Serialize)]
+pub struct CategoryStands {
+    pub category: String,
+    pub reference_pieces: usize,
+    pub synthesized_pieces: usize,
+    /// Shares standing a usual way (the reference's own: in-sample).
+    pub reference_usual: f64,
+    pub synthesized_usual: f64,
+    /// Half the summed absolute difference of the two stand distributions:
+    /// 0 when they are the same, 1 when they share no stand.
+    pub total_variation: f64,
+    /// The reference's most common stand, and its share in each set.
+    pub top_stand: String,
+    pub top_reference: f64,
+    pub top_synthesized: f64,
+    /// Every stand at least [`USUAL_SHARE`] of either set holds, most
+    /// common in the reference first: what a difference is made of.
+    pub common: Vec<StandShares>,
+}
+
+/// One stand's share of a category's pieces in each set.
+#[derive(Clone, Debug, Serialize)]
+pub struct StandShares {
+    pub stand: String,
+    pub reference: f64,
+    pub synthesized: f64,
+}
+
+/// Every furniture piece's stand in `rooms`, by category.
+pub fn stands(
+    rooms: &[&Scene],
+    table: &CategoryTable,
+) -> Result<BTreeMap<String, Vec<String>>, SynthError> {
+    let pieces: Vec<(&Scene, usize)> = (rooms.iter())
+        .flat_map(|s| {
+            (0..s.objects.len())
+                .filter(|&i| !s.objects[i].is_door())
+                .map(move |i| (*s, i))
+        })
+        .collect();
+    let each = (pieces.par_iter())
+        .map(|&(s, i)| Ok((s.objects[i].category.clone(), stand(s, i, table)?)))
+        .collect::<Result<Vec<_>, SynthError>>()?;
+    let mut by: BTreeMap<String, Vec<String>> = BTreeMap::new();
+    for (category, stand) in each {
+        by.entry(category).or_default().push(stand);
+    }
+    Ok(by)
+}
+
+/// Piece `i` of `scene`'s stand among the rest of its room.
+pub fn stand(scene: &Scene, i: usize, table: &CategoryTable) -> Result<String, SynthError> {
+    let piece = &scene.objects[i];
+    let mut rest = scene.clone();
+    rest.objects.remove(i);
+    let config = ExtractConfig::default();
+    let ctx = ExecContext::new(
+        &rest,
+        table,
+        &piece.as_query(),
+        config.resolution,
+        config.validity,
+    )?;
+    let naive = naive_program(
+        &ctx,
+        &rest,
+        piece.placement(),
+        &config,
+        &LeafGrammar::paper(),
+    );
+    Ok(naive.map_or_else(|| NO_STAND.to_string(), |e| kinds_text(&e.program, &rest)))
+}
+
+/// `program` with each reference written as its kind and its number of
+/// first use (`wall#0`, `double_bed#1`).
+fn kinds_text(program: &Program, scene: &Scene) -> String {
+    let mut order: Vec<Reference> = Vec::new();
+    let mut renamed = program.clone();
+    number(&mut renamed, &mut order);
+    let mut text = renamed.to_string();
+    // Highest first, so that obj1 is not taken for the start of obj12.
+    for (k, r) in order.iter().enumerate().rev() {
+        let kind = match r {
+            Reference::Wall(_) => "wall",
+            Reference::Object(o) => scene.objects[*o].category.as_str(),
+        };
+        text = text.replace(&format!("obj{k}"), &format!("{kind}#{k}"));
+    }
+    text
+}
+
+/// Renumbers the references of `p` as `Object(k)`, `k` their order of first
+/// use, recorded in `order`.
+fn number(p: &mut Program, order: &mut Vec<Reference>) {
+    match p {
+        Program::Leaf(c) => {
+            let k = order
+                .iter()
+                .position(|r| *r == c.reference)
+                .unwrap_or_else(|| {
+                    order.push(c.reference);
+                    order.len() - 1
+                });
+            c.reference = Reference::Object(k);
+        }
+        Program::And(a, b) | Program::Or(a, b) => {
+            number(a, order);
+            number(b, order);
+        }
+    }
+}
+
+/// Each stand's share of `stands`.
+fn shares(stands: &[String]) -> HashMap<&str, f64> {
+    let mut c: HashMap<&str, f64> = HashMap::new();
+    for s in stands {
+        *c.entry(s.as_str()).or_default() += 1.0 / stands.len() as f64;
+    }
+    c
+}
+
+/// Each category's stands in `synthesized` against `reference`, for the
+/// categories the reference holds.
+pub fn compare(
+    reference: &BTreeMap<String, Vec<String>>,
+    synthesized: &BTreeMap<String, Vec<String>>,
+) -> Vec<CategoryStands> {
+    let none: Vec<String> = Vec::new();
+    (reference.iter())
+        .map(|(category, r)| {
+            let s = synthesized.get(category).unwrap_or(&none);
+            let (p, q) = (shares(r), shares(s));
+            let usual = |stands: &[String]| {
+                let n = (stands.iter())
+                    .filter(|x| p.get(x.as_str()).is_some_and(|&w| w >= USUAL_SHARE))
+                    .count();
+                n as f64 / stands.len().max(1) as f64
+            };
+            let keys: std::collections::BTreeSet<&str> =
+                p.keys().chain(q.keys()).copied().collect();
+            let tv = (keys.iter())
+                .map(|k| (p.get(k).unwrap_or(&0.0) - q.get(k).unwrap_or(&0.0)).abs())
+                .sum::<f64>()
+                / 2.0;
+            // Ties go to the first in text order, so that the report is
+            // the same run to run.
+            let (top, top_share) = (p.iter())
+                .max_by(|a, b| a.1.total_cmp(b.1).then_with(|| b.0.cmp(a.0)))
+                .map(|(k, w)| (k.to_string(), *w))
+                .unwrap_or_default();
+            let share = |m: &HashMap<&str, f64>, k: &str| m.get(k).copied().unwrap_or(0.0);
+            let mut common: Vec<StandShares> = (keys.iter())
+                .filter(|k| share(&p, k) >= USUAL_SHARE || share(&q, k) >= USUAL_SHARE)
+                .map(|k| StandShares {
+                    stand: k.to_string(),
+                    reference: share(&p, k),
+                    synthesized: share(&q, k),
+                })
+                .collect();
+            common.sort_by(|a, b| {
+                (b.reference.total_cmp(&a.reference))
+                    .then(b.synthesized.total_cmp(&a.synthesized))
+                    .then_with(|| a.stand.cmp(&b.stand))
+            });
+            CategoryStands {
+                common,
+                category: category.clone(),
+                reference_pieces: r.len(),
+                synthesized_pieces: s.len(),
+                reference_usual: usual(r),
+                synthesized_usual: usual(s),
+                total_variation: if s.is_empty() { 1.0 } else { tv },
+                top_reference: top_share,
+                top_synthesized: q.get(top.as_str()).copied().unwrap_or(0.0),
+                top_stand: top,
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn set(items: &[(&str, usize)]) -> Vec<String> {
+        (items.iter())
+            .flat_map(|(s, n)| std::iter::repeat_n(s.to_string(), *n))
+            .collect()
+    }
+
+    fn bedroom() -> Scene {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../fixtures/scenes/rect-bedroom.json"
+        );
+        placer_scene::read_scene(std::path::Path::new(path)).unwrap()
+    }
+
+    #[test]
+    fn a_nightstand_stands_at_its_beds_side_and_names_it_by_kind() {
+        let scene = bedroom();
+        let table = CategoryTable::embedded();
+        let i = (scene.objects.iter())
+            .position(|o| o.category == "nightstand")
+            .unwrap();
+        let at_bed = stand(&scene, i, &table).unwrap();
+        assert!(at_bed.contains("double_bed#"), "{at_bed}");
+        assert!(
+            !at_bed.contains("obj") && !at_bed.contains("wall0"),
+            "{at_bed}"
+        );
+        // Moved to the far corner by the door's wall, nothing ties it to the bed.
+        let mut moved = scene.clone();
+        moved.objects[i].position = [3.6, 0.6];
+        let alone = stand(&moved, i, &table).unwrap();
+        assert!(!alone.contains("double_bed#"), "{alone}");
+        let by = stands(&[&scene, &moved], &table).unwrap();
+        assert_eq!(by["nightstand"], vec![at_bed, alone]);
+        assert_eq!(by["double_bed"].len(), 2);
+    }
+
+    #[test]
+    fn the_same_stands_are_no_distance_and_disjoint_ones_all_of_it() {
+        let r = BTreeMap::from([("nightstand".to_string(), set(&[("a", 8), ("b", 2)]))]);
+        let same = compare(&r, &r);
+        assert_eq!(same[0].total_variation, 0.0);
+        assert_eq!(same[0].synthesized_usual, 1.0);
+        assert_eq!(same[0].top_stand, "a");
+        assert!((same[0].top_reference - 0.8).abs() < 1e-12);
+        let other = BTreeMap::from([("nightstand".to_string(), set(&[("c", 3)]))]);
+        let apart = compare(&r, &other);
+        assert!((apart[0].total_variation - 1.0).abs() < 1e-12);
+        assert_eq!(apart[0].synthesized_usual, 0.0);
+        assert_eq!(apart[0].top_synthesized, 0.0);
+    }
+
+    #[test]
+    fn a_rare_stand_is_not_usual() {
+        // "b" is 1 of 40 reference pieces: under the usual share.
+        let r = BTreeMap::from([("desk".to_string(), set(&[("a", 39), ("b", 1)]))]);
+        let s = BTreeMap::from([("desk".to_string(), set(&[("a", 1), ("b", 3)]))]);
+        let c = &compare(&r, &s)[0];
+        assert_eq!(c.synthesized_usual, 0.25);
+        assert!((c.total_variation - (0.75 - 0.025)).abs() < 1e-12);
+        let missing = &compare(&r, &BTreeMap::new())[0];
+        assert_eq!(
+            (missing.synthesized_pieces, missing.total_variation),
+            (0, 1.0)
+        );
+    }
+}
