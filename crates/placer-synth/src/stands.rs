@@ -1,11 +1,13 @@
 //! How pieces stand, synthesized against real (`placer eval-synth`): does a
 //! synthesized nightstand stand as real nightstands do?
 //!
-//! A piece's *stand* is its naive program in its finished room (every other
-//! piece kept; `placer_data::naive_program`, the paper's leaves) with each
-//! wall or object it names replaced by its kind, numbered by first use:
-//! `and(and(attach(wall#0,up),attach(double_bed#1,left)),align(double_bed#1))`
-//! is "against a wall, at the left of a double bed, aligned with it". Per
+//! A piece's *stand* is where its naive program in its finished room (every
+//! other piece kept; `placer_data::naive_program`, the paper's leaves) puts
+//! it: the program's `attach` and `reachable_by_arm` leaves, each wall or
+//! object written as its kind, in text order. `attach(double_bed,left) &
+//! attach(wall,up)` is "against a wall, at the left of a double bed". How
+//! the piece turns (`face`, `align`) is left out: against a wall the wall
+//! turns it, and what it faces says where the other pieces stand. Per
 //! category the check compares the stands of the reference pieces with
 //! those of the synthesized ones: the share standing a *usual* way (one at
 //! least [`USUAL_SHARE`] of the reference pieces stand), and the total
@@ -14,7 +16,7 @@
 use std::collections::{BTreeMap, HashMap};
 
 use placer_data::{ExtractConfig, naive_program};
-use placer_dsl::{ExecContext, LeafGrammar, Program, Reference};
+use placer_dsl::{ConstraintKind, ExecContext, LeafGrammar, Reference};
 use placer_scene::{CategoryTable, Scene};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -25,9 +27,8 @@ use crate::SynthError;
 /// a usual one.
 pub const USUAL_SHARE: f64 = 0.05;
 
-/// What a piece without a naive program (nothing in its room says where it
-/// stands) counts as.
-pub const NO_STAND: &str = "(none)";
+/// The stand of a piece nothing in its room holds in place.
+pub const FREE: &str = "(free)";
 
 /// One category's stands.
 #[derive(Clone, Debug, Serialize)]
@@ -100,46 +101,26 @@ pub fn stand(scene: &Scene, i: usize, table: &CategoryTable) -> Result<String, S
         &config,
         &LeafGrammar::paper(),
     );
-    Ok(naive.map_or_else(|| NO_STAND.to_string(), |e| kinds_text(&e.program, &rest)))
-}
-
-/// `program` with each reference written as its kind and its number of
-/// first use (`wall#0`, `double_bed#1`).
-fn kinds_text(program: &Program, scene: &Scene) -> String {
-    let mut order: Vec<Reference> = Vec::new();
-    let mut renamed = program.clone();
-    number(&mut renamed, &mut order);
-    let mut text = renamed.to_string();
-    // Highest first, so that obj1 is not taken for the start of obj12.
-    for (k, r) in order.iter().enumerate().rev() {
-        let kind = match r {
-            Reference::Wall(_) => "wall",
-            Reference::Object(o) => scene.objects[*o].category.as_str(),
-        };
-        text = text.replace(&format!("obj{k}"), &format!("{kind}#{k}"));
-    }
-    text
-}
-
-/// Renumbers the references of `p` as `Object(k)`, `k` their order of first
-/// use, recorded in `order`.
-fn number(p: &mut Program, order: &mut Vec<Reference>) {
-    match p {
-        Program::Leaf(c) => {
-            let k = order
-                .iter()
-                .position(|r| *r == c.reference)
-                .unwrap_or_else(|| {
-                    order.push(c.reference);
-                    order.len() - 1
-                });
-            c.reference = Reference::Object(k);
-        }
-        Program::And(a, b) | Program::Or(a, b) => {
-            number(a, order);
-            number(b, order);
-        }
-    }
+    let mut ties: Vec<String> = (naive.iter().flat_map(|e| e.program.leaves()))
+        .filter(|c| {
+            matches!(
+                c.kind,
+                ConstraintKind::Attach | ConstraintKind::ReachableByArm
+            )
+        })
+        .map(|c| {
+            let kind = match c.reference {
+                Reference::Wall(_) => "wall",
+                Reference::Object(o) => rest.objects[o].category.as_str(),
+            };
+            format!("{}({kind},{})", c.kind.name(), c.direction.name())
+        })
+        .collect();
+    ties.sort();
+    Ok(match ties.is_empty() {
+        true => FREE.to_string(),
+        false => ties.join(" & "),
+    })
 }
 
 /// Each stand's share of `stands`.
@@ -236,16 +217,12 @@ mod tests {
             .position(|o| o.category == "nightstand")
             .unwrap();
         let at_bed = stand(&scene, i, &table).unwrap();
-        assert!(at_bed.contains("double_bed#"), "{at_bed}");
-        assert!(
-            !at_bed.contains("obj") && !at_bed.contains("wall0"),
-            "{at_bed}"
-        );
+        assert_eq!(at_bed, "attach(double_bed,right) & attach(wall,up)");
         // Moved to the far corner by the door's wall, nothing ties it to the bed.
         let mut moved = scene.clone();
         moved.objects[i].position = [3.6, 0.6];
         let alone = stand(&moved, i, &table).unwrap();
-        assert!(!alone.contains("double_bed#"), "{alone}");
+        assert!(!alone.contains("double_bed"), "{alone}");
         let by = stands(&[&scene, &moved], &table).unwrap();
         assert_eq!(by["nightstand"], vec![at_bed, alone]);
         assert_eq!(by["double_bed"].len(), 2);
