@@ -145,3 +145,44 @@ def test_train_synth_adds_what_synthesis_needs_to_a_model_folder(placer, tmp_pat
     assert len(rooms) == 1
     p = run(placer, "train-synth", "--data", str(data), "--out", str(model), "--d-model", "6")
     assert_one_line_error(p, "--d-model")
+
+
+def test_eval_synth_says_where_pieces_stand_and_the_reference_agrees(placer, tmp_path, categories):
+    """`eval-synth`'s stands: rooms against themselves stand alike; a
+    nightstand moved off its bed no longer stands as the real one does. The
+    stand's leaves, bound to the bed and to some wall, hold the piece in the
+    independent NumPy executor; with the wall alone, more cells."""
+    room = json.loads(BEDROOM.read_text())
+    same = tmp_path / "same.jsonl"
+    same.write_text((json.dumps(room) + "\n") * 2)
+    p = run(placer, "eval-synth", str(same), "--against", str(same), "--json")
+    assert p.returncode == 0, p.stderr
+    stands = {s["category"]: s for s in json.loads(p.stdout)["stands"]}
+    night = stands["nightstand"]
+    assert night["total_variation"] == 0.0 and night["synthesized_usual"] == 1.0
+    assert night["top_stand"] == "attach(double_bed,right) & attach(wall,up)"
+    i = next(k for k, o in enumerate(room["objects"]) if o["category"] == "nightstand")
+    bed = next(k for k, o in enumerate(room["objects"]) if o["category"] == "double_bed")
+    moved = json.loads(json.dumps(room))
+    moved["objects"][i]["position"] = [3.6, 0.6]
+    away = tmp_path / "away.jsonl"
+    away.write_text(json.dumps(moved) + "\n")
+    p = run(placer, "eval-synth", str(away), "--against", str(same), "--json")
+    night = next(s for s in json.loads(p.stdout)["stands"] if s["category"] == "nightstand")
+    assert night["synthesized_usual"] == 0.0 and night["total_variation"] == 1.0
+
+    o = room["objects"][i]
+    rest = dict(room, objects=room["objects"][:i] + room["objects"][i + 1:])
+    scene = R.load_scene(rest, categories)
+    grid = R.make_grid(scene)
+    at = (R.snap_k(o["heading"]), int(np.argmin(np.abs(grid.yc - o["position"][1]))),
+          int(np.argmin(np.abs(grid.xc - o["position"][0]))))
+    b = bed if bed < i else bed - 1
+    holding = []
+    for w in range(len(room["floor"])):
+        mask = R.execute(rest, f"and(attach(obj{b},right),attach(wall{w},up))", o["size"], categories,
+                         category="nightstand")
+        if mask[at]:
+            wall_alone = R.execute(rest, f"attach(wall{w},up)", o["size"], categories, category="nightstand")
+            holding.append(int(wall_alone.sum()) > int(mask.sum()))
+    assert holding and all(holding), holding

@@ -13,6 +13,7 @@ use placer_dsl::{ExecContext, Mask, Program};
 use placer_infer::model::TrainedModel;
 use placer_infer::search::SearchCounts;
 use placer_infer::templates::Templates;
+use placer_infer::tucks;
 use placer_scene::Rng;
 use rayon::prelude::*;
 
@@ -137,23 +138,20 @@ pub fn target_steps(
     Ok(out)
 }
 
-/// `program` joined with the query category's counted templates, as a
-/// model's answer is ([`Templates::join`]), where the joined program still
-/// holds the pair's original placement (as its naive program does); else
-/// `program` itself. A template answer that leaves out the one placement
-/// known to be right is no target.
+/// `program` joined with the query category's counted templates and the
+/// room's tucking, as a model's answer is (`TrainedPredictor::programs`),
+/// where the joined program still holds the pair's original placement (as
+/// its naive program does); else `program` itself. An answer that leaves
+/// out the one placement known to be right is no target.
 pub fn joined_target(
     templates: &Templates,
     task: &PredictTask,
     program: &Program,
     extract: &ExtractConfig,
 ) -> Program {
-    let Some(joined) = templates.join(
-        &task.query.category,
-        task.scene,
-        task.ctx,
-        Some(program.clone()),
-    ) else {
+    let category = &task.query.category;
+    let joined = templates.join(category, task.scene, task.ctx, Some(program.clone()));
+    let Some(joined) = tucks::join(task.scene, task.query, task.ctx, joined) else {
         return program.clone();
     };
     let mask = task.ctx.executor().run(&joined);
