@@ -103,7 +103,13 @@ fn run_iterations(run: &RunArgs, iterations: usize) -> Result<(Dataset, u64)> {
         None => None,
     };
     let templates = match &run.templates {
-        Some(p) => Some(placer_scene::read_document(p)?),
+        Some(p) => {
+            let text = placer_scene::read_document(p)?;
+            if let Err(e) = placer_infer::templates::Templates::parse(&text, &d.categories) {
+                bail!("--templates {}: {e}", p.display());
+            }
+            Some(text)
+        }
         None => None,
     };
     let sets = EvalSets {

@@ -101,6 +101,10 @@ pub fn bootstrap(
     resume: bool,
     progress: Progress,
 ) -> Result<Vec<IterationRecord>, TrainError> {
+    // Bad templates are refused before the folder is claimed.
+    if let Some(text) = sets.templates {
+        Templates::parse(text, &dataset.categories)?;
+    }
     ModelDir::new(out).claim(resume)?;
     let mut run = Run::new(config, dataset, ModelDir::new(out))?;
     if let Some(pairs) = sets.probe {
@@ -201,7 +205,6 @@ fn run_templates(
             )));
         }
         (Some(g), _) => {
-            Templates::parse(g, table)?;
             placer_scene::write_atomically(&path, g.as_bytes())?;
             g.to_string()
         }
