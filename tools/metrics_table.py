@@ -4,6 +4,7 @@
     python tools/metrics_table.py RUN/metrics.jsonl            # one run, every column
     python tools/metrics_table.py FULL/metrics.jsonl SPARSE/metrics.jsonl --side-by-side
     python tools/metrics_table.py RUN/metrics.jsonl --probe nightstand,desk   # a run with --probe
+    python tools/metrics_table.py RUN/metrics.jsonl --probe nightstand --joined   # and --templates
 """
 
 import argparse
@@ -51,15 +52,25 @@ def side_by_side(a, b, names=("full", "5 %")):
     return "\n".join(lines)
 
 
-def probe_table(rs, categories):
+def probe_table(rs, categories, joined=False):
     """Per iteration: the loop's targets and the generator on the probe
-    pairs (F1, P, R), and both F1s for each of `categories`."""
+    pairs (F1, P, R), and both F1s for each of `categories`; with `joined`,
+    both joined with the run's templates (a run with `--templates`), and
+    the generator's dev F1 raw and joined."""
     head = "| iter | targets F1 (P / R) | generator F1 (P / R) | gap |" + "".join(
         f" {c} targets / generator |" for c in categories
     )
-    lines = [head, "|" + "---|" * (4 + len(categories))]
+    if joined:
+        head = "| iter | joined: targets F1 (P / R) | generator F1 (P / R) | gap |" + "".join(
+            f" {c} |" for c in categories
+        ) + " dev F1, generator / joined |"
+    lines = [head, "|" + "---|" * (4 + len(categories) + joined)]
     for r in rs:
         p = r.get("probe")
+        if joined and p is not None:
+            if p.get("joined") is None:
+                raise SystemExit("--joined: this run's records have no joined figures (a run with --templates has)")
+            p = p["joined"]
         if p is None:
             continue
         t, m = p["targets"], p["model"]
@@ -71,6 +82,8 @@ def probe_table(rs, categories):
         for c in categories:
             tc, mc = p["f1_by_category"].get(c, (None, None))
             cells.append(f"{fmt(tc)} / {fmt(mc)}")
+        if joined:
+            cells.append(f"{fmt(r['val']['f1'])} / {fmt(r['val_joined']['f1'])}")
         lines.append(f"| {r['iteration']} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -80,11 +93,12 @@ def main():
     ap.add_argument("runs", nargs="+")
     ap.add_argument("--side-by-side", action="store_true")
     ap.add_argument("--probe", metavar="CATEGORIES", help="the probe table, with these categories")
+    ap.add_argument("--joined", action="store_true", help="with --probe: the figures joined with the templates")
     a = ap.parse_args()
     if a.probe is not None:
         cats = [c for c in a.probe.split(",") if c]
         for path in a.runs:
-            print(probe_table(records(path), cats))
+            print(probe_table(records(path), cats, a.joined))
     elif a.side_by_side:
         print(side_by_side(records(a.runs[0]), records(a.runs[1])))
     else:
