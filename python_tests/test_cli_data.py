@@ -260,7 +260,7 @@ def test_search_step_starts_from_the_naive_programs_and_searches(placer, tmp_pat
     (the shipped classifier ranks them better than chance); a model
     without a classifier is refused in one line; `--programs` writes each
     pair's target after each step."""
-    paper = ["--config", str(REPO / "models/default/bootstrap-config.json")]
+    paper = ["--config", str(REPO / "models/default/config.json")]
     p = run(placer, "search-step", "--steps", "1", "--json", *paper)
     assert p.returncode == 0, p.stderr
     steps = json.loads(p.stdout)
@@ -300,7 +300,7 @@ def test_search_step_joins_the_targets_with_the_templates_where_they_hold(placer
     templates scores the same both ways, one with them differently, and
     every joined target still holds its pair's piece; a model without
     templates.json is refused in one line."""
-    paper = ["--config", str(REPO / "models/default/bootstrap-config.json")]
+    paper = ["--config", str(REPO / "models/default/config.json")]
     p = run(placer, "search-step", "--steps", "0", "--join-templates", "--json", *paper)
     assert p.returncode == 0, p.stderr
     (step,) = json.loads(p.stdout)

@@ -16,7 +16,7 @@ each category at step 1 (outputs written before the audit existed are
 left out of it).
 
 A variant is the base config (--base, default the shipped run's
-models/default/bootstrap-config.json) with some `search` fields set.
+models/default/config.json) with some `search` fields set.
 """
 
 import argparse
@@ -96,7 +96,7 @@ def audit_table(out, names, categories):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--placer", default=str(REPO / "target/release/placer"))
-    ap.add_argument("--base", default=str(REPO / "models/default/bootstrap-config.json"))
+    ap.add_argument("--base", default=str(REPO / "models/default/config.json"))
     ap.add_argument("--pairs", default=str(REPO.parent / "shared/data/world-v1/pairs/dev"))
     ap.add_argument("--steps", type=int, default=3)
     ap.add_argument("--out", type=Path, required=True)

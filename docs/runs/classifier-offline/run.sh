@@ -3,14 +3,14 @@
 # judged offline with the shipped generator: search-step on dev, 3 steps.
 cd /tmp/cls
 P=/tmp/placer-exp2
-BASE=/work/main/models/default/bootstrap-config.json
+BASE=/work/main/models/default/config.json
 DEV=/work/shared/data/world-v1/pairs/dev
 for name in base hard prefix hard-prefix; do
   [ -f $name.search.json ] && continue
   python3 - "$name" <<'PY'
 import json, sys
 name = sys.argv[1]
-c = json.load(open('/work/main/models/default/bootstrap-config.json'))
+c = json.load(open('/work/main/models/default/config.json'))
 c['workers'] = 2
 cd = c['classifier_data']
 if 'hard' in name: cd['hard_negatives'] = 1.0
