@@ -322,6 +322,22 @@ def test_search_step_joins_the_targets_with_the_templates_where_they_hold(placer
     assert_one_line_error(p, "templates.json")
 
 
+def test_bootstrap_refuses_bad_templates_before_it_writes(placer, tmp_path):
+    """`--templates` naming an unknown category, not JSON, or missing: one
+    line naming the file, and no run folder."""
+    bad = tmp_path / "bad.json"
+    out = tmp_path / "run"
+    for text, word in [('{"format":"placer-templates/1","categories":{"spaceship":{"join":"instead","templates":[]}}}',
+                        "spaceship"), ("{", "bad.json")]:
+        bad.write_text(text)
+        p = run(placer, "bootstrap", "--iters", "0", "--epochs", "1", "--out", out, "--templates", bad)
+        assert_one_line_error(p, "--templates", word)
+        assert not out.exists()
+    p = run(placer, "bootstrap", "--iters", "0", "--out", out, "--templates", tmp_path / "missing.json")
+    assert_one_line_error(p, "missing.json")
+    assert not out.exists()
+
+
 def test_ensemble_eval_of_a_model_with_itself_is_the_model(placer, tmp_path):
     """tools/ensemble_eval.py: the shipped model voting with itself scores
     what it scores alone, under every vote, and that is `eval`'s F1."""

@@ -454,22 +454,6 @@ def test_bootstrap_never_writes_into_its_dataset(placer, tmp_path):
     assert snapshot(tmp_path) == before
 
 
-def test_bootstrap_refuses_bad_templates_before_it_writes(placer, tmp_path):
-    """`--templates` naming an unknown category, not JSON, or missing: one
-    line naming the file, and no run folder."""
-    bad = tmp_path / "bad.json"
-    out = tmp_path / "run"
-    for text, word in [('{"format":"placer-templates/1","categories":{"spaceship":{"join":"instead","templates":[]}}}',
-                        "spaceship"), ("{", "bad.json")]:
-        bad.write_text(text)
-        p = run(placer, "bootstrap", "--iters", "0", "--epochs", "1", "--out", out, "--templates", bad)
-        assert_refused(p, "--templates", word)
-        assert not out.exists()
-    p = run(placer, "bootstrap", "--iters", "0", "--out", out, "--templates", tmp_path / "missing.json")
-    assert_refused(p, "missing.json")
-    assert not out.exists()
-
-
 def crafted_pairs(tmp_path: Path, shape: str) -> Path:
     pairs = tmp_path / "pairs"
     pairs.mkdir()

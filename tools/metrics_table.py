@@ -95,6 +95,8 @@ def main():
     ap.add_argument("--probe", metavar="CATEGORIES", help="the probe table, with these categories")
     ap.add_argument("--joined", action="store_true", help="with --probe: the figures joined with the templates")
     a = ap.parse_args()
+    if a.joined and a.probe is None:
+        ap.error("--joined: only with --probe")
     if a.probe is not None:
         cats = [c for c in a.probe.split(",") if c]
         for path in a.runs:

@@ -21,7 +21,9 @@ pub use furnish::{FurnishOptions, Furnished, RESOLUTION, furnish, next_piece, pl
 pub use model::{LoadedModel, SynthModel, SynthTraining, train_synth};
 pub use next::{Choices, ROOM_TYPES, room_type_id, slot_input, training_items};
 pub use sizes::{SIZES_FORMAT, SizeTable};
-pub use stands::{CategoryStands, FREE, USUAL_SHARE, compare as compare_stands, stand, stands};
+pub use stands::{
+    CategoryStands, FREE, NO_PROGRAM, USUAL_SHARE, compare as compare_stands, stand, stands,
+};
 
 #[derive(Debug, Error)]
 pub enum SynthError {

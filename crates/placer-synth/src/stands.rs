@@ -13,7 +13,7 @@
 //! least [`USUAL_SHARE`] of the reference pieces stand), and the total
 //! variation distance of the two distributions.
 
-use std::collections::{BTreeMap, HashMap};
+use std::collections::{BTreeMap, BTreeSet, HashMap};
 
 use placer_data::{ExtractConfig, naive_program};
 use placer_dsl::{ConstraintKind, ExecContext, LeafGrammar, Reference};
@@ -29,6 +29,10 @@ pub const USUAL_SHARE: f64 = 0.05;
 
 /// The stand of a piece nothing in its room holds in place.
 pub const FREE: &str = "(free)";
+
+/// The stand of a piece without a naive program (one it overlaps, say):
+/// not said to be free.
+pub const NO_PROGRAM: &str = "(no naive program)";
 
 /// One category's stands.
 #[derive(Clone, Debug, Serialize)]
@@ -94,14 +98,11 @@ pub fn stand(scene: &Scene, i: usize, table: &CategoryTable) -> Result<String, S
         config.resolution,
         config.validity,
     )?;
-    let naive = naive_program(
-        &ctx,
-        &rest,
-        piece.placement(),
-        &config,
-        &LeafGrammar::paper(),
-    );
-    let mut ties: Vec<String> = (naive.iter().flat_map(|e| e.program.leaves()))
+    let grammar = LeafGrammar::paper();
+    let Some(naive) = naive_program(&ctx, &rest, piece.placement(), &config, &grammar) else {
+        return Ok(NO_PROGRAM.to_string());
+    };
+    let mut ties: Vec<String> = (naive.program.leaves().into_iter())
         .filter(|c| {
             matches!(
                 c.kind,
@@ -123,13 +124,16 @@ pub fn stand(scene: &Scene, i: usize, table: &CategoryTable) -> Result<String, S
     })
 }
 
-/// Each stand's share of `stands`.
+/// Each stand's share of `stands`: counted, then divided once, so that a
+/// stand of exactly [`USUAL_SHARE`] of them is usual.
 fn shares(stands: &[String]) -> HashMap<&str, f64> {
-    let mut c: HashMap<&str, f64> = HashMap::new();
+    let mut c: HashMap<&str, usize> = HashMap::new();
     for s in stands {
-        *c.entry(s.as_str()).or_default() += 1.0 / stands.len() as f64;
+        *c.entry(s.as_str()).or_default() += 1;
     }
-    c
+    (c.into_iter())
+        .map(|(s, n)| (s, n as f64 / stands.len() as f64))
+        .collect()
 }
 
 /// Each category's stands in `synthesized` against `reference`, for the
@@ -145,14 +149,13 @@ pub fn compare(
             let (p, q) = (shares(r), shares(s));
             let usual = |stands: &[String]| {
                 let n = (stands.iter())
-                    .filter(|x| p.get(x.as_str()).is_some_and(|&w| w >= USUAL_SHARE))
+                    .filter(|x| share(&p, x) >= USUAL_SHARE)
                     .count();
                 n as f64 / stands.len().max(1) as f64
             };
-            let keys: std::collections::BTreeSet<&str> =
-                p.keys().chain(q.keys()).copied().collect();
-            let tv = (keys.iter())
-                .map(|k| (p.get(k).unwrap_or(&0.0) - q.get(k).unwrap_or(&0.0)).abs())
+            let common = common_stands(&p, &q);
+            let tv = (p.keys().chain(q.keys()).collect::<BTreeSet<_>>().iter())
+                .map(|k| (share(&p, k) - share(&q, k)).abs())
                 .sum::<f64>()
                 / 2.0;
             // Ties go to the first in text order, so that the report is
@@ -161,20 +164,6 @@ pub fn compare(
                 .max_by(|a, b| a.1.total_cmp(b.1).then_with(|| b.0.cmp(a.0)))
                 .map(|(k, w)| (k.to_string(), *w))
                 .unwrap_or_default();
-            let share = |m: &HashMap<&str, f64>, k: &str| m.get(k).copied().unwrap_or(0.0);
-            let mut common: Vec<StandShares> = (keys.iter())
-                .filter(|k| share(&p, k) >= USUAL_SHARE || share(&q, k) >= USUAL_SHARE)
-                .map(|k| StandShares {
-                    stand: k.to_string(),
-                    reference: share(&p, k),
-                    synthesized: share(&q, k),
-                })
-                .collect();
-            common.sort_by(|a, b| {
-                (b.reference.total_cmp(&a.reference))
-                    .then(b.synthesized.total_cmp(&a.synthesized))
-                    .then_with(|| a.stand.cmp(&b.stand))
-            });
             CategoryStands {
                 common,
                 category: category.clone(),
@@ -184,11 +173,36 @@ pub fn compare(
                 synthesized_usual: usual(s),
                 total_variation: if s.is_empty() { 1.0 } else { tv },
                 top_reference: top_share,
-                top_synthesized: q.get(top.as_str()).copied().unwrap_or(0.0),
+                top_synthesized: share(&q, &top),
                 top_stand: top,
             }
         })
         .collect()
+}
+
+/// `stand`'s share in `shares` (0 where it is not there).
+fn share(shares: &HashMap<&str, f64>, stand: &str) -> f64 {
+    shares.get(stand).copied().unwrap_or(0.0)
+}
+
+/// The stands at least [`USUAL_SHARE`] of either set holds, most common in
+/// the reference first.
+fn common_stands(p: &HashMap<&str, f64>, q: &HashMap<&str, f64>) -> Vec<StandShares> {
+    let keys: BTreeSet<&str> = p.keys().chain(q.keys()).copied().collect();
+    let mut common: Vec<StandShares> = (keys.into_iter())
+        .filter(|k| share(p, k) >= USUAL_SHARE || share(q, k) >= USUAL_SHARE)
+        .map(|k| StandShares {
+            stand: k.to_string(),
+            reference: share(p, k),
+            synthesized: share(q, k),
+        })
+        .collect();
+    common.sort_by(|a, b| {
+        (b.reference.total_cmp(&a.reference))
+            .then(b.synthesized.total_cmp(&a.synthesized))
+            .then_with(|| a.stand.cmp(&b.stand))
+    });
+    common
 }
 
 #[cfg(test)]
@@ -251,6 +265,10 @@ mod tests {
         let c = &compare(&r, &s)[0];
         assert_eq!(c.synthesized_usual, 0.25);
         assert!((c.total_variation - (0.75 - 0.025)).abs() < 1e-12);
+        // Exactly the usual share is usual, whatever the count's rounding.
+        let r120 = BTreeMap::from([("desk".to_string(), set(&[("a", 114), ("b", 6)]))]);
+        let s1 = BTreeMap::from([("desk".to_string(), set(&[("b", 1)]))]);
+        assert_eq!(compare(&r120, &s1)[0].synthesized_usual, 1.0);
         let missing = &compare(&r, &BTreeMap::new())[0];
         assert_eq!(
             (missing.synthesized_pieces, missing.total_variation),

@@ -183,9 +183,11 @@ pub fn bootstrap(
     Ok(state.records)
 }
 
-/// The run's counted templates: `given` (checked, then written into the
-/// run folder) or, resuming without it, the folder's own. A resumed run
-/// refuses templates other than those it started with.
+/// The run's counted templates: `given` (then written into the run
+/// folder) or, resuming without it, the folder's own. A resumed run that
+/// has finished an iteration refuses templates other than those it
+/// started with, none included: its records would hold joined figures
+/// from some iteration on only.
 fn run_templates(
     dir: &ModelDir,
     given: Option<&str>,
@@ -193,17 +195,18 @@ fn run_templates(
     table: &placer_scene::CategoryTable,
 ) -> Result<Option<Templates>, TrainError> {
     let path = dir.templates();
+    let started = resume && dir.state().is_file();
     let saved = match resume && path.is_file() {
         true => Some(placer_scene::read_document(&path)?),
         false => None,
     };
+    if started && given.is_some() && given != saved.as_deref() {
+        return Err(TrainError::Config(format!(
+            "--templates: this run was started with other templates or none ({}); resume with the same ones",
+            path.display()
+        )));
+    }
     let text = match (given, saved) {
-        (Some(g), Some(s)) if g != s => {
-            return Err(TrainError::Config(format!(
-                "--templates: this run was started with other templates ({}); resume with the same ones",
-                path.display()
-            )));
-        }
         (Some(g), _) => {
             placer_scene::write_atomically(&path, g.as_bytes())?;
             g.to_string()
@@ -388,20 +391,6 @@ impl<'a> Run<'a> {
             &extract,
             self.config.eval_tolerance,
         )?;
-        let joined = match self.joined(generator) {
-            Some(answers) => Some(
-                evaluate(
-                    sets.pairs,
-                    &answers,
-                    &self.dataset.categories,
-                    &extract,
-                    self.config.eval_tolerance,
-                )?
-                .all()
-                .scores,
-            ),
-            None => None,
-        };
         let loo = match sets.real {
             Some(real) => Some(leave_one_out(
                 real,
@@ -418,10 +407,32 @@ impl<'a> Run<'a> {
         };
         Ok(Evaluated {
             val: table.all().scores,
-            val_joined: joined,
+            val_joined: self.joined_scores(generator, sets.pairs)?,
             loo,
             probe,
         })
+    }
+
+    /// `generator` on `pairs`, its answers joined with the run's templates;
+    /// `None` without templates.
+    fn joined_scores(
+        &self,
+        generator: &Generator,
+        pairs: &[EvalPair],
+    ) -> Result<Option<Scores>, TrainError> {
+        let Some(answers) = self.joined(generator) else {
+            return Ok(None);
+        };
+        let extract: ExtractConfig = self.config.extract.into();
+        let categories = &self.dataset.categories;
+        let table = evaluate(
+            pairs,
+            &answers,
+            categories,
+            &extract,
+            self.config.eval_tolerance,
+        )?;
+        Ok(Some(table.all().scores))
     }
 
     /// `generator`'s greedy answers joined with the run's templates, as its

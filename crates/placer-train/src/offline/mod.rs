@@ -64,7 +64,8 @@ pub fn target_steps(
         (true, Some(t)) => Some(t),
         (true, None) => {
             return Err(TrainError::Config(
-                "the model has no templates.json to join the targets with".into(),
+                "--join-templates: the model folder has no templates.json to join the targets with"
+                    .into(),
             ));
         }
     };
