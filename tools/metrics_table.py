@@ -54,17 +54,20 @@ def side_by_side(a, b, names=("full", "5 %")):
 
 def probe_table(rs, categories, joined=False):
     """Per iteration: the loop's targets and the generator on the probe
-    pairs (F1, P, R), and both F1s for each of `categories`; with `joined`,
+    pairs (F1, P, R), and both F1s for each room type (where the records
+    have them) and each of `categories`; with `joined`,
     both joined with the run's templates (a run with `--templates`), and
     the generator's dev F1 raw and joined."""
+    probes = [r["probe"] for r in rs if r.get("probe")]
+    rooms = sorted(probes[0].get("f1_by_room_type", {})) if probes else []
     head = "| iter | targets F1 (P / R) | generator F1 (P / R) | gap |" + "".join(
-        f" {c} targets / generator |" for c in categories
+        f" {c} targets / generator |" for c in rooms + categories
     )
     if joined:
         head = "| iter | joined: targets F1 (P / R) | generator F1 (P / R) | gap |" + "".join(
-            f" {c} |" for c in categories
+            f" {c} |" for c in rooms + categories
         ) + " dev F1, generator / joined |"
-    lines = [head, "|" + "---|" * (4 + len(categories) + joined)]
+    lines = [head, "|" + "---|" * (4 + len(rooms) + len(categories) + joined)]
     for r in rs:
         p = r.get("probe")
         if joined and p is not None:
@@ -79,6 +82,9 @@ def probe_table(rs, categories, joined=False):
             f"{fmt(m['f1'])} ({fmt(m['precision'])} / {fmt(m['recall'])})",
             f"{t['f1'] - m['f1']:+.3f}",
         ]
+        for c in rooms:
+            tc, mc = p.get("f1_by_room_type", {}).get(c, (None, None))
+            cells.append(f"{fmt(tc)} / {fmt(mc)}")
         for c in categories:
             tc, mc = p["f1_by_category"].get(c, (None, None))
             cells.append(f"{fmt(tc)} / {fmt(mc)}")

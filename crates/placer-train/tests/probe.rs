@@ -81,6 +81,13 @@ fn iteration_zero_targets_score_one_against_their_own_masks() {
     assert!(first.model.f1 <= 1.0);
     assert!(records[1].probe.is_some());
     assert!(first.joined.is_none() && records[0].val_joined.is_none());
+    assert!(!first.f1_by_room_type.is_empty());
+    assert!(
+        first
+            .f1_by_room_type
+            .values()
+            .all(|[t, m]| *t == 1.0 && *m <= 1.0)
+    );
     let metrics = std::fs::read_to_string(tmp.path().join("a/metrics.jsonl")).unwrap();
     assert!(
         metrics.lines().all(|l| l.contains("\"probe\"")),

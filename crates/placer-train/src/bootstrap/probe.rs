@@ -9,7 +9,7 @@
 
 use std::collections::{BTreeMap, HashMap};
 
-use placer_data::{EvalPair, Predictor, Scores, eval_contexts, eval_tasks, evaluate};
+use placer_data::{EvalPair, EvalTable, Predictor, Scores, eval_contexts, eval_tasks, evaluate};
 use placer_dsl::{ExecContext, Program};
 use placer_infer::predictor::ModelPredictor;
 use placer_model::Generator;
@@ -39,6 +39,9 @@ pub struct ProbeRecord {
     pub model: Scores,
     /// Per query category: `[targets F1, model F1]`.
     pub f1_by_category: BTreeMap<String, [f64; 2]>,
+    /// Per room type: `[targets F1, model F1]`; absent in older records.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub f1_by_room_type: BTreeMap<String, [f64; 2]>,
     /// The same with targets and answers joined with the run's templates
     /// (`--templates`), as its model answers; absent without them.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -122,24 +125,32 @@ impl Probe {
             &extract,
             tolerance,
         )?;
-        let model_f1: HashMap<&str, f64> = model
-            .per_category
-            .iter()
-            .map(|r| (r.category.as_str(), r.scores.f1))
-            .collect();
-        let f1_by_category = targets
-            .per_category
-            .iter()
-            .map(|r| {
-                let m = model_f1.get(r.category.as_str()).copied().unwrap_or(0.0);
-                (r.category.clone(), [r.scores.f1, m])
-            })
-            .collect();
+        let by = |t: &EvalTable, m: &EvalTable, key: fn(&EvalTable) -> Vec<(String, f64)>| {
+            let model: HashMap<String, f64> = key(m).into_iter().collect();
+            (key(t).into_iter())
+                .map(|(k, f1)| {
+                    let m = model.get(&k).copied().unwrap_or(0.0);
+                    (k, [f1, m])
+                })
+                .collect::<BTreeMap<String, [f64; 2]>>()
+        };
+        let f1_by_category = by(&targets, &model, |t| {
+            (t.per_category.iter())
+                .map(|r| (r.category.clone(), r.scores.f1))
+                .collect()
+        });
+        let f1_by_room_type = by(&targets, &model, |t| {
+            (t.rows.iter())
+                .filter(|r| r.room_type != "all")
+                .map(|r| (r.room_type.clone(), r.scores.f1))
+                .collect()
+        });
         Ok(ProbeRecord {
             pairs: self.pairs.len(),
             targets: targets.all().scores,
             model: model.all().scores,
             f1_by_category,
+            f1_by_room_type,
             joined: None,
         })
     }
