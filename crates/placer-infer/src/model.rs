@@ -138,15 +138,25 @@ impl TrainedPredictor<'_> {
             PredictorKind::Search(p) => p.programs(tasks)?,
         };
         Ok((tasks.iter().zip(programs))
-            .map(|(t, p)| {
-                let p = match self.templates {
-                    Some(templates) => templates.join(&t.query.category, t.scene, t.ctx, p),
-                    None => p,
-                };
-                tucks::join(t.scene, t.query, t.ctx, p)
-            })
+            .map(|(t, p)| join_answer(self.templates, t, p))
             .collect())
     }
+}
+
+/// A generator's `program` for `task` as a trained model answers it: joined
+/// with the category's counted templates (where the model has them), then
+/// with the room's tucking. The one place both joins happen, so that what
+/// self-training scores as an answer is what `suggest` answers.
+pub fn join_answer(
+    templates: Option<&Templates>,
+    task: &PredictTask,
+    program: Option<Program>,
+) -> Option<Program> {
+    let program = match templates {
+        Some(t) => t.join(&task.query.category, task.scene, task.ctx, program),
+        None => program,
+    };
+    tucks::join(task.scene, task.query, task.ctx, program)
 }
 
 impl Predictor for TrainedPredictor<'_> {

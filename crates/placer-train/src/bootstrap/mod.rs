@@ -29,13 +29,14 @@ pub use report::{
 use std::path::Path;
 
 use placer_data::{
-    Dataset, EvalPair, ExtractConfig, LooReport, PredictTask, SceneSplit, Scores, TrainingPair,
-    evaluate, leave_one_out, pair_contexts, split_scenes, training_pairs,
+    Dataset, EvalPair, EvalTable, ExtractConfig, LooReport, PredictTask, SceneSplit, Scores,
+    TrainingPair, eval_contexts, eval_tasks, leave_one_out, pair_contexts, split_scenes,
+    training_pairs,
 };
 use placer_dsl::{ExecContext, Program, parse_program};
 use placer_infer::encode::{Vocabulary, program_target, scene_input};
 use placer_infer::layout::ModelDir;
-use placer_infer::model::{PredictorKind, TrainedPredictor};
+use placer_infer::model::join_answer;
 use placer_infer::predictor::ModelPredictor;
 use placer_infer::templates::Templates;
 use placer_infer::write_json_atomic;
@@ -45,6 +46,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::TrainError;
+use crate::offline::targets_table;
 
 /// What the loop evaluates on after every iteration.
 pub struct EvalSets<'a> {
@@ -102,15 +104,15 @@ pub fn bootstrap(
     progress: Progress,
 ) -> Result<Vec<IterationRecord>, TrainError> {
     // Bad templates are refused before the folder is claimed.
-    if let Some(text) = sets.templates {
-        Templates::parse(text, &dataset.categories)?;
-    }
+    let given = (sets.templates)
+        .map(|text| Ok::<_, TrainError>((text, Templates::parse(text, &dataset.categories)?)))
+        .transpose()?;
     ModelDir::new(out).claim(resume)?;
     let mut run = Run::new(config, dataset, ModelDir::new(out))?;
     if let Some(pairs) = sets.probe {
         run.probe = Some(probe::Probe::new(&run, pairs)?);
     }
-    run.templates = run_templates(&run.dir, sets.templates, resume, &dataset.categories)?;
+    run.templates = run_templates(&run.dir, given, resume, &dataset.categories)?;
     let scenes: std::collections::BTreeSet<usize> = run.pairs.iter().map(|p| p.scene).collect();
     say(
         progress,
@@ -190,37 +192,37 @@ pub fn bootstrap(
 /// from some iteration on only.
 fn run_templates(
     dir: &ModelDir,
-    given: Option<&str>,
+    given: Option<(&str, Templates)>,
     resume: bool,
     table: &placer_scene::CategoryTable,
 ) -> Result<Option<Templates>, TrainError> {
     let path = dir.templates();
-    let started = resume && dir.state().is_file();
     let saved = match resume && path.is_file() {
         true => Some(placer_scene::read_document(&path)?),
         false => None,
     };
-    if started && given.is_some() && given != saved.as_deref() {
-        return Err(TrainError::Config(format!(
-            "--templates: this run was started with other templates or none ({}); resume with the same ones",
-            path.display()
-        )));
-    }
-    let text = match (given, saved) {
-        (Some(g), _) => {
-            placer_scene::write_atomically(&path, g.as_bytes())?;
-            g.to_string()
+    match (given, saved) {
+        (Some((text, _)), saved)
+            if resume && dir.state().is_file() && Some(text) != saved.as_deref() =>
+        {
+            Err(TrainError::Config(format!(
+                "--templates: this run was started with other templates or none ({}); resume with the same ones",
+                path.display()
+            )))
         }
-        (None, Some(s)) => s,
+        (Some((text, templates)), _) => {
+            placer_scene::write_atomically(&path, text.as_bytes())?;
+            Ok(Some(templates))
+        }
+        (None, Some(saved)) => Ok(Some(Templates::parse(&saved, table)?)),
         (None, None) => {
             // A fresh run's model carries no templates of an earlier one.
             if !resume {
                 let _ = std::fs::remove_file(&path);
             }
-            return Ok(None);
+            Ok(None)
         }
-    };
-    Ok(Some(Templates::parse(&text, table)?))
+    }
 }
 
 /// The programs of a saved state; one that does not parse (a state file
@@ -382,19 +384,13 @@ impl<'a> Run<'a> {
         sets: &EvalSets,
         programs: &[Option<Program>],
     ) -> Result<Evaluated, TrainError> {
-        let predictor = ModelPredictor::new(generator, &self.vocab);
         let extract: ExtractConfig = self.config.extract.into();
-        let table = evaluate(
-            sets.pairs,
-            &predictor,
-            &self.dataset.categories,
-            &extract,
-            self.config.eval_tolerance,
-        )?;
+        let contexts = eval_contexts(sets.pairs, &self.dataset.categories, extract.validity)?;
+        let (table, joined) = self.answered(generator, sets.pairs, &contexts)?;
         let loo = match sets.real {
             Some(real) => Some(leave_one_out(
                 real,
-                &predictor,
+                &ModelPredictor::new(generator, &self.vocab),
                 &self.dataset.categories,
                 &extract,
                 self.config.eval_tolerance,
@@ -407,42 +403,31 @@ impl<'a> Run<'a> {
         };
         Ok(Evaluated {
             val: table.all().scores,
-            val_joined: self.joined_scores(generator, sets.pairs)?,
+            val_joined: joined.map(|t| t.all().scores),
             loo,
             probe,
         })
     }
 
-    /// `generator` on `pairs`, its answers joined with the run's templates;
-    /// `None` without templates.
-    fn joined_scores(
+    /// `generator`'s greedy answers on `pairs` (executed in `contexts`),
+    /// decoded once and scored as they are and, with the run's templates,
+    /// joined as its model answers ([`join_answer`]).
+    fn answered(
         &self,
         generator: &Generator,
         pairs: &[EvalPair],
-    ) -> Result<Option<Scores>, TrainError> {
-        let Some(answers) = self.joined(generator) else {
-            return Ok(None);
-        };
-        let extract: ExtractConfig = self.config.extract.into();
-        let categories = &self.dataset.categories;
-        let table = evaluate(
-            pairs,
-            &answers,
-            categories,
-            &extract,
-            self.config.eval_tolerance,
-        )?;
-        Ok(Some(table.all().scores))
-    }
-
-    /// `generator`'s greedy answers joined with the run's templates, as its
-    /// model answers; `None` without templates.
-    fn joined<'g>(&'g self, generator: &'g Generator) -> Option<TrainedPredictor<'g>> {
-        let templates = self.templates.as_ref()?;
-        Some(TrainedPredictor {
-            kind: PredictorKind::Greedy(ModelPredictor::new(generator, &self.vocab)),
-            templates: Some(templates),
-        })
+        contexts: &[ExecContext],
+    ) -> Result<(EvalTable, Option<EvalTable>), TrainError> {
+        let tasks = eval_tasks(pairs, contexts, &self.dataset.categories);
+        let answers = ModelPredictor::new(generator, &self.vocab).greedy_programs(&tasks)?;
+        let tolerance = self.config.eval_tolerance;
+        let joined = self.templates.as_ref().map(|t| {
+            let joined: Vec<Option<Program>> = (tasks.par_iter().zip(&answers))
+                .map(|(task, p)| join_answer(Some(t), task, p.clone()))
+                .collect();
+            targets_table(pairs, contexts, &joined, tolerance)
+        });
+        Ok((targets_table(pairs, contexts, &answers, tolerance), joined))
     }
 
     fn mean_cells(&self, programs: &[Option<Program>]) -> f64 {

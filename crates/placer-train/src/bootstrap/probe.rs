@@ -9,9 +9,8 @@
 
 use std::collections::{BTreeMap, HashMap};
 
-use placer_data::{EvalPair, EvalTable, Predictor, Scores, eval_contexts, eval_tasks, evaluate};
+use placer_data::{EvalPair, EvalTable, Scores, eval_contexts, eval_tasks};
 use placer_dsl::{ExecContext, Program};
-use placer_infer::predictor::ModelPredictor;
 use placer_model::Generator;
 use serde::{Deserialize, Serialize};
 
@@ -93,38 +92,26 @@ impl Probe {
         generator: &Generator,
         programs: &[Option<Program>],
     ) -> Result<ProbeRecord, TrainError> {
+        let tolerance = run.config.eval_tolerance;
         let current: Vec<Option<Program>> =
             self.index.iter().map(|&i| programs[i].clone()).collect();
-        let mut record =
-            self.figures(run, &current, &ModelPredictor::new(generator, &run.vocab))?;
-        if let (Some(templates), Some(answers)) = (&run.templates, run.joined(generator)) {
+        let (model, joined_model) = run.answered(generator, &self.pairs, &self.contexts)?;
+        let targets = targets_table(&self.pairs, &self.contexts, &current, tolerance);
+        let mut record = self.figures(&targets, &model);
+        if let (Some(templates), Some(joined_model)) = (&run.templates, joined_model) {
             let extract = run.config.extract.into();
             let tasks = eval_tasks(&self.pairs, &self.contexts, &run.dataset.categories);
             let joined: Vec<Option<Program>> = (tasks.par_iter().zip(&current))
                 .map(|(t, p)| p.as_ref().map(|p| joined_target(templates, t, p, &extract)))
                 .collect();
-            record.joined = Some(Box::new(self.figures(run, &joined, &answers)?));
+            let joined = targets_table(&self.pairs, &self.contexts, &joined, tolerance);
+            record.joined = Some(Box::new(self.figures(&joined, &joined_model)));
         }
         Ok(record)
     }
 
-    /// `targets` and `predictor`'s answers scored on the probe pairs.
-    fn figures(
-        &self,
-        run: &Run,
-        targets: &[Option<Program>],
-        predictor: &dyn Predictor,
-    ) -> Result<ProbeRecord, TrainError> {
-        let tolerance = run.config.eval_tolerance;
-        let targets = targets_table(&self.pairs, &self.contexts, targets, tolerance);
-        let extract = run.config.extract.into();
-        let model = evaluate(
-            &self.pairs,
-            predictor,
-            &run.dataset.categories,
-            &extract,
-            tolerance,
-        )?;
+    /// The record of the probe's `targets` and `model` answers, scored.
+    fn figures(&self, targets: &EvalTable, model: &EvalTable) -> ProbeRecord {
         let by = |t: &EvalTable, m: &EvalTable, key: fn(&EvalTable) -> Vec<(String, f64)>| {
             let model: HashMap<String, f64> = key(m).into_iter().collect();
             (key(t).into_iter())
@@ -134,24 +121,24 @@ impl Probe {
                 })
                 .collect::<BTreeMap<String, [f64; 2]>>()
         };
-        let f1_by_category = by(&targets, &model, |t| {
+        let f1_by_category = by(targets, model, |t| {
             (t.per_category.iter())
                 .map(|r| (r.category.clone(), r.scores.f1))
                 .collect()
         });
-        let f1_by_room_type = by(&targets, &model, |t| {
+        let f1_by_room_type = by(targets, model, |t| {
             (t.rows.iter())
                 .filter(|r| r.room_type != "all")
                 .map(|r| (r.room_type.clone(), r.scores.f1))
                 .collect()
         });
-        Ok(ProbeRecord {
+        ProbeRecord {
             pairs: self.pairs.len(),
             targets: targets.all().scores,
             model: model.all().scores,
             f1_by_category,
             f1_by_room_type,
             joined: None,
-        })
+        }
     }
 }

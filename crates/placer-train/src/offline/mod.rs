@@ -10,10 +10,9 @@ use placer_data::{
     mask_hits, naive_program, score,
 };
 use placer_dsl::{ExecContext, Mask, Program};
-use placer_infer::model::TrainedModel;
+use placer_infer::model::{TrainedModel, join_answer};
 use placer_infer::search::SearchCounts;
 use placer_infer::templates::Templates;
-use placer_infer::tucks;
 use placer_scene::Rng;
 use rayon::prelude::*;
 
@@ -139,20 +138,18 @@ pub fn target_steps(
     Ok(out)
 }
 
-/// `program` joined with the query category's counted templates and the
-/// room's tucking, as a model's answer is (`TrainedPredictor::programs`),
-/// where the joined program still holds the pair's original placement (as
-/// its naive program does); else `program` itself. An answer that leaves
-/// out the one placement known to be right is no target.
+/// `program` joined as a model's answer is
+/// ([`placer_infer::model::join_answer`]), where the joined program still
+/// holds the pair's original placement (as its naive program does); else
+/// `program` itself. An answer that leaves out the one placement known to
+/// be right is no target.
 pub fn joined_target(
     templates: &Templates,
     task: &PredictTask,
     program: &Program,
     extract: &ExtractConfig,
 ) -> Program {
-    let category = &task.query.category;
-    let joined = templates.join(category, task.scene, task.ctx, Some(program.clone()));
-    let Some(joined) = tucks::join(task.scene, task.query, task.ctx, joined) else {
+    let Some(joined) = join_answer(Some(templates), task, Some(program.clone())) else {
         return program.clone();
     };
     let mask = task.ctx.executor().run(&joined);
