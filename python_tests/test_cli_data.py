@@ -324,7 +324,8 @@ def test_search_step_joins_the_targets_with_the_templates_where_they_hold(placer
 
 def test_bootstrap_refuses_bad_templates_before_it_writes(placer, tmp_path):
     """`--templates` naming an unknown category, not JSON, or missing: one
-    line naming the file, and no run folder."""
+    line naming the file, and no run folder; so too a config that holds
+    proposals to templates (`search.template_share`) without them."""
     bad = tmp_path / "bad.json"
     out = tmp_path / "run"
     for text, word in [('{"format":"placer-templates/1","categories":{"spaceship":{"join":"instead","templates":[]}}}',
@@ -335,6 +336,12 @@ def test_bootstrap_refuses_bad_templates_before_it_writes(placer, tmp_path):
         assert not out.exists()
     p = run(placer, "bootstrap", "--iters", "0", "--out", out, "--templates", tmp_path / "missing.json")
     assert_one_line_error(p, "missing.json")
+    assert not out.exists()
+    held = json.loads((REPO / "models/default/config.json").read_text())
+    held["search"]["template_share"] = 0.8
+    (tmp_path / "held.json").write_text(json.dumps(held))
+    p = run(placer, "bootstrap", "--iters", "0", "--out", out, "--config", tmp_path / "held.json")
+    assert_one_line_error(p, "template_share", "--templates")
     assert not out.exists()
 
 

@@ -257,3 +257,47 @@ def test_templates_bind_fast_in_a_room_of_many_walls_and_pieces(placer, tmp_path
     p = timed_run(placer, "suggest", s, "--object", category, "--size", "0.4", "0.3", "--json")
     assert p.returncode in (0, 2), p.stderr
     assert p.seconds < SECONDS, p.seconds
+
+
+def test_search_step_holds_proposals_to_the_bound_templates(placer, tmp_path, categories):
+    """With `search.template_share` 1, every cell a step's target adds to
+    its naive program lies where its category's templates bound the
+    answer ("instead" or "both"), by the NumPy reference; without it
+    some do not. A model without templates.json is refused in one line."""
+    entries = json.loads((SHIPPED / "templates.json").read_text())["categories"]
+    pairs_dir = REPO / "data/default/pairs/val"
+    config = json.loads((SHIPPED / "config.json").read_text())
+    outside = {}
+    for share in (None, 1.0):
+        if share is not None:
+            config["search"]["template_share"] = share
+        cfg = tmp_path / f"config-{share}.json"
+        cfg.write_text(json.dumps(config))
+        programs = tmp_path / f"targets-{share}.jsonl"
+        p = run(placer, "search-step", "--model", str(SHIPPED), "--config", str(cfg), "--pairs", str(pairs_dir),
+                "--steps", "2", "--programs", str(programs))
+        assert p.returncode == 0, p.stderr
+        rows = [json.loads(line) for line in programs.read_text().splitlines()]
+        naive = {r["pair"]: r["program"] for r in rows if r["step"] == 0}
+        held, outside[share] = 0, 0
+        for r in rows:
+            entry = entries.get(r["category"])
+            if r["step"] != 2 or entry is None or entry["join"] == "either" or r["program"] == naive[r["pair"]]:
+                continue
+            pair = json.loads((pairs_dir / f"{r['pair']}.json").read_text())
+            region = bound_mask(entry, pair, categories)
+            if region is None:
+                continue
+            q = pair["query"]
+
+            def execute(program):
+                return R.execute(pair["scene"], program, q["size"], categories, pair["resolution"],
+                                 category=q["category"])
+
+            added = execute(r["program"]) & ~execute(naive[r["pair"]])
+            held += 1
+            outside[share] += int((added & ~region).any())
+        assert held > 0, share
+    assert outside[1.0] == 0 and outside[None] > 0, outside
+    p = run(placer, "search-step", "--model", str(without_templates(tmp_path)), "--config", str(cfg), "--steps", "0")
+    assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1 and "templates.json" in p.stderr, p.stderr

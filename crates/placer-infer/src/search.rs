@@ -124,6 +124,17 @@ pub struct SearchConfig {
     /// armchair beside the sofa). Absent: off.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub same_tied_object: bool,
+    /// Self-training only: a proposal is accepted only where at least this
+    /// share of its judged cells lies where its category's counted
+    /// templates (the run's `templates.json`) bind in the room. The
+    /// classifier finds a corner side table anywhere along the sofa's wall
+    /// as plausible as at the sofa's end, and a TV stand anywhere along the
+    /// wall that faces the sofa; the templates, counted over the training
+    /// pieces, hold neither. Only categories whose templates bound the
+    /// answer (joined in place of it or `and`-ed with it) are held, and
+    /// not in a room where none binds. Absent: off.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub template_share: Option<f32>,
 }
 
 /// A property the search holds a category to where at least `min_share`
@@ -175,6 +186,7 @@ impl Default for SearchConfig {
             split_by_orientation: false,
             keep_object_ties: None,
             same_tied_object: false,
+            template_share: None,
         }
     }
 }

@@ -152,6 +152,23 @@ impl Templates {
         // bindings folded in a chain would nest as deep.
         Some(joined.balanced())
     }
+
+    /// The bound templates of a category whose answer they bound: those
+    /// joined in place of the model's program or `and`-ed with it. Where
+    /// they are `or`-ed they add cells beside it and bound nothing, so
+    /// `None`, as for a category without templates or where none binds.
+    pub fn bound_region(
+        &self,
+        category: &str,
+        scene: &Scene,
+        ctx: &ExecContext,
+    ) -> Option<Program> {
+        let rule = self.by_category.get(category)?;
+        match rule.join {
+            Join::Instead | Join::Both => bind_all(&rule.templates, scene, ctx, rule.specific),
+            Join::Either => None,
+        }
+    }
 }
 
 /// A template entry read: `{i}` in its text is variable `i`; every

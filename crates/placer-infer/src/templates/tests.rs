@@ -147,6 +147,27 @@ fn the_join_is_the_masks_and_or_or() {
 }
 
 #[test]
+fn only_templates_in_place_of_the_answer_or_anded_with_it_bound_a_region() {
+    let (scene, ctx) = bedroom();
+    let table = CategoryTable::embedded();
+    let instead = Templates::parse(&file("instead", BED_SIDES), &table).unwrap();
+    let sides = ctx
+        .execute(&instead.join("nightstand", &scene, &ctx, None).unwrap())
+        .unwrap();
+    for join in ["instead", "both"] {
+        let t = Templates::parse(&file(join, BED_SIDES), &table).unwrap();
+        let region = t.bound_region("nightstand", &scene, &ctx).unwrap();
+        assert_eq!(ctx.execute(&region).unwrap(), sides, "{join}");
+        assert!(
+            t.bound_region("desk", &scene, &ctx).is_none(),
+            "no templates"
+        );
+    }
+    let either = Templates::parse(&file("either", BED_SIDES), &table).unwrap();
+    assert!(either.bound_region("nightstand", &scene, &ctx).is_none());
+}
+
+#[test]
 fn bound_terms_stop_at_the_leaf_cap() {
     let (scene, ctx) = bedroom();
     // One template of 200 leaves (an and-chain on one wall): two bindings fit.

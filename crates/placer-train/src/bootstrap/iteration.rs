@@ -74,6 +74,7 @@ pub(super) fn run_iteration(
         vocab: &run.vocab,
         generator: &generator,
         classifier,
+        templates: run.templates.as_ref(),
         iteration,
         rng: &rng,
     }

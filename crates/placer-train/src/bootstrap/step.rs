@@ -9,7 +9,7 @@ use std::collections::{HashMap, HashSet};
 use std::time::Instant;
 
 use placer_data::PredictTask;
-use placer_dsl::Program;
+use placer_dsl::{Mask, Program};
 use placer_infer::accept::{AcceptRule, Origin, combine};
 use placer_infer::encode::{Vocabulary, scene_input};
 use placer_infer::predictor::ModelPredictor;
@@ -17,6 +17,7 @@ use placer_infer::search::{
     Candidate, SearchCounts, ShareRule, cell_placement, group_scores, mean_score, mean_scores,
     modes, propose, split_candidates, substitute, tied_objects, ties_to_an_object,
 };
+use placer_infer::templates::Templates;
 use placer_model::{Classifier, DecodeMode, Generator, SceneInput};
 use placer_scene::Rng;
 use rayon::prelude::*;
@@ -30,6 +31,8 @@ pub struct SearchStep<'a> {
     pub vocab: &'a Vocabulary,
     pub generator: &'a Generator,
     pub classifier: &'a Classifier,
+    /// The counted templates `search.template_share` holds proposals to.
+    pub templates: Option<&'a Templates>,
     /// The iteration it belongs to (seeds the samples).
     pub iteration: usize,
     /// The iteration's generator; each pair draws from its fork by id.
@@ -63,6 +66,10 @@ pub struct Judged {
 struct PairCandidates {
     candidates: Vec<Candidate>,
     proposed: usize,
+    /// Where the query's counted templates bound its answer in the room
+    /// ([`Templates::bound_region`]), with `search.template_share`; `None`
+    /// where it is off or they bound nothing.
+    region: Option<Mask>,
 }
 
 impl SearchStep<'_> {
@@ -157,9 +164,13 @@ impl SearchStep<'_> {
                 candidates.extend(moved);
                 candidates.retain(|c| !carried.iter().any(|k| k.program == c.program));
                 candidates.extend(carried);
+                let region = (search.template_share.and(self.templates))
+                    .and_then(|t| t.bound_region(&task.query.category, task.scene, task.ctx))
+                    .map(|bound| ex.run(&bound));
                 PairCandidates {
                     candidates,
                     proposed: proposals.len() + substituted.len(),
+                    region,
                 }
             })
             .collect()
@@ -296,11 +307,20 @@ impl SearchStep<'_> {
                 true => objects.as_slice(),
                 false => &[],
             });
+            let carried: Vec<&Candidate> = (pc.candidates.iter())
+                .filter(|c| c.origin == Origin::Carried)
+                .collect();
+            let in_region = |c: &Candidate| match (&pc.region, search.template_share) {
+                (Some(region), Some(share)) => inside(rule, c, &carried, region, share),
+                _ => true,
+            };
             let accepted: Vec<&Candidate> = pc
                 .candidates
                 .iter()
                 .zip(s)
-                .filter(|(c, s)| keeps_ties(c, held) && rule.accepts(c, **s, base[c.orientation]))
+                .filter(|(c, s)| {
+                    keeps_ties(c, held) && rule.accepts(c, **s, base[c.orientation]) && in_region(c)
+                })
                 .map(|(c, _)| c)
                 .collect();
             counts.accepted += accepted
@@ -311,6 +331,24 @@ impl SearchStep<'_> {
         }
         (programs, counts)
     }
+}
+
+/// Whether at least `share` of the cells `rule` judges a proposal on lie
+/// in `region`; a carried mode is not held to it.
+fn inside(
+    rule: &AcceptRule,
+    c: &Candidate,
+    carried: &[&Candidate],
+    region: &Mask,
+    share: f32,
+) -> bool {
+    if c.origin == Origin::Carried {
+        return true;
+    }
+    let mut judged = rule.judged_cells(c, carried);
+    let all = judged.count();
+    judged.and_assign(region);
+    judged.count() as f64 >= f64::from(share) * all as f64
 }
 
 /// The categories `rule` holds to their ties to objects: those whose

@@ -68,6 +68,16 @@ pub fn target_steps(
             ));
         }
     };
+    let held_to = match (config.search.template_share, &model.templates) {
+        (None, _) => None,
+        (Some(_), Some(t)) => Some(t),
+        (Some(_), None) => {
+            return Err(TrainError::Config(
+                "search.template_share: the model folder has no templates.json to hold proposals to"
+                    .into(),
+            ));
+        }
+    };
     let classifier = model.classifier.as_ref().ok_or_else(|| {
         TrainError::Config("the model has no classifier/, which search needs".into())
     })?;
@@ -113,6 +123,7 @@ pub fn target_steps(
             vocab: &model.vocab,
             generator: &model.generator,
             classifier,
+            templates: held_to,
             iteration: step,
             rng: &rng,
         }
