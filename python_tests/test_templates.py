@@ -4,7 +4,8 @@ answers is, cell for cell, the model's own answer joined ("instead",
 "both", "either") with the templates bound in the scene and run by the
 NumPy reference, and the program it prints executes to that mask; a
 templates file that names what the model does not know is refused in
-one line."""
+one line; and the search held to the templates (`search.template_share`)
+adds no cell outside where they bound the answer."""
 
 from __future__ import annotations
 
@@ -301,3 +302,7 @@ def test_search_step_holds_proposals_to_the_bound_templates(placer, tmp_path, ca
     assert outside[1.0] == 0 and outside[None] > 0, outside
     p = run(placer, "search-step", "--model", str(without_templates(tmp_path)), "--config", str(cfg), "--steps", "0")
     assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1 and "templates.json" in p.stderr, p.stderr
+    config["search"]["template_share"] = 80
+    cfg.write_text(json.dumps(config))
+    p = run(placer, "search-step", "--config", str(cfg), "--steps", "0")
+    assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1 and "template_share" in p.stderr, p.stderr

@@ -254,7 +254,8 @@ pub struct RunArgs {
     /// Counted templates (a model folder's templates.json), copied into
     /// --out so that the run's model answers with them; after every
     /// iteration its answers, and on --probe its targets, are also scored
-    /// joined with them (`val_joined`, `probe.joined` in metrics.jsonl).
+    /// joined with them (`val_joined`, `probe.joined` in metrics.jsonl);
+    /// a config with `search.template_share` holds proposals to them.
     /// A resumed run takes the same file or none.
     #[arg(long)]
     pub templates: Option<PathBuf>,

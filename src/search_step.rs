@@ -110,6 +110,10 @@ fn program_lines(pairs: &[EvalPair], steps: &[TargetStep]) -> Result<String> {
 
 fn read_config(path: &Path) -> Result<BootstrapConfig> {
     let text = placer_scene::read_document(path)?;
-    serde_json::from_str(&text)
-        .with_context(|| format!("{}: not a bootstrap config", path.display()))
+    let config: BootstrapConfig = serde_json::from_str(&text)
+        .with_context(|| format!("{}: not a bootstrap config", path.display()))?;
+    config
+        .check()
+        .with_context(|| format!("{}", path.display()))?;
+    Ok(config)
 }

@@ -107,6 +107,26 @@ impl AcceptRule {
         }
     }
 
+    /// Whether at least `share` of the cells a proposal is judged on
+    /// ([`Self::judged_cells`], `bases` the modes it may grow) lie in
+    /// `region`; a carried mode is not held to it. The share is compared
+    /// as a ratio, so that a candidate exactly at it passes.
+    pub fn lies_inside(
+        &self,
+        candidate: &Candidate,
+        bases: &[&Candidate],
+        region: &Mask,
+        share: f64,
+    ) -> bool {
+        if candidate.origin == Origin::Carried {
+            return true;
+        }
+        let mut judged = self.judged_cells(candidate, bases);
+        let all = judged.count();
+        judged.and_assign(region);
+        all == 0 || judged.count() as f64 / all as f64 >= share
+    }
+
     /// Whether a candidate with this mean score (over [`Self::placements`])
     /// is kept; `base` is the mean score of the carried mode of its
     /// orientation, where there is one. Carried modes are kept.

@@ -125,16 +125,18 @@ pub struct SearchConfig {
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub same_tied_object: bool,
     /// Self-training only: a proposal is accepted only where at least this
-    /// share of its judged cells lies where its category's counted
-    /// templates (the run's `templates.json`) bind in the room. The
+    /// share (in 0..=1) of its judged cells lies where its category's
+    /// counted templates bound the answer (`templates.json` of the run, or
+    /// of the model folder `search-step` reads). The
     /// classifier finds a corner side table anywhere along the sofa's wall
     /// as plausible as at the sofa's end, and a TV stand anywhere along the
     /// wall that faces the sofa; the templates, counted over the training
     /// pieces, hold neither. Only categories whose templates bound the
     /// answer (joined in place of it or `and`-ed with it) are held, and
-    /// not in a room where none binds. Absent: off.
+    /// not in a room where none binds or the bound cells are none.
+    /// Absent: off.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub template_share: Option<f32>,
+    pub template_share: Option<f64>,
 }
 
 /// A property the search holds a category to where at least `min_share`

@@ -165,7 +165,9 @@ impl Templates {
     ) -> Option<Program> {
         let rule = self.by_category.get(category)?;
         match rule.join {
-            Join::Instead | Join::Both => bind_all(&rule.templates, scene, ctx, rule.specific),
+            Join::Instead | Join::Both => {
+                bind_all(&rule.templates, scene, ctx, rule.specific).map(|p| p.balanced())
+            }
             Join::Either => None,
         }
     }

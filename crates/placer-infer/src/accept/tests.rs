@@ -419,3 +419,41 @@ fn accepted_greedy_modes_stay_and_rejected_ones_give_way() {
     );
     assert_eq!(chosen(&c, &[0.1; 5]), None);
 }
+
+#[test]
+fn a_proposal_held_to_a_region_passes_at_exactly_its_share_and_a_carried_mode_is_not_held() {
+    let (_, ctx) = room();
+    let g = ctx.grid();
+    let base = block(
+        &ctx,
+        "attach(wall2,up)",
+        2,
+        (40, 59),
+        (0, 39),
+        Origin::Carried,
+    );
+    // It adds columns 40..=79: 20 rows of 40 cells.
+    let grows = block(
+        &ctx,
+        "attach(wall1,up)",
+        2,
+        (40, 59),
+        (0, 79),
+        Origin::Proposed,
+    );
+    let mut region = Mask::empty(g.width, g.height);
+    // 32 of the 40 added columns (0.8 of the judged cells), the base's
+    // cells besides, which do not count.
+    region.fill_rect(2, 40, 59, 0, 71);
+    let r = rule();
+    assert!(
+        r.lies_inside(&grows, &[&base], &region, 0.8),
+        "exactly 0.8 passes"
+    );
+    assert!(!r.lies_inside(&grows, &[&base], &region, 0.81));
+    // Judged on its whole mask without a base: 72 of 80 columns.
+    assert!(r.lies_inside(&grows, &[], &region, 0.9) && !r.lies_inside(&grows, &[], &region, 0.91));
+    let empty = Mask::empty(g.width, g.height);
+    assert!(r.lies_inside(&base, &[], &empty, 1.0), "carried modes stay");
+    assert!(!r.lies_inside(&grows, &[&base], &empty, 0.01));
+}

@@ -228,13 +228,23 @@ impl BootstrapConfig {
         };
         config.seed = seed.unwrap_or(config.seed);
         config.train_fraction = train_fraction.unwrap_or(config.train_fraction);
-        if !(config.train_fraction > 0.0 && config.train_fraction <= 1.0) {
-            return Err(TrainError::Config(format!(
-                "train_fraction: must be in (0, 1], got {}",
-                config.train_fraction
-            )));
-        }
+        config.check()?;
         Ok(config)
+    }
+
+    /// Refuses settings outside their range, naming the first.
+    pub fn check(&self) -> Result<(), TrainError> {
+        let share = |name: &str, v: f64| match v > 0.0 && v <= 1.0 {
+            true => Ok(()),
+            false => Err(TrainError::Config(format!(
+                "{name}: must be in (0, 1], got {v}"
+            ))),
+        };
+        share("train_fraction", self.train_fraction)?;
+        match self.search.template_share {
+            Some(s) => share("search.template_share", s),
+            None => Ok(()),
+        }
     }
 }
 

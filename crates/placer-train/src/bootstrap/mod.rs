@@ -58,7 +58,8 @@ pub struct EvalSets<'a> {
     pub probe: Option<&'a [EvalPair]>,
     /// The text of a `templates.json` (`--templates`): the run's model
     /// carries it, and its answers and targets are also scored joined with
-    /// it, as the model answers. What the loop teaches does not change.
+    /// it, as the model answers. What the loop teaches changes only where
+    /// the config holds proposals to them (`search.template_share`).
     pub templates: Option<&'a str>,
 }
 

@@ -68,7 +68,8 @@ struct PairCandidates {
     proposed: usize,
     /// Where the query's counted templates bound its answer in the room
     /// ([`Templates::bound_region`]), with `search.template_share`; `None`
-    /// where it is off or they bound nothing.
+    /// where it is off, they bound nothing or their bound cells are none
+    /// (every proposal would be refused and the pair's search frozen).
     region: Option<Mask>,
 }
 
@@ -166,7 +167,8 @@ impl SearchStep<'_> {
                 candidates.extend(carried);
                 let region = (search.template_share.and(self.templates))
                     .and_then(|t| t.bound_region(&task.query.category, task.scene, task.ctx))
-                    .map(|bound| ex.run(&bound));
+                    .map(|bound| ex.run(&bound))
+                    .filter(|region| !region.is_empty());
                 PairCandidates {
                     candidates,
                     proposed: proposals.len() + substituted.len(),
@@ -311,7 +313,7 @@ impl SearchStep<'_> {
                 .filter(|c| c.origin == Origin::Carried)
                 .collect();
             let in_region = |c: &Candidate| match (&pc.region, search.template_share) {
-                (Some(region), Some(share)) => inside(rule, c, &carried, region, share),
+                (Some(region), Some(share)) => rule.lies_inside(c, &carried, region, share),
                 _ => true,
             };
             let accepted: Vec<&Candidate> = pc
@@ -331,24 +333,6 @@ impl SearchStep<'_> {
         }
         (programs, counts)
     }
-}
-
-/// Whether at least `share` of the cells `rule` judges a proposal on lie
-/// in `region`; a carried mode is not held to it.
-fn inside(
-    rule: &AcceptRule,
-    c: &Candidate,
-    carried: &[&Candidate],
-    region: &Mask,
-    share: f32,
-) -> bool {
-    if c.origin == Origin::Carried {
-        return true;
-    }
-    let mut judged = rule.judged_cells(c, carried);
-    let all = judged.count();
-    judged.and_assign(region);
-    judged.count() as f64 >= f64::from(share) * all as f64
 }
 
 /// The categories `rule` holds to their ties to objects: those whose
