@@ -40,11 +40,11 @@ fn rule() -> AcceptRule {
     SearchConfig::default().accept
 }
 
-#[test]
-fn a_proposal_is_judged_on_what_it_adds_to_the_mode_of_its_orientation() {
-    let (_, ctx) = room();
+/// A carried mode (rows 40..=59, columns 0..=39 of orientation 2) and a
+/// proposal growing it to column 79: it adds 20 rows of 40 cells.
+fn base_and_growth(ctx: &ExecContext) -> (Candidate, Candidate) {
     let base = block(
-        &ctx,
+        ctx,
         "attach(wall2,up)",
         2,
         (40, 59),
@@ -52,13 +52,20 @@ fn a_proposal_is_judged_on_what_it_adds_to_the_mode_of_its_orientation() {
         Origin::Carried,
     );
     let grows = block(
-        &ctx,
+        ctx,
         "attach(wall1,up)",
         2,
         (40, 59),
         (0, 79),
         Origin::Proposed,
     );
+    (base, grows)
+}
+
+#[test]
+fn a_proposal_is_judged_on_what_it_adds_to_the_mode_of_its_orientation() {
+    let (_, ctx) = room();
+    let (base, grows) = base_and_growth(&ctx);
     let judged = rule().judged_cells(&grows, &[&base]);
     assert_eq!(judged.count(), 20 * 40);
     assert!(judged.cells().all(|(k, i, j)| k == 2 && i >= 40 && j >= 40));
@@ -424,23 +431,7 @@ fn accepted_greedy_modes_stay_and_rejected_ones_give_way() {
 fn a_proposal_held_to_a_region_passes_at_exactly_its_share_and_a_carried_mode_is_not_held() {
     let (_, ctx) = room();
     let g = ctx.grid();
-    let base = block(
-        &ctx,
-        "attach(wall2,up)",
-        2,
-        (40, 59),
-        (0, 39),
-        Origin::Carried,
-    );
-    // It adds columns 40..=79: 20 rows of 40 cells.
-    let grows = block(
-        &ctx,
-        "attach(wall1,up)",
-        2,
-        (40, 59),
-        (0, 79),
-        Origin::Proposed,
-    );
+    let (base, grows) = base_and_growth(&ctx);
     let mut region = Mask::empty(g.width, g.height);
     // 32 of the 40 added columns (0.8 of the judged cells), the base's
     // cells besides, which do not count.
