@@ -58,26 +58,13 @@ pub fn target_steps(
     tolerance: f64,
     join: bool,
 ) -> Result<Vec<TargetStep>, TrainError> {
-    let templates = match (join, &model.templates) {
-        (false, _) => None,
-        (true, Some(t)) => Some(t),
-        (true, None) => {
-            return Err(TrainError::Config(
-                "--join-templates: the model folder has no templates.json to join the targets with"
-                    .into(),
-            ));
-        }
-    };
-    let held_to = match (config.search.template_share, &model.templates) {
-        (None, _) => None,
-        (Some(_), Some(t)) => Some(t),
-        (Some(_), None) => {
-            return Err(TrainError::Config(
-                "search.template_share: the model folder has no templates.json to hold proposals to"
-                    .into(),
-            ));
-        }
-    };
+    let templates = model_templates(model, join, "--join-templates", "join the targets with")?;
+    let held_to = model_templates(
+        model,
+        config.search.template_share.is_some(),
+        "search.template_share",
+        "hold proposals to",
+    )?;
     let classifier = model.classifier.as_ref().ok_or_else(|| {
         TrainError::Config("the model has no classifier/, which search needs".into())
     })?;
@@ -147,6 +134,23 @@ pub fn target_steps(
         });
     }
     Ok(out)
+}
+
+/// The model folder's templates where `wanted` (by the setting `what`, to
+/// `purpose`); an error naming the setting where it has none.
+fn model_templates<'m>(
+    model: &'m TrainedModel,
+    wanted: bool,
+    what: &str,
+    purpose: &str,
+) -> Result<Option<&'m Templates>, TrainError> {
+    match (wanted, &model.templates) {
+        (false, _) => Ok(None),
+        (true, Some(t)) => Ok(Some(t)),
+        (true, None) => Err(TrainError::Config(format!(
+            "{what}: the model folder has no templates.json to {purpose}"
+        ))),
+    }
 }
 
 /// `program` joined as a model's answer is
