@@ -345,6 +345,29 @@ def test_bootstrap_refuses_bad_templates_before_it_writes(placer, tmp_path):
     assert not out.exists()
 
 
+def test_a_band_substitution_is_refused_where_the_grammar_cannot_write_near(placer, tmp_path):
+    """`search.substitute.bands` proposes `near(wall)` for a wall's touch: a
+    config asking for it with the paper's leaves is refused in one line by
+    `bootstrap` (before it writes) and by `search-step` with the shipped
+    (paper) model, whichever grammar the config names."""
+    config = json.loads((REPO / "models/default/config.json").read_text())
+    config["search"]["substitutions"] = 2
+    config["search"]["substitute"] = {"walls": True, "objects": True, "sides": True, "bands": True}
+    (tmp_path / "bands.json").write_text(json.dumps(config))
+    out = tmp_path / "run"
+    p = run(placer, "bootstrap", "--iters", "0", "--out", out, "--config", tmp_path / "bands.json")
+    assert_one_line_error(p, "search.substitute.bands", "paper")
+    assert not out.exists()
+    config["generator"]["grammar"] = json.loads(run(placer, "grammar", "--grammar", "v2").stdout)
+    (tmp_path / "bands-v2.json").write_text(json.dumps(config))
+    p = run(placer, "bootstrap", "--iters", "0", "--out", out, "--config", tmp_path / "bands-v2.json",
+            "--grammar", "paper")
+    assert_one_line_error(p, "search.substitute.bands", "paper")
+    assert not out.exists()
+    p = run(placer, "search-step", "--steps", "1", "--config", tmp_path / "bands-v2.json")
+    assert_one_line_error(p, "search.substitute.bands", "paper")
+
+
 def test_ensemble_eval_of_a_model_with_itself_is_the_model(placer, tmp_path):
     """tools/ensemble_eval.py: the shipped model voting with itself scores
     what it scores alone, under every vote, and that is `eval`'s F1."""

@@ -88,6 +88,7 @@ fn run_iterations(run: &RunArgs, iterations: usize) -> Result<(Dataset, u64)> {
     }
     if let Some(g) = run.grammar {
         config.generator.grammar = g.grammar();
+        config.check()?;
     }
     let pairs_dir = run.pairs.as_deref().or(d.pairs_dir.as_deref());
     if !run.resume {

@@ -367,6 +367,7 @@ mod tests {
             walls: false,
             objects: false,
             sides: false,
+            bands: false,
         };
         // Walls only keep the object's leaf; sides only keep the wall's.
         for (kinds, kept, moved) in [

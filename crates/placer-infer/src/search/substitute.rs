@@ -1,11 +1,13 @@
 //! Substitutions: a proposed program with one leaf moved to another
-//! reference of the same kind, or to the mirrored side of its reference.
-//! Relaxations only delete leaves, so a search that starts from one
-//! placement's program cannot reach the room's other walls (a desk or a
-//! sofa stands against any of several) or the other side of a bed (the
-//! second nightstand) unless the generator happens to sample them.
+//! reference of the same kind, or to the mirrored side of its reference,
+//! or a wall's touch widened to the band off it. Relaxations only delete
+//! leaves, so a search that starts from one placement's program cannot
+//! reach the room's other walls (a desk or a sofa stands against any of
+//! several), the other side of a bed (the second nightstand) or the strip
+//! a little off the wall (a desk with room for its chair behind) unless
+//! the generator happens to sample them.
 
-use placer_dsl::{Constraint, Direction, Program, Reference};
+use placer_dsl::{Constraint, ConstraintKind, Direction, LeafGrammar, Program, Reference};
 use placer_scene::{Rng, Scene};
 use serde::{Deserialize, Serialize};
 
@@ -18,15 +20,30 @@ pub struct Substitute {
     pub objects: bool,
     /// The other side, left or right, of the same reference.
     pub sides: bool,
+    /// A wall's `attach(wall,up)` for `near(wall)`, the band 0.15 to 1 m
+    /// off it: only for a generator whose grammar writes `near`
+    /// ([`Substitute::fits`]). Absent in older configs: off.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub bands: bool,
 }
 
 impl Default for Substitute {
+    /// The three moves; not `bands`, which older configs never drew.
     fn default() -> Self {
         Substitute {
             walls: true,
             objects: true,
             sides: true,
+            bands: false,
         }
+    }
+}
+
+impl Substitute {
+    /// Whether every leaf these substitutions write is one `grammar` can
+    /// write: a target the generator cannot say is a target it cannot learn.
+    pub fn fits(&self, grammar: &LeafGrammar) -> bool {
+        !self.bands || grammar.kind_id(ConstraintKind::Near).is_some()
     }
 }
 
@@ -58,6 +75,17 @@ fn alternatives(c: Constraint, scene: &Scene, kinds: Substitute) -> Vec<Constrai
             direction: c.direction.mirrored(),
             ..c
         });
+    }
+    if kinds.bands
+        && c.kind == ConstraintKind::Attach
+        && c.direction == Direction::Up
+        && matches!(c.reference, Reference::Wall(_))
+    {
+        out.push(Constraint::new(
+            ConstraintKind::Near,
+            c.reference,
+            Direction::Null,
+        ));
     }
     out
 }
@@ -134,6 +162,7 @@ mod tests {
             walls: false,
             objects: false,
             sides: true,
+            bands: false,
         };
         let only = substitutions(&p, &scene, sides, 100, &mut Rng::new(3));
         assert_eq!(only.len(), 1);
@@ -141,5 +170,38 @@ mod tests {
             only[0].to_string(),
             "and(attach(obj0,right),attach(wall1,up))"
         );
+    }
+
+    #[test]
+    fn a_band_widens_only_a_walls_touch_and_only_where_the_grammar_has_near() {
+        let scene = parse_scene(
+            r#"{"floor":[[0,0],[4,0],[4,3],[0,3]],"objects":[
+                {"category":"double_bed","size":[1.6,2.0],"position":[2,1.0],"heading":0}]}"#,
+            "t",
+        )
+        .unwrap();
+        let bands = Substitute {
+            walls: false,
+            objects: false,
+            sides: false,
+            bands: true,
+        };
+        let p = parse_program("and(and(attach(wall1,up),attach(obj0,left)),align(wall1))").unwrap();
+        let got: Vec<String> = substitutions(&p, &scene, bands, 100, &mut Rng::new(3))
+            .iter()
+            .map(ToString::to_string)
+            .collect();
+        // The object's touch and the align stay: a band is off a wall.
+        assert_eq!(
+            got,
+            ["and(and(near(wall1),attach(obj0,left)),align(wall1))"]
+        );
+        assert!(bands.fits(&LeafGrammar::v2()));
+        assert!(!bands.fits(&LeafGrammar::paper()));
+        assert!(Substitute::default().fits(&LeafGrammar::paper()));
+        // Older configs name three kinds: the band stays off.
+        let old: Substitute =
+            serde_json::from_str(r#"{"walls":true,"objects":true,"sides":true}"#).unwrap();
+        assert_eq!(old, Substitute::default());
     }
 }

@@ -241,9 +241,15 @@ impl BootstrapConfig {
             ))),
         };
         share("train_fraction", self.train_fraction)?;
-        match self.search.template_share {
-            Some(s) => share("search.template_share", s),
-            None => Ok(()),
+        if let Some(s) = self.search.template_share {
+            share("search.template_share", s)?;
+        }
+        match self.search.substitute.fits(&self.generator.grammar) {
+            true => Ok(()),
+            false => Err(TrainError::Config(format!(
+                "search.substitute.bands: writes near, which grammar {} has not",
+                self.generator.grammar.name
+            ))),
         }
     }
 }
@@ -345,5 +351,15 @@ mod tests {
         assert_eq!(config.classifier_data.substituted_negatives, 0.0);
         assert_eq!(config.search.quantile_per_category, None);
         assert_eq!(config.search.sample_quantile, None);
+    }
+
+    #[test]
+    fn a_band_substitution_is_refused_for_a_grammar_without_near() {
+        let mut config = BootstrapConfig::new(30, 0, 1.0);
+        config.search.substitute.bands = true;
+        let err = config.check().unwrap_err().to_string();
+        assert!(err.contains("search.substitute.bands") && err.contains("paper"), "{err}");
+        config.generator.grammar = placer_dsl::LeafGrammar::v2();
+        assert!(config.check().is_ok());
     }
 }
