@@ -40,10 +40,16 @@ impl Default for Substitute {
 }
 
 impl Substitute {
-    /// Whether every leaf these substitutions write is one `grammar` can
-    /// write: a target the generator cannot say is a target it cannot learn.
-    pub fn fits(&self, grammar: &LeafGrammar) -> bool {
-        !self.bands || grammar.kind_id(ConstraintKind::Near).is_some()
+    /// Refuses leaves `grammar` cannot write: a target the generator cannot
+    /// say is a target it cannot learn.
+    pub fn fits(&self, grammar: &LeafGrammar) -> Result<(), String> {
+        match !self.bands || grammar.kind_id(ConstraintKind::Near).is_some() {
+            true => Ok(()),
+            false => Err(format!(
+                "search.substitute.bands: writes near, which grammar {} has not",
+                grammar.name
+            )),
+        }
     }
 }
 
@@ -196,9 +202,14 @@ mod tests {
             got,
             ["and(and(near(wall1),attach(obj0,left)),align(wall1))"]
         );
-        assert!(bands.fits(&LeafGrammar::v2()));
-        assert!(!bands.fits(&LeafGrammar::paper()));
-        assert!(Substitute::default().fits(&LeafGrammar::paper()));
+        assert!(bands.fits(&LeafGrammar::v2()).is_ok());
+        assert!(
+            bands
+                .fits(&LeafGrammar::paper())
+                .unwrap_err()
+                .contains("paper")
+        );
+        assert!(Substitute::default().fits(&LeafGrammar::paper()).is_ok());
         // Older configs name three kinds: the band stays off.
         let old: Substitute =
             serde_json::from_str(r#"{"walls":true,"objects":true,"sides":true}"#).unwrap();

@@ -244,13 +244,9 @@ impl BootstrapConfig {
         if let Some(s) = self.search.template_share {
             share("search.template_share", s)?;
         }
-        match self.search.substitute.fits(&self.generator.grammar) {
-            true => Ok(()),
-            false => Err(TrainError::Config(format!(
-                "search.substitute.bands: writes near, which grammar {} has not",
-                self.generator.grammar.name
-            ))),
-        }
+        (self.search.substitute)
+            .fits(&self.generator.grammar)
+            .map_err(TrainError::Config)
     }
 }
 
@@ -358,7 +354,10 @@ mod tests {
         let mut config = BootstrapConfig::new(30, 0, 1.0);
         config.search.substitute.bands = true;
         let err = config.check().unwrap_err().to_string();
-        assert!(err.contains("search.substitute.bands") && err.contains("paper"), "{err}");
+        assert!(
+            err.contains("search.substitute.bands") && err.contains("paper"),
+            "{err}"
+        );
         config.generator.grammar = placer_dsl::LeafGrammar::v2();
         assert!(config.check().is_ok());
     }
