@@ -78,17 +78,18 @@ fn refuse_inputs_in_run_folder(run: &RunArgs, d: &Dataset, pairs: Option<&Path>)
 /// run's seed.
 fn run_iterations(run: &RunArgs, iterations: usize) -> Result<(Dataset, u64)> {
     let d = dataset(&run.data)?;
-    let mut config =
-        BootstrapConfig::for_run(&d, run.seed, run.data.train_fraction, run.config.as_deref())?;
+    let mut config = BootstrapConfig::for_run(
+        &d,
+        run.seed,
+        run.data.train_fraction,
+        run.grammar.map(|g| g.grammar()),
+        run.config.as_deref(),
+    )?;
     if let Some(e) = run.epochs {
         if !(1..=MAX_EPOCHS).contains(&e) {
             bail!("--epochs: must be 1 to {MAX_EPOCHS}, got {e}");
         }
         config.generator_epochs = e;
-    }
-    if let Some(g) = run.grammar {
-        config.generator.grammar = g.grammar();
-        config.check()?;
     }
     let pairs_dir = run.pairs.as_deref().or(d.pairs_dir.as_deref());
     if !run.resume {

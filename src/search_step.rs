@@ -5,6 +5,7 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 use placer_data::EvalPair;
+use placer_dsl::LeafGrammar;
 use placer_infer::layout::ModelDir;
 use placer_scene::{refuse_inputs_as_outputs, write_all_or_nothing};
 use placer_train::bootstrap::BootstrapConfig;
@@ -16,10 +17,11 @@ use crate::inputs::{eval_pairs, model, tolerance};
 pub fn search_step(args: SearchStepArgs) -> Result<()> {
     tolerance(args.tolerance)?;
     let trained = model(args.model.as_deref())?;
+    let grammar = &trained.vocab.grammar;
     let config = match (&args.config, &args.model) {
-        (Some(file), _) => read_config(file)?,
+        (Some(file), _) => read_config(file, grammar)?,
         (None, Some(dir)) if ModelDir::new(dir).config().is_file() => {
-            read_config(&ModelDir::new(dir).config())?
+            read_config(&ModelDir::new(dir).config(), grammar)?
         }
         _ => BootstrapConfig::new(trained.vocab.num_categories(), 0, 1.0),
     };
@@ -108,10 +110,13 @@ fn program_lines(pairs: &[EvalPair], steps: &[TargetStep]) -> Result<String> {
     Ok(text)
 }
 
-fn read_config(path: &Path) -> Result<BootstrapConfig> {
+/// The config at `path`, checked with the model's `grammar`: the search
+/// runs with the model's generator, whatever grammar the file names.
+fn read_config(path: &Path, grammar: &LeafGrammar) -> Result<BootstrapConfig> {
     let text = placer_scene::read_document(path)?;
-    let config: BootstrapConfig = serde_json::from_str(&text)
+    let mut config: BootstrapConfig = serde_json::from_str(&text)
         .with_context(|| format!("{}: not a bootstrap config", path.display()))?;
+    config.generator.grammar = grammar.clone();
     config
         .check()
         .with_context(|| format!("{}", path.display()))?;

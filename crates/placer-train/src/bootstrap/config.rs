@@ -4,6 +4,7 @@
 use std::path::Path;
 
 use placer_data::{Dataset, ExtractConfig, split_scenes, training_pairs};
+use placer_dsl::LeafGrammar;
 use placer_infer::encode::Vocabulary;
 use placer_infer::search::SearchConfig;
 use placer_model::{Activation, ClassifierConfig, GeneratorConfig, TrainConfig};
@@ -199,13 +200,15 @@ impl BootstrapConfig {
 impl BootstrapConfig {
     /// The settings of a run on `dataset`: read from `file` (the format of
     /// a run's `config.json`) when given, else the defaults scaled for the
-    /// run's pairs and scenes; `seed` and `train_fraction`, where given,
-    /// replace the file's (without a file: 0 and 1). A file's own seed is
+    /// run's pairs and scenes; `seed`, `train_fraction` and `grammar`,
+    /// where given, replace the file's (without a file: 0, 1 and the
+    /// paper's), before the settings are checked. A file's own seed is
     /// kept when none is given: a config written for seed 1 runs seed 1.
     pub fn for_run(
         dataset: &Dataset,
         seed: Option<u64>,
         train_fraction: Option<f64>,
+        grammar: Option<LeafGrammar>,
         file: Option<&Path>,
     ) -> Result<BootstrapConfig, TrainError> {
         let mut config: BootstrapConfig = match file {
@@ -228,6 +231,9 @@ impl BootstrapConfig {
         };
         config.seed = seed.unwrap_or(config.seed);
         config.train_fraction = train_fraction.unwrap_or(config.train_fraction);
+        if let Some(g) = grammar {
+            config.generator.grammar = g;
+        }
         config.check()?;
         Ok(config)
     }
@@ -309,7 +315,7 @@ mod tests {
         let mut written = BootstrapConfig::new(n, 3, 0.5);
         written.generator_epochs = 7;
         std::fs::write(&file, serde_json::to_string(&written).unwrap()).unwrap();
-        let read = |seed, fraction| BootstrapConfig::for_run(&d, seed, fraction, Some(&file));
+        let read = |seed, fraction| BootstrapConfig::for_run(&d, seed, fraction, None, Some(&file));
         let own = read(None, None).unwrap();
         assert_eq!(
             (own.seed, own.train_fraction, own.generator_epochs),
@@ -318,7 +324,7 @@ mod tests {
         let given = read(Some(5), Some(0.25)).unwrap();
         assert_eq!((given.seed, given.train_fraction), (5, 0.25));
         assert!(read(None, Some(0.0)).is_err());
-        let bare = BootstrapConfig::for_run(&d, None, None, None).unwrap();
+        let bare = BootstrapConfig::for_run(&d, None, None, None, None).unwrap();
         assert_eq!((bare.seed, bare.train_fraction), (0, 1.0));
         std::fs::remove_dir_all(&dir).unwrap();
     }
@@ -358,7 +364,7 @@ mod tests {
             err.contains("search.substitute.bands") && err.contains("paper"),
             "{err}"
         );
-        config.generator.grammar = placer_dsl::LeafGrammar::v2();
+        config.generator.grammar = LeafGrammar::v2();
         assert!(config.check().is_ok());
     }
 }

@@ -68,9 +68,6 @@ pub fn target_steps(
     let classifier = model.classifier.as_ref().ok_or_else(|| {
         TrainError::Config("the model has no classifier/, which search needs".into())
     })?;
-    (config.search.substitute)
-        .fits(&model.vocab.grammar)
-        .map_err(|e| TrainError::Config(format!("{e} (the model's)")))?;
     let extract: ExtractConfig = config.extract.into();
     let categories = &model.vocab.table;
     let contexts = eval_contexts(pairs, categories, extract.validity)?;
