@@ -247,8 +247,16 @@ def check_target_lines(placer, tmp_path, lines, steps):
     t = subprocess.run([sys.executable, str(REPO / "tools/target_changes.py"), str(lines), "--min-pairs", "1"],
                        capture_output=True, text=True, timeout=60)
     assert t.returncode == 0, t.stderr
-    kinds = t.stdout.split("changed programs")[1].splitlines()[1:]
+    changed, by_step = t.stdout.split("changed programs")[1].split("each step's changes")
+    kinds = changed.splitlines()[1:]
     assert sum(int(k.split()[-5]) for k in kinds) == steps[1]["changed"], t.stdout
+    # ... and each step's changes, with the F1 they lost and gained.
+    step_lines = by_step.splitlines()[1:]
+    assert [line.split()[1] for line in step_lines] == ["1:"], t.stdout
+    assert int(step_lines[0].split()[2]) == steps[1]["changed"], t.stdout
+    lost, gained = (float(x) for x in step_lines[0].split()[-3:][::2])
+    total = n * (steps[1]["table"]["rows"][-1]["f1"] - steps[0]["table"]["rows"][-1]["f1"])
+    assert lost <= 0 <= gained and abs(lost + gained - total) < 0.011, (t.stdout, total)
 
 
 def test_search_step_starts_from_the_naive_programs_and_searches(placer, tmp_path):

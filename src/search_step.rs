@@ -44,6 +44,9 @@ pub fn search_step(args: SearchStepArgs) -> Result<()> {
         println!("{}", serde_json::to_string(&steps)?);
         return Ok(());
     }
+    if let Some(n) = trained.judge.as_ref().map(|j| j.count()).filter(|&n| n > 1) {
+        println!("judged by the mean of {n} classifiers (classifier/ and judges/)");
+    }
     for s in &steps {
         let all = s.table.all();
         println!(

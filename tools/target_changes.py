@@ -68,6 +68,17 @@ def summary(by_pair: dict[str, dict[int, dict]], min_pairs: int) -> None:
         worse = sum(d < -1e-9 for d in ds)
         better = sum(d > 1e-9 for d in ds)
         print(f"  {k:22s} {len(ds):3d}  {worse:3d} / {better:3d}  {sum(ds):+.2f}")
+    print("each step's changes: pairs, of them worse / better, their F1 changes summed (lost / gained)")
+    for step in range(1, last + 1):
+        ds = [
+            steps[step]["scores"]["f1"] - steps[step - 1]["scores"]["f1"]
+            for steps in by_pair.values()
+            if steps[step]["program"] != steps[step - 1]["program"]
+        ]
+        lost = sum(d for d in ds if d < 0)
+        gained = sum(d for d in ds if d > 0)
+        worse, better = sum(d < -1e-9 for d in ds), sum(d > 1e-9 for d in ds)
+        print(f"  step {step}: {len(ds):3d}  {worse:3d} / {better:3d}  {lost:+.2f} / {gained:+.2f}")
 
 
 def trajectories(by_pair: dict[str, dict[int, dict]], category: str) -> None:

@@ -59,6 +59,12 @@ fn embedded_vote(dir: &Path) -> String {
 fn main() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/default");
     println!("cargo:rerun-if-changed={}", dir.display());
+    // A binary judges with `classifier/` alone: a shipped folder of several
+    // judges would answer otherwise than `--model` on the same folder.
+    assert!(
+        !dir.join("judges").exists(),
+        "models/default/judges/: further judges are not embedded; ship classifier/ alone"
+    );
     let generator = [
         ("generator/config.json", false),
         ("generator/model.bpk", false),

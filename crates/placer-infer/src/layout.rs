@@ -6,6 +6,7 @@
 //! DIR/
 //!   generator/        the generator's checkpoint (config.json, model.bpk)
 //!   classifier/       the classifier's checkpoint (bootstrap runs)
+//!   judges/1/, …      further classifiers averaged with it ([`crate::judge`])
 //!   vote.json         when there: generators voting ([`crate::vote`])
 //!   voters/1/, …      the further generators that vote (like generator/)
 //!   templates.json    when there: counted templates beside the answer ([`crate::templates`])
@@ -40,6 +41,11 @@ pub const CATEGORIES_FORMAT: &str = "placer-categories/1";
 pub const MARKER_FILE: &str = ".placer-run";
 const MARKER_TEXT: &str = "placer-run/1\n";
 
+/// The folders `folder(1)`, `folder(2)`, … up to the first one missing.
+fn numbered(folder: impl Fn(usize) -> PathBuf) -> Vec<PathBuf> {
+    (1..).map(folder).take_while(|d| d.is_dir()).collect()
+}
+
 #[derive(Clone, Debug)]
 pub struct ModelDir {
     root: PathBuf,
@@ -60,6 +66,22 @@ impl ModelDir {
 
     pub fn classifier(&self) -> PathBuf {
         self.root.join("classifier")
+    }
+
+    /// The folder of the further classifiers judged with `classifier/`.
+    pub fn judges_folder(&self) -> PathBuf {
+        self.root.join("judges")
+    }
+
+    /// The `i`-th further classifier judged with `classifier/` (from 1).
+    pub fn judge(&self, i: usize) -> PathBuf {
+        self.judges_folder().join(i.to_string())
+    }
+
+    /// The further classifiers present: `judges/1/`, `judges/2/`, … up to
+    /// the first one missing.
+    pub fn judges(&self) -> Vec<PathBuf> {
+        numbered(|i| self.judge(i))
     }
 
     /// How many generators must agree ([`crate::vote`]); absent: the
@@ -83,10 +105,7 @@ impl ModelDir {
     /// The further voters present: `voters/1/`, `voters/2/`, … up to the
     /// first one missing.
     pub fn voters(&self) -> Vec<PathBuf> {
-        (1..)
-            .map(|i| self.voter(i))
-            .take_while(|d| d.is_dir())
-            .collect()
+        numbered(|i| self.voter(i))
     }
 
     pub fn next_category(&self) -> PathBuf {

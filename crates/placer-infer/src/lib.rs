@@ -9,6 +9,7 @@
 pub mod accept;
 pub mod encode;
 pub mod half;
+pub mod judge;
 pub mod layout;
 pub mod model;
 pub mod predictor;

@@ -14,6 +14,7 @@ use placer_scene::{CategoryTable, Placement, Query, Scene};
 
 use crate::InferError;
 use crate::encode::Vocabulary;
+use crate::judge::Judge;
 use crate::layout::{ModelDir, embedded_categories};
 use crate::predictor::{ModelPredictor, run_programs};
 use crate::suggest_search::{SearchPredictor, SuggestSearch};
@@ -96,8 +97,9 @@ pub struct TrainedModel {
     /// alone), and how many of all must agree.
     pub voters: Vec<Generator>,
     pub need: usize,
-    /// Absent in a folder without `classifier/`: then no search.
-    pub classifier: Option<Classifier>,
+    /// `classifier/` and any `judges/N/` ([`Judge`]); absent in a folder
+    /// without `classifier/`: then no search.
+    pub judge: Option<Judge>,
     /// Counted templates joined with the answer (`templates.json`; none:
     /// the answer alone).
     pub templates: Option<Templates>,
@@ -189,11 +191,7 @@ impl TrainedModel {
         }
         let table = dir.read_categories().map_err(origin)?;
         let generator = Generator::load(dir.generator()).map_err(|e| origin(e.into()))?;
-        let classifier = if dir.classifier().is_dir() {
-            Some(Classifier::load(dir.classifier()).map_err(|e| origin(e.into()))?)
-        } else {
-            None
-        };
+        let judge = Judge::load(dir).map_err(origin)?;
         let (voters, need) = if dir.vote().is_file() {
             let voters = (dir.voters().into_iter())
                 .map(|d| Generator::load(d).map_err(|e| origin(e.into())))
@@ -211,7 +209,7 @@ impl TrainedModel {
         } else {
             None
         };
-        TrainedModel::new(generator, voters, need, classifier, templates, table).map_err(origin)
+        TrainedModel::new(generator, voters, need, judge, templates, table).map_err(origin)
     }
 
     /// The parts, checked: every voter must write the generator's grammar.
@@ -219,7 +217,7 @@ impl TrainedModel {
         generator: Generator,
         voters: Vec<Generator>,
         need: usize,
-        classifier: Option<Classifier>,
+        judge: Option<Judge>,
         templates: Option<Templates>,
         table: CategoryTable,
     ) -> Result<TrainedModel, InferError> {
@@ -233,7 +231,7 @@ impl TrainedModel {
             generator,
             voters,
             need,
-            classifier,
+            judge,
             templates,
             vocab: Vocabulary::with_grammar(table, grammar),
         })
@@ -242,12 +240,12 @@ impl TrainedModel {
     pub fn from_embedded(model: &EmbeddedModel) -> Result<TrainedModel, InferError> {
         let origin = Path::new("<shipped model>/generator");
         let generator = Generator::from_bytes(model.config, model.weights, origin)?;
-        let classifier = match model.classifier {
-            Some((config, weights)) => Some(Classifier::from_bytes(
+        let judge = match model.classifier {
+            Some((config, weights)) => Some(Judge::one(Classifier::from_bytes(
                 config,
                 weights,
                 Path::new("<shipped model>/classifier"),
-            )?),
+            )?)),
             None => None,
         };
         let (voters, need) = match model.vote {
@@ -268,7 +266,7 @@ impl TrainedModel {
             Some(text) => Some(Templates::parse(text, &table)?),
             None => None,
         };
-        TrainedModel::new(generator, voters, need, classifier, templates, table)
+        TrainedModel::new(generator, voters, need, judge, templates, table)
     }
 
     /// The model [`ModelSource::find`] finds.
@@ -303,10 +301,10 @@ impl TrainedModel {
                 need: self.need,
             })
         } else {
-            match (options.search, &self.classifier) {
-                (Some(search), Some(classifier)) => PredictorKind::Search(SearchPredictor {
+            match (options.search, &self.judge) {
+                (Some(search), Some(judge)) => PredictorKind::Search(SearchPredictor {
                     model: greedy,
-                    classifier,
+                    judge,
                     search,
                 }),
                 (Some(_), None) => {

@@ -7,21 +7,19 @@
 use std::collections::HashMap;
 
 use placer_model::backend::side_by_side;
-use placer_model::{Classifier, ObjectToken, SceneInput};
+use placer_model::{ObjectToken, SceneInput};
 
 use crate::InferError;
+use crate::judge::Judge;
 
 /// Inputs per classifier call (one call per core at a time).
 const CHUNK: usize = 512;
 
-/// The classifier's mean real-probability over each group of placements
+/// The judge's mean real-probability over each group of placements
 /// (1 for an empty group: a candidate not judged), batched over all
 /// groups.
-pub fn mean_scores(
-    classifier: &Classifier,
-    groups: Vec<Vec<SceneInput>>,
-) -> Result<Vec<f32>, InferError> {
-    Ok(group_scores(classifier, groups)?
+pub fn mean_scores(judge: &Judge, groups: Vec<Vec<SceneInput>>) -> Result<Vec<f32>, InferError> {
+    Ok(group_scores(judge, groups)?
         .iter()
         .map(|g| mean_score(g))
         .collect())
@@ -37,15 +35,15 @@ pub fn mean_score(scores: &[f32]) -> f32 {
     }
 }
 
-/// The classifier's real-probability of every placement of each group,
+/// The judge's real-probability of every placement of each group,
 /// batched over all groups.
 pub fn group_scores(
-    classifier: &Classifier,
+    judge: &Judge,
     groups: Vec<Vec<SceneInput>>,
 ) -> Result<Vec<Vec<f32>>, InferError> {
     let sizes: Vec<usize> = groups.iter().map(Vec::len).collect();
     let (distinct, of_input) = distinct(groups.into_iter().flatten());
-    let probs = scores(classifier, distinct)?;
+    let probs = scores(judge, distinct)?;
     let mut at = 0;
     Ok(sizes
         .into_iter()
@@ -59,13 +57,13 @@ pub fn group_scores(
 
 /// The classifier's probability for each input, scored in chunks of
 /// inputs of similar length (shortest first, ties in input order).
-fn scores(classifier: &Classifier, inputs: Vec<SceneInput>) -> Result<Vec<f32>, InferError> {
+fn scores(judge: &Judge, inputs: Vec<SceneInput>) -> Result<Vec<f32>, InferError> {
     let mut order: Vec<usize> = (0..inputs.len()).collect();
     order.sort_by_key(|&i| inputs[i].tokens.len());
     let mut slots: Vec<Option<SceneInput>> = inputs.into_iter().map(Some).collect();
     let by_length: Vec<SceneInput> = order.iter().filter_map(|&i| slots[i].take()).collect();
     let chunks: Vec<&[SceneInput]> = by_length.chunks(CHUNK).collect();
-    let sorted: Vec<f32> = side_by_side(&chunks, |chunk| classifier.score(chunk))
+    let sorted: Vec<f32> = side_by_side(&chunks, |chunk| judge.score(chunk))
         .into_iter()
         .collect::<Result<Vec<Vec<f32>>, _>>()?
         .concat();
@@ -162,16 +160,17 @@ mod tests {
     /// group's mean of the inputs scored one by one.
     #[test]
     fn grouped_scores_are_the_means_of_single_scores() {
-        use placer_model::{ClassifierConfig, backend};
+        use placer_model::{Classifier, ClassifierConfig, backend};
         let config = ClassifierConfig::new(4);
         let classifier = Classifier::new(config, &backend::inference_device());
+        let judge = Judge::one(classifier.clone());
         let groups = vec![
             vec![input(0.5, 3), input(1.5, 5), input(0.5, 3)],
             vec![],
             vec![input(2.0, 1)],
             vec![input(1.5, 5), input(0.25, 3)],
         ];
-        let means = mean_scores(&classifier, groups.clone()).unwrap();
+        let means = mean_scores(&judge, groups.clone()).unwrap();
         assert_eq!(means[1], 1.0);
         for (g, m) in groups.iter().zip(&means).filter(|(g, _)| !g.is_empty()) {
             let alone: f32 = g

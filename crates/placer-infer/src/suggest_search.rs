@@ -11,7 +11,7 @@
 
 use placer_data::{DataError, PredictTask, Predictor};
 use placer_dsl::{Mask, Program};
-use placer_model::{Classifier, DecodeMode, SceneInput};
+use placer_model::{DecodeMode, SceneInput};
 use placer_scene::Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -19,6 +19,7 @@ use serde::{Deserialize, Serialize};
 use crate::InferError;
 use crate::accept::{AcceptRule, Origin, choose};
 use crate::encode::scene_input;
+use crate::judge::Judge;
 use crate::predictor::{ModelPredictor, run_programs};
 use crate::search::{
     Candidate, SearchConfig, cell_placement, mean_scores, modes, propose, split_candidates,
@@ -79,10 +80,10 @@ impl SuggestSearch {
     }
 }
 
-/// The model's greedy program, refined by search with its classifier.
+/// The model's greedy program, refined by search with its judge.
 pub struct SearchPredictor<'a> {
     pub model: ModelPredictor<'a>,
-    pub classifier: &'a Classifier,
+    pub judge: &'a Judge,
     pub search: SuggestSearch,
 }
 
@@ -235,7 +236,7 @@ impl SearchPredictor<'_> {
                     .collect::<Vec<_>>()
             })
             .collect();
-        let mut means = mean_scores(self.classifier, groups)?.into_iter();
+        let mut means = mean_scores(self.judge, groups)?.into_iter();
         for (tc, s) in per_task.iter().zip(scores) {
             for ((c, s), mean) in tc.candidates.iter().zip(s).zip(means.by_ref()) {
                 if c.origin == origin {

@@ -303,13 +303,13 @@ pub fn place_piece(
                 .iter()
                 .map(|&(k, i, j)| cell_placement(&ctx, k, i, j))
                 .collect();
-            let best = match &model.placement.classifier {
-                Some(classifier) => {
+            let best = match &model.placement.judge {
+                Some(judge) => {
                     let inputs: Vec<_> = placements
                         .iter()
                         .map(|p| scene_input(scene, &model.placement.vocab, &query, Some(*p)))
                         .collect();
-                    let scores = classifier.score(&inputs)?;
+                    let scores = judge.score(&inputs)?;
                     (0..placements.len())
                         .max_by(|&a, &b| scores[a].total_cmp(&scores[b]).then(b.cmp(&a)))
                         .unwrap_or(0)

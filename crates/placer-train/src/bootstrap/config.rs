@@ -44,6 +44,13 @@ pub struct BootstrapConfig {
     pub classifier_epochs: usize,
     pub classifier_batch: usize,
     pub classifier_data: ClassifierDataConfig,
+    /// Further classifiers of the same recipe, each from its own seed
+    /// ([`judge_seed`]), averaged with the first wherever the search judges
+    /// (`judges/N/`, [`placer_infer::judge`]): which wrong relaxations one
+    /// classifier accepts depends on its seed. Absent in older configs:
+    /// none.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub judges: usize,
     /// Fraction of training pairs searched per iteration.
     #[serde(alias = "pairs_per_iteration")]
     pub searched_fraction: f64,
@@ -73,6 +80,17 @@ pub struct BootstrapConfig {
 
 fn one_worker() -> usize {
     1
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
+}
+
+/// The seed of classifier `i` of a run of `seed` (0: the run's own, for
+/// `classifier/`; then `judges/i/`): far from the seeds of other runs, so
+/// that no two runs' judges share one.
+pub fn judge_seed(seed: u64, i: usize) -> u64 {
+    seed.wrapping_add((i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15))
 }
 
 /// Workers of a new run: this project's machines have two cores.
@@ -141,6 +159,7 @@ impl BootstrapConfig {
             classifier_epochs: 4,
             classifier_batch: 128,
             classifier_data: ClassifierDataConfig::default(),
+            judges: 0,
             searched_fraction: SEARCHED_FRACTION,
             search: SearchConfig::default(),
             eval_tolerance: 0.10,

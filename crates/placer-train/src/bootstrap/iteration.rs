@@ -4,7 +4,8 @@
 use std::time::Instant;
 
 use placer_dsl::Program;
-use placer_model::{Classifier, Generator, TrainData};
+use placer_infer::judge::Judge;
+use placer_model::{Generator, TrainData};
 use placer_scene::Rng;
 
 use super::config::train_config;
@@ -28,7 +29,7 @@ pub(super) struct Step {
 /// finished iteration.
 pub(super) fn run_iteration(
     run: &Run,
-    classifier: &Classifier,
+    judge: &Judge,
     programs: &mut [Option<Program>],
     step: Step,
     sets: &EvalSets,
@@ -73,7 +74,7 @@ pub(super) fn run_iteration(
         config,
         vocab: &run.vocab,
         generator: &generator,
-        classifier,
+        judge,
         templates: run.templates.as_ref(),
         iteration,
         rng: &rng,

@@ -35,12 +35,13 @@ use placer_data::{
 };
 use placer_dsl::{ExecContext, Program, parse_program};
 use placer_infer::encode::{Vocabulary, program_target, scene_input};
+use placer_infer::judge::Judge;
 use placer_infer::layout::ModelDir;
 use placer_infer::model::join_answer;
 use placer_infer::predictor::ModelPredictor;
 use placer_infer::templates::Templates;
 use placer_infer::write_json_atomic;
-use placer_model::{Classifier, Generator, ProgramTarget, SceneInput};
+use placer_model::{Generator, ProgramTarget, SceneInput};
 use placer_scene::{recover_replaced_dir, replace_dir_with_copy};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -153,6 +154,7 @@ pub fn bootstrap(
             for d in [dir.work_generator(), dir.classifier(), dir.generator()] {
                 let _ = std::fs::remove_dir_all(d);
             }
+            let _ = std::fs::remove_dir_all(dir.judges_folder());
         }
         let (programs, record) = zero::iteration_zero(&run, sets, iterations, progress)?;
         let mut state = State {
@@ -165,7 +167,8 @@ pub fn bootstrap(
         run.finish_iteration(&mut state, &programs, record)?;
         state
     };
-    let classifier = Classifier::load(dir.classifier())?;
+    let judge = Judge::load(&dir)?
+        .ok_or_else(|| TrainError::Config(format!("{}: no classifier/", dir.root().display())))?;
     let mut programs = saved_programs(&state, &dir.state())?;
     for i in state.iteration + 1..=iterations {
         // Start from the generator as of the last finished iteration.
@@ -173,7 +176,7 @@ pub fn bootstrap(
         state.generator_epochs += config.finetune_epochs;
         let record = iteration::run_iteration(
             &run,
-            &classifier,
+            &judge,
             &mut programs,
             iteration::Step {
                 iteration: i,

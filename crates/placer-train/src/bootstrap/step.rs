@@ -12,13 +12,14 @@ use placer_data::PredictTask;
 use placer_dsl::{Mask, Program};
 use placer_infer::accept::{AcceptRule, Origin, combine};
 use placer_infer::encode::{Vocabulary, scene_input};
+use placer_infer::judge::Judge;
 use placer_infer::predictor::ModelPredictor;
 use placer_infer::search::{
     Candidate, SearchCounts, ShareRule, cell_placement, group_scores, mean_score, mean_scores,
     modes, propose, split_candidates, substitute, tied_objects, ties_to_an_object,
 };
 use placer_infer::templates::Templates;
-use placer_model::{Classifier, DecodeMode, Generator, SceneInput};
+use placer_model::{DecodeMode, Generator, SceneInput};
 use placer_scene::Rng;
 use rayon::prelude::*;
 
@@ -30,7 +31,7 @@ pub struct SearchStep<'a> {
     pub config: &'a BootstrapConfig,
     pub vocab: &'a Vocabulary,
     pub generator: &'a Generator,
-    pub classifier: &'a Classifier,
+    pub judge: &'a Judge,
     /// The counted templates `search.template_share` holds proposals to.
     pub templates: Option<&'a Templates>,
     /// The iteration it belongs to (seeds the samples).
@@ -214,7 +215,7 @@ impl SearchStep<'_> {
                 })
             })
             .collect();
-        let mut scores = group_scores(self.classifier, groups)?.into_iter();
+        let mut scores = group_scores(self.judge, groups)?.into_iter();
         Ok((cells.into_iter().zip(per_pair))
             .map(|(pair, pc)| {
                 (pair.into_iter().zip(&pc.candidates))
@@ -243,7 +244,7 @@ impl SearchStep<'_> {
             .par_iter()
             .map(|t| vec![scene_input(t.scene, self.vocab, t.query, Some(t.original))])
             .collect();
-        let scores = mean_scores(self.classifier, originals)?;
+        let scores = mean_scores(self.judge, originals)?;
         let rule_of = |scores: Vec<f32>| {
             let at = |q: Option<f32>| q.and_then(|q| quantile(scores.clone(), q));
             AcceptRule {

@@ -1,5 +1,5 @@
-//! Iteration 0: naive programs for every pair, the classifier (trained
-//! once, on the run's train scenes, judged on the held-out ones) and the
+//! Iteration 0: naive programs for every pair, the classifier (or several,
+//! [`placer_infer::judge`]; trained once, on the run's train scenes, judged on the held-out ones) and the
 //! generator trained from scratch on the naive programs, with early
 //! stopping on the held-out scenes.
 
@@ -8,11 +8,12 @@ use std::time::Instant;
 use placer_data::{ExtractConfig, naive_program, training_pairs};
 use placer_dsl::{ExecContext, Program};
 use placer_infer::encode::scene_input;
+use placer_infer::judge::Judge;
 use placer_infer::search::SearchCounts;
 use placer_model::{Classifier, Generator, ProgramTarget, SceneInput, TrainData};
 use rayon::prelude::*;
 
-use super::config::train_config;
+use super::config::{judge_seed, train_config};
 use super::report::{IterationRecord, Phase, Progress, Seconds, record_line, say};
 use super::{EvalSets, Run};
 use crate::TrainError;
@@ -20,7 +21,8 @@ use crate::classifier_data::{ClassifierDataConfig, classifier_samples, roc_auc};
 
 /// Runs iteration 0; returns every pair's naive program and the record.
 /// The trained generator is left in `run.dir.work_generator()`, the
-/// classifier in `run.dir.classifier()`.
+/// classifier in `run.dir.classifier()` (and further judges in
+/// `judges/N/`).
 pub(super) fn iteration_zero(
     run: &Run,
     sets: &EvalSets,
@@ -128,8 +130,9 @@ pub(super) fn iteration_zero(
     Ok((programs, record))
 }
 
-/// Trains the classifier into `run.dir.classifier()` (resuming there with
-/// --resume) and returns its held-out accuracy and ROC-AUC.
+/// Trains the classifier into `run.dir.classifier()`, and the run's
+/// further judges into `judges/N/` (each resuming there with --resume),
+/// and returns the held-out accuracy and ROC-AUC of their mean.
 fn train_the_classifier(
     run: &Run,
     iterations: usize,
@@ -145,14 +148,6 @@ fn train_the_classifier(
         .into_iter()
         .map(|i| run.split.train[i].clone())
         .collect();
-    let train = classifier_samples(
-        &scenes,
-        &run.vocab,
-        extract.validity,
-        extract.resolution,
-        &config.classifier_data,
-        config.seed,
-    );
     let val_scenes = run.validation_scenes();
     // The held-out set stays the same size whatever the run draws for
     // training, so its figures compare across runs.
@@ -168,38 +163,62 @@ fn train_the_classifier(
         &held_out,
         config.seed ^ 1,
     );
-    say(
-        progress,
-        &format!(
-            "classifier: {} training samples, {} held out",
-            train.len(),
-            val.len()
-        ),
-    );
-    let phase = Phase {
-        what: "classifier",
-        name: "iteration 0: classifier".into(),
-        iteration: 0,
-        iterations,
-        phase: 0,
-        phases: 2,
-        first_epoch: 1,
-        epochs: config.classifier_epochs,
-    };
-    let (classifier, _): (Classifier, _) = Classifier::train(
-        &config.classifier,
-        &train_config(config, config.classifier_epochs, config.classifier_batch),
-        TrainData {
-            train: &train,
-            val: &val,
-            checkpoint: Some(&run.dir.classifier()),
-            resume: true,
-        },
-        &mut phase.watch(progress),
-    )?;
+    let count = config.judges + 1;
+    let mut classifiers = Vec::with_capacity(count);
+    for i in 0..count {
+        let seed = judge_seed(config.seed, i);
+        let train = classifier_samples(
+            &scenes,
+            &run.vocab,
+            extract.validity,
+            extract.resolution,
+            &config.classifier_data,
+            seed,
+        );
+        say(
+            progress,
+            &format!(
+                "classifier{}: {} training samples, {} held out",
+                ordinal(i, count),
+                train.len(),
+                val.len()
+            ),
+        );
+        let phase = Phase {
+            what: "classifier",
+            name: format!("iteration 0: classifier{}", ordinal(i, count)),
+            iteration: 0,
+            iterations,
+            phase: 0,
+            phases: 2,
+            first_epoch: 1,
+            epochs: config.classifier_epochs,
+        };
+        let dir = if i == 0 {
+            run.dir.classifier()
+        } else {
+            run.dir.judge(i)
+        };
+        let train_config =
+            train_config(config, config.classifier_epochs, config.classifier_batch).with_seed(seed);
+        let (classifier, _): (Classifier, _) = Classifier::train(
+            &config.classifier,
+            &train_config,
+            TrainData {
+                train: &train,
+                val: &val,
+                checkpoint: Some(&dir),
+                resume: true,
+            },
+            &mut phase.watch(progress),
+        )?;
+        classifiers.push(classifier);
+    }
+    let first = classifiers.remove(0);
+    let judge = Judge::with(first, classifiers);
     let inputs: Vec<SceneInput> = val.iter().map(|v| v.0.clone()).collect();
     let labels: Vec<bool> = val.iter().map(|v| v.1).collect();
-    let probs = classifier.score(&inputs)?;
+    let probs = judge.score(&inputs)?;
     let accuracy = probs
         .iter()
         .zip(&labels)
@@ -210,11 +229,21 @@ fn train_the_classifier(
     say(
         progress,
         &format!(
-            "classifier held-out accuracy {accuracy:.3}, ROC-AUC {auc:.3} ({:.0} s)",
+            "classifier{} held-out accuracy {accuracy:.3}, ROC-AUC {auc:.3} ({:.0} s)",
+            if count > 1 { "s' mean" } else { "" },
             t.elapsed().as_secs_f64()
         ),
     );
     Ok((accuracy, auc))
+}
+
+/// " 2 of 3" for the second of three classifiers; nothing for one alone.
+fn ordinal(i: usize, count: usize) -> String {
+    if count > 1 {
+        format!(" {} of {count}", i + 1)
+    } else {
+        String::new()
+    }
 }
 
 /// Naive programs of (up to 512) pairs of the validation scenes, for the

@@ -65,7 +65,7 @@ pub fn target_steps(
         "search.template_share",
         "hold proposals to",
     )?;
-    let classifier = model.classifier.as_ref().ok_or_else(|| {
+    let judge = model.judge.as_ref().ok_or_else(|| {
         TrainError::Config("the model has no classifier/, which search needs".into())
     })?;
     let extract: ExtractConfig = config.extract.into();
@@ -109,7 +109,7 @@ pub fn target_steps(
             config,
             vocab: &model.vocab,
             generator: &model.generator,
-            classifier,
+            judge,
             templates: held_to,
             iteration: step,
             rng: &rng,
