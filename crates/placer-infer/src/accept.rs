@@ -67,6 +67,15 @@ pub struct AcceptRule {
         skip_serializing_if = "Option::is_none"
     )]
     pub substituted_threshold: Option<f32>,
+    /// The threshold of a proposal (or substitution) in an orientation the
+    /// current program has no mode in: another wall for a piece tied to
+    /// one. Absent: the proposal's own.
+    #[serde(
+        rename = "score_new_orientation_threshold",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub new_orientation_threshold: Option<f32>,
 }
 
 impl AcceptRule {
@@ -131,9 +140,14 @@ impl AcceptRule {
     /// is kept; `base` is the mean score of the carried mode of its
     /// orientation, where there is one. Carried modes are kept.
     pub fn accepts(&self, candidate: &Candidate, mean_score: f32, base: Option<f32>) -> bool {
-        let threshold = match candidate.origin {
+        let own = match candidate.origin {
             Origin::Substituted => self.substituted_threshold.unwrap_or(self.threshold),
             _ => self.threshold,
+        };
+        let proposal = matches!(candidate.origin, Origin::Proposed | Origin::Substituted);
+        let threshold = match self.new_orientation_threshold {
+            Some(t) if proposal && base.is_none() => t,
+            _ => own,
         };
         let passes = mean_score >= threshold;
         match candidate.origin {

@@ -84,6 +84,14 @@ pub struct SearchConfig {
     /// step's threshold.
     #[serde(default)]
     pub substituted_quantile: Option<f32>,
+    /// Self-training only: proposals in an orientation the current program
+    /// has no mode in are accepted at this quantile of the classifier's
+    /// scores at the pairs' own placements (as `threshold_quantile`). A
+    /// new orientation is a new wall or a new side of an object: where the
+    /// naive program says one wall, the classifier finds a TV stand or a
+    /// cabinet as plausible at any other. Absent: the step's threshold.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub new_orientation_quantile: Option<f32>,
     /// Self-training only: a candidate's score is this quantile of its
     /// sampled placements' scores, not their mean, so a relaxation whose
     /// added area is partly implausible (a TV stand anywhere along the wall
@@ -174,6 +182,7 @@ impl Default for SearchConfig {
                 added_area_only: true,
                 relative_margin: None,
                 substituted_threshold: None,
+                new_orientation_threshold: None,
             },
             max_leaves: 8,
             hit_tolerance: 0.10,
@@ -184,6 +193,7 @@ impl Default for SearchConfig {
             substitutions: 0,
             substitute: Substitute::default(),
             substituted_quantile: None,
+            new_orientation_quantile: None,
             sample_quantile: None,
             split_by_orientation: false,
             keep_object_ties: None,

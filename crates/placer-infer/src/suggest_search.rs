@@ -76,6 +76,7 @@ impl SuggestSearch {
             added_area_only: true,
             relative_margin: None,
             substituted_threshold: None,
+            new_orientation_threshold: None,
         }
     }
 }

@@ -64,3 +64,13 @@ done
 
 python3 tools/search_step_sweep.py --out $D --table-only --names seed0 seed1 seed2 seed3 \
     samples12 epochs2 epochs3 epochs8 score32 judges-23 judges-123 judges-0123
+
+# Proposals in an orientation the current program has no mode in, accepted
+# at their own quantile (search.new_orientation_quantile), seed-0 models.
+for q in 0.05 0.2 0.3; do
+    jq ".search.new_orientation_quantile=$q" $RUN/config.json > $D/new-orientation-$q.config.json
+    "$P" search-step --model $RUN --config $D/new-orientation-$q.config.json --pairs $DEV --steps 8 --json \
+        > $D/new-orientation-$q.json
+done
+python3 tools/search_step_sweep.py --out $D --table-only --names seed0 new-orientation-0.05 \
+    new-orientation-0.2 new-orientation-0.3

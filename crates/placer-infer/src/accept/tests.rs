@@ -131,6 +131,21 @@ fn each_origin_is_accepted_by_its_own_rule() {
             && strict.accepts(&substituted, t + 0.1, None)
     );
     assert!(strict.accepts(&proposed, t, None));
+    // A proposal in an orientation with no carried mode (no base score)
+    // answers to the new-orientation threshold; one growing a mode, and a
+    // greedy mode, to their own.
+    let new = AcceptRule {
+        new_orientation_threshold: Some(t + 0.2),
+        ..strict
+    };
+    for c in [&proposed, &substituted] {
+        assert!(!new.accepts(c, t + 0.19, None) && new.accepts(c, t + 0.2, None));
+    }
+    assert!(new.accepts(&proposed, t, Some(1.0)));
+    assert!(
+        !new.accepts(&substituted, t, Some(1.0)) && new.accepts(&substituted, t + 0.1, Some(1.0))
+    );
+    assert!(new.accepts(&greedy, t, None));
     // Carried modes are drawn from only when the relative margin needs
     // their score; greedy modes always, on their whole mask.
     assert!(plain.placements(&carried, &[], &mut Rng::new(1)).is_empty());
@@ -394,6 +409,7 @@ fn chosen(candidates: &[Candidate], scores: &[f32]) -> Option<String> {
         added_area_only: true,
         relative_margin: None,
         substituted_threshold: None,
+        new_orientation_threshold: None,
     };
     choose(candidates, scores, &rule, 8).map(|p| p.to_string())
 }

@@ -237,7 +237,12 @@ impl SearchStep<'_> {
     fn rules(&self, tasks: &[PredictTask]) -> Result<(Vec<AcceptRule>, AcceptRule), TrainError> {
         let search = &self.config.search;
         let rule = search.accept;
-        if search.threshold_quantile.is_none() && search.substituted_quantile.is_none() {
+        let quantiles = [
+            search.threshold_quantile,
+            search.substituted_quantile,
+            search.new_orientation_quantile,
+        ];
+        if quantiles.iter().all(Option::is_none) {
             return Ok((vec![rule; tasks.len()], rule));
         }
         let originals: Vec<Vec<SceneInput>> = tasks
@@ -251,6 +256,8 @@ impl SearchStep<'_> {
                 threshold: at(search.threshold_quantile).unwrap_or(rule.threshold),
                 substituted_threshold: at(search.substituted_quantile)
                     .or(rule.substituted_threshold),
+                new_orientation_threshold: at(search.new_orientation_quantile)
+                    .or(rule.new_orientation_threshold),
                 ..rule
             }
         };
