@@ -92,6 +92,14 @@ pub struct SearchConfig {
     /// cabinet as plausible at any other. Absent: the step's threshold.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub new_orientation_quantile: Option<f32>,
+    /// Self-training only: the placements a candidate is judged on are
+    /// drawn from a stream of the run's seed, the pair and the candidate's
+    /// program, the same at every iteration, not from the iteration's. The
+    /// classifier does not change between iterations, so otherwise a bad
+    /// candidate just under the threshold is drawn again at every
+    /// iteration until a lucky draw accepts it. Absent: the iteration's.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub fixed_draws: bool,
     /// Self-training only: a candidate's score is this quantile of its
     /// sampled placements' scores, not their mean, so a relaxation whose
     /// added area is partly implausible (a TV stand anywhere along the wall
@@ -194,6 +202,7 @@ impl Default for SearchConfig {
             substitute: Substitute::default(),
             substituted_quantile: None,
             new_orientation_quantile: None,
+            fixed_draws: false,
             sample_quantile: None,
             split_by_orientation: false,
             keep_object_ties: None,

@@ -74,3 +74,19 @@ for q in 0.05 0.2 0.3; do
 done
 python3 tools/search_step_sweep.py --out $D --table-only --names seed0 new-orientation-0.05 \
     new-orientation-0.2 new-orientation-0.3
+
+# The search's own seed (the run config's: generator samples and the
+# placements drawn), seed-0 models; and with search.fixed_draws.
+for s in 1 2; do
+    jq ".seed=$s" $RUN/config.json > $D/search-seed$s.config.json
+    "$P" search-step --model $RUN --config $D/search-seed$s.config.json --pairs $DEV --steps 8 --json > $D/search-seed$s.json
+done
+jq '.search.fixed_draws=true' $RUN/config.json > $D/fixed-draws.config.json
+"$P" search-step --model $RUN --config $D/fixed-draws.config.json --pairs $DEV --steps 8 --json > $D/fixed-draws.json
+for s in 1 2; do
+    jq ".seed=$s | .search.fixed_draws=true" $RUN/config.json > $D/fixed-draws-seed$s.config.json
+    "$P" search-step --model $RUN --config $D/fixed-draws-seed$s.config.json --pairs $DEV --steps 8 --json \
+        > $D/fixed-draws-seed$s.json
+done
+python3 tools/search_step_sweep.py --out $D --table-only --names seed0 search-seed1 search-seed2 \
+    fixed-draws fixed-draws-seed1 fixed-draws-seed2

@@ -198,7 +198,13 @@ impl SearchStep<'_> {
                     .filter(|c| c.origin == Origin::Carried)
                     .collect();
                 (pc.candidates.iter())
-                    .map(|c| rule.placements(c, &carried, &mut r))
+                    .map(|c| match self.config.search.fixed_draws {
+                        true => {
+                            let mut fixed = fixed_stream(self.config.seed, i, c);
+                            rule.placements(c, &carried, &mut fixed)
+                        }
+                        false => rule.placements(c, &carried, &mut r),
+                    })
                     .collect()
             })
             .collect();
@@ -404,11 +410,49 @@ fn quantile(mut values: Vec<f32>, q: f32) -> Option<f32> {
     Some(values[(q.clamp(0.0, 1.0) * last as f32).floor() as usize])
 }
 
+/// The stream `search.fixed_draws` judges candidate `c` of pair `i` on:
+/// of the run's seed, the pair and the candidate's program and
+/// orientation, whatever the iteration.
+fn fixed_stream(seed: u64, i: usize, c: &Candidate) -> Rng {
+    // FNV-1a: a hash that no Rust release changes.
+    let text = format!("{}#{}", c.program, c.orientation);
+    let hash = (text.bytes()).fold(0xCBF2_9CE4_8422_2325u64, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01B3)
+    });
+    Rng::new(seed).fork(i as u64).fork(hash)
+}
+
 #[cfg(test)]
 mod tests {
     use placer_dsl::{Mask, parse_program};
 
     use super::*;
+
+    #[test]
+    fn a_fixed_draw_depends_on_the_seed_pair_and_candidate_alone() {
+        let candidate = |text: &str, orientation| Candidate {
+            program: parse_program(text).unwrap(),
+            orientation,
+            mask: Mask::empty(1, 1),
+            cells: 1,
+            origin: Origin::Proposed,
+        };
+        let a = candidate("attach(wall0,up)", 0);
+        let draw = |seed, i, c: &Candidate| fixed_stream(seed, i, c).next_u64();
+        // The same candidate again (another iteration builds it anew).
+        assert_eq!(
+            draw(3, 5, &a),
+            draw(3, 5, &candidate("attach(wall0,up)", 0))
+        );
+        for other in [
+            draw(4, 5, &a),
+            draw(3, 6, &a),
+            draw(3, 5, &candidate("attach(wall1,up)", 0)),
+            draw(3, 5, &candidate("attach(wall0,up)", 1)),
+        ] {
+            assert_ne!(draw(3, 5, &a), other);
+        }
+    }
 
     #[test]
     fn categories_mostly_tied_to_an_object_keep_their_ties() {
