@@ -158,7 +158,7 @@ fn untrained_model() -> SynthModel {
             generator: Generator::new(g, &device),
             voters: Vec::new(),
             need: 1,
-            classifier: None,
+            judge: None,
             templates: None,
             vocab,
         },

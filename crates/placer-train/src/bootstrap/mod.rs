@@ -167,7 +167,7 @@ pub fn bootstrap(
         run.finish_iteration(&mut state, &programs, record)?;
         state
     };
-    let judge = Judge::load(&dir)?
+    let judge = Judge::load(dir)?
         .ok_or_else(|| TrainError::Config(format!("{}: no classifier/", dir.root().display())))?;
     let mut programs = saved_programs(&state, &dir.state())?;
     for i in state.iteration + 1..=iterations {
