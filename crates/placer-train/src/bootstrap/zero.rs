@@ -1,6 +1,6 @@
-//! Iteration 0: naive programs for every pair, the classifier (or several,
-//! [`placer_infer::judge`]; trained once, on the run's train scenes, judged on the held-out ones) and the
-//! generator trained from scratch on the naive programs, with early
+//! Iteration 0: naive programs for every pair, the classifier (or several
+//! averaged, [`placer_infer::judge`]; trained once, on the run's train
+//! scenes, judged on the held-out ones) and the generator trained from scratch on the naive programs, with early
 //! stopping on the held-out scenes.
 
 use std::time::Instant;
@@ -164,56 +164,9 @@ fn train_the_classifier(
         config.seed ^ 1,
     );
     let count = config.judges + 1;
-    let mut classifiers = Vec::with_capacity(count);
-    for i in 0..count {
-        let seed = judge_seed(config.seed, i);
-        let train = classifier_samples(
-            &scenes,
-            &run.vocab,
-            extract.validity,
-            extract.resolution,
-            &config.classifier_data,
-            seed,
-        );
-        say(
-            progress,
-            &format!(
-                "classifier{}: {} training samples, {} held out",
-                ordinal(i, count),
-                train.len(),
-                val.len()
-            ),
-        );
-        let phase = Phase {
-            what: "classifier",
-            name: format!("iteration 0: classifier{}", ordinal(i, count)),
-            iteration: 0,
-            iterations,
-            phase: 0,
-            phases: 2,
-            first_epoch: 1,
-            epochs: config.classifier_epochs,
-        };
-        let dir = if i == 0 {
-            run.dir.classifier()
-        } else {
-            run.dir.judge(i)
-        };
-        let train_config =
-            train_config(config, config.classifier_epochs, config.classifier_batch).with_seed(seed);
-        let (classifier, _): (Classifier, _) = Classifier::train(
-            &config.classifier,
-            &train_config,
-            TrainData {
-                train: &train,
-                val: &val,
-                checkpoint: Some(&dir),
-                resume: true,
-            },
-            &mut phase.watch(progress),
-        )?;
-        classifiers.push(classifier);
-    }
+    let mut classifiers = (0..count)
+        .map(|i| train_one_classifier(run, i, &scenes, &val, iterations, progress))
+        .collect::<Result<Vec<_>, _>>()?;
     let first = classifiers.remove(0);
     let judge = Judge::with(first, classifiers);
     let inputs: Vec<SceneInput> = val.iter().map(|v| v.0.clone()).collect();
@@ -235,6 +188,67 @@ fn train_the_classifier(
         ),
     );
     Ok((accuracy, auc))
+}
+
+/// Trains classifier `i` of the run's (0: `classifier/`, then
+/// `judges/i/`) from its own seed on samples of `scenes`.
+fn train_one_classifier(
+    run: &Run,
+    i: usize,
+    scenes: &[placer_scene::Scene],
+    val: &[(SceneInput, bool)],
+    iterations: usize,
+    progress: Progress,
+) -> Result<Classifier, TrainError> {
+    let config = run.config;
+    let extract: ExtractConfig = config.extract.into();
+    let count = config.judges + 1;
+    let seed = judge_seed(config.seed, i);
+    let train = classifier_samples(
+        scenes,
+        &run.vocab,
+        extract.validity,
+        extract.resolution,
+        &config.classifier_data,
+        seed,
+    );
+    let name = format!("classifier{}", ordinal(i, count));
+    say(
+        progress,
+        &format!(
+            "{name}: {} training samples, {} held out",
+            train.len(),
+            val.len()
+        ),
+    );
+    let phase = Phase {
+        what: "classifier",
+        name: format!("iteration 0: {name}"),
+        iteration: 0,
+        iterations,
+        phase: 0,
+        phases: 2,
+        first_epoch: 1,
+        epochs: config.classifier_epochs,
+    };
+    let dir = match i {
+        0 => run.dir.classifier(),
+        _ => run.dir.judge(i),
+    };
+    let train_config =
+        train_config(config, config.classifier_epochs, config.classifier_batch).with_seed(seed);
+    let (classifier, _) = Classifier::train(
+        &config.classifier,
+        &train_config,
+        TrainData {
+            train: &train,
+            val,
+            checkpoint: Some(&dir),
+            resume: true,
+        },
+        &mut phase.watch(progress),
+    )?;
+    Ok(classifier)
 }
 
 /// " 2 of 3" for the second of three classifiers; nothing for one alone.
