@@ -76,30 +76,15 @@ impl Judge {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use placer_model::{ClassifierConfig, ObjectToken, backend};
-
-    fn input(x: f32) -> SceneInput {
-        let token = |x: f32| ObjectToken {
-            category: 1,
-            size: [1.0, 0.5],
-            position: [x, 0.0],
-            heading_rad: 0.0,
-            holds_humans: false,
-        };
-        SceneInput {
-            tokens: vec![token(0.0), token(x)],
-            query: 1,
-            referenceable: vec![true, false],
-            holds_humans_ref: vec![false, false],
-        }
-    }
+    use crate::score::tests::input;
+    use placer_model::{ClassifierConfig, backend};
 
     #[test]
     fn a_judge_of_several_averages_their_probabilities() {
         let device = backend::inference_device();
         let make = || Classifier::new(ClassifierConfig::new(4), &device);
         let (a, b) = (make(), make());
-        let scenes = [input(0.1), input(0.7)];
+        let scenes = [input(0.1, 1), input(0.7, 1)];
         let pa = a.score(&scenes).unwrap();
         let pb = b.score(&scenes).unwrap();
         assert_ne!(pa, pb, "two initialisations judge differently");

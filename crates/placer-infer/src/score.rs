@@ -114,10 +114,11 @@ fn key(input: &SceneInput) -> Vec<u32> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
-    fn input(x: f32, n: usize) -> SceneInput {
+    /// `n` tokens at x = 0, 1, … and the query at `x`.
+    pub(crate) fn input(x: f32, n: usize) -> SceneInput {
         let token = |x: f32| ObjectToken {
             category: 1,
             size: [1.0, 0.5],

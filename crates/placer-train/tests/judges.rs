@@ -2,28 +2,19 @@
 //! `judges/N/`, and its model folder loads them all; a fresh run without
 //! them leaves none behind.
 
-use placer_data::{embedded_dataset, embedded_pairs};
 use placer_infer::encode::{Vocabulary, scene_input};
 use placer_infer::layout::ModelDir;
 use placer_infer::model::TrainedModel;
 use placer_model::Classifier;
-use placer_train::bootstrap::{EvalSets, bootstrap};
+use placer_train::bootstrap::bootstrap;
 
 mod common;
-use common::tiny_config;
+use common::{four_pairs, tiny_config, tiny_dataset};
 
 #[test]
 fn further_judges_are_trained_apart_and_loaded_together() {
-    let mut d = embedded_dataset();
-    d.train.truncate(12);
-    d.val.truncate(4);
-    let pairs = embedded_pairs().unwrap();
-    let sets = EvalSets {
-        pairs: &pairs[..4],
-        real: None,
-        probe: None,
-        templates: None,
-    };
+    let (d, pairs) = tiny_dataset();
+    let sets = four_pairs(&pairs);
     let mut config = tiny_config(Vocabulary::new(d.categories.clone()).num_categories());
     config.judges = 2;
     let tmp = tempfile::tempdir().unwrap();

@@ -3,12 +3,11 @@
 //! uninterrupted run with the same seed ends: same programs, same metrics;
 //! so does one killed while it replaced its generator folder.
 
-use placer_data::{embedded_dataset, embedded_pairs};
 use placer_infer::encode::Vocabulary;
-use placer_train::bootstrap::{EvalSets, IterationRecord, bootstrap};
+use placer_train::bootstrap::{IterationRecord, bootstrap};
 
 mod common;
-use common::tiny_config;
+use common::{four_pairs, tiny_config, tiny_dataset};
 
 fn without_times(records: &[IterationRecord]) -> Vec<IterationRecord> {
     records
@@ -23,16 +22,8 @@ fn without_times(records: &[IterationRecord]) -> Vec<IterationRecord> {
 
 #[test]
 fn killed_and_resumed_equals_uninterrupted() {
-    let mut d = embedded_dataset();
-    d.train.truncate(12);
-    d.val.truncate(4);
-    let pairs = embedded_pairs().unwrap();
-    let sets = EvalSets {
-        pairs: &pairs[..4],
-        real: None,
-        probe: None,
-        templates: None,
-    };
+    let (d, pairs) = tiny_dataset();
+    let sets = four_pairs(&pairs);
     let config = tiny_config(Vocabulary::new(d.categories.clone()).num_categories());
     let tmp = tempfile::tempdir().unwrap();
     let root = tmp.path();

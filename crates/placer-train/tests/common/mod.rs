@@ -1,6 +1,7 @@
 //! What the bootstrap tests share: a run small enough for a test.
 
-use placer_train::bootstrap::BootstrapConfig;
+use placer_data::{Dataset, EvalPair, embedded_dataset, embedded_pairs};
+use placer_train::bootstrap::{BootstrapConfig, EvalSets};
 
 /// A bootstrap config of tiny models and few samples, seed 7.
 pub fn tiny_config(num_categories: usize) -> BootstrapConfig {
@@ -30,4 +31,25 @@ pub fn tiny_config(num_categories: usize) -> BootstrapConfig {
     // Symmetries are drawn per epoch from the seed: resuming must redraw them.
     c.augment = true;
     c
+}
+
+/// The embedded dataset cut to 12 train and 4 val scenes, and the
+/// embedded val pairs.
+#[allow(dead_code)] // not every test file uses it
+pub fn tiny_dataset() -> (Dataset, Vec<EvalPair>) {
+    let mut d = embedded_dataset();
+    d.train.truncate(12);
+    d.val.truncate(4);
+    (d, embedded_pairs().unwrap())
+}
+
+/// The first four pairs, scored after every iteration; nothing else.
+#[allow(dead_code)]
+pub fn four_pairs(pairs: &[EvalPair]) -> EvalSets<'_> {
+    EvalSets {
+        pairs: &pairs[..4],
+        real: None,
+        probe: None,
+        templates: None,
+    }
 }
