@@ -49,6 +49,14 @@ classifier epochs8 0 '.classifier_epochs=8'
 model seed1 runs/wv1-v2-held-all-s1/classifier
 "$P" search-step --model runs/judges-offline/seed1 --pairs $DEV --steps 8 --json > $D/seed1.json
 
+# The seed-1 run's generator (and config) beside the seed-0 run's classifier.
+m=runs/judges-offline/generator-seed1
+rm -rf $m && mkdir -p $m
+S1=runs/wv1-v2-held-all-s1
+for f in categories.json config.json templates.json sizes.json; do cp $S1/$f $m/; done
+cp -r $S1/generator $m/ && cp -r $RUN/classifier $m/
+"$P" search-step --model $m --pairs $DEV --steps 8 --json > $D/generator-seed1.json
+
 # The seed-0 classifier scoring 32 placements per candidate, not 12.
 jq '.search.score_samples=32' $RUN/config.json > $D/score32.config.json
 "$P" search-step --model $RUN --config $D/score32.config.json --pairs $DEV --steps 8 --json > $D/score32.json
@@ -90,3 +98,15 @@ for s in 1 2; do
 done
 python3 tools/search_step_sweep.py --out $D --table-only --names seed0 search-seed1 search-seed2 \
     fixed-draws fixed-draws-seed1 fixed-draws-seed2
+
+# The judges of the seed-1 run with judges 2 (runs/wv1-v2-judges-s1,
+# docs/runs/v2-judges/) beside the seed-0 generator: all three averaged,
+# and each further judge alone (its classifier/ is the seed-1 run's).
+J=runs/wv1-v2-judges-s1
+model run-judges $J/classifier $J/judges/1 $J/judges/2
+model run-judge-1 $J/judges/1
+model run-judge-2 $J/judges/2
+for j in run-judges run-judge-1 run-judge-2; do
+    "$P" search-step --model $C/$j --pairs $DEV --steps 8 --json > $D/$j.json
+done
+python3 tools/search_step_sweep.py --out $D --table-only --names seed1 run-judge-1 run-judge-2 run-judges
