@@ -302,6 +302,29 @@ def test_search_step_starts_from_the_naive_programs_and_searches(placer, tmp_pat
     assert_one_line_error(p, "classifier")
 
 
+def test_judges_of_one_classifier_judge_as_it_does(placer, tmp_path):
+    """A model folder's `judges/N/` are averaged with its `classifier/`: a
+    copy of that classifier as a further judge (the mean of two equal
+    probabilities is exactly either) leaves every search figure as it was,
+    and the text output names how many judge; a further judge in a folder
+    without `classifier/` is refused in one line."""
+    paper = ["--config", str(REPO / "models/default/config.json")]
+    judged = tmp_path / "judged"
+    shutil.copytree(REPO / "models/default", judged)
+    alone = run(placer, "search-step", "--model", str(judged), "--steps", "1", "--json", *paper)
+    assert alone.returncode == 0, alone.stderr
+    shutil.copytree(judged / "classifier", judged / "judges" / "1")
+    two = run(placer, "search-step", "--model", str(judged), "--steps", "1", "--json", *paper)
+    assert two.returncode == 0, two.stderr
+    a, b = json.loads(alone.stdout), json.loads(two.stdout)
+    assert [s["table"] for s in a] == [s["table"] for s in b] and a[1]["changed"] > 0
+    text = run(placer, "search-step", "--model", str(judged), "--steps", "0", *paper)
+    assert "judged by the mean of 2 classifiers" in text.stdout, text.stdout
+    shutil.rmtree(judged / "classifier")
+    p = run(placer, "search-step", "--model", str(judged), "--steps", "0")
+    assert_one_line_error(p, "judges/1", "classifier/")
+
+
 def test_search_step_joins_the_targets_with_the_templates_where_they_hold(placer, tmp_path):
     """`search-step --join-templates` also scores the targets joined with
     the model's templates.json, as its answers are: a category without
