@@ -1,10 +1,11 @@
 //! What judges a placement: the classifier, or several classifiers
 //! averaged. A model folder's `classifier/` is the first; `judges/1/`,
 //! `judges/2/`, … ([`crate::layout::ModelDir::judges`]) are classifiers of
-//! the same recipe trained with other seeds. Classifiers of two seeds
-//! accept different wrong relaxations (one a dining chair at any side of
-//! its table, the other a chair anywhere along a wall), so their mean
-//! real-probability errs less than either.
+//! the same recipe trained with other seeds, whose real-probabilities are
+//! averaged. Classifiers of two seeds accept different wrong relaxations
+//! (one a dining chair at any side of its table, another a chair anywhere
+//! along a wall); whether their mean accepts fewer is measured, not
+//! assumed (docs/results.md, "Judges and draws").
 
 use std::path::Path;
 

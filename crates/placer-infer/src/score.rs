@@ -1,7 +1,7 @@
-//! Classifier scores of many placements at once, for the search. Each
+//! The judge's scores of many placements at once, for the search. Each
 //! distinct input is scored once: cells are drawn with replacement, and the
 //! candidates of one pair (relaxations of each other) share most of their
-//! cells. The distinct inputs go to the classifier in chunks of similar
+//! cells. The distinct inputs go to the judge in chunks of similar
 //! token counts, since a chunk is padded to its longest scene.
 
 use std::collections::HashMap;

@@ -87,8 +87,8 @@ fn is_zero(n: &usize) -> bool {
 }
 
 /// The seed of classifier `i` of a run of `seed` (0: the run's own, for
-/// `classifier/`; then `judges/i/`): far from the seeds of other runs, so
-/// that no two runs' judges share one.
+/// `classifier/`; then `judges/i/`): far from the small seeds runs are
+/// given, so that a run's further judges are not another run's first.
 pub fn judge_seed(seed: u64, i: usize) -> u64 {
     seed.wrapping_add((i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15))
 }
