@@ -70,6 +70,10 @@ for j in judges-23 judges-123 judges-0123; do
     "$P" search-step --model $C/$j --pairs $DEV --steps 8 --json > $D/$j.json
 done
 
+# The four averaged with band substitutions (the v2 run's sweep), 4 steps.
+"$P" search-step --model $C/judges-0123 --config docs/runs/v2-held-all/sweep/bands4.config.json \
+    --pairs $DEV --steps 4 --json > $D/judges-0123-bands4.json
+
 python3 tools/search_step_sweep.py --out $D --table-only --names seed0 seed1 seed2 seed3 \
     samples12 epochs2 epochs3 epochs8 score32 judges-23 judges-123 judges-0123
 
