@@ -306,3 +306,35 @@ def test_search_step_holds_proposals_to_the_bound_templates(placer, tmp_path, ca
     cfg.write_text(json.dumps(config))
     p = run(placer, "search-step", "--config", str(cfg), "--steps", "0")
     assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1 and "template_share" in p.stderr, p.stderr
+
+
+def test_search_step_admits_what_the_added_templates_hold(placer, tmp_path):
+    """With `search.template_admission`, a proposal the classifier turns
+    down is still taken where its judged cells lie in the cells its
+    category's `either` templates add: with a threshold almost nothing
+    passes, only pairs of those categories change, and only with it. The
+    setting without templates is refused in one line."""
+    entries = json.loads((SHIPPED / "templates.json").read_text())["categories"]
+    either = {c for c, e in entries.items() if e["join"] == "either"}
+    config = json.loads((SHIPPED / "config.json").read_text())
+    config["search"]["threshold_quantile"] = 1.0
+    changed = {}
+    for admission in (None, 1e-6):
+        if admission is not None:
+            config["search"]["template_admission"] = admission
+        cfg = tmp_path / f"config-{admission}.json"
+        cfg.write_text(json.dumps(config))
+        programs = tmp_path / f"targets-{admission}.jsonl"
+        p = run(placer, "search-step", "--model", str(SHIPPED), "--config", str(cfg), "--steps", "1",
+                "--programs", str(programs))
+        assert p.returncode == 0, p.stderr
+        rows = [json.loads(line) for line in programs.read_text().splitlines()]
+        naive = {r["pair"]: r["program"] for r in rows if r["step"] == 0}
+        changed[admission] = {(r["pair"], r["category"], r["program"]) for r in rows
+                              if r["step"] == 1 and r["program"] != naive[r["pair"]]}
+    admitted = changed[1e-6] - changed[None]
+    assert admitted and all(c in either for _, c, _ in admitted), admitted
+    assert {x for x in changed[1e-6] if x[1] not in either} == {x for x in changed[None] if x[1] not in either}
+    p = run(placer, "search-step", "--model", str(without_templates(tmp_path)), "--config", str(cfg), "--steps", "0")
+    assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1, p.stderr
+    assert "template_admission" in p.stderr and "templates.json" in p.stderr, p.stderr

@@ -153,6 +153,15 @@ pub struct SearchConfig {
     /// Absent: off.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub template_share: Option<f64>,
+    /// Self-training only: a proposal the classifier turns down is still
+    /// accepted where at least this share (in 0..=1) of its judged cells
+    /// lies in the cells its category's counted templates add beside the
+    /// answer (joined `either`): a desk or a sofa a band off the wall,
+    /// which the training pieces seldom show and the classifier, learning
+    /// where they stand, scores low. Needs the templates, as
+    /// `template_share`. Absent: off.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub template_admission: Option<f64>,
 }
 
 /// A property the search holds a category to where at least `min_share`
@@ -174,6 +183,18 @@ impl ShareRule {
 
 fn one() -> usize {
     1
+}
+
+impl SearchConfig {
+    /// The first setting that judges proposals by counted templates, which
+    /// then must be given.
+    pub fn template_setting(&self) -> Option<&'static str> {
+        match (self.template_share, self.template_admission) {
+            (Some(_), _) => Some("search.template_share"),
+            (None, Some(_)) => Some("search.template_admission"),
+            (None, None) => None,
+        }
+    }
 }
 
 impl Default for SearchConfig {
@@ -208,6 +229,7 @@ impl Default for SearchConfig {
             keep_object_ties: None,
             same_tied_object: false,
             template_share: None,
+            template_admission: None,
         }
     }
 }

@@ -153,6 +153,24 @@ impl Templates {
         Some(joined.balanced())
     }
 
+    /// The bound templates of a category whose answer they add cells
+    /// beside (`or`-ed with it); `None` for the other joins, a category
+    /// without templates, or where none binds.
+    pub fn added_region(
+        &self,
+        category: &str,
+        scene: &Scene,
+        ctx: &ExecContext,
+    ) -> Option<Program> {
+        let rule = self.by_category.get(category)?;
+        match rule.join {
+            Join::Either => {
+                bind_all(&rule.templates, scene, ctx, rule.specific).map(|p| p.balanced())
+            }
+            Join::Instead | Join::Both => None,
+        }
+    }
+
     /// The bound templates of a category whose answer they bound: those
     /// joined in place of the model's program or `and`-ed with it. Where
     /// they are `or`-ed they add cells beside it and bound nothing, so

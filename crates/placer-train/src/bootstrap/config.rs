@@ -269,6 +269,9 @@ impl BootstrapConfig {
         if let Some(s) = self.search.template_share {
             share("search.template_share", s)?;
         }
+        if let Some(s) = self.search.template_admission {
+            share("search.template_admission", s)?;
+        }
         (self.search.substitute)
             .fits(&self.generator.grammar)
             .map_err(TrainError::Config)

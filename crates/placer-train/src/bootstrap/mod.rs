@@ -110,11 +110,13 @@ pub fn bootstrap(
         .map(|text| Ok::<_, TrainError>((text, Templates::parse(text, &dataset.categories)?)))
         .transpose()?;
     let saved = resume && ModelDir::new(out).templates().is_file();
-    if config.search.template_share.is_some() && given.is_none() && !saved {
-        return Err(TrainError::Config(
-            "search.template_share holds proposals to counted templates: give them with --templates"
-                .into(),
-        ));
+    if let Some(setting) = config.search.template_setting()
+        && given.is_none()
+        && !saved
+    {
+        return Err(TrainError::Config(format!(
+            "{setting} judges proposals by counted templates: give them with --templates"
+        )));
     }
     ModelDir::new(out).claim(resume)?;
     let mut run = Run::new(config, dataset, ModelDir::new(out))?;

@@ -72,6 +72,9 @@ struct PairCandidates {
     /// where it is off, they bound nothing or their bound cells are none
     /// (every proposal would be refused and the pair's search frozen).
     region: Option<Mask>,
+    /// The cells the query's `either` templates add in the room
+    /// ([`Templates::added_region`]), with `search.template_admission`.
+    added: Option<Mask>,
 }
 
 impl SearchStep<'_> {
@@ -170,10 +173,15 @@ impl SearchStep<'_> {
                     .and_then(|t| t.bound_region(&task.query.category, task.scene, task.ctx))
                     .map(|bound| ex.run(&bound))
                     .filter(|region| !region.is_empty());
+                let added = (search.template_admission.and(self.templates))
+                    .and_then(|t| t.added_region(&task.query.category, task.scene, task.ctx))
+                    .map(|bound| ex.run(&bound))
+                    .filter(|added| !added.is_empty());
                 PairCandidates {
                     candidates,
                     proposed: proposals.len() + substituted.len(),
                     region,
+                    added,
                 }
             })
             .collect()
@@ -330,12 +338,19 @@ impl SearchStep<'_> {
                 (Some(region), Some(share)) => rule.lies_inside(c, &carried, region, share),
                 _ => true,
             };
+            let admitted = |c: &Candidate| match (&pc.added, search.template_admission) {
+                (Some(added), Some(share)) => {
+                    c.origin != Origin::Carried && rule.lies_inside(c, &carried, added, share)
+                }
+                _ => false,
+            };
             let accepted: Vec<&Candidate> = pc
                 .candidates
                 .iter()
                 .zip(s)
                 .filter(|(c, s)| {
-                    keeps_ties(c, held) && rule.accepts(c, **s, base[c.orientation]) && in_region(c)
+                    let judged = rule.accepts(c, **s, base[c.orientation]) || admitted(c);
+                    keeps_ties(c, held) && judged && in_region(c)
                 })
                 .map(|(c, _)| c)
                 .collect();

@@ -61,9 +61,9 @@ pub fn target_steps(
     let templates = model_templates(model, join, "--join-templates", "join the targets with")?;
     let held_to = model_templates(
         model,
-        config.search.template_share.is_some(),
-        "search.template_share",
-        "hold proposals to",
+        config.search.template_setting().is_some(),
+        config.search.template_setting().unwrap_or_default(),
+        "judge proposals by",
     )?;
     let judge = model.judge.as_ref().ok_or_else(|| {
         TrainError::Config("the model has no classifier/, which search needs".into())
