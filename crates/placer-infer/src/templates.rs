@@ -162,13 +162,7 @@ impl Templates {
         scene: &Scene,
         ctx: &ExecContext,
     ) -> Option<Program> {
-        let rule = self.by_category.get(category)?;
-        match rule.join {
-            Join::Either => {
-                bind_all(&rule.templates, scene, ctx, rule.specific).map(|p| p.balanced())
-            }
-            Join::Instead | Join::Both => None,
-        }
+        self.bound_if(category, scene, ctx, |join| join == Join::Either)
     }
 
     /// The bound templates of a category whose answer they bound: those
@@ -181,13 +175,20 @@ impl Templates {
         scene: &Scene,
         ctx: &ExecContext,
     ) -> Option<Program> {
+        self.bound_if(category, scene, ctx, |join| join != Join::Either)
+    }
+
+    /// The category's bound templates where its join passes `joins`.
+    fn bound_if(
+        &self,
+        category: &str,
+        scene: &Scene,
+        ctx: &ExecContext,
+        joins: impl Fn(Join) -> bool,
+    ) -> Option<Program> {
         let rule = self.by_category.get(category)?;
-        match rule.join {
-            Join::Instead | Join::Both => {
-                bind_all(&rule.templates, scene, ctx, rule.specific).map(|p| p.balanced())
-            }
-            Join::Either => None,
-        }
+        let bound = joins(rule.join).then(|| bind_all(&rule.templates, scene, ctx, rule.specific));
+        bound.flatten().map(|p| p.balanced())
     }
 }
 
