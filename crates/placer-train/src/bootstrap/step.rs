@@ -9,7 +9,7 @@ use std::collections::{HashMap, HashSet};
 use std::time::Instant;
 
 use placer_data::PredictTask;
-use placer_dsl::{Mask, Program};
+use placer_dsl::{ExecContext, Mask, Program};
 use placer_infer::accept::{AcceptRule, Origin, combine};
 use placer_infer::encode::{Vocabulary, scene_input};
 use placer_infer::judge::Judge;
@@ -20,7 +20,7 @@ use placer_infer::search::{
 };
 use placer_infer::templates::Templates;
 use placer_model::{DecodeMode, Generator, SceneInput};
-use placer_scene::Rng;
+use placer_scene::{Rng, Scene};
 use rayon::prelude::*;
 
 use super::config::BootstrapConfig;
@@ -169,14 +169,15 @@ impl SearchStep<'_> {
                 candidates.extend(moved);
                 candidates.retain(|c| !carried.iter().any(|k| k.program == c.program));
                 candidates.extend(carried);
-                let region = (search.template_share.and(self.templates))
-                    .and_then(|t| t.bound_region(&task.query.category, task.scene, task.ctx))
-                    .map(|bound| ex.run(&bound))
-                    .filter(|region| !region.is_empty());
-                let added = (search.template_admission.and(self.templates))
-                    .and_then(|t| t.added_region(&task.query.category, task.scene, task.ctx))
-                    .map(|bound| ex.run(&bound))
-                    .filter(|added| !added.is_empty());
+                let category = &task.query.category;
+                let mut cells_of = |setting: Option<f64>, bound: BoundBy| {
+                    (setting.and(self.templates))
+                        .and_then(|t| bound(t, category, task.scene, task.ctx))
+                        .map(|program| ex.run(&program))
+                        .filter(|cells| !cells.is_empty())
+                };
+                let region = cells_of(search.template_share, Templates::bound_region);
+                let added = cells_of(search.template_admission, Templates::added_region);
                 PairCandidates {
                     candidates,
                     proposed: proposals.len() + substituted.len(),
@@ -338,10 +339,9 @@ impl SearchStep<'_> {
                 (Some(region), Some(share)) => rule.lies_inside(c, &carried, region, share),
                 _ => true,
             };
+            // A carried mode is accepted anyway; `lies_inside` passes it.
             let admitted = |c: &Candidate| match (&pc.added, search.template_admission) {
-                (Some(added), Some(share)) => {
-                    c.origin != Origin::Carried && rule.lies_inside(c, &carried, added, share)
-                }
+                (Some(added), Some(share)) => rule.lies_inside(c, &carried, added, share),
                 _ => false,
             };
             let accepted: Vec<&Candidate> = pc
@@ -424,6 +424,9 @@ fn quantile(mut values: Vec<f32>, q: f32) -> Option<f32> {
     let last = values.len().checked_sub(1)?;
     Some(values[(q.clamp(0.0, 1.0) * last as f32).floor() as usize])
 }
+
+/// [`Templates::bound_region`] or [`Templates::added_region`].
+type BoundBy = fn(&Templates, &str, &Scene, &ExecContext) -> Option<Program>;
 
 /// The stream `search.fixed_draws` judges candidate `c` of pair `i` on:
 /// of the run's seed, the pair and the candidate's program and

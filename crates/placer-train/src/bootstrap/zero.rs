@@ -1,7 +1,8 @@
 //! Iteration 0: naive programs for every pair, the classifier (or several
 //! averaged, [`placer_infer::judge`]; trained once, on the run's train
-//! scenes, judged on the held-out ones) and the generator trained from scratch on the naive programs, with early
-//! stopping on the held-out scenes.
+//! scenes, judged on the held-out ones) and the generator trained from
+//! scratch on the naive programs, with early stopping on the held-out
+//! scenes.
 
 use std::time::Instant;
 

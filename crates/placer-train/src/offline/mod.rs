@@ -58,11 +58,11 @@ pub fn target_steps(
     tolerance: f64,
     join: bool,
 ) -> Result<Vec<TargetStep>, TrainError> {
-    let templates = model_templates(model, join, "--join-templates", "join the targets with")?;
+    let join = join.then_some("--join-templates");
+    let templates = model_templates(model, join, "join the targets with")?;
     let held_to = model_templates(
         model,
-        config.search.template_setting().is_some(),
-        config.search.template_setting().unwrap_or_default(),
+        config.search.template_setting(),
         "judge proposals by",
     )?;
     let judge = model.judge.as_ref().ok_or_else(|| {
@@ -136,18 +136,17 @@ pub fn target_steps(
     Ok(out)
 }
 
-/// The model folder's templates where `wanted` (by the setting `what`, to
-/// `purpose`); an error naming the setting where it has none.
+/// The model folder's templates where a setting wants them (`wanted_by`,
+/// to `purpose`); an error naming the setting where it has none.
 fn model_templates<'m>(
     model: &'m TrainedModel,
-    wanted: bool,
-    what: &str,
+    wanted_by: Option<&str>,
     purpose: &str,
 ) -> Result<Option<&'m Templates>, TrainError> {
-    match (wanted, &model.templates) {
-        (false, _) => Ok(None),
-        (true, Some(t)) => Ok(Some(t)),
-        (true, None) => Err(TrainError::Config(format!(
+    match (wanted_by, &model.templates) {
+        (None, _) => Ok(None),
+        (Some(_), Some(t)) => Ok(Some(t)),
+        (Some(what), None) => Err(TrainError::Config(format!(
             "{what}: the model folder has no templates.json to {purpose}"
         ))),
     }
