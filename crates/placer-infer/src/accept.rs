@@ -16,7 +16,7 @@ use placer_dsl::{ExecContext, Mask, Program};
 use placer_scene::{Placement, Rng};
 use serde::{Deserialize, Serialize};
 
-use crate::search::{Candidate, SearchConfig, sample_cells};
+use crate::search::{Candidate, SearchConfig, or_parts, sample_cells};
 
 /// Where a candidate comes from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -269,8 +269,9 @@ fn holds_original(
 }
 
 /// The current program's part that holds the original (when no accepted
-/// candidate of its orientation does): a single-orientation subtree, else
-/// the smallest subtree that holds it in its orientation, else all of it.
+/// candidate of its orientation does): a single-orientation one of its
+/// [`or_parts`], else the smallest of them that holds it in its
+/// orientation, else all of it.
 /// Not the whole program when a part will do: its other modes are
 /// candidates of their own and would be or-ed in twice.
 fn held_part(
@@ -280,8 +281,7 @@ fn held_part(
     config: &SearchConfig,
 ) -> Program {
     let mut ex = ctx.executor();
-    let holding: Vec<(&Program, Mask)> = current
-        .subtrees()
+    let holding: Vec<(&Program, Mask)> = or_parts(current)
         .into_iter()
         .map(|s| (s, ex.run(s)))
         .filter(|(_, m)| holds_original(m, original, ctx, config))

@@ -168,3 +168,31 @@ fn a_share_rule_needs_enough_pairs_and_enough_of_them() {
     };
     assert!(any.holds(0, 1) && !any.holds(0, 0));
 }
+
+#[test]
+fn a_mode_holds_no_cell_its_program_does_not() {
+    let (_, ctx) = room();
+    // The second term asks for the north and the south wall at once: it
+    // is empty, and its `align(wall1)` alone is the whole room turned
+    // east. A mode taken from inside an `and` would carry that.
+    let north = "and(attach(wall2,up),align(wall2))";
+    let empty = "and(and(attach(wall0,up),attach(wall2,up)),align(wall1))";
+    let west = "and(attach(wall3,up),align(wall3))";
+    let program = parse_program(&format!("or(or({north},{empty}),{west})")).unwrap();
+    let mut ex = ctx.executor();
+    assert!(ex.run(&parse_program(empty).unwrap()).is_empty());
+    let whole = ex.run(&program);
+    let carried = modes(&mut ex, &program, Origin::Carried);
+    let mut got: Vec<String> = carried.iter().map(|c| c.program.to_string()).collect();
+    got.sort();
+    assert_eq!(got, [west.to_string(), format!("or({north},{empty})")]);
+    for c in &carried {
+        let mut outside = c.mask.clone();
+        outside.and_not_assign(&whole);
+        assert!(
+            outside.is_empty(),
+            "{} holds cells its program does not",
+            c.program
+        );
+    }
+}
