@@ -232,6 +232,25 @@ fn combine_falls_back_to_the_current_mode_that_holds_the_original() {
 }
 
 #[test]
+fn the_fallback_is_never_a_child_of_an_and() {
+    let (_, ctx) = room();
+    // Against the north wall, facing south or north: no or-part of it has
+    // one orientation. Its `align(wall2)` leaf alone holds the original,
+    // and the whole room facing south.
+    let current = parse_program("and(attach(wall2,up),or(align(wall2),align(wall0)))").unwrap();
+    let mut ex = ctx.executor();
+    let whole = ex.run(&current);
+    let combined = combine(&current, &[], ORIGINAL, &ctx, &SearchConfig::default());
+    let mut outside = ex.run(&combined);
+    outside.and_not_assign(&whole);
+    assert!(
+        outside.is_empty(),
+        "{combined} holds cells {current} does not"
+    );
+    assert_eq!(combined, current);
+}
+
+#[test]
 fn a_multi_orientation_current_part_is_kept_alone_and_modes_are_not_repeated() {
     let (_, ctx) = room();
     // The north-east corner in any orientation (attach leaves do not fix
