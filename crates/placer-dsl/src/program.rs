@@ -467,10 +467,25 @@ impl Program {
     /// Every subtree, root first, then breadth-first (each node's left
     /// child before its right); the search relies on the root coming first.
     pub fn subtrees(&self) -> Vec<&Program> {
+        self.breadth_first(|_| true)
+    }
+
+    /// The subtrees that hold no cell the program does not: the program
+    /// and, in the order of [`Program::subtrees`], the children of every
+    /// `or` among them. The child of an `and` holds more than its parent.
+    pub fn or_parts(&self) -> Vec<&Program> {
+        self.breadth_first(|p| matches!(p, Program::Or(..)))
+    }
+
+    /// The root, then breadth-first the children of the nodes `descend`
+    /// takes.
+    fn breadth_first(&self, descend: impl Fn(&Program) -> bool) -> Vec<&Program> {
         let mut out = vec![self];
         let mut i = 0;
         while i < out.len() {
-            if let Program::And(a, b) | Program::Or(a, b) = out[i] {
+            if let Program::And(a, b) | Program::Or(a, b) = out[i]
+                && descend(out[i])
+            {
                 out.push(a);
                 out.push(b);
             }
@@ -486,6 +501,21 @@ mod tests {
 
     fn attach(i: usize) -> Program {
         Program::leaf(ConstraintKind::Attach, Reference::Wall(i), Direction::Up)
+    }
+
+    #[test]
+    fn or_parts_leave_out_what_an_and_holds() {
+        let p = Program::or(Program::and(attach(0), attach(1)), attach(2));
+        let parts: Vec<String> = p.or_parts().iter().map(ToString::to_string).collect();
+        assert_eq!(
+            parts,
+            [
+                p.to_string(),
+                "and(attach(wall0,up),attach(wall1,up))".into(),
+                "attach(wall2,up)".into()
+            ]
+        );
+        assert_eq!(p.subtrees().len(), 5);
     }
 
     #[test]

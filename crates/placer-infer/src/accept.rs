@@ -16,7 +16,7 @@ use placer_dsl::{ExecContext, Mask, Program};
 use placer_scene::{Placement, Rng};
 use serde::{Deserialize, Serialize};
 
-use crate::search::{Candidate, SearchConfig, or_parts, sample_cells};
+use crate::search::{Candidate, SearchConfig, sample_cells};
 
 /// Where a candidate comes from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -270,7 +270,7 @@ fn holds_original(
 
 /// The current program's part that holds the original (when no accepted
 /// candidate of its orientation does): a single-orientation one of its
-/// [`or_parts`], else the smallest of them that holds it in its
+/// [`Program::or_parts`], else the smallest of them that holds it in its
 /// orientation, else all of it.
 /// Not the whole program when a part will do: its other modes are
 /// candidates of their own and would be or-ed in twice.
@@ -281,7 +281,8 @@ fn held_part(
     config: &SearchConfig,
 ) -> Program {
     let mut ex = ctx.executor();
-    let holding: Vec<(&Program, Mask)> = or_parts(current)
+    let holding: Vec<(&Program, Mask)> = current
+        .or_parts()
         .into_iter()
         .map(|s| (s, ex.run(s)))
         .filter(|(_, m)| holds_original(m, original, ctx, config))

@@ -433,11 +433,12 @@ fn object_ties(program: &Program) -> impl Iterator<Item = usize> + '_ {
 /// as candidates of `origin`: the current program's are carried, kept so
 /// that earlier discoveries survive an iteration that proposes less; the
 /// greedy program's are judged at suggestion time. A mode is one of the
-/// [`or_parts`], never a child of an `and`: that child holds more than
-/// the program (the `align` leaf of an empty term is a whole room).
+/// [`Program::or_parts`], never a child of an `and`: that child holds
+/// more than the program (the `align` leaf of an empty term is a whole
+/// room).
 pub fn modes(executor: &mut Executor, program: &Program, origin: Origin) -> Vec<Candidate> {
     let mut out: Vec<Candidate> = Vec::new();
-    for sub in or_parts(program) {
+    for sub in program.or_parts() {
         let mask = executor.run(sub);
         let ks = mask.orientations();
         if ks.len() == 1 && !out.iter().any(|c| c.orientation == ks[0]) {
@@ -449,21 +450,6 @@ pub fn modes(executor: &mut Executor, program: &Program, origin: Origin) -> Vec<
                 origin,
             });
         }
-    }
-    out
-}
-
-/// The parts of `program` that hold no cell it does not: itself and,
-/// breadth first, the children of every `or` among them.
-pub fn or_parts(program: &Program) -> Vec<&Program> {
-    let mut out = vec![program];
-    let mut i = 0;
-    while i < out.len() {
-        if let Program::Or(a, b) = out[i] {
-            out.push(a);
-            out.push(b);
-        }
-        i += 1;
     }
     out
 }
