@@ -11,8 +11,8 @@ D=docs/runs/or-modes
 DEV=../shared/data/world-v1/pairs/dev
 A=docs/runs/v2-admission/offline
 step() { "$P" search-step --model "$1" --config "$2" --pairs $DEV --steps 8 --json > "$D/$3.json"; }
-step runs/wv1-v2-held-all runs/wv1-v2-held-all/config.json base
-step runs/wv1-v2-held-all-s1 runs/wv1-v2-held-all-s1/config.json base-seed1
+step runs/wv1-v2-held-all docs/runs/v2-held-all/config.json base
+step runs/wv1-v2-held-all-s1 docs/runs/v2-held-all/seed1/config.json base-seed1
 step runs/wv1-v2-held-all $A/admission-0.3.config.json admission-0.3
 step runs/wv1-v2-held-all-s1 $A/admission-0.3-seed1.config.json admission-0.3-seed1
 for f in base base-seed1 admission-0.3 admission-0.3-seed1; do cp $A/$f.json $D/before-$f.json; done
