@@ -335,15 +335,14 @@ impl SearchStep<'_> {
             let carried: Vec<&Candidate> = (pc.candidates.iter())
                 .filter(|c| c.origin == Origin::Carried)
                 .collect();
-            let in_region = |c: &Candidate| match (&pc.region, search.template_share) {
-                (Some(region), Some(share)) => rule.lies_inside(c, &carried, region, share),
-                _ => true,
+            // Whether enough of a proposal's judged cells lie in the
+            // templates' `cells`; `None` where the setting is off or they
+            // bind nothing. A carried mode passes (`lies_inside`).
+            let held_in = |c: &Candidate, cells: &Option<Mask>, share: Option<f64>| {
+                Some(rule.lies_inside(c, &carried, cells.as_ref()?, share?))
             };
-            // A carried mode is accepted anyway; `lies_inside` passes it.
-            let admitted = |c: &Candidate| match (&pc.added, search.template_admission) {
-                (Some(added), Some(share)) => rule.lies_inside(c, &carried, added, share),
-                _ => false,
-            };
+            let in_region = |c| held_in(c, &pc.region, search.template_share).unwrap_or(true);
+            let admitted = |c| held_in(c, &pc.added, search.template_admission).unwrap_or(false);
             let accepted: Vec<&Candidate> = pc
                 .candidates
                 .iter()
